@@ -1,0 +1,76 @@
+# Helpers shared by every component folder. One library per component
+# (lift_add_library), one thin binary per role (lift_add_binary), one
+# GoogleTest executable per component (lift_add_test).
+
+set(LIFT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+if(LIFT_WERROR)
+  list(APPEND LIFT_WARNINGS -Werror)
+endif()
+
+# Precompiled libtorch header, shared by every target that uses torch: the
+# single biggest win for build time on a 2-core machine.
+set(LIFT_TORCH_PCH_TARGET "" CACHE INTERNAL "")
+
+function(lift_use_torch target)
+  target_link_libraries(${target} PUBLIC ${TORCH_LIBRARIES})
+  target_compile_options(${target} PRIVATE -Wno-error=deprecated-declarations)
+  if(LIFT_TORCH_PCH_TARGET STREQUAL "")
+    target_precompile_headers(${target} PRIVATE <torch/torch.h>)
+    set(LIFT_TORCH_PCH_TARGET ${target} CACHE INTERNAL "")
+  else()
+    target_precompile_headers(${target} REUSE_FROM ${LIFT_TORCH_PCH_TARGET})
+  endif()
+endfunction()
+
+# lift_add_library(NAME lift_foo SOURCES a.cc b.cc [DEPS ...] [PRIVATE_DEPS ...] [TORCH])
+function(lift_add_library)
+  cmake_parse_arguments(L "TORCH" "NAME" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(${L_NAME} STATIC ${L_SOURCES})
+  string(REPLACE "lift_" "" short ${L_NAME})
+  add_library(lift::${short} ALIAS ${L_NAME})
+  target_include_directories(${L_NAME} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_compile_options(${L_NAME} PRIVATE ${LIFT_WARNINGS})
+  target_link_libraries(${L_NAME} PUBLIC ${L_DEPS} PRIVATE ${L_PRIVATE_DEPS})
+  if(L_TORCH)
+    lift_use_torch(${L_NAME})
+  endif()
+endfunction()
+
+# lift_add_binary(NAME lift-foo SOURCES main.cc DEPS ... [TORCH])
+function(lift_add_binary)
+  cmake_parse_arguments(L "TORCH" "NAME" "SOURCES;DEPS" ${ARGN})
+  add_executable(${L_NAME} ${L_SOURCES})
+  target_compile_options(${L_NAME} PRIVATE ${LIFT_WARNINGS})
+  target_link_libraries(${L_NAME} PRIVATE ${L_DEPS})
+  if(L_TORCH)
+    lift_use_torch(${L_NAME})
+  endif()
+endfunction()
+
+# lift_add_test(NAME lift_foo_tests SOURCES a_test.cc DEPS ... [TORCH] [LABELS ...]
+#               [TIMEOUT s] [SERIAL])
+# Registers every TEST with ctest (gtest_discover_tests), each with a timeout.
+function(lift_add_test)
+  if(NOT LIFT_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(L "TORCH;SERIAL" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(NOT L_TIMEOUT)
+    set(L_TIMEOUT 300)
+  endif()
+  add_executable(${L_NAME} ${L_SOURCES})
+  target_compile_options(${L_NAME} PRIVATE ${LIFT_WARNINGS})
+  target_link_libraries(${L_NAME} PRIVATE ${L_DEPS} GTest::gtest GTest::gtest_main)
+  if(L_TORCH)
+    lift_use_torch(${L_NAME})
+  endif()
+  set(props TIMEOUT ${L_TIMEOUT}
+      ENVIRONMENT "LIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR};LIFT_BIN_DIR=${CMAKE_BINARY_DIR}/bin;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
+  if(L_LABELS)
+    list(APPEND props LABELS "${L_LABELS}")
+  endif()
+  if(L_SERIAL)
+    list(APPEND props RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${L_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+endfunction()

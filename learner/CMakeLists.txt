@@ -1,0 +1,1 @@
+# learner: see the component's README in docs/.

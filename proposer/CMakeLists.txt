@@ -1,0 +1,1 @@
+# proposer: see the component's README in docs/.

@@ -1,0 +1,1 @@
+# reward_server: see the component's README in docs/.

@@ -1,0 +1,1 @@
+# tests: see the component's README in docs/.
