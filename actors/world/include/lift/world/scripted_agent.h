@@ -1,0 +1,73 @@
+// Scripted agents: a demonstrator per task, task-agnostic play, and near-miss
+// variants per task (they approach the target but never complete the task:
+// the task's success check does not fire). Deterministic given the seed.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lift/world/world.h"
+
+namespace lift::world {
+
+enum class AgentKind { kDemo, kPlay, kNearMiss };
+// "demo", "play", "near-miss" (also accepted by ParseAgentKind: "near_miss").
+std::string AgentKindName(AgentKind kind);
+// Throws std::invalid_argument listing the valid names.
+AgentKind ParseAgentKind(const std::string& name);
+
+class ScriptedAgent {
+ public:
+  // `task` selects the demonstrator / near-miss behaviour; play ignores it.
+  ScriptedAgent(AgentKind kind, Setup task, uint64_t seed);
+  ~ScriptedAgent();
+  ScriptedAgent(ScriptedAgent&&) noexcept;
+  ScriptedAgent& operator=(ScriptedAgent&&) noexcept;
+  // The next flat action for the current world state. Call once per step.
+  uint16_t Act(const World& world);
+  // "demo:milk_cow", "play", "near-miss:kill_zombie".
+  std::string Name() const;
+  AgentKind kind() const;
+  Setup task() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct EpisodeOptions {
+  Setup setup = Setup::kMilkCow;  // the world setup
+  Setup task = Setup::kMilkCow;   // the scripted agent's task (usually == setup)
+  AgentKind kind = AgentKind::kDemo;
+  uint32_t world_seed = 0;
+  uint64_t episode_seed = 0;  // world randomness
+  uint64_t agent_seed = 0;    // scripted agent randomness
+  bool record_frames = true;
+  // Stop this many steps after the task's first success (-1: run to the time
+  // limit). The default keeps the success visible in the last 8 frames.
+  int steps_after_success = 8;
+  WorldOptions world;
+};
+
+struct EpisodeRecord {
+  EpisodeOptions options;
+  std::string agent_name;
+  // frames[0] is the frame after Reset; frames[i] the frame after action i-1.
+  // Each is height*width*3 RGB. Empty when record_frames is false.
+  std::vector<std::vector<uint8_t>> frames;
+  std::vector<uint16_t> actions;
+  std::vector<Event> events;
+  bool success = false;        // TaskSuccess(task) at the end
+  int first_success_step = -1; // step after which the task first succeeded
+  bool terminal = false;
+  bool truncated = false;
+  Counters counters;
+  SceneDescription initial_scene;
+};
+
+// Runs one episode of a scripted agent; deterministic.
+EpisodeRecord RunEpisode(const EpisodeOptions& options);
+
+}  // namespace lift::world
