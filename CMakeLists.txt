@@ -26,7 +26,9 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(PNG REQUIRED)
 find_package(GIF REQUIRED)
 find_package(CURL REQUIRED)
-find_package(httplib REQUIRED)
+find_package(PkgConfig REQUIRED)
+# cpp-httplib ships only a pkg-config file in Debian.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # Debian's TorchConfig.cmake; it appends its own flags to CMAKE_CXX_FLAGS.
 find_package(Torch REQUIRED)
 if(LIFT_BUILD_TESTS)

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include <spdlog/sinks/basic_file_sink.h>
-#include <spdlog/sinks/stderr_color_sinks.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
 
 #include "lift/common/check.h"
 

@@ -1,0 +1,227 @@
+#include "lift/common/config.h"
+
+#include <fstream>
+#include <sstream>
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+namespace lift {
+namespace {
+
+using google::protobuf::Descriptor;
+using google::protobuf::FieldDescriptor;
+using google::protobuf::Message;
+using google::protobuf::Reflection;
+using google::protobuf::TextFormat;
+
+// Collects the first parser error with its line.
+class FirstErrorCollector : public google::protobuf::io::ErrorCollector {
+ public:
+  explicit FirstErrorCollector(std::string name) : name_(std::move(name)) {}
+  void AddError(int line, int column, const std::string& message) override {
+    if (!has_error_) {
+      has_error_ = true;
+      where_ = name_ + ":" + std::to_string(line + 1);
+      reason_ = message + " (column " + std::to_string(column + 1) + ")";
+    }
+  }
+  void AddWarning(int, int, const std::string&) override {}
+  bool has_error() const { return has_error_; }
+  const std::string& where() const { return where_; }
+  const std::string& reason() const { return reason_; }
+
+ private:
+  std::string name_;
+  bool has_error_ = false;
+  std::string where_;
+  std::string reason_;
+};
+
+void CollectLines(const Message& message, const TextFormat::ParseInfoTree& tree,
+                  const std::string& prefix, std::map<std::string, int>* lines) {
+  const Reflection* reflection = message.GetReflection();
+  std::vector<const FieldDescriptor*> fields;
+  reflection->ListFields(message, &fields);
+  for (const FieldDescriptor* field : fields) {
+    const std::string path = prefix.empty() ? field->name() : prefix + "." + field->name();
+    const int count = field->is_repeated() ? reflection->FieldSize(message, field) : 1;
+    for (int i = 0; i < count; ++i) {
+      const auto location = tree.GetLocation(field, field->is_repeated() ? i : -1);
+      if (location.line >= 0 && lines->count(path) == 0) (*lines)[path] = location.line + 1;
+      if (field->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+        const Message& child = field->is_repeated() ? reflection->GetRepeatedMessage(message, field, i)
+                                                    : reflection->GetMessage(message, field);
+        const TextFormat::ParseInfoTree* subtree =
+            tree.GetTreeForNested(field, field->is_repeated() ? i : -1);
+        if (subtree != nullptr) CollectLines(child, *subtree, path, lines);
+      }
+    }
+  }
+}
+
+std::string Trim(const std::string& s) {
+  const auto begin = s.find_first_not_of(" \t");
+  if (begin == std::string::npos) return "";
+  const auto end = s.find_last_not_of(" \t");
+  return s.substr(begin, end - begin + 1);
+}
+
+}  // namespace
+
+std::string ConfigSource::Where(const std::string& field_path) const {
+  if (auto it = overrides_.find(field_path); it != overrides_.end()) return it->second;
+  if (auto it = lines_.find(field_path); it != lines_.end()) {
+    return file_ + ":" + std::to_string(it->second);
+  }
+  return field_path + " (default)";
+}
+
+void ApplyOverride(const std::string& override_text, Message* message) {
+  const std::string where = "--set " + override_text;
+  const auto eq = override_text.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError(where, "expected path.to.field=value");
+  }
+  const std::string path = Trim(override_text.substr(0, eq));
+  std::string value = Trim(override_text.substr(eq + 1));
+  Message* target = message;
+  std::stringstream parts(path);
+  std::string part;
+  std::vector<std::string> names;
+  while (std::getline(parts, part, '.')) names.push_back(part);
+  for (size_t i = 0; i < names.size(); ++i) {
+    const Descriptor* descriptor = target->GetDescriptor();
+    const FieldDescriptor* field = descriptor->FindFieldByName(names[i]);
+    if (field == nullptr) {
+      throw ConfigError(where, "no field '" + names[i] + "' in " + descriptor->full_name());
+    }
+    const Reflection* reflection = target->GetReflection();
+    if (i + 1 < names.size()) {
+      if (field->cpp_type() != FieldDescriptor::CPPTYPE_MESSAGE || field->is_repeated()) {
+        throw ConfigError(where, "'" + names[i] + "' is not a nested message");
+      }
+      target = reflection->MutableMessage(target, field);
+      continue;
+    }
+    if (field->cpp_type() == FieldDescriptor::CPPTYPE_STRING && !value.empty() &&
+        value.front() != '"' && value.front() != '\'') {
+      // Bare strings are convenient on a command line: quote them.
+      std::string quoted = "\"";
+      for (char c : value) {
+        if (c == '"' || c == '\\') quoted += '\\';
+        quoted += c;
+      }
+      value = quoted + "\"";
+    }
+    if (field->is_repeated()) {
+      // "a=x" appends one element; "a=" clears the list.
+      if (value.empty()) {
+        reflection->ClearField(target, field);
+        return;
+      }
+      const std::string text = field->name() + ": " + value;
+      std::unique_ptr<Message> scratch(target->New());
+      if (!TextFormat::ParseFromString(text, scratch.get())) {
+        throw ConfigError(where, "bad value for " + field->full_name());
+      }
+      target->MergeFrom(*scratch);
+      return;
+    }
+    if (!TextFormat::ParseFieldValueFromString(value, field, target)) {
+      throw ConfigError(where, "bad value '" + value + "' for " + field->full_name() + " (" +
+                                   field->type_name() + ")");
+    }
+    return;
+  }
+}
+
+ConfigSource ParseTextConfig(const std::string& name, const std::string& text,
+                             const std::vector<std::string>& overrides, Message* message) {
+  ConfigSource source;
+  source.file_ = name;
+  message->Clear();
+  if (!text.empty()) {
+    TextFormat::Parser parser;
+    FirstErrorCollector errors(name);
+    TextFormat::ParseInfoTree tree;
+    parser.RecordErrorsTo(&errors);
+    parser.WriteLocationsTo(&tree);
+    if (!parser.ParseFromString(text, message)) {
+      if (errors.has_error()) throw ConfigError(errors.where(), errors.reason());
+      throw ConfigError(name, "could not parse text-format config");
+    }
+    CollectLines(*message, tree, "", &source.lines_);
+  }
+  for (const std::string& override_text : overrides) {
+    ApplyOverride(override_text, message);
+    const auto eq = override_text.find('=');
+    source.overrides_[Trim(override_text.substr(0, eq))] = "--set " + override_text;
+  }
+  return source;
+}
+
+ConfigSource LoadTextConfig(const std::string& path, const std::vector<std::string>& overrides,
+                            Message* message) {
+  std::string text;
+  if (!path.empty()) {
+    std::ifstream in(path);
+    if (!in) throw ConfigError(path, "cannot open config file");
+    std::stringstream buffer;
+    buffer << in.rdbuf();
+    text = buffer.str();
+    if (text.empty()) text = "\n";  // an empty file is valid: all defaults
+  }
+  return ParseTextConfig(path.empty() ? "<defaults>" : path, text, overrides, message);
+}
+
+std::string ConfigToText(const Message& message) {
+  TextFormat::Printer printer;
+  std::string out;
+  printer.PrintToString(message, &out);
+  return out;
+}
+
+namespace {
+void ListFields(const Descriptor* descriptor, const std::string& prefix, int depth,
+                std::vector<std::string>* out) {
+  if (depth > 6) return;
+  for (int i = 0; i < descriptor->field_count(); ++i) {
+    const FieldDescriptor* field = descriptor->field(i);
+    const std::string path = prefix.empty() ? field->name() : prefix + "." + field->name();
+    if (field->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+      ListFields(field->message_type(), path, depth + 1, out);
+      continue;
+    }
+    std::string line = path + " (" + std::string(field->type_name());
+    if (field->is_repeated()) {
+      line += ", repeated";
+    } else if (field->has_default_value()) {
+      std::string value;
+      switch (field->cpp_type()) {
+        case FieldDescriptor::CPPTYPE_STRING: value = "\"" + field->default_value_string() + "\""; break;
+        case FieldDescriptor::CPPTYPE_BOOL: value = field->default_value_bool() ? "true" : "false"; break;
+        case FieldDescriptor::CPPTYPE_DOUBLE: value = std::to_string(field->default_value_double()); break;
+        case FieldDescriptor::CPPTYPE_FLOAT: value = std::to_string(field->default_value_float()); break;
+        case FieldDescriptor::CPPTYPE_INT32: value = std::to_string(field->default_value_int32()); break;
+        case FieldDescriptor::CPPTYPE_INT64: value = std::to_string(field->default_value_int64()); break;
+        case FieldDescriptor::CPPTYPE_UINT32: value = std::to_string(field->default_value_uint32()); break;
+        case FieldDescriptor::CPPTYPE_UINT64: value = std::to_string(field->default_value_uint64()); break;
+        case FieldDescriptor::CPPTYPE_ENUM: value = field->default_value_enum()->name(); break;
+        default: break;
+      }
+      line += ", default " + value;
+    }
+    out->push_back(line + ")");
+  }
+}
+}  // namespace
+
+std::vector<std::string> ListConfigFields(const Descriptor* descriptor) {
+  std::vector<std::string> out;
+  ListFields(descriptor, "", 0, &out);
+  return out;
+}
+
+}  // namespace lift
