@@ -31,6 +31,7 @@ class MetricsWriter {
   std::ofstream events_;
   std::ofstream csv_;
   std::vector<std::string> csv_columns_;
+  bool header_written_ = false;  // CSV header present (new file or reopened)
   bool warned_new_tag_ = false;
 };
 

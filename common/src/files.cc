@@ -1,0 +1,92 @@
+#include "lift/common/files.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+#include <system_error>
+
+namespace lift {
+namespace {
+
+std::string Errno() { return std::strerror(errno); }
+
+}  // namespace
+
+void MakeDirs(const std::string& path) {
+  if (path.empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec && !std::filesystem::is_directory(path)) {
+    throw std::runtime_error("cannot create directory '" + path + "': " + ec.message());
+  }
+}
+
+void WriteFileAtomic(const std::string& path, const std::string& bytes) {
+  const std::filesystem::path target(path);
+  if (target.has_parent_path()) MakeDirs(target.parent_path().string());
+  const std::string tmp = path + ".tmp." + std::to_string(getpid());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot create '" + tmp + "': " + Errno());
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string why = Errno();
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw std::runtime_error("cannot write '" + tmp + "': " + why);
+    }
+    done += static_cast<size_t>(n);
+  }
+  // fsync before rename: after a crash the file is either the old or the
+  // complete new content, never a truncated one.
+  if (::fsync(fd) != 0) {
+    const std::string why = Errno();
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot fsync '" + tmp + "': " + why);
+  }
+  if (::close(fd) != 0) {
+    const std::string why = Errno();
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot close '" + tmp + "': " + why);
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = Errno();
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + why);
+  }
+}
+
+Result<std::string> ReadFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno == ENOENT) return Status::NotFound("no such file '" + path + "'");
+    return Status::Internal("cannot open '" + path + "': " + Errno());
+  }
+  struct stat st {};
+  std::string out;
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) out.reserve(static_cast<size_t>(st.st_size));
+  char buffer[1 << 16];
+  while (true) {
+    const ssize_t n = ::read(fd, buffer, sizeof(buffer));
+    if (n == 0) break;
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string why = Errno();
+      ::close(fd);
+      return Status::Internal("cannot read '" + path + "': " + why);
+    }
+    out.append(buffer, static_cast<size_t>(n));
+  }
+  ::close(fd);
+  return out;
+}
+
+}  // namespace lift
