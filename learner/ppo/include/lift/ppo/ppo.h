@@ -1,0 +1,89 @@
+// PPO on whole episodes for the adapter policy (learner/policy), as the
+// LiFT paper: clipped surrogate, value MSE, KL(pi || prior) with a
+// coefficient decaying once per iteration, Adam, minibatches of
+// contiguous episode segments, early stop at a target approx-KL.
+//
+// Contract:
+// - Update(episodes) is one PPO iteration over exactly these episodes (one
+//   per training task in the paper); it decays the KL coefficient once.
+// - Every minibatch sees exactly the banded memory the actor saw: each
+//   segment of `segment` loss steps carries policy.layers*(context-1) steps of
+//   context before it (fewer at the episode start, where the actor had fewer).
+// - Frame features are computed once per Update without grad (the encoder is
+//   frozen); in no_prior mode they are recomputed with grad per minibatch and
+//   the KL-to-prior term is off.
+// - Deterministic given the network, the config, the episodes and the
+//   iteration counter (with torch::set_num_threads fixed).
+// - Save/Load: optimizer state, KL coefficient and iteration counter (the
+//   network's trainable parameters are saved by the caller, e.g. with
+//   PolicyNet::TrainableNamed()); a loaded trainer continues identically.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "lift/policy/policy.h"
+#include "lift/ppo/episode.h"
+#include "policy_config.pb.h"
+
+namespace lift::ppo {
+
+struct UpdateStats {
+  double policy_loss = 0;    // mean over minibatches run
+  double value_loss = 0;
+  double kl_old = 0;         // approx-KL to the behaviour policy, last minibatch run
+  double kl_prior = 0;       // mean joint KL(pi || prior) per step
+  double clip_fraction = 0;  // fraction of steps with |ratio - 1| > clip
+  double entropy = 0;        // mean joint entropy per step
+  double kl_coefficient = 0; // the coefficient used in this update
+  double explained_variance = 0;  // of the value targets, before the update
+  int epochs = 0;            // epochs started
+  int minibatches = 0;       // gradient steps taken
+  int64_t steps = 0;         // env steps in the batch
+  int64_t samples = 0;       // steps * passes actually trained (sum of minibatch sizes)
+  double seconds = 0;        // wall time of Update
+  double encode_seconds = 0; // of which: frame features + no-grad prior/old pass
+  bool early_stopped = false;
+};
+
+// Thrown by Update / Load on bad input (inconsistent episodes, wrong
+// directory contents): std::invalid_argument with the reason.
+class PpoTrainer {
+ public:
+  // Throws std::invalid_argument on a bad config (clip <= 0, minibatch 0, ...).
+  PpoTrainer(lift::policy::PolicyNet net, const lift::config::PpoConfig& cfg);
+  ~PpoTrainer();
+
+  UpdateStats Update(const std::vector<Episode>& episodes);
+
+  // Writes <dir>/ppo_optimizer.pt and <dir>/ppo_state.blob (temp + rename).
+  void Save(const std::string& dir) const;
+  // Throws std::runtime_error when the files are missing or corrupt.
+  void Load(const std::string& dir);
+
+  double kl_coefficient() const { return kl_coefficient_; }
+  int64_t iteration() const { return iteration_; }
+  const lift::config::PpoConfig& config() const { return cfg_; }
+  lift::policy::PolicyNet& net() { return net_; }
+
+  // Raw forward+backward of the trainable model over the same minibatch
+  // layout Update uses (no PPO bookkeeping, no optimizer step): samples/s
+  // baseline of the learner benchmark. Returns the samples processed.
+  int64_t RawForwardBackward(const std::vector<Episode>& episodes, int passes);
+
+ private:
+  struct Prepared;
+  std::unique_ptr<Prepared> Prepare(const std::vector<Episode>& episodes, UpdateStats* stats);
+
+  lift::policy::PolicyNet net_;
+  lift::config::PpoConfig cfg_;
+  std::unique_ptr<torch::optim::Adam> optimizer_;
+  double kl_coefficient_;
+  int64_t iteration_ = 0;
+};
+
+}  // namespace lift::ppo
