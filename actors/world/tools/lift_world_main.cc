@@ -1,0 +1,297 @@
+// lift-world: render frames, record scripted episodes, print scene
+// descriptions and benchmark the embedded world. See docs/world.md.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "lift/common/image_io.h"
+#include "lift/common/logging.h"
+#include "lift/common/version.h"
+#include "lift/world/scripted_agent.h"
+#include "lift/world/world.h"
+
+namespace {
+
+using namespace lift::world;  // NOLINT: tool-local
+
+constexpr int kExitUsage = 2;
+
+// "64x64" -> height 64, width 64 (H x W).
+void ParseSize(const std::string& s, int* h, int* w) {
+  const size_t x = s.find('x');
+  try {
+    if (x == std::string::npos) throw std::invalid_argument("no x");
+    size_t used = 0;
+    *h = std::stoi(s.substr(0, x), &used);
+    if (used != x) throw std::invalid_argument("bad height");
+    *w = std::stoi(s.substr(x + 1), &used);
+    if (used != s.size() - x - 1) throw std::invalid_argument("bad width");
+  } catch (const std::exception&) {
+    throw std::invalid_argument("bad --size '" + s + "'; want HxW, e.g. 64x64 or 160x256");
+  }
+}
+
+// Nearest-neighbour upscale for viewing small frames.
+std::vector<uint8_t> Upscale(const std::vector<uint8_t>& rgb, int h, int w, int k) {
+  if (k <= 1) return rgb;
+  std::vector<uint8_t> out(static_cast<size_t>(h) * k * w * k * 3);
+  for (int y = 0; y < h * k; ++y) {
+    for (int x = 0; x < w * k; ++x) {
+      const uint8_t* p = &rgb[(static_cast<size_t>(y / k) * w + x / k) * 3];
+      uint8_t* q = &out[(static_cast<size_t>(y) * w * k + x) * 3];
+      q[0] = p[0];
+      q[1] = p[1];
+      q[2] = p[2];
+    }
+  }
+  return out;
+}
+
+WorldOptions MakeOptions(const std::string& size, int max_steps) {
+  WorldOptions o;
+  ParseSize(size, &o.height, &o.width);
+  o.max_steps = max_steps;
+  const lift::Status st = o.Validate();
+  if (!st.ok()) throw std::invalid_argument(st.message());
+  return o;
+}
+
+int CmdRender(const std::string& setup_name, uint32_t seed, uint64_t episode_seed, const std::string& size,
+              const std::string& policy, int steps, int scale, const std::string& out) {
+  const Setup setup = ParseSetup(setup_name);
+  const AgentKind kind = ParseAgentKind(policy);
+  WorldOptions o = MakeOptions(size, std::max(steps + 1, 200));
+  World world(o);
+  world.Reset(setup, seed, episode_seed);
+  ScriptedAgent agent(kind, setup, episode_seed);
+  for (int i = 0; i < steps && !world.done(); ++i) {
+    auto r = world.Step(agent.Act(world));
+    if (!r.ok()) throw std::runtime_error(r.status().ToString());
+  }
+  if (scale < 1 || scale > 16) throw std::invalid_argument("--scale must be in [1, 16]");
+  lift::image::WritePng(out, Upscale(world.RenderFrame(), world.height(), world.width(), scale),
+                        world.height() * scale, world.width() * scale);
+  std::cout << "wrote " << out << " (" << world.height() << "x" << world.width() << ", setup "
+            << setup_name << ", seed " << seed << ", step " << world.step() << ")\n";
+  return 0;
+}
+
+int CmdDemo(const std::string& task_name, uint32_t seed, uint64_t episode_seed, const std::string& size,
+            const std::string& policy, int delay_cs, const std::string& out, const std::string& frames_dir,
+            int steps_after) {
+  EpisodeOptions eo;
+  eo.setup = ParseSetup(task_name);
+  eo.task = eo.setup;
+  eo.kind = ParseAgentKind(policy);
+  eo.world_seed = seed;
+  eo.episode_seed = episode_seed;
+  eo.agent_seed = episode_seed;
+  eo.steps_after_success = steps_after;
+  eo.world = MakeOptions(size, 200);
+  const EpisodeRecord rec = RunEpisode(eo);
+  lift::image::GifWriter gif(out, eo.world.height, eo.world.width);
+  for (size_t i = 0; i < rec.frames.size(); ++i) {
+    gif.AddFrame(rec.frames[i], delay_cs);
+    if (!frames_dir.empty()) {
+      char name[64];
+      std::snprintf(name, sizeof(name), "/frame_%04zu.png", i);
+      lift::image::WritePng(frames_dir + name, rec.frames[i], eo.world.height, eo.world.width);
+    }
+  }
+  gif.Close();
+  std::cout << "agent " << rec.agent_name << ", task " << task_name << " (\"" << HumanInstruction(eo.task)
+            << "\"), seed " << seed << "\n";
+  for (const Event& e : rec.events) {
+    std::cout << "  step " << e.step << ": " << e.kind << " " << e.subject
+              << (e.object.empty() ? "" : " -> " + e.object) << "\n";
+  }
+  std::cout << "steps " << rec.actions.size() << ", success " << (rec.success ? "yes" : "no");
+  if (rec.first_success_step >= 0) std::cout << " (at step " << rec.first_success_step << ")";
+  std::cout << "\nwrote " << out << " (" << rec.frames.size() << " frames)\n";
+  return 0;
+}
+
+// All 8 setups side by side (2 rows of 4), after `steps` policy steps.
+int CmdSheet(uint32_t seed, uint64_t episode_seed, const std::string& size, const std::string& policy,
+             int steps, int scale, const std::string& out) {
+  const AgentKind kind = ParseAgentKind(policy);
+  if (scale < 1 || scale > 16) throw std::invalid_argument("--scale must be in [1, 16]");
+  const WorldOptions o = MakeOptions(size, std::max(steps + 1, 200));
+  const int h = o.height * scale, w = o.width * scale, gap = 2;
+  const int sh = 2 * h + gap, sw = 4 * w + 3 * gap;
+  std::vector<uint8_t> sheet(static_cast<size_t>(sh) * sw * 3, 255);
+  for (int i = 0; i < kNumSetups; ++i) {
+    const Setup setup = AllSetups()[i];
+    World world(o);
+    world.Reset(setup, seed, episode_seed);
+    ScriptedAgent agent(kind, setup, episode_seed);
+    for (int k = 0; k < steps && !world.done(); ++k) {
+      auto r = world.Step(agent.Act(world));
+      if (!r.ok()) throw std::runtime_error(r.status().ToString());
+    }
+    const auto img = Upscale(world.RenderFrame(), o.height, o.width, scale);
+    const int oy = (i / 4) * (h + gap), ox = (i % 4) * (w + gap);
+    for (int y = 0; y < h; ++y) {
+      std::copy(img.begin() + static_cast<size_t>(y) * w * 3, img.begin() + static_cast<size_t>(y + 1) * w * 3,
+                sheet.begin() + (static_cast<size_t>(oy + y) * sw + ox) * 3);
+    }
+  }
+  lift::image::WritePng(out, sheet, sh, sw);
+  std::cout << "wrote " << out << " (8 setups: " ;
+  for (int i = 0; i < kNumSetups; ++i) std::cout << (i ? ", " : "") << SetupNames()[i];
+  std::cout << ")\n";
+  return 0;
+}
+
+int CmdScene(const std::string& setup_name, uint32_t seed, uint64_t episode_seed) {
+  const Setup setup = ParseSetup(setup_name);
+  World world;
+  world.Reset(setup, seed, episode_seed);
+  const SceneDescription d = world.DescribeScene();
+  std::cout << d.ToPrompt() << "\n";
+  std::cout << "(" << (d.night ? "night" : "day") << ", biome " << BiomeName(SetupBiome(setup)) << "; ";
+  for (size_t i = 0; i < d.entities_faced.size(); ++i) {
+    std::cout << (i ? ", " : "") << d.entities_faced[i] << " at " << static_cast<int>(d.entity_distances[i] * 10) / 10.0;
+  }
+  std::cout << ")\n";
+  return 0;
+}
+
+double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64_t* steps_out) {
+  const int k = static_cast<int>(worlds.size());
+  std::vector<uint8_t> frame(static_cast<size_t>(worlds[0].height()) * worlds[0].width() * 3);
+  uint64_t rng = 12345;
+  uint64_t steps = 0;
+  int reset_index = 0;
+  const auto& names = AllSetups();
+  const auto start = std::chrono::steady_clock::now();
+  double elapsed = 0;
+  uint32_t checksum = 0;
+  while (elapsed < seconds) {
+    for (int batch = 0; batch < 256; ++batch) {
+      for (int i = 0; i < k; ++i) {
+        World& w = worlds[i];
+        if (w.done()) {
+          const Setup s = names[reset_index % names.size()];
+          w.Reset(s, TrainingWorldSeeds(1, s)[(reset_index / names.size()) % 5], reset_index);
+          ++reset_index;
+        }
+        rng = rng * 6364136223846793005ULL + 1442695040888963407ULL;
+        const auto r = w.Step(static_cast<uint16_t>((rng >> 33) % NumActions()));
+        if (!r.ok()) throw std::runtime_error(r.status().ToString());
+        if (render) {
+          w.Render(frame.data());
+          checksum += frame[frame.size() / 2];
+        }
+        ++steps;
+      }
+    }
+    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  if (checksum == 1) std::cout << "";  // keeps the render from being optimised away
+  *steps_out = steps;
+  return steps / elapsed;
+}
+
+int CmdBench(const std::string& size, int envs, double seconds) {
+  if (envs < 1) throw std::invalid_argument("--envs must be >= 1");
+  const WorldOptions o = MakeOptions(size, 200);
+  std::vector<World> worlds;
+  for (int i = 0; i < envs; ++i) {
+    worlds.emplace_back(o);
+    worlds.back().Reset(AllSetups()[i % kNumSetups], TrainingWorldSeeds(1, Setup::kMilkCow)[i % 5], i);
+  }
+  uint64_t n1 = 0, n2 = 0;
+  const double with = BenchOnce(worlds, true, seconds, &n1);
+  const double without = BenchOnce(worlds, false, seconds, &n2);
+  std::printf("lift-world bench: size %dx%d (HxW), %d env(s), 1 thread, random actions, resets included\n",
+              o.height, o.width, envs);
+  std::printf("  with rendering:    %10.0f steps/s  (%llu steps)\n", with, static_cast<unsigned long long>(n1));
+  std::printf("  without rendering: %10.0f steps/s  (%llu steps)\n", without,
+              static_cast<unsigned long long>(n2));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"lift-world: the embedded voxel world (render, demo, scene, bench)"};
+  app.set_version_flag("--version", std::string("lift-world ") + LIFT_VERSION);
+  app.require_subcommand(1);
+  std::string log_level;
+  app.add_option("--log-level", log_level, "trace|debug|info|warn|error");
+
+  std::string setup_name, size = "64x64", out, policy = "demo", frames_dir;
+  uint32_t seed = 171529;
+  uint64_t episode_seed = 0;
+  int steps = 0, envs = 1, delay_cs = 10, steps_after = 8, scale = 1;
+  double seconds = 2.0;
+
+  auto* render = app.add_subcommand("render", "write one first-person frame as PNG");
+  render->add_option("--setup", setup_name, "setup name (milk_cow, ...)")->required();
+  render->add_option("--seed", seed, "world seed")->capture_default_str();
+  render->add_option("--episode-seed", episode_seed, "episode seed (entity placement)")->capture_default_str();
+  render->add_option("--size", size, "HxW, e.g. 64x64 or 160x256")->capture_default_str();
+  render->add_option("--steps", steps, "run the policy this many steps first")->capture_default_str();
+  render->add_option("--policy", policy, "demo|play|near-miss (with --steps)")->capture_default_str();
+  render->add_option("--scale", scale, "nearest-neighbour upscale factor for viewing")->capture_default_str();
+  render->add_option("--out", out, "output PNG")->required();
+
+  auto* sheet = app.add_subcommand("sheet", "all 8 setups in one PNG (2 rows of 4)");
+  sheet->add_option("--seed", seed, "world seed")->capture_default_str();
+  sheet->add_option("--episode-seed", episode_seed, "episode seed")->capture_default_str();
+  sheet->add_option("--size", size, "HxW")->capture_default_str();
+  sheet->add_option("--steps", steps, "run the policy this many steps first")->capture_default_str();
+  sheet->add_option("--policy", policy, "demo|play|near-miss")->capture_default_str();
+  sheet->add_option("--scale", scale, "upscale factor")->capture_default_str();
+  sheet->add_option("--out", out, "output PNG")->required();
+
+  auto* demo = app.add_subcommand("demo", "record a scripted episode as animated GIF");
+  demo->add_option("--task", setup_name, "task (= setup) name")->required();
+  demo->add_option("--seed", seed, "world seed")->capture_default_str();
+  demo->add_option("--episode-seed", episode_seed, "episode and agent seed")->capture_default_str();
+  demo->add_option("--policy", policy, "demo|play|near-miss")->capture_default_str();
+  demo->add_option("--size", size, "HxW")->capture_default_str();
+  demo->add_option("--delay-cs", delay_cs, "GIF frame delay, 1/100 s")->capture_default_str();
+  demo->add_option("--steps-after-success", steps_after, "stop this many steps after success (-1: run to 200)")
+      ->capture_default_str();
+  demo->add_option("--frames-dir", frames_dir, "also write every frame as PNG into this folder");
+  demo->add_option("--out", out, "output GIF")->required();
+
+  auto* scene = app.add_subcommand("scene", "print the lidar scene description");
+  scene->add_option("--setup", setup_name, "setup name")->required();
+  scene->add_option("--seed", seed, "world seed")->capture_default_str();
+  scene->add_option("--episode-seed", episode_seed, "episode seed")->capture_default_str();
+
+  auto* bench = app.add_subcommand("bench", "steps/s on one thread, with and without rendering");
+  bench->add_option("--size", size, "HxW")->capture_default_str();
+  bench->add_option("--envs", envs, "number of world instances stepped round-robin")->capture_default_str();
+  bench->add_option("--seconds", seconds, "seconds per measurement")->capture_default_str();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    lift::LogOptions lo;
+    lo.role = "world";
+    lo.level = log_level;
+    lift::InitLogging(lo);
+    if (render->parsed()) return CmdRender(setup_name, seed, episode_seed, size, policy, steps, scale, out);
+    if (sheet->parsed()) return CmdSheet(seed, episode_seed, size, policy, steps, scale, out);
+    if (demo->parsed()) {
+      return CmdDemo(setup_name, seed, episode_seed, size, policy, delay_cs, out, frames_dir, steps_after);
+    }
+    if (scene->parsed()) return CmdScene(setup_name, seed, episode_seed);
+    if (bench->parsed()) return CmdBench(size, envs, seconds);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "lift-world: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::cerr << "lift-world: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
