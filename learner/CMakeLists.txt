@@ -6,3 +6,24 @@ foreach(sub policy ppo apt eval)
     add_subdirectory(${sub})
   endif()
 endforeach()
+
+# Segment/reward join, episode assembly, per-iteration batches: plain C++.
+lift_add_library(NAME lift_learner_core
+  SOURCES src/joiner.cc
+  DEPS lift::common)
+
+lift_add_test(NAME lift_learner_core_tests
+  SOURCES src/joiner_test.cc
+  DEPS lift::learner_core
+  TIMEOUT 60)
+
+# The learner process (and the single-process benchmark loop).
+if(TARGET lift_ppo AND TARGET lift_reward_stabilization AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/learner.cc)
+  lift_add_library(NAME lift_learner TORCH
+    SOURCES src/learner.cc src/checkpoint.cc src/episodes.cc src/bench_local.cc
+    DEPS lift::learner_core lift::ppo lift::policy lift::actors_core lift::dds lift::msgs
+         lift::common_torch lift::reward_stabilization)
+  lift_add_binary(NAME lift-learner TORCH
+    SOURCES main.cc
+    DEPS lift::learner CLI11::CLI11)
+endif()

@@ -1,0 +1,70 @@
+#include "lift/actors/tasks.h"
+
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "run_config.pb.h"
+
+namespace lift::actors {
+namespace {
+
+TEST(Tasks, TrainingStartStatesFollowTheConfig) {
+  config::RunConfig cfg;
+  EXPECT_EQ(TrainingStartStates(cfg).size(), 40u);
+  cfg.mutable_learner()->set_training_seeds_per_setup(2);
+  cfg.mutable_world()->add_setups("kill_cow");
+  cfg.mutable_world()->add_setups("milk_cow");
+  auto states = TrainingStartStates(cfg);
+  ASSERT_EQ(states.size(), 4u);
+  EXPECT_EQ(states[0].setup, world::Setup::kKillCow);
+  EXPECT_EQ(states[2].setup, world::Setup::kMilkCow);
+  const auto& seeds = world::TrainingWorldSeeds(1, world::Setup::kMilkCow);
+  EXPECT_EQ(TaskId(states[3]), "milk_cow/" + std::to_string(seeds[1]));
+  cfg.mutable_world()->add_setups("no_such_setup");
+  EXPECT_THROW(TrainingStartStates(cfg), std::invalid_argument);
+}
+
+TEST(Tasks, ActorSharesPartitionTheStartStates) {
+  for (uint32_t n : {1u, 2u, 3u, 7u}) {
+    std::multiset<size_t> all;
+    for (uint32_t i = 0; i < n; ++i) {
+      auto share = ActorShare(40, i, n);
+      for (size_t j : share) {
+        EXPECT_EQ(j % n, i);
+        all.insert(j);
+      }
+      EXPECT_GE(share.size(), 40 / n);
+      EXPECT_LE(share.size(), 40 / n + 1);
+    }
+    ASSERT_EQ(all.size(), 40u);
+    for (size_t j = 0; j < 40; ++j) EXPECT_EQ(all.count(j), 1u);
+  }
+  EXPECT_THROW(ActorShare(40, 2, 2), std::invalid_argument);
+}
+
+TEST(Tasks, SyncSchedulerHandsEachTaskOncePerRound) {
+  TaskScheduler s(3, true);
+  for (int round = 0; round < 3; ++round) {
+    std::vector<size_t> got;
+    while (auto t = s.Next()) got.push_back(*t);
+    EXPECT_EQ(got, (std::vector<size_t>{0, 1, 2}));
+    EXPECT_TRUE(s.RoundHandedOut());
+    EXPECT_FALSE(s.Next().has_value());
+    s.NewRound();
+    EXPECT_FALSE(s.RoundHandedOut());
+  }
+}
+
+TEST(Tasks, AsyncSchedulerIsRoundRobin) {
+  TaskScheduler s(3, false);
+  std::vector<size_t> got;
+  for (int i = 0; i < 7; ++i) got.push_back(*s.Next());
+  EXPECT_EQ(got, (std::vector<size_t>{0, 1, 2, 0, 1, 2, 0}));
+  EXPECT_FALSE(s.RoundHandedOut());
+  TaskScheduler empty(0, false);
+  EXPECT_FALSE(empty.Next().has_value());
+}
+
+}  // namespace
+}  // namespace lift::actors
