@@ -7,3 +7,9 @@ lift_add_test(NAME lift_common_torch_tests TORCH
   SOURCES src/tensor_blob_test.cc
   DEPS lift::common_torch
   TIMEOUT 120)
+if(TARGET lift_common_torch_tests)
+  # The shared torch PCH is built by a static library (-fPIC); an executable
+  # gets -fPIE, which GCC refuses to combine with it. -fPIC (last wins) is
+  # valid for a PIE link. (Belongs in lift_use_torch; see docs/dds.md notes.)
+  target_compile_options(lift_common_torch_tests PRIVATE -fPIC)
+endif()

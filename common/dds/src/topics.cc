@@ -82,6 +82,7 @@ void ApplyReaderQos(TopicKind kind, const ReaderOptions& options, dds_qos_t* qos
   if (options.history_depth > 0 && IsState(kind)) {
     dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, options.history_depth);
   }
+  if (options.volatile_durability) dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
 }
 
 }  // namespace lift::dds

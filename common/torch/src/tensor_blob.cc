@@ -5,7 +5,7 @@
 
 #include "lift/common/files.h"
 #include "lift/common/hash.h"
-#include "tensor.pb.h"
+#include "tensor_blob.pb.h"
 
 namespace lift {
 namespace {

@@ -68,6 +68,10 @@ struct ReaderOptions {
   int history_depth = 0;
   // Best-effort reader even on reliable topics (monitors: never slow writers).
   bool best_effort = false;
+  // Volatile reader on a transient-local topic: only samples written after
+  // it matched (e.g. a monitor of new Weights). Late-joiner history can
+  // still leak in (Cyclone #83): check versions.
+  bool volatile_durability = false;
 };
 
 // Fills qos with the profile of `kind` for a writer / reader.
