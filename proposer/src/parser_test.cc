@@ -1,0 +1,184 @@
+#include "lift/proposer/parser.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace lift::proposer {
+namespace {
+
+// The paper's table "A result of task instruction proposal from LLM" (40
+// proposals, as printed) and the normal form the parser must produce.
+const std::vector<std::pair<std::string, std::string>>& PaperAnswers() {
+  static const std::vector<std::pair<std::string, std::string>> v = {
+      {"milk entities", "milk entities"},
+      {"watering plants", "watering plants"},
+      {"water the flower", "water the flower"},
+      {"milk a cow", "milk a cow"},
+      {"water the cow/sheep", "water the cow/sheep"},
+      {"Shear the sheep", "shear the sheep"},
+      {"shear a sheep", "shear a sheep"},
+      {"cut grass", "cut grass"},
+      {"shear a sheep", "shear a sheep"},
+      {"shear animals", "shear animals"},
+      {"drink water", "drink water"},
+      {"observe", "observe"},
+      {"observe plants", "observe plants"},
+      {"explore", "explore"},
+      {"shepherd sheep", "shepherd sheep"},
+      {"explore", "explore"},
+      {"chase a pig", "chase a pig"},
+      {"gather objects", "gather objects"},
+      {"collect dirt", "collect dirt"},
+      {"walk towards nearest object", "walk towards nearest object"},
+      {"kill a chicken", "kill a chicken"},
+      {"kill cow", "kill cow"},
+      {"harvest plant", "harvest plant"},
+      {"attack cow", "attack cow"},
+      {"hunt an animal", "hunt an animal"},
+      {"herd animals", "herd animals"},
+      {"shear sheep", "shear sheep"},
+      {"kill a plant", "kill a plant"},
+      {"kill a sheep", "kill a sheep"},
+      {"shear a sheep", "shear a sheep"},
+      {"kill a spider", "kill a spider"},
+      {"kill spider", "kill spider"},
+      {"(nothing)", ""},  // row 33: the LLM proposed nothing -> rejected
+      {"kill spider", "kill spider"},
+      {"kill spider", "kill spider"},
+      {"combat a zombie", "combat a zombie"},
+      {"combat zombie", "combat zombie"},
+      {"Harvest grass", "harvest grass"},
+      {"slay zombie", "slay zombie"},
+      {"kill the zombie", "kill the zombie"},
+  };
+  return v;
+}
+
+TEST(ParserTest, PaperAnswersAsLabelledReplies) {
+  ASSERT_EQ(PaperAnswers().size(), 40u);
+  for (const auto& [answer, expected] : PaperAnswers()) {
+    const std::string reply =
+        "Target Task: " + answer + ".\nNegative Tasks: dig the ground, pick a flower.";
+    Result<ParsedReply> r = ParseReply(reply);
+    if (expected.empty()) {
+      ASSERT_FALSE(r.ok()) << answer;
+      EXPECT_EQ(RejectReason(r.status()), "nothing");
+      continue;
+    }
+    ASSERT_TRUE(r.ok()) << answer << ": " << r.status().ToString();
+    EXPECT_EQ(r->target, expected);
+    EXPECT_EQ(r->negatives, (std::vector<std::string>{"dig the ground", "pick a flower"}));
+  }
+}
+
+TEST(ParserTest, PaperAnswersAsCompletionsOfThePrompt) {
+  // A completion model continues right after "Target Task:".
+  int accepted = 0;
+  for (const auto& [answer, expected] : PaperAnswers()) {
+    Result<ParsedReply> r = ParseReply(" " + answer + ".\nNegative Tasks: dig the ground.\n\n");
+    if (expected.empty()) {
+      EXPECT_FALSE(r.ok());
+      continue;
+    }
+    ASSERT_TRUE(r.ok()) << answer << ": " << r.status().ToString();
+    EXPECT_EQ(r->target, expected);
+    EXPECT_EQ(r->negatives, std::vector<std::string>{"dig the ground"});
+    ++accepted;
+  }
+  EXPECT_EQ(accepted, 39);
+}
+
+struct Messy {
+  const char* reply;
+  const char* target;  // "" = rejected
+  std::vector<std::string> negatives;
+  const char* reason = "";
+};
+
+TEST(ParserTest, MessyReplies) {
+  const std::vector<Messy> cases = {
+      {"Sure! Here is my proposal:\n\n**Target Task:** \"Milk a cow\" - because you hold a "
+       "bucket and face a cow.\n**Negative Tasks:**\n1. Dig the ground\n2. Pick a flower\n3. "
+       "Explore\n",
+       "milk a cow", {"dig the ground", "pick a flower", "explore"}},
+      {"1. Target Task: kill a zombie\n2. Negative Tasks: dig dirt; pick a flower",
+       "kill a zombie", {"dig dirt", "pick a flower"}},
+      {"target skill: Chop a Tree!", "chop a tree", {}},
+      {"TARGET TASK:   hunt   a   CHICKEN  ", "hunt a chicken", {}},
+      {"Response: Target Task: kill a spider (it is night).", "kill a spider", {}},
+      {"Target Task: \xe2\x80\x9cShear the sheep\xe2\x80\x9d.", "shear the sheep", {}},
+      {"Target Task: 'kill a cow'", "kill a cow", {}},
+      {"I suggest: hunt a chicken.", "hunt a chicken", {}},
+      {"Here are my suggestions:\n- kill a zombie\n- dig the ground", "kill a zombie",
+       {}},
+      {"Target Task: (nothing), kill a cow", "kill a cow", {}},
+      {"Target Tasks:\n- milk a cow\n- kill a cow\nNegative Tasks:\n- explore", "milk a cow",
+       {"explore"}},
+      {"Target Task: milk a cow, which uses the bucket.\nNegative Tasks: milk a cow, dig, dig",
+       "milk a cow", {"dig"}},
+      {"```json\n{\"target\": \"Hunt a chicken\", \"negatives\": [\"pick a flower\", "
+       "\"explore\"]}\n```",
+       "hunt a chicken", {"pick a flower", "explore"}},
+      {"{\"tasks\": [\"kill a sheep\", \"shear a sheep\"]}", "kill a sheep", {"shear a sheep"}},
+      {"Target Task: milk a cow.\nNegative Tasks: dig.\n\n"
+       "----------------------------------------------------------\nInput:\nYou see objects of "
+       "grass.\nResponse:\nTarget Task: kill zombie",
+       "milk a cow", {"dig"}},
+      {"Target Task: to collect logs", "collect logs", {}},
+      {"Target Task: Milk a cow. Negative Tasks: Kill a cow, Explore.", "milk a cow",
+       {"kill a cow", "explore"}},
+      // Rejections.
+      {"", "", {}, "empty"},
+      {"   \n\n  ", "", {}, "empty"},
+      {"Target Task: (nothing)\n", "", {}, "nothing"},
+      {"Target Task: None.", "", {}, "nothing"},
+      {"Target Task: collect as many logs from the biggest tree in the forest as you can", "",
+       {}, "too_long"},
+      {"Negative Tasks: dig the ground", "", {}, "no_target"},
+      {"Target Task: ...", "", {}, "empty"},
+  };
+  for (const Messy& c : cases) {
+    Result<ParsedReply> r = ParseReply(c.reply);
+    if (std::string(c.target).empty()) {
+      ASSERT_FALSE(r.ok()) << "accepted '" << c.reply << "' as '" << r->target << "'";
+      EXPECT_EQ(RejectReason(r.status()), c.reason) << c.reply << ": " << r.status().ToString();
+      continue;
+    }
+    ASSERT_TRUE(r.ok()) << c.reply << ": " << r.status().ToString();
+    EXPECT_EQ(r->target, c.target) << c.reply;
+    if (!c.negatives.empty()) {
+      EXPECT_EQ(r->negatives, c.negatives) << c.reply;
+    }
+  }
+}
+
+TEST(ParserTest, WordBoundIsConfigurable) {
+  ParseOptions strict;
+  strict.max_words = 4;
+  EXPECT_TRUE(ParseReply("Target Task: walk towards nearest object", strict).ok());
+  Result<ParsedReply> r = ParseReply("Target Task: walk towards the nearest object", strict);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(RejectReason(r.status()), "too_long");
+  EXPECT_TRUE(ParseReply("Target Task: walk towards the nearest object").ok());
+}
+
+TEST(ParserTest, NegativesAreBounded) {
+  ParseOptions o;
+  o.max_negatives = 2;
+  Result<ParsedReply> r = ParseReply("Target Task: explore\nNegative Tasks: a b, c d, e f, g h", o);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->negatives, (std::vector<std::string>{"a b", "c d"}));
+}
+
+TEST(ParserTest, JsonOutput) {
+  ParsedReply p;
+  p.target = "milk a cow";
+  p.negatives = {"dig \"the\" ground"};
+  EXPECT_EQ(ToJson(p), R"({"target":"milk a cow","negatives":["dig \"the\" ground"]})");
+}
+
+}  // namespace
+}  // namespace lift::proposer
