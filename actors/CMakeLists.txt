@@ -16,7 +16,7 @@ lift_add_test(NAME lift_actors_tests
 
 # The actor process needs the policy (learner/policy, added later in the
 # top-level order; CMake resolves the target at generation time).
-if(EXISTS ${PROJECT_SOURCE_DIR}/learner/policy/CMakeLists.txt AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/actor.cc)
+if(EXISTS ${PROJECT_SOURCE_DIR}/learner/policy/CMakeLists.txt)
   lift_add_library(NAME lift_actors TORCH
     SOURCES src/actor.cc
     DEPS lift::actors_core lift::policy lift::dds lift::msgs lift::common_torch)

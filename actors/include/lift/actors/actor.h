@@ -1,0 +1,59 @@
+// The actor process (lift-actor): K environments of the embedded world,
+// batched policy inference over them, Trajectory segments to the reward
+// shard and the learner.
+//
+// Data flow: Model + Weights + Tasks + TaskEmbeddings (DDS, transient-local)
+// -> ActingPolicy over K lift::world::World -> Scene at each episode start,
+// Trajectory segments to ShardPartition(run, actor_id mod reward_shards),
+// Status heartbeats. Starts with nothing but its config: every model comes
+// over DDS, waited for with visible messages and cfg.dds().startup_deadline_s.
+//
+// Modes (learner.mode): SYNC runs each of the actor's tasks once per policy
+// version, then waits for the next version (paper's on-policy loop); ASYNC
+// never waits. A new learner incarnation (restart, --resume) is followed
+// whatever its version.
+//
+// Run() owns its thread; RequestStop() (signal-safe) ends it cleanly.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+
+#include "lift/common/config.h"
+#include "run_config.pb.h"
+
+namespace lift::actors {
+
+// Checks the actor section (and the fields the actor relies on); throws
+// ConfigError with file:line.
+void ValidateActorConfig(const config::RunConfig& cfg, const ConfigSource& source);
+
+struct ActorStats {
+  int64_t env_steps = 0;
+  int64_t episodes = 0;
+  int64_t segments_written = 0;
+  int64_t segments_dropped = 0;
+  double seconds = 0;  // from the first step
+};
+
+class Actor {
+ public:
+  // Throws ConfigError / std::invalid_argument on a bad config, DdsError
+  // when DDS entities cannot be created.
+  Actor(const config::RunConfig& cfg, uint32_t actor_id);
+  ~Actor();
+  // Runs until RequestStop, actor.max_episodes, or a fatal error (throws
+  // std::runtime_error, e.g. a startup deadline passed). Returns stats.
+  ActorStats Run();
+
+  // Async-signal-safe.
+  static void RequestStop();
+  static bool StopRequested();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lift::actors

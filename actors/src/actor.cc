@@ -1,0 +1,666 @@
+#include "lift/actors/actor.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <map>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "lift/actors/segments.h"
+#include "lift/actors/tasks.h"
+#include "lift/common/config.h"
+#include "lift/common/counters.h"
+#include "lift/common/logging.h"
+#include "lift/common/tensor_blob.h"
+#include "lift/dds/checks.h"
+#include "lift/dds/endpoint.h"
+#include "lift/dds/seq.h"
+#include "lift/dds/status_publisher.h"
+#include "lift/policy/policy.h"
+#include "lift/world/world.h"
+
+namespace lift::actors {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::duration;
+using std::chrono::duration_cast;
+using std::chrono::milliseconds;
+
+double Seconds(Clock::duration d) { return duration<double>(d).count(); }
+
+dds::Duration FromSeconds(double s) {
+  return duration_cast<dds::Duration>(duration<double>(std::max(0.0, s)));
+}
+
+uint64_t Mix(uint64_t a, uint64_t b) {
+  uint64_t x = a ^ (b + 0x9e3779b97f4a7c15ULL + (a << 6) + (a >> 2));
+  x ^= x >> 33;
+  x *= 0xff51afd7ed558ccdULL;
+  x ^= x >> 33;
+  return x;
+}
+
+struct TaskInfo {
+  world::StartState start;
+  std::string task_id;
+  std::string instruction;          // from Task
+  std::vector<float> embedding;     // from TaskEmbedding
+  std::string embedded_instruction;  // the text the embedding is of
+};
+
+struct Env {
+  world::World world;
+  std::unique_ptr<SegmentBuilder> builder;
+  std::vector<uint8_t> frame;  // current observation
+  int task = -1;               // index into tasks_, -1 idle
+  bool in_episode = false;
+  uint8_t last_done = 0;       // kStep* flag of the last step
+};
+
+}  // namespace
+
+struct Actor::Impl {
+  Impl(const config::RunConfig& c, uint32_t id);
+  ActorStats Run();
+
+  // DDS polling (never blocks longer than `timeout`).
+  void PollTasks(dds::Duration timeout);
+  bool PollModel(dds::Duration timeout);    // true when a new model was installed
+  bool PollWeights(dds::Duration timeout);  // true when new weights arrived (pending)
+  void ApplyPendingWeights();
+  template <typename Ready>
+  void WaitFor(const std::string& what, Ready ready, const std::function<void()>& poll);
+
+  void PublishScene(const Env& env, const TaskInfo& task);
+  void StartEpisode(int k, int task);
+  void Publish(const SegmentData& s, const world::Counters& counters);
+  void StepAll();
+  void FinishEpisodes(const std::vector<int>& ended);
+  bool AllIdle() const;
+  void RebuildPolicy();
+
+  config::RunConfig cfg;
+  uint32_t actor_id;
+  std::string run_id;
+  bool sync;
+  int num_envs;
+  int window;
+  uint64_t incarnation;
+  std::shared_ptr<dds::Participant> pp;
+  dds::Reader<lift_msgs_Model> model_reader;
+  dds::Reader<lift_msgs_Weights> weights_reader;
+  dds::Reader<lift_msgs_Task> task_reader;
+  dds::Reader<lift_msgs_TaskEmbedding> embedding_reader;
+  dds::Writer<lift_msgs_Scene> scene_writer;
+  dds::Writer<lift_msgs_Trajectory> trajectory_writer;
+  std::unique_ptr<dds::StatusPublisher> status;
+  Counters counters;
+
+  std::vector<TaskInfo> tasks;               // this actor's share
+  std::map<std::string, int> task_index;     // task_id -> index
+  std::vector<Env> envs;
+  std::unique_ptr<TaskScheduler> scheduler;
+
+  // Model and weights.
+  uint64_t model_hash = 0;
+  std::string model_architecture;
+  NamedTensors model_frozen;
+  bool model_changed = false;
+  std::optional<policy::PolicyNet> net;
+  std::unique_ptr<policy::ActingPolicy> acting;
+  torch::Tensor instructions;  // [K, D]
+  uint64_t version = 0;
+  uint64_t learner_incarnation = 0;
+  bool have_weights = false;
+  // Newest Weights received but not applied yet.
+  std::optional<NamedTensors> pending_weights;
+  uint64_t pending_version = 0;
+  uint64_t pending_incarnation = 0;
+  uint64_t round_version = 0;        // sync: version of the current round
+  uint64_t round_incarnation = 0;
+
+  uint64_t next_episode_id = 0;
+  uint64_t step_counter = 0;
+  std::atomic<int64_t> env_steps{0};
+  std::atomic<int64_t> episodes{0};
+  std::atomic<int64_t> written{0};
+  std::atomic<int64_t> dropped{0};
+  std::atomic<uint64_t> status_version{0};
+  std::atomic<double> steps_per_s{0};
+};
+
+Actor::Impl::Impl(const config::RunConfig& c, uint32_t id)
+    : cfg(c),
+      actor_id(id),
+      run_id(c.run_id()),
+      sync(c.learner().mode() == config::SYNC),
+      num_envs(static_cast<int>(c.actor().envs_per_actor())),
+      window(static_cast<int>(c.reward().window())),
+      incarnation(dds::ProcessIncarnation()),
+      pp(dds::MakeParticipant({c.dds().domain(), c.dds().cyclone_config()})),
+      model_reader(pp, dds::RunPartition(run_id)),
+      weights_reader(pp, dds::RunPartition(run_id)),
+      task_reader(pp, dds::RunPartition(run_id)),
+      embedding_reader(pp, dds::RunPartition(run_id)),
+      scene_writer(pp, dds::RunPartition(run_id)),
+      trajectory_writer(pp, dds::ShardPartition(run_id, id % std::max(1u, c.reward_shards()))) {
+  if (id >= c.num_actors()) {
+    throw std::invalid_argument("--id " + std::to_string(id) + " must be below num_actors " +
+                                std::to_string(c.num_actors()));
+  }
+  const auto starts = TrainingStartStates(c);
+  for (size_t j : ActorShare(starts.size(), id, c.num_actors())) {
+    TaskInfo t;
+    t.start = starts[j];
+    t.task_id = TaskId(starts[j]);
+    task_index[t.task_id] = static_cast<int>(tasks.size());
+    tasks.push_back(std::move(t));
+  }
+  if (tasks.empty()) {
+    throw std::invalid_argument("actor " + std::to_string(id) + " has no start states: " +
+                                std::to_string(starts.size()) + " start states for " +
+                                std::to_string(c.num_actors()) + " actors");
+  }
+  world::WorldOptions wo;
+  wo.height = static_cast<int>(c.world().height());
+  wo.width = static_cast<int>(c.world().width());
+  wo.max_steps = static_cast<int>(c.world().max_steps());
+  if (Status s = wo.Validate(); !s.ok()) throw std::invalid_argument("world: " + s.message());
+  for (int k = 0; k < num_envs; ++k) {
+    Env env{world::World(wo), nullptr, {}, -1, false, 0};
+    env.builder = std::make_unique<SegmentBuilder>(static_cast<uint32_t>(k), wo.height, wo.width,
+                                                   window, static_cast<int>(c.actor().segment_steps()));
+    env.frame.resize(static_cast<size_t>(wo.height) * wo.width * 3);
+    envs.push_back(std::move(env));
+  }
+  scheduler = std::make_unique<TaskScheduler>(tasks.size(), sync);
+  status = std::make_unique<dds::StatusPublisher>(pp, run_id, "actor", id,
+                                                  FromSeconds(c.dds().status_period_s()));
+  status->SetProvider([this](dds::StatusReport* r) {
+    r->policy_version = status_version.load();
+    r->values["steps_per_s"] = steps_per_s.load();
+    r->values["env_steps"] = static_cast<double>(env_steps.load());
+    r->values["episodes"] = static_cast<double>(episodes.load());
+    r->values["segments_written"] = static_cast<double>(written.load());
+    r->values["segments_dropped"] = static_cast<double>(dropped.load());
+    r->values["envs"] = num_envs;
+    for (const auto& [name, v] : counters.Snapshot()) {
+      if (r->values.size() < 60) r->values[name] = static_cast<double>(v);
+    }
+  });
+  Log()->info("actor {} of {}: {} envs, {} start states ({}), shard {}, mode {}, incarnation {:016x}",
+              id, c.num_actors(), num_envs, tasks.size(), tasks.front().task_id,
+              id % std::max(1u, c.reward_shards()), sync ? "sync" : "async", incarnation);
+}
+
+void Actor::Impl::PollTasks(dds::Duration timeout) {
+  auto on_task = [&](const lift_msgs_Task& t, const dds_sample_info_t&) {
+    if (dds::GetString(t.run_id) != run_id) return counters.Add("dropped.wrong_run");
+    auto it = task_index.find(dds::GetString(t.task_id));
+    if (it == task_index.end()) return;  // another actor's task
+    TaskInfo& info = tasks[static_cast<size_t>(it->second)];
+    const std::string instruction = dds::GetString(t.instruction);
+    if (instruction != info.instruction) {
+      Log()->info("task {}: \"{}\" (revision {}, {})", info.task_id, instruction, t.revision,
+                  dds::GetString(t.backend));
+      info.instruction = instruction;
+    }
+  };
+  if (auto r = task_reader.Take(on_task, timeout, 64); !r.ok()) {
+    Log()->warn("{}", r.status().ToString());
+  }
+  auto on_embedding = [&](const lift_msgs_TaskEmbedding& e, const dds_sample_info_t&) {
+    if (Status s = dds::CheckTaskEmbedding(e, run_id); !s.ok()) {
+      counters.Add("dropped." + dds::DropReason(s));
+      return;
+    }
+    auto it = task_index.find(dds::GetString(e.task_id));
+    if (it == task_index.end()) return;
+    TaskInfo& info = tasks[static_cast<size_t>(it->second)];
+    info.embedding = dds::SeqToVector(e.embedding);
+    info.embedded_instruction = dds::GetString(e.instruction);
+  };
+  if (auto r = embedding_reader.Take(on_embedding, timeout, 64); !r.ok()) {
+    Log()->warn("{}", r.status().ToString());
+  }
+}
+
+bool Actor::Impl::PollModel(dds::Duration timeout) {
+  bool changed = false;
+  auto on_model = [&](const lift_msgs_Model& m, const dds_sample_info_t&) {
+    if (dds::GetString(m.run_id) != run_id) return counters.Add("dropped.wrong_run");
+    if (m.content_hash == model_hash && net) return;
+    auto frozen = DecodeTensors(m.blob._buffer, m.blob._length);
+    if (!frozen.ok()) {
+      Log()->error("Model sample rejected: {}", frozen.status().ToString());
+      counters.Add("dropped.bad_model");
+      return;
+    }
+    model_architecture = m.architecture;
+    model_frozen = std::move(frozen.value());
+    model_hash = m.content_hash;
+    changed = true;
+  };
+  if (auto r = model_reader.Take(on_model, timeout, 4); !r.ok()) {
+    Log()->warn("{}", r.status().ToString());
+  }
+  if (changed) RebuildPolicy();
+  return changed;
+}
+
+void Actor::Impl::RebuildPolicy() {
+  auto built = policy::BuildFromPrior(model_architecture, model_frozen);
+  if (!built.ok()) throw std::runtime_error("Model sample unusable: " + built.status().ToString());
+  net = built.value();
+  (*net)->eval();
+  const auto& pc = (*net)->config();
+  if (static_cast<int>(pc.height()) != envs[0].world.height() ||
+      static_cast<int>(pc.width()) != envs[0].world.width()) {
+    throw std::runtime_error("Model frame size " + std::to_string(pc.height()) + "x" +
+                             std::to_string(pc.width()) + " differs from world size " +
+                             std::to_string(envs[0].world.height()) + "x" +
+                             std::to_string(envs[0].world.width()));
+  }
+  acting = std::make_unique<policy::ActingPolicy>(*net, num_envs);
+  instructions = torch::zeros({num_envs, (*net)->instruction_dim()});
+  have_weights = false;  // trainable parameters must come from a Weights sample
+  Log()->info("model {:016x}: {}", model_hash, pc.ShortDebugString());
+  // Episodes in flight ran another network: start them again.
+  for (auto& env : envs) env.in_episode = false;
+}
+
+bool Actor::Impl::PollWeights(dds::Duration timeout) {
+  bool got = false;
+  auto on_weights = [&](const lift_msgs_Weights& w, const dds_sample_info_t&) {
+    if (dds::GetString(w.run_id) != run_id) return counters.Add("dropped.wrong_run");
+    const bool new_learner = w.learner_incarnation != learner_incarnation;
+    if (!new_learner && have_weights && w.version <= version) return;
+    if (pending_weights && w.learner_incarnation == pending_incarnation &&
+        w.version <= pending_version) {
+      return;
+    }
+    auto tensors = DecodeTensors(w.blob._buffer, w.blob._length);
+    if (!tensors.ok()) {
+      Log()->error("Weights v{} rejected: {}", w.version, tensors.status().ToString());
+      counters.Add("dropped.bad_weights");
+      return;
+    }
+    pending_weights = std::move(tensors.value());
+    pending_version = w.version;
+    pending_incarnation = w.learner_incarnation;
+    got = true;
+  };
+  if (auto r = weights_reader.Take(on_weights, timeout, 4); !r.ok()) {
+    Log()->warn("{}", r.status().ToString());
+  }
+  return got;
+}
+
+void Actor::Impl::ApplyPendingWeights() {
+  if (!pending_weights || !net) return;
+  if (Status s = (*net)->LoadTrainable(*pending_weights); !s.ok()) {
+    Log()->error("Weights v{} do not fit the model: {}", pending_version, s.ToString());
+    counters.Add("dropped.bad_weights");
+    pending_weights.reset();
+    return;
+  }
+  if (pending_incarnation != learner_incarnation && learner_incarnation != 0) {
+    Log()->warn("new learner incarnation {:016x} at version {} (was {} of {:016x})",
+                pending_incarnation, pending_version, version, learner_incarnation);
+  }
+  version = pending_version;
+  learner_incarnation = pending_incarnation;
+  status_version = version;
+  have_weights = true;
+  pending_weights.reset();
+  Log()->debug("weights v{} applied", version);
+}
+
+template <typename Ready>
+void Actor::Impl::WaitFor(const std::string& what, Ready ready,
+                          const std::function<void()>& poll) {
+  const auto start = Clock::now();
+  const double deadline = cfg.dds().startup_deadline_s();
+  auto last_log = start;
+  status->SetState("waiting for " + what);
+  Log()->info("waiting for {} (deadline {:.0f} s)", what, deadline);
+  while (!ready()) {
+    if (g_stop) return;
+    if (Seconds(Clock::now() - start) > deadline) {
+      throw std::runtime_error("no " + what + " within dds.startup_deadline_s = " +
+                               std::to_string(deadline) + " s (is the " +
+                               (what.find("mbedding") != std::string::npos || what == "Tasks"
+                                    ? std::string("proposer / reward server")
+                                    : std::string("learner")) +
+                               " of run '" + run_id + "' up?)");
+    }
+    poll();
+    if (Seconds(Clock::now() - last_log) > 10) {
+      last_log = Clock::now();
+      Log()->info("still waiting for {} ({:.0f} s)", what, Seconds(last_log - start));
+    }
+  }
+}
+
+void Actor::Impl::PublishScene(const Env& env, const TaskInfo& task) {
+  const world::SceneDescription d = env.world.DescribeScene();
+  lift_msgs_Scene s{};
+  dds::SetString(s.start_state, task.task_id);
+  dds::SetString(s.run_id, run_id);
+  dds::SetString(s.setup, world::SetupName(task.start.setup));
+  s.world_seed = task.start.world_seed;
+  std::vector<std::array<char, 33>> blocks, entities;
+  dds::BorrowStrings(&s.blocks_seen,
+                     std::vector<std::string>(d.blocks_seen.begin(),
+                                              d.blocks_seen.begin() +
+                                                  std::min<size_t>(64, d.blocks_seen.size())),
+                     &blocks);
+  dds::BorrowStrings(&s.entities_faced,
+                     std::vector<std::string>(d.entities_faced.begin(),
+                                              d.entities_faced.begin() +
+                                                  std::min<size_t>(64, d.entities_faced.size())),
+                     &entities);
+  dds::SetString(s.item_in_hand, d.item_in_hand);
+  s.actor_id = actor_id;
+  s.incarnation = incarnation;
+  if (Status st = scene_writer.Write(s); !st.ok()) {
+    Log()->warn("Scene {}: {}", task.task_id, st.ToString());
+    counters.Add("dropped.scene_write");
+  }
+}
+
+void Actor::Impl::StartEpisode(int k, int task) {
+  Env& env = envs[static_cast<size_t>(k)];
+  const TaskInfo& info = tasks[static_cast<size_t>(task)];
+  const uint64_t episode_id = next_episode_id++;
+  const uint64_t episode_seed = Mix(Mix(cfg.seed(), actor_id), Mix(incarnation, episode_id));
+  env.world.Reset(info.start.setup, info.start.world_seed, episode_seed);
+  env.world.Render(env.frame.data());
+  env.builder->BeginEpisode(episode_id, info.task_id, env.frame.data());
+  env.task = task;
+  env.in_episode = true;
+  acting->ResetEnv(k);
+  instructions[k].copy_(torch::from_blob(const_cast<float*>(info.embedding.data()),
+                                         {static_cast<int64_t>(info.embedding.size())},
+                                         torch::kFloat32));
+  PublishScene(env, info);
+}
+
+void Actor::Impl::Publish(const SegmentData& s, const world::Counters& world_counters) {
+  lift_msgs_Trajectory t{};
+  t.actor_id = actor_id;
+  t.env_id = s.env_id;
+  dds::SetString(t.run_id, run_id);
+  t.incarnation = incarnation;
+  t.seq = s.seq;
+  dds::SetString(t.task_id, s.task_id);
+  t.episode_id = s.episode_id;
+  t.segment_index = s.segment_index;
+  t.last_segment = s.last_segment;
+  t.first_step = s.first_step;
+  t.num_steps = s.num_steps;
+  t.context_frames = s.context_frames;
+  t.height = static_cast<uint16_t>(s.height);
+  t.width = static_cast<uint16_t>(s.width);
+  dds::Borrow(&t.frames, s.frames);
+  dds::Borrow(&t.actions, s.actions);
+  dds::Borrow(&t.log_probs, s.log_probs);
+  dds::Borrow(&t.values, s.values);
+  dds::Borrow(&t.done, s.done);
+  t.bootstrap_value = s.bootstrap_value;
+  t.policy_version = s.policy_version;
+  const std::vector<int32_t> flat = world_counters.Flatten();
+  dds::Borrow(&t.success_counters, flat);
+  const Status st =
+      trajectory_writer.WriteWithRetry(t, FromSeconds(cfg.actor().write_deadline_s()));
+  if (st.ok()) {
+    ++written;
+    return;
+  }
+  ++dropped;
+  counters.Add(st.IsTimeout() ? "dropped.write_timeout" : "dropped.write_error");
+  Log()->warn("segment {} of episode {} not written: {}", s.segment_index, s.episode_id,
+              st.ToString());
+}
+
+bool Actor::Impl::AllIdle() const {
+  return std::none_of(envs.begin(), envs.end(), [](const Env& e) { return e.in_episode; });
+}
+
+void Actor::Impl::StepAll() {
+  std::vector<const uint8_t*> frames(static_cast<size_t>(num_envs), nullptr);
+  std::vector<bool> active(static_cast<size_t>(num_envs), false);
+  for (int k = 0; k < num_envs; ++k) {
+    if (envs[k].in_episode) {
+      frames[k] = envs[k].frame.data();
+      active[k] = true;
+    }
+  }
+  const uint64_t seed = Mix(Mix(cfg.seed(), 0xac7042ULL + actor_id), Mix(incarnation, step_counter++));
+  policy::ActingPolicy::Step step;
+  {
+    torch::NoGradGuard no_grad;
+    step = acting->Act(frames, instructions, active, /*sample=*/true, seed);
+  }
+  std::vector<int> ended;
+  for (int k = 0; k < num_envs; ++k) {
+    if (!active[k]) continue;
+    Env& env = envs[k];
+    auto result = env.world.Step(step.actions[k]);
+    if (!result.ok()) throw std::runtime_error("World::Step: " + result.status().ToString());
+    env.world.Render(env.frame.data());
+    const uint8_t done = result->terminal ? 1 : result->truncated ? 2 : 0;
+    auto segments = env.builder->Step(step.actions[k], step.log_probs[k], step.values[k], version,
+                                      done, env.frame.data());
+    for (const auto& s : segments) Publish(s, env.world.counters());
+    ++env_steps;
+    env.last_done = done;
+    if (done) ended.push_back(k);
+  }
+  if (!ended.empty()) FinishEpisodes(ended);
+}
+
+void Actor::Impl::FinishEpisodes(const std::vector<int>& ended) {
+  // V(s_L) of truncated episodes, in one batched forward.
+  std::vector<const uint8_t*> frames(static_cast<size_t>(num_envs), nullptr);
+  std::vector<bool> active(static_cast<size_t>(num_envs), false);
+  bool any_truncated = false;
+  for (int k : ended) {
+    if (envs[k].last_done == 2) {  // kStepTruncated: bootstrap with V(s_L)
+      frames[k] = envs[k].frame.data();
+      active[k] = true;
+      any_truncated = true;
+    }
+  }
+  std::vector<float> values(static_cast<size_t>(num_envs), 0.0f);
+  if (any_truncated) {
+    torch::NoGradGuard no_grad;
+    values = acting->Values(frames, instructions, active);
+  }
+  for (int k : ended) {
+    Env& env = envs[k];
+    const SegmentData last = env.builder->EndEpisode(active[k] ? values[k] : 0.0f);
+    Publish(last, env.world.counters());
+    env.in_episode = false;
+    env.task = -1;
+    ++episodes;
+  }
+}
+
+ActorStats Actor::Impl::Run() {
+  // Scenes first: the proposer needs them to propose the tasks we wait for.
+  for (size_t j = 0; j < tasks.size(); ++j) {
+    Env& env = envs[j % envs.size()];
+    env.world.Reset(tasks[j].start.setup, tasks[j].start.world_seed, 0);
+    PublishScene(env, tasks[j]);
+  }
+  const auto poll_ms = FromSeconds(0.2);
+  WaitFor("Model", [&] { return net.has_value(); }, [&] { PollModel(poll_ms); });
+  WaitFor("Weights", [&] { return pending_weights.has_value(); }, [&] { PollWeights(poll_ms); });
+  ApplyPendingWeights();
+  if (!have_weights) throw std::runtime_error("first Weights sample unusable");
+  const int dim = (*net)->instruction_dim();
+  auto tasks_ready = [&] {
+    return std::all_of(tasks.begin(), tasks.end(), [&](const TaskInfo& t) {
+      return !t.instruction.empty() && static_cast<int>(t.embedding.size()) == dim;
+    });
+  };
+  WaitFor("Tasks and TaskEmbeddings of " + std::to_string(tasks.size()) + " start states",
+          tasks_ready, [&] {
+            PollTasks(poll_ms);
+            for (const auto& t : tasks) {
+              if (!t.embedding.empty() && static_cast<int>(t.embedding.size()) != dim) {
+                throw std::runtime_error("TaskEmbedding of " + t.task_id + " has " +
+                                         std::to_string(t.embedding.size()) +
+                                         " dims, the policy expects " + std::to_string(dim));
+              }
+            }
+          });
+  if (g_stop) return {};
+  status->SetState("running");
+  Log()->info("running: version {}, {} tasks", version, tasks.size());
+  round_version = version;
+  round_incarnation = learner_incarnation;
+
+  const auto start = Clock::now();
+  auto last_log = start;
+  int64_t last_steps = 0;
+  auto last_rate = start;
+  const uint32_t max_episodes = cfg.actor().max_episodes();
+  const bool per_step = cfg.actor().weights_refresh() == config::PER_STEP;
+  while (!g_stop) {
+    if (max_episodes > 0 && episodes >= max_episodes && AllIdle()) break;
+    PollTasks(dds::Duration(0));
+    if (PollModel(dds::Duration(0))) {
+      // New prior: wait for weights that fit it.
+      WaitFor("Weights for the new Model", [&] { return pending_weights.has_value(); },
+              [&] { PollWeights(poll_ms); });
+      ApplyPendingWeights();
+      scheduler->NewRound();
+      round_version = version;
+      round_incarnation = learner_incarnation;
+    }
+    PollWeights(dds::Duration(0));
+    if (pending_weights) {
+      const bool new_learner = pending_incarnation != learner_incarnation;
+      bool apply = new_learner || per_step;
+      if (!apply && sync) apply = AllIdle();  // the round is done
+      if (!apply && !sync) {                  // some env is between episodes
+        apply = std::any_of(envs.begin(), envs.end(), [](const Env& e) { return !e.in_episode; });
+      }
+      if (apply) ApplyPendingWeights();
+    }
+    if (sync && (version != round_version || learner_incarnation != round_incarnation)) {
+      scheduler->NewRound();
+      round_version = version;
+      round_incarnation = learner_incarnation;
+    }
+    // Hand tasks to idle environments.
+    for (int k = 0; k < num_envs; ++k) {
+      if (envs[k].in_episode) continue;
+      if (max_episodes > 0 &&
+          episodes + static_cast<int64_t>(std::count_if(envs.begin(), envs.end(),
+                                                        [](const Env& e) { return e.in_episode; })) >=
+              max_episodes) {
+        break;
+      }
+      auto task = scheduler->Next();
+      if (!task) break;
+      StartEpisode(k, static_cast<int>(*task));
+    }
+    if (AllIdle()) {
+      if (max_episodes > 0 && episodes >= max_episodes) break;
+      // Sync: this round is done; wait for the next version.
+      status->SetState("waiting for weights after v" + std::to_string(version));
+      const auto wait_start = Clock::now();
+      auto wait_log = wait_start;
+      while (!g_stop && !pending_weights) {
+        PollWeights(poll_ms);
+        PollTasks(dds::Duration(0));
+        const double waited = Seconds(Clock::now() - wait_start);
+        if (waited > cfg.actor().sync_wait_s()) {
+          Log()->warn("no weights after v{} within actor.sync_wait_s = {:.0f} s: running the tasks "
+                      "again at v{}",
+                      version, cfg.actor().sync_wait_s(), version);
+          counters.Add("sync_wait_timeouts");
+          scheduler->NewRound();
+          break;
+        }
+        if (Seconds(Clock::now() - wait_log) > 30) {
+          wait_log = Clock::now();
+          Log()->info("waiting for weights after v{} ({:.0f} s)", version, waited);
+        }
+      }
+      status->SetState("running");
+      continue;
+    }
+    StepAll();
+    const auto now = Clock::now();
+    if (Seconds(now - last_rate) >= 2) {
+      steps_per_s = static_cast<double>(env_steps - last_steps) / Seconds(now - last_rate);
+      last_steps = env_steps;
+      last_rate = now;
+    }
+    if (Seconds(now - last_log) >= cfg.actor().log_every_s()) {
+      last_log = now;
+      Log()->info("v{} steps {} ({:.1f}/s) episodes {} segments {} dropped {}", version,
+                  env_steps.load(), steps_per_s.load(), episodes.load(), written.load(),
+                  dropped.load());
+    }
+  }
+  // Let the readers acknowledge what was written before the participant goes.
+  if (Status s = trajectory_writer.WaitForAcks(std::chrono::seconds(2)); !s.ok()) {
+    Log()->debug("trajectory acks: {}", s.ToString());
+  }
+  status->SetState("stopped");
+  status->PublishNow();
+  ActorStats stats;
+  stats.env_steps = env_steps;
+  stats.episodes = episodes;
+  stats.segments_written = written;
+  stats.segments_dropped = dropped;
+  stats.seconds = Seconds(Clock::now() - start);
+  Log()->info("stopped: {} env steps in {:.1f} s ({:.1f}/s), {} episodes, {} segments, {} dropped",
+              stats.env_steps, stats.seconds, stats.seconds > 0 ? stats.env_steps / stats.seconds : 0.0,
+              stats.episodes, stats.segments_written, stats.segments_dropped);
+  return stats;
+}
+
+void ValidateActorConfig(const config::RunConfig& cfg, const ConfigSource& source) {
+  const auto& a = cfg.actor();
+  if (a.envs_per_actor() < 1 || a.envs_per_actor() > 256) {
+    throw ConfigError(source.Where("actor.envs_per_actor"), "must be in 1..256");
+  }
+  if (a.segment_steps() < 1 || a.segment_steps() > 1000) {
+    throw ConfigError(source.Where("actor.segment_steps"), "must be in 1..1000");
+  }
+  if (cfg.reward().window() < 2) {
+    throw ConfigError(source.Where("reward.window"), "must be >= 2 (segments carry H-1 context frames)");
+  }
+  if (!(a.write_deadline_s() > 0)) {
+    throw ConfigError(source.Where("actor.write_deadline_s"), "must be > 0");
+  }
+  if (!(a.sync_wait_s() > 0)) throw ConfigError(source.Where("actor.sync_wait_s"), "must be > 0");
+  if (!(a.log_every_s() > 0)) throw ConfigError(source.Where("actor.log_every_s"), "must be > 0");
+  if (cfg.num_actors() < 1) throw ConfigError(source.Where("num_actors"), "must be >= 1");
+}
+
+Actor::Actor(const config::RunConfig& cfg, uint32_t actor_id)
+    : impl_(std::make_unique<Impl>(cfg, actor_id)) {}
+Actor::~Actor() = default;
+ActorStats Actor::Run() { return impl_->Run(); }
+void Actor::RequestStop() { g_stop = true; }
+bool Actor::StopRequested() { return g_stop; }
+
+}  // namespace lift::actors

@@ -1,0 +1,150 @@
+#!/usr/bin/env bash
+# What `./deploy/lift run` executes after setup (build): prepares the
+# embedded models once (cached under runs/models/ by a hash of the config
+# sections that define them), launches proposer, reward server(s), learner
+# and actors on this machine, prints the learner's progress lines, and stops
+# everything cleanly at the end or on Ctrl-C. See docs/training.md.
+#
+#   ./deploy/lift run [--preset default|paper|tiny] [--config FILE]
+#                     [--run-id ID] [--actors N] [--reward-servers M] [--resume]
+set -euo pipefail
+
+ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
+BUILD="${LIFT_BUILD:-$ROOT/build}"
+BIN="$BUILD/bin"
+
+say() { printf '\033[1mlift run:\033[0m %s\n' "$*" >&2; }
+die() { printf '\033[1;31mlift run: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+
+preset=default
+config=""
+run_id=""
+actors=""
+shards=""
+resume=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --preset) preset="$2"; shift 2 ;;
+    --config) config="$2"; shift 2 ;;
+    --run-id) run_id="$2"; shift 2 ;;
+    --actors) actors="$2"; shift 2 ;;
+    --reward-servers) shards="$2"; shift 2 ;;
+    --resume) resume="--resume"; shift ;;
+    -h|--help) sed -n '2,11p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) die "unknown option '$1' (see --help)" 2 ;;
+  esac
+done
+[ -n "$config" ] || config="$ROOT/deploy/configs/$preset.textproto"
+[ -f "$config" ] || die "config '$config' not found (presets: $(ls "$ROOT/deploy/configs" | sed 's/.textproto//' | tr '\n' ' '))" 2
+config="$(cd "$(dirname "$config")" && pwd)/$(basename "$config")"
+[ -n "$run_id" ] || run_id="$preset-$(date +%Y%m%d-%H%M%S)"
+[[ "$run_id" =~ ^[A-Za-z0-9_-]{1,48}$ ]] || die "run id '$run_id' must match [A-Za-z0-9_-]{1,48}" 2
+
+# Values the config file sets for these (the defaults otherwise).
+field() {  # field NAME DEFAULT: first top-level "NAME: value" in the config
+  local v
+  v="$(grep -E "^$1:" "$config" | head -1 | sed -E "s/^$1:[[:space:]]*//; s/\"//g; s/[[:space:]]*#.*$//")"
+  echo "${v:-$2}"
+}
+[ -n "$actors" ] || actors="$(field num_actors 2)"
+[ -n "$shards" ] || shards="$(field reward_shards 1)"
+
+for b in lift-proposer lift-reward lift-learner lift-actor lift-vlm lift-prior; do
+  [ -x "$BIN/$b" ] || die "$BIN/$b is missing: the build did not produce it"
+done
+
+cd "$ROOT"
+run_dir="runs/$run_id"
+models="runs/models"
+mkdir -p "$run_dir/logs" "$models"
+sets=(--set "run_id=$run_id" --set "run_dir=$run_dir" --set "num_actors=$actors"
+      --set "reward_shards=$shards")
+
+# --- the embedded models, trained once per model definition --------------
+# The cache key covers exactly the config blocks that define a model.
+block() { sed -n "/^$1 {/,/^}/p" "$config"; }
+sub_block() { block "$1" | sed -n "/^  $2 {/,/^  }/p"; }
+vlm_key="$( { block reward | grep -v -E '^\s*(window|model_path)' ; block reward | grep -E '^\s*window:'; block world | grep -E '^\s*(height|width):'; } | sha256sum | cut -c1-16)"
+prior_key="$( { sub_block learner policy; sub_block learner prior; block world | grep -E '^\s*(height|width):'; } | sha256sum | cut -c1-16)"
+vlm="$models/vlm-$vlm_key.pt"
+prior="$models/prior-$prior_key.blob"
+if [ ! -f "$vlm" ]; then
+  say "training the video-text reward model (once; cached as $vlm)"
+  "$BIN/lift-vlm" train --config "$config" "${sets[@]}" --out "$vlm.partial" \
+    2>&1 | tee "$run_dir/logs/vlm-train.log" || die "lift-vlm train failed (log: $run_dir/logs/vlm-train.log)"
+  mv "$vlm.partial" "$vlm"
+else
+  say "video-text model: $vlm (cached)"
+fi
+if [ ! -f "$prior" ]; then
+  say "training the behaviour prior (once; cached as $prior)"
+  "$BIN/lift-prior" train --config "$config" "${sets[@]}" --out "$prior.partial" \
+    2>&1 | tee "$run_dir/logs/prior-train.log" || die "lift-prior train failed (log: $run_dir/logs/prior-train.log)"
+  mv "$prior.partial" "$prior"
+else
+  say "behaviour prior: $prior (cached)"
+fi
+sets+=(--set "reward.model_path=$vlm" --set "learner.prior_path=$prior")
+
+# --- launch -----------------------------------------------------------------
+pids=()
+names=()
+cleanup() {
+  local rc=$?
+  trap - EXIT INT TERM
+  if [ ${#pids[@]} -gt 0 ]; then
+    say "stopping ${#pids[@]} processes"
+    for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+    for _ in $(seq 1 100); do
+      local alive=0
+      for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+      [ $alive -eq 0 ] && break
+      sleep 0.1
+    done
+    for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
+    wait 2>/dev/null || true
+  fi
+  exit $rc
+}
+trap cleanup EXIT
+trap 'say "interrupted"; exit 130' INT TERM
+
+start() {  # start NAME BINARY ARGS...
+  local name="$1"; shift
+  "$@" >"$run_dir/logs/$name.log" 2>&1 &
+  pids+=($!)
+  names+=("$name")
+}
+say "run '$run_id': $actors actors, $shards reward servers, logs in $run_dir/logs, metrics in $run_dir/metrics"
+start proposer "$BIN/lift-proposer" --config "$config" "${sets[@]}"
+for k in $(seq 0 $((shards - 1))); do
+  start "reward$k" "$BIN/lift-reward" --config "$config" "${sets[@]}" --id "$k"
+done
+start learner "$BIN/lift-learner" --config "$config" "${sets[@]}" $resume
+learner_pid="${pids[-1]}"
+for i in $(seq 0 $((actors - 1))); do
+  start "actor$i" "$BIN/lift-actor" --config "$config" "${sets[@]}" --id "$i"
+done
+
+# Progress lines from the learner while it runs; any other process dying
+# stops the run with its log tail.
+tail -n +1 -F --pid="$learner_pid" "$run_dir/logs/learner.log" 2>/dev/null \
+  | grep --line-buffered -E "iteration [0-9]+/|checkpoint|resumed|error|critical|segments:" &
+tail_pid=$!
+while kill -0 "$learner_pid" 2>/dev/null; do
+  for idx in "${!pids[@]}"; do
+    p="${pids[$idx]}"
+    if ! kill -0 "$p" 2>/dev/null && [ "$p" != "$learner_pid" ]; then
+      wait "$p" 2>/dev/null && rc=0 || rc=$?
+      say "${names[$idx]} exited (code $rc); last lines of its log:"
+      tail -n 20 "$run_dir/logs/${names[$idx]}.log" >&2
+      kill "$tail_pid" 2>/dev/null || true
+      exit 1
+    fi
+  done
+  sleep 1
+done
+wait "$learner_pid" && learner_rc=0 || learner_rc=$?
+kill "$tail_pid" 2>/dev/null || true
+[ "$learner_rc" -eq 0 ] || die "the learner failed (code $learner_rc): see $run_dir/logs/learner.log"
+say "training finished: metrics $run_dir/metrics/learner.csv (TensorBoard: tensorboard --logdir $run_dir/metrics), checkpoints $run_dir/checkpoints"

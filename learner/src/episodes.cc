@@ -1,0 +1,114 @@
+#include "lift/learner/episodes.h"
+
+#include <cstring>
+
+#include "lift/dds/seq.h"
+#include "lift/world/setup.h"
+
+namespace lift::learner {
+
+reward::StabilizationOptions StabilizationFromConfig(const config::StabilizationConfig& cfg) {
+  reward::StabilizationOptions o;
+  o.a = cfg.a();
+  o.b = cfg.b();
+  o.window = static_cast<int>(cfg.window());
+  o.enabled = cfg.enabled();
+  return o;
+}
+
+Result<world::Counters> CountersFromFlat(const std::vector<int32_t>& flat) {
+  const auto& names = world::Counters::FlatNames();
+  if (flat.size() != names.size()) {
+    return Status::InvalidArgument("success_counters has " + std::to_string(flat.size()) +
+                                   " entries, expected " + std::to_string(names.size()));
+  }
+  world::Counters c;
+  for (size_t i = 0; i < names.size(); ++i) {
+    const std::string& n = names[i];
+    const size_t dot = n.find('.');
+    const std::string group = n.substr(0, dot), name = n.substr(dot + 1);
+    if (group == "inventory") {
+      c.inventory[static_cast<size_t>(world::ParseItem(name))] = flat[i];
+    } else if (group == "kill_entity") {
+      c.kill_entity[static_cast<size_t>(world::ParseSpecies(name))] = flat[i];
+    } else if (group == "use_item") {
+      c.use_item[static_cast<size_t>(world::ParseItem(name))] = flat[i];
+    } else if (group == "mine_block") {
+      c.mine_block[static_cast<size_t>(world::ParseBlock(name))] = flat[i];
+    } else {
+      return Status::InvalidArgument("unknown counter group in '" + n + "'");
+    }
+  }
+  return c;
+}
+
+Result<world::Setup> SetupOfTask(const std::string& task_id) {
+  const size_t slash = task_id.find('/');
+  if (slash == std::string::npos) return Status::NotFound("task id '" + task_id + "' has no setup");
+  try {
+    return world::ParseSetup(task_id.substr(0, slash));
+  } catch (const std::invalid_argument& e) {
+    return Status::NotFound(e.what());
+  }
+}
+
+ppo::Episode MakePpoEpisode(JoinedEpisode&& e, const std::vector<float>& instruction,
+                            const reward::StabilizationOptions& stabilization) {
+  ppo::Episode p;
+  p.task_id = e.task_id;
+  p.instruction = instruction;
+  p.height = e.height;
+  p.width = e.width;
+  p.observations = std::move(e.observations);
+  p.actions = std::move(e.actions);
+  p.behaviour_log_probs = std::move(e.log_probs);
+  p.values = std::move(e.values);
+  p.rewards = reward::StabilizeEpisode(e.raw_rewards, stabilization);
+  p.raw_rewards = std::move(e.raw_rewards);
+  p.terminal = e.terminal;
+  p.truncated = e.truncated;
+  p.bootstrap_value = e.bootstrap_value;
+  p.policy_version = e.policy_version;
+  auto setup = SetupOfTask(p.task_id);
+  auto counters = CountersFromFlat(e.success_counters);
+  p.success = setup.ok() && counters.ok() && world::TaskSuccess(*setup, *counters);
+  return p;
+}
+
+Segment SegmentFromSample(const lift_msgs_Trajectory& t) {
+  Segment s;
+  s.key = {t.actor_id, t.env_id, t.incarnation, t.seq};
+  s.task_id = dds::GetString(t.task_id);
+  s.episode_id = t.episode_id;
+  s.segment_index = t.segment_index;
+  s.last_segment = t.last_segment;
+  s.first_step = t.first_step;
+  s.num_steps = t.num_steps;
+  s.height = t.height;
+  s.width = t.width;
+  const size_t frame = static_cast<size_t>(t.height) * t.width * 3;
+  // The observation of step first+i is frame (H-2)+i = context-1+i.
+  const size_t offset = (t.context_frames - 1) * frame;
+  s.observations.assign(t.frames._buffer + offset, t.frames._buffer + offset + t.num_steps * frame);
+  s.actions = dds::SeqToVector(t.actions);
+  s.log_probs = dds::SeqToVector(t.log_probs);
+  s.values = dds::SeqToVector(t.values);
+  s.done = dds::SeqToVector(t.done);
+  s.bootstrap_value = t.bootstrap_value;
+  s.policy_version = t.policy_version;
+  s.success_counters = dds::SeqToVector(t.success_counters);
+  return s;
+}
+
+SegmentReward RewardFromSample(const lift_msgs_Reward& r) {
+  SegmentReward out;
+  out.key = {r.actor_id, r.env_id, r.incarnation, r.seq};
+  out.episode_id = r.episode_id;
+  out.segment_index = r.segment_index;
+  out.reward_server_id = r.reward_server_id;
+  out.reward_model_hash = r.reward_model_hash;
+  out.scores = dds::SeqToVector(r.scores);
+  return out;
+}
+
+}  // namespace lift::learner

@@ -1,0 +1,660 @@
+#include "lift/learner/learner.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include <torch/torch.h>
+
+#include "lift/actors/tasks.h"
+#include "lift/common/config.h"
+#include "lift/common/counters.h"
+#include "lift/common/files.h"
+#include "lift/common/logging.h"
+#include "lift/common/metrics.h"
+#include "lift/common/progress.h"
+#include "lift/common/tensor_blob.h"
+#include "lift/dds/checks.h"
+#include "lift/dds/endpoint.h"
+#include "lift/dds/seq.h"
+#include "lift/dds/status_publisher.h"
+#include "lift/learner/checkpoint.h"
+#include "lift/learner/episodes.h"
+#include "lift/learner/joiner.h"
+#include "lift/policy/policy.h"
+#include "lift/ppo/ppo.h"
+#include "lift/world/action.h"
+
+namespace lift::learner {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+using std::chrono::duration;
+using std::chrono::duration_cast;
+
+double Seconds(Clock::duration d) { return duration<double>(d).count(); }
+dds::Duration FromSeconds(double s) {
+  return duration_cast<dds::Duration>(duration<double>(std::max(0.0, s)));
+}
+
+
+}  // namespace
+
+void ValidateLearnerConfig(const config::RunConfig& cfg, const ConfigSource& source) {
+  const auto& l = cfg.learner();
+  if (l.iterations() < 1) throw ConfigError(source.Where("learner.iterations"), "must be >= 1");
+  if (l.training_seeds_per_setup() < 1 || l.training_seeds_per_setup() > 5) {
+    throw ConfigError(source.Where("learner.training_seeds_per_setup"), "must be in 1..5");
+  }
+  if (!(l.join_deadline_s() > 0)) {
+    throw ConfigError(source.Where("learner.join_deadline_s"), "must be > 0");
+  }
+  if (!(l.episode_deadline_s() > 0)) {
+    throw ConfigError(source.Where("learner.episode_deadline_s"), "must be > 0");
+  }
+  if (!(l.iteration_deadline_s() > 0)) {
+    throw ConfigError(source.Where("learner.iteration_deadline_s"), "must be > 0");
+  }
+  if (l.keep_checkpoints() < 1) {
+    throw ConfigError(source.Where("learner.keep_checkpoints"), "must be >= 1");
+  }
+  if (l.max_pending_segments() < 16) {
+    throw ConfigError(source.Where("learner.max_pending_segments"), "must be >= 16");
+  }
+  if (cfg.reward().window() < 2) {
+    throw ConfigError(source.Where("reward.window"), "must be >= 2");
+  }
+  if (const std::string why = reward::ValidateStabilization(
+          StabilizationFromConfig(cfg.reward().stabilization()));
+      !why.empty()) {
+    throw ConfigError(source.Where("reward.stabilization"), why);
+  }
+  try {
+    (void)actors::TrainingStartStates(cfg);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(source.Where("world.setups"), e.what());
+  }
+}
+
+policy::PolicyNet LoadPrior(const config::RunConfig& cfg) {
+  if (cfg.learner().random_prior()) {
+    Log()->warn("learner.random_prior: the prior is randomly initialised (tests only)");
+    return policy::PolicyNet(cfg.learner().policy());
+  }
+  const std::string path = cfg.learner().prior_path().empty()
+                               ? cfg.run_dir() + "/../models/prior.blob"
+                               : cfg.learner().prior_path();
+  auto loaded = policy::LoadPolicy(path);
+  if (!loaded.ok()) {
+    throw std::runtime_error("behaviour prior " + path + ": " + loaded.status().ToString() +
+                             " (train it with `lift-prior train`, or set learner.prior_path)");
+  }
+  policy::PolicyNet net = loaded.value();
+  // A fresh run starts at the prior: adapters at g = 0.
+  net->ResetAdapters();
+  Log()->info("prior {} loaded", path);
+  return net;
+}
+
+bool StopRequested() { return g_stop; }
+
+struct Learner::Impl {
+  Impl(const config::RunConfig& c, const LearnerOptions& o);
+  ~Impl();
+  LearnerResult Run();
+
+  void ReceiveLoop();
+  void PublishLoop();
+  void QueueWeights();
+  void OnTrajectory(const lift_msgs_Trajectory& t);
+  void OnReward(const lift_msgs_Reward& r);
+  void OnEmbedding(const lift_msgs_TaskEmbedding& e);
+  void OfferCompleted(Clock::time_point now);  // REQUIRES mu
+  std::map<std::string, double> CounterMetrics();  // REQUIRES mu
+
+  config::RunConfig cfg;
+  LearnerOptions options;
+  std::string run_id;
+  bool sync;
+  uint32_t lag;
+  std::string checkpoint_dir;
+  std::string metrics_dir;
+  uint64_t incarnation;
+
+  policy::PolicyNet net{nullptr};
+  std::unique_ptr<ppo::PpoTrainer> trainer;
+  reward::StabilizationOptions stabilization;
+  std::vector<std::string> task_ids;
+
+  std::shared_ptr<dds::Participant> pp;
+  std::unique_ptr<dds::Reader<lift_msgs_Trajectory>> trajectories;
+  std::unique_ptr<dds::Reader<lift_msgs_Reward>> rewards;
+  std::unique_ptr<dds::Reader<lift_msgs_TaskEmbedding>> embeddings_reader;
+  std::unique_ptr<dds::Writer<lift_msgs_Model>> model_writer;
+  std::unique_ptr<dds::Writer<lift_msgs_Weights>> weights_writer;
+  std::unique_ptr<dds::StatusPublisher> status;
+
+  // Shared between the receive and training threads.
+  std::mutex mu;
+  std::condition_variable batch_cv;
+  Counters counters;
+  std::unique_ptr<Joiner> joiner;
+  std::unique_ptr<IterationBatch> batch;
+  std::map<std::string, std::vector<float>> embeddings;  // task_id -> phi_T
+  std::optional<Clock::time_point> batch_started;         // first episode of the iteration
+
+  // Publishing.
+  std::mutex pub_mu;
+  std::condition_variable pub_cv;
+  std::optional<TensorBlob> pending_model;
+  std::optional<std::pair<uint64_t, TensorBlob>> pending_weights;
+  bool pub_stop = false;
+  bool pub_busy = false;  // a write is in progress
+
+  std::atomic<bool> stop{false};
+  std::atomic<uint64_t> version{0};
+  std::atomic<uint64_t> iteration{0};
+  std::atomic<double> last_env_steps_per_s{0};
+  std::atomic<double> last_samples_per_s{0};
+  uint64_t env_steps_total = 0;
+  std::thread receive_thread;
+  std::thread publish_thread;
+};
+
+Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o)
+    : cfg(c),
+      options(o),
+      run_id(c.run_id()),
+      sync(c.learner().mode() == config::SYNC),
+      lag(sync ? 0 : c.learner().max_policy_lag()),
+      checkpoint_dir(c.learner().checkpoint_dir().empty() ? c.run_dir() + "/checkpoints"
+                                                          : c.learner().checkpoint_dir()),
+      metrics_dir(c.learner().metrics_dir().empty() ? c.run_dir() + "/metrics"
+                                                    : c.learner().metrics_dir()),
+      incarnation(dds::ProcessIncarnation()) {
+  task_ids = actors::TrainingTaskIds(cfg);
+  stabilization = StabilizationFromConfig(cfg.reward().stabilization());
+
+  std::optional<LoadedCheckpoint> resumed;
+  if (options.resume) {
+    auto loaded = LoadLatestCheckpoint(checkpoint_dir);
+    if (loaded.ok()) {
+      resumed = std::move(loaded.value());
+    } else if (loaded.status().IsNotFound()) {
+      Log()->warn("--resume: {}; starting from the prior", loaded.status().message());
+    } else {
+      throw std::runtime_error("--resume: " + loaded.status().ToString());
+    }
+  }
+  if (resumed) {
+    net = resumed->net;
+    if (resumed->state.run_id != run_id) {
+      Log()->warn("checkpoint {} was written by run '{}', resuming it as run '{}'", resumed->path,
+                  resumed->state.run_id, run_id);
+    }
+  } else {
+    net = LoadPrior(cfg);
+  }
+  const auto& pc = net->config();
+  if (pc.height() != cfg.world().height() || pc.width() != cfg.world().width()) {
+    throw std::runtime_error("policy frame size " + std::to_string(pc.height()) + "x" +
+                             std::to_string(pc.width()) + " differs from world " +
+                             std::to_string(cfg.world().height()) + "x" +
+                             std::to_string(cfg.world().width()));
+  }
+  trainer = std::make_unique<ppo::PpoTrainer>(net, cfg.learner().ppo());
+  uint64_t start_version = 0, start_iteration = 0;
+  if (resumed) {
+    trainer->Load(resumed->path);
+    start_version = resumed->state.policy_version;
+    start_iteration = resumed->state.iteration;
+    env_steps_total = resumed->state.env_steps;
+    Log()->info("resumed {}: iteration {}, version {}, KL coefficient {:.5f}", resumed->path,
+                start_iteration, start_version, trainer->kl_coefficient());
+  }
+  version = start_version;
+  iteration = start_iteration;
+
+  JoinerOptions jo;
+  jo.join_deadline = FromSeconds(cfg.learner().join_deadline_s());
+  jo.episode_deadline = FromSeconds(cfg.learner().episode_deadline_s());
+  jo.max_policy_lag = lag;
+  jo.max_pending_segments = cfg.learner().max_pending_segments();
+  joiner = std::make_unique<Joiner>(jo, &counters);
+  joiner->SetPolicyVersion(start_version);
+  batch = std::make_unique<IterationBatch>(task_ids, !sync, &counters);
+
+  pp = dds::MakeParticipant({cfg.dds().domain(), cfg.dds().cyclone_config()});
+  dds::ReaderOptions ro;
+  ro.max_samples = static_cast<int>(cfg.learner().reader_max_samples());
+  trajectories = std::make_unique<dds::Reader<lift_msgs_Trajectory>>(pp, dds::AllShardsPattern(run_id), ro);
+  rewards = std::make_unique<dds::Reader<lift_msgs_Reward>>(pp, dds::RunPartition(run_id));
+  embeddings_reader = std::make_unique<dds::Reader<lift_msgs_TaskEmbedding>>(pp, dds::RunPartition(run_id));
+  model_writer = std::make_unique<dds::Writer<lift_msgs_Model>>(pp, dds::RunPartition(run_id));
+  weights_writer = std::make_unique<dds::Writer<lift_msgs_Weights>>(pp, dds::RunPartition(run_id));
+  status = std::make_unique<dds::StatusPublisher>(pp, run_id, "learner", 0,
+                                                  FromSeconds(cfg.dds().status_period_s()));
+  status->SetProvider([this](dds::StatusReport* r) {
+    r->policy_version = version.load();
+    r->values["iteration"] = static_cast<double>(iteration.load());
+    r->values["env_steps_per_s"] = last_env_steps_per_s.load();
+    r->values["samples_per_s"] = last_samples_per_s.load();
+    std::lock_guard<std::mutex> lock(mu);
+    r->values["batch_episodes"] = static_cast<double>(batch->size());
+    r->values["pending_segments"] = static_cast<double>(joiner->PendingSegments());
+    for (const auto& [name, v] : counters.Snapshot()) {
+      if (r->values.size() < 60) r->values[name] = static_cast<double>(v);
+    }
+  });
+  Log()->info("learner: run '{}', {} training tasks, mode {}{}, {} iterations, incarnation {:016x}",
+              run_id, task_ids.size(), sync ? "sync" : "async",
+              sync ? "" : " (max_policy_lag " + std::to_string(lag) + ")",
+              cfg.learner().iterations(), incarnation);
+}
+
+Learner::Impl::~Impl() {
+  stop = true;
+  {
+    std::lock_guard<std::mutex> lock(pub_mu);
+    pub_stop = true;
+  }
+  pub_cv.notify_all();
+  if (receive_thread.joinable()) receive_thread.join();
+  if (publish_thread.joinable()) publish_thread.join();
+}
+
+void Learner::Impl::OnTrajectory(const lift_msgs_Trajectory& t) {
+  Status s = dds::CheckTrajectory(t, run_id, world::NumActions());
+  if (s.ok() && t.context_frames < 1) s = Status::InvalidArgument("bad_size: no context frames");
+  if (s.ok() && (t.height != net->config().height() || t.width != net->config().width())) {
+    s = Status::InvalidArgument("bad_size: frame size differs from the policy's");
+  }
+  if (!s.ok()) {
+    const std::string reason = dds::DropReason(s);
+    Log()->warn("trajectory from actor {} dropped: {}", t.actor_id, s.ToString());
+    joiner->DropInvalid(reason.empty() ? "bad_value" : reason);
+    return;
+  }
+  counters.Add("env_steps.received", t.num_steps);
+  joiner->AddSegment(SegmentFromSample(t), Clock::now());
+}
+
+void Learner::Impl::OnReward(const lift_msgs_Reward& r) {
+  if (Status s = dds::CheckReward(r, run_id); !s.ok()) {
+    counters.Add("ignored.bad_reward");
+    return;
+  }
+  joiner->AddReward(RewardFromSample(r), Clock::now());
+}
+
+void Learner::Impl::OnEmbedding(const lift_msgs_TaskEmbedding& e) {
+  if (Status s = dds::CheckTaskEmbedding(e, run_id); !s.ok()) {
+    counters.Add("ignored.bad_embedding");
+    return;
+  }
+  if (static_cast<int>(e.embedding._length) != net->instruction_dim()) {
+    counters.Add("ignored.bad_embedding");
+    Log()->error("TaskEmbedding {} has {} dims, the policy expects {}", dds::GetString(e.task_id),
+                 e.embedding._length, net->instruction_dim());
+    return;
+  }
+  embeddings[dds::GetString(e.task_id)] = dds::SeqToVector(e.embedding);
+}
+
+void Learner::Impl::OfferCompleted(Clock::time_point now) {
+  for (JoinedEpisode& e : joiner->TakeEpisodes()) {
+    if (!embeddings.count(e.task_id)) {
+      counters.Add(DroppedCounter("no_embedding"), e.num_segments);
+      continue;
+    }
+    const bool was_empty = batch->empty();
+    batch->Offer(std::move(e), version.load(), lag);
+    if (was_empty && !batch->empty()) batch_started = now;
+  }
+}
+
+void Learner::Impl::ReceiveLoop() {
+  dds::WaitSet ws(pp);
+  ws.Attach(*trajectories);
+  ws.Attach(*rewards);
+  ws.Attach(*embeddings_reader);
+  while (!stop) {
+    ws.Wait(std::chrono::milliseconds(100));
+    std::lock_guard<std::mutex> lock(mu);
+    const auto take_all = [&](auto& reader, auto fn) {
+      for (int round = 0; round < 16; ++round) {
+        auto n = reader.Take(fn, dds::Duration(0), 32);
+        if (!n.ok()) {
+          Log()->warn("{}", n.status().ToString());
+          return;
+        }
+        if (*n == 0) return;
+      }
+    };
+    take_all(*embeddings_reader, [&](const lift_msgs_TaskEmbedding& e, const dds_sample_info_t&) {
+      OnEmbedding(e);
+    });
+    take_all(*rewards, [&](const lift_msgs_Reward& r, const dds_sample_info_t&) { OnReward(r); });
+    take_all(*trajectories,
+             [&](const lift_msgs_Trajectory& t, const dds_sample_info_t&) { OnTrajectory(t); });
+    const auto now = Clock::now();
+    joiner->Expire(now);
+    OfferCompleted(now);
+    if (batch->Complete() || !batch->empty()) batch_cv.notify_all();
+  }
+}
+
+void Learner::Impl::PublishLoop() {
+  while (true) {
+    std::optional<TensorBlob> model;
+    std::optional<std::pair<uint64_t, TensorBlob>> weights;
+    {
+      std::unique_lock<std::mutex> lock(pub_mu);
+      pub_cv.wait(lock, [&] { return pub_stop || pending_model || pending_weights; });
+      if (pub_stop) return;
+      model.swap(pending_model);
+      weights.swap(pending_weights);
+      pub_busy = true;
+    }
+    if (model) {
+      lift_msgs_Model m{};
+      dds::SetString(m.model_name, "policy");
+      dds::SetString(m.run_id, run_id);
+      const std::string arch = policy::PolicyConfigToText(net->config());
+      if (!dds::SetString(m.architecture, arch)) {
+        Log()->critical("policy architecture text exceeds 4096 bytes");
+      }
+      m.content_hash = model->content_hash;
+      dds::Borrow(&m.blob, reinterpret_cast<const uint8_t*>(model->bytes.data()), model->bytes.size());
+      const auto t0 = Clock::now();
+      if (Status s = model_writer->Write(m); !s.ok()) {
+        Log()->error("Model write failed: {}", s.ToString());
+      } else {
+        Log()->info("Model published ({:.1f} MB, hash {:016x}, {:.0f} ms)", model->bytes.size() / 1e6,
+                    model->content_hash, 1e3 * Seconds(Clock::now() - t0));
+      }
+    }
+    if (weights) {
+      lift_msgs_Weights w{};
+      dds::SetString(w.model_name, "policy");
+      dds::SetString(w.run_id, run_id);
+      w.version = weights->first;
+      w.learner_incarnation = incarnation;
+      w.content_hash = weights->second.content_hash;
+      dds::Borrow(&w.blob, reinterpret_cast<const uint8_t*>(weights->second.bytes.data()),
+                  weights->second.bytes.size());
+      if (Status s = weights_writer->Write(w); !s.ok()) {
+        Log()->error("Weights v{} write failed: {}", w.version, s.ToString());
+        counters.Add("weights_write_errors");
+      } else {
+        Log()->debug("Weights v{} published ({:.2f} MB)", w.version,
+                     weights->second.bytes.size() / 1e6);
+      }
+    }
+    {
+      std::lock_guard<std::mutex> lock(pub_mu);
+      pub_busy = false;
+    }
+    pub_cv.notify_all();  // Run() waits for the queue to drain at exit
+  }
+}
+
+void Learner::Impl::QueueWeights() {
+  TensorBlob blob = EncodeTensors(net->TrainableNamed(), {{"version", std::to_string(version.load())}});
+  {
+    std::lock_guard<std::mutex> lock(pub_mu);
+    pending_weights = std::make_pair(version.load(), std::move(blob));
+  }
+  pub_cv.notify_all();
+}
+
+std::map<std::string, double> Learner::Impl::CounterMetrics() {
+  std::map<std::string, double> m;
+  std::vector<std::string> reasons = AllDropReasons();
+  reasons.push_back("no_embedding");
+  uint64_t dropped = 0;
+  for (const auto& r : reasons) {
+    const uint64_t n = counters.Get(DroppedCounter(r));
+    m["dropped/" + r] = static_cast<double>(n);
+    dropped += n;
+  }
+  m["segments/received"] = static_cast<double>(counters.Get(kReceived));
+  m["segments/used"] = static_cast<double>(counters.Get(kUsed));
+  m["segments/dropped"] = static_cast<double>(dropped);
+  m["segments/pending"] = static_cast<double>(joiner->PendingSegments() + batch->PendingSegments());
+  for (const char* name : {"ignored.duplicate_segment", "ignored.duplicate_reward",
+                           "ignored.late_reward", "ignored.orphan_reward"}) {
+    std::string key = name;
+    key[key.find('.')] = '/';
+    m[key] = static_cast<double>(counters.Get(name));
+  }
+  return m;
+}
+
+LearnerResult Learner::Impl::Run() {
+  MakeDirs(checkpoint_dir);
+  MetricsWriter metrics(metrics_dir, "learner");
+  {
+    std::lock_guard<std::mutex> lock(pub_mu);
+    pending_model = EncodeTensors(net->FrozenNamed(), {{"kind", "lift.policy.prior"}});
+  }
+  publish_thread = std::thread([this] { PublishLoop(); });
+  if (Status s = weights_writer->WaitForReaders(1, FromSeconds(cfg.learner().weights_match_wait_s()));
+      !s.ok()) {
+    Log()->info("no actor matched yet; Model and Weights wait for them (transient-local)");
+  }
+  QueueWeights();
+  receive_thread = std::thread([this] { ReceiveLoop(); });
+  status->SetState("running");
+
+  const uint64_t total = cfg.learner().iterations();
+  const uint64_t first_iteration = iteration;
+  const auto run_start = Clock::now();
+  const double iteration_deadline = cfg.learner().iteration_deadline_s();
+  uint64_t last_checkpoint = iteration;
+  uint64_t steps_at_last = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    steps_at_last = counters.Get("env_steps.received");
+  }
+  auto iter_start = Clock::now();
+  while (iteration < total && !g_stop) {
+    // 1. Wait for one episode per training task (or the deadline).
+    std::vector<JoinedEpisode> joined;
+    std::map<std::string, std::vector<float>> instr;
+    bool partial = false;
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      auto last_log = Clock::now();
+      while (!g_stop) {
+        if (batch->Complete()) break;
+        const auto now = Clock::now();
+        if (batch_started && Seconds(now - *batch_started) > iteration_deadline) {
+          partial = true;
+          break;
+        }
+        if (Seconds(now - last_log) > 30) {
+          last_log = now;
+          Log()->info("iteration {}: {}/{} episodes (pending segments {}, unjoined rewards {}), "
+                      "waiting (deadline {:.0f} s after the first episode)",
+                      iteration.load() + 1, batch->size(), batch->num_tasks(),
+                      joiner->PendingSegments(), joiner->unjoined_rewards(), iteration_deadline);
+        }
+        batch_cv.wait_for(lock, std::chrono::milliseconds(200));
+      }
+      if (g_stop) break;
+      joined = batch->TakeAndMarkUsed();
+      batch_started.reset();
+      for (const auto& e : joined) instr[e.task_id] = embeddings[e.task_id];
+    }
+    if (partial) {
+      counters.Add("iterations.partial");
+      Log()->warn("iteration {}: deadline passed with {}/{} episodes; training on those",
+                  iteration.load() + 1, joined.size(), task_ids.size());
+    }
+
+    // 2. Stabilize and build the PPO batch.
+    std::vector<ppo::Episode> episodes;
+    episodes.reserve(joined.size());
+    double raw_sum = 0, stab_sum = 0, return_sum = 0, length_sum = 0, lag_sum = 0, lag_max = 0;
+    int successes = 0;
+    int64_t steps = 0;
+    const uint64_t v = version;
+    for (JoinedEpisode& e : joined) {
+      const double episode_lag = static_cast<double>(v - std::min(v, e.policy_version));
+      lag_sum += episode_lag;
+      lag_max = std::max(lag_max, episode_lag);
+      const std::string task = e.task_id;
+      episodes.push_back(MakePpoEpisode(std::move(e), instr[task], stabilization));
+      const ppo::Episode& p = episodes.back();
+      for (float r : p.raw_rewards) raw_sum += r;
+      double ret = 0;
+      for (float r : p.rewards) ret += r;
+      stab_sum += ret;
+      return_sum += ret;
+      length_sum += p.length();
+      steps += p.length();
+      successes += p.success ? 1 : 0;
+    }
+    const double n_ep = std::max<size_t>(1, episodes.size());
+    const double n_steps = std::max<int64_t>(1, steps);
+
+    // 3. PPO.
+    status->SetState("training iteration " + std::to_string(iteration.load() + 1));
+    const ppo::UpdateStats stats = trainer->Update(episodes);
+    status->SetState("running");
+
+    // 4. New version.
+    std::map<std::string, double> counts;
+    uint64_t steps_received = 0;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      version = v + 1;
+      joiner->SetPolicyVersion(version);
+      batch->DropStale(version, lag);
+      counts = CounterMetrics();
+      steps_received = counters.Get("env_steps.received");
+    }
+    QueueWeights();
+    ++iteration;
+    env_steps_total += static_cast<uint64_t>(steps);
+
+    const auto now = Clock::now();
+    const double iter_seconds = Seconds(now - iter_start);
+    iter_start = now;
+    const double env_rate = static_cast<double>(steps_received - steps_at_last) / std::max(1e-9, iter_seconds);
+    steps_at_last = steps_received;
+    last_env_steps_per_s = env_rate;
+    const double samples_rate = stats.seconds > 0 ? stats.samples / stats.seconds : 0;
+    last_samples_per_s = samples_rate;
+
+    // 5. Metrics.
+    std::map<std::string, double> m = counts;
+    m["policy_version"] = static_cast<double>(version.load());
+    m["reward/raw_mean"] = raw_sum / n_steps;
+    m["reward/stabilized_mean"] = stab_sum / n_steps;
+    m["reward/stabilized_return"] = return_sum / n_ep;
+    m["episode/length"] = length_sum / n_ep;
+    m["episode/count"] = static_cast<double>(episodes.size());
+    m["episode/partial_batch"] = partial ? 1 : 0;
+    m["success/train"] = successes / n_ep;
+    m["ppo/policy_loss"] = stats.policy_loss;
+    m["ppo/value_loss"] = stats.value_loss;
+    m["ppo/kl_old"] = stats.kl_old;
+    m["ppo/kl_prior"] = stats.kl_prior;
+    m["ppo/clip_fraction"] = stats.clip_fraction;
+    m["ppo/entropy"] = stats.entropy;
+    m["ppo/kl_coefficient"] = stats.kl_coefficient;
+    m["ppo/explained_variance"] = stats.explained_variance;
+    m["ppo/epochs"] = stats.epochs;
+    m["ppo/minibatches"] = stats.minibatches;
+    m["ppo/early_stopped"] = stats.early_stopped ? 1 : 0;
+    m["policy_lag/mean"] = lag_sum / n_ep;
+    m["policy_lag/max"] = lag_max;
+    m["throughput/env_steps_per_s"] = env_rate;
+    m["throughput/learner_samples_per_s"] = samples_rate;
+    m["throughput/update_seconds"] = stats.seconds;
+    m["throughput/iteration_seconds"] = iter_seconds;
+    m["env_steps/total"] = static_cast<double>(env_steps_total);
+    metrics.Write(static_cast<int64_t>(iteration.load()), m);
+
+    const double elapsed = Seconds(now - run_start);
+    const double per_iter = elapsed / static_cast<double>(iteration - first_iteration);
+    Log()->info("iteration {}/{} v{} | env steps/s {:.1f} | reward raw {:.3f} stabilized return {:.4f} | "
+                "success (train) {:.2f} | kl prior {:.4f} old {:.4f} | {} eps {:.1f}s | ETA {}",
+                iteration.load(), total, version.load(), env_rate, raw_sum / n_steps, return_sum / n_ep,
+                successes / n_ep, stats.kl_prior, stats.kl_old, episodes.size(), iter_seconds,
+                FormatDuration(per_iter * static_cast<double>(total - iteration)));
+
+    // 6. Checkpoint.
+    const uint32_t every = cfg.learner().checkpoint_every();
+    if ((every > 0 && iteration % every == 0) || iteration == total) {
+      CheckpointState st;
+      st.run_id = run_id;
+      st.iteration = iteration;
+      st.policy_version = version;
+      st.env_steps = env_steps_total;
+      st.kl_coefficient = trainer->kl_coefficient();
+      st.config_textproto = ConfigToText(cfg);
+      const std::string path = WriteCheckpoint(checkpoint_dir, st, net, *trainer,
+                                               static_cast<int>(cfg.learner().keep_checkpoints()));
+      last_checkpoint = iteration;
+      Log()->info("checkpoint {}", path);
+    }
+    if (cfg.learner().stop_after() > 0 && iteration - first_iteration >= cfg.learner().stop_after()) {
+      Log()->info("learner.stop_after = {} reached", cfg.learner().stop_after());
+      break;
+    }
+  }
+  if (iteration != last_checkpoint) {
+    CheckpointState st;
+    st.run_id = run_id;
+    st.iteration = iteration;
+    st.policy_version = version;
+    st.env_steps = env_steps_total;
+    st.kl_coefficient = trainer->kl_coefficient();
+    st.config_textproto = ConfigToText(cfg);
+    Log()->info("checkpoint {} (at exit)",
+                WriteCheckpoint(checkpoint_dir, st, net, *trainer,
+                                static_cast<int>(cfg.learner().keep_checkpoints())));
+  }
+  // Final accounting line (the end-to-end test reads the metrics CSV).
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    auto c = CounterMetrics();
+    Log()->info("segments: received {:.0f} used {:.0f} dropped {:.0f} pending {:.0f}",
+                c["segments/received"], c["segments/used"], c["segments/dropped"],
+                c["segments/pending"]);
+    for (const auto& [name, value] : c) {
+      if (name.rfind("dropped/", 0) == 0 && value > 0) Log()->info("  {} {:.0f}", name, value);
+    }
+  }
+  // Let the last Weights reach the actors before the writer goes away.
+  {
+    std::unique_lock<std::mutex> lock(pub_mu);
+    pub_cv.wait_for(lock, std::chrono::seconds(5), [&] { return !pending_weights && !pending_model && !pub_busy; });
+  }
+  if (Status s = weights_writer->WaitForAcks(std::chrono::seconds(2)); !s.ok()) {
+    Log()->debug("weights acks: {}", s.ToString());
+  }
+  status->SetState("stopped");
+  status->PublishNow();
+  stop = true;
+  return {iteration.load(), version.load()};
+}
+
+Learner::Learner(const config::RunConfig& cfg, const LearnerOptions& options)
+    : impl_(std::make_unique<Impl>(cfg, options)) {}
+Learner::~Learner() = default;
+LearnerResult Learner::Run() { return impl_->Run(); }
+void Learner::RequestStop() { g_stop = true; }
+
+}  // namespace lift::learner

@@ -1,0 +1,286 @@
+// The five-process training loop on loopback: proposer, reward server,
+// learner and 2 actors, real binaries from LIFT_BIN_DIR, a tiny config
+// (deploy/configs/tiny.textproto), its own run id and run directory.
+//
+// Checks: policy versions advance; every segment the learner received is
+// used, dropped with a reason, or still pending (each metrics row); the
+// learner killed with SIGKILL resumes from its checkpoint with the same
+// version counter and keeps training.
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string Env(const char* name) {
+  const char* v = std::getenv(name);
+  return v ? v : "";
+}
+
+// A child process with its output in a log file; killed on destruction.
+class Child {
+ public:
+  Child(const std::string& name, const std::vector<std::string>& argv, const std::string& log)
+      : name_(name), log_(log) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      FILE* f = std::fopen(log.c_str(), "a");
+      if (f) {
+        dup2(fileno(f), 1);
+        dup2(fileno(f), 2);
+      }
+      std::vector<char*> args;
+      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      execv(args[0], args.data());
+      std::perror("execv");
+      _exit(127);
+    }
+  }
+  ~Child() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      int status = 0;
+      waitpid(pid_, &status, 0);
+    }
+  }
+  bool Running() {
+    if (exited_) return false;
+    int status = 0;
+    const pid_t r = waitpid(pid_, &status, WNOHANG);
+    if (r == pid_) {
+      exited_ = true;
+      status_ = status;
+      return false;
+    }
+    return true;
+  }
+  // Sends sig and waits up to `timeout` for exit; true when it exited.
+  bool Stop(int sig, std::chrono::seconds timeout) {
+    if (!Running()) return true;
+    kill(pid_, sig);
+    const auto until = Clock::now() + timeout;
+    while (Clock::now() < until) {
+      if (!Running()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+  // Exit code when it exited normally, -1 otherwise.
+  int ExitCode() const { return exited_ && WIFEXITED(status_) ? WEXITSTATUS(status_) : -1; }
+  bool Signaled() const { return exited_ && WIFSIGNALED(status_); }
+  const std::string& name() const { return name_; }
+  const std::string& log() const { return log_; }
+
+ private:
+  std::string name_;
+  std::string log_;
+  pid_t pid_ = -1;
+  bool exited_ = false;
+  int status_ = 0;
+};
+
+std::string Tail(const std::string& path, size_t bytes = 3000) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string s = ss.str();
+  return s.size() > bytes ? s.substr(s.size() - bytes) : s;
+}
+
+// The learner's metrics CSV as rows of column -> value.
+std::vector<std::map<std::string, double>> ReadCsv(const std::string& path) {
+  std::vector<std::map<std::string, double>> rows;
+  std::ifstream f(path);
+  std::string line;
+  std::vector<std::string> header;
+  while (std::getline(f, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (cells.empty()) continue;
+    if (cells[0] == "step") {
+      header = cells;
+      continue;
+    }
+    if (header.empty() || cells.size() != header.size()) continue;  // partial line
+    std::map<std::string, double> row;
+    for (size_t i = 0; i < cells.size(); ++i) row[header[i]] = std::atof(cells[i].c_str());
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// policy_version of the latest checkpoint's manifest, -1 when none.
+long LatestCheckpointVersion(const std::string& dir) {
+  std::string latest = ReadText(dir + "/latest");
+  while (!latest.empty() && (latest.back() == '\n' || latest.back() == ' ')) latest.pop_back();
+  if (latest.empty()) return -1;
+  const std::string m = ReadText(dir + "/" + latest + "/manifest.textproto");
+  const size_t at = m.find("policy_version:");
+  if (at == std::string::npos) return -1;
+  return std::atol(m.c_str() + at + std::strlen("policy_version:"));
+}
+
+class TrainingE2e : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    bin_ = Env("LIFT_BIN_DIR");
+    src_ = Env("LIFT_SOURCE_DIR");
+    ASSERT_FALSE(bin_.empty()) << "LIFT_BIN_DIR not set (run through ctest)";
+    for (const char* b : {"lift-proposer", "lift-reward", "lift-learner", "lift-actor", "lift-vlm"}) {
+      ASSERT_EQ(access((bin_ + "/" + b).c_str(), X_OK), 0) << bin_ << "/" << b << " missing";
+    }
+    run_id_ = "e2e" + std::to_string(getpid());
+    const std::string tmp = Env("TMPDIR").empty() ? "/tmp" : Env("TMPDIR");
+    root_ = tmp + "/lift_e2e_" + std::to_string(getpid());
+    run_dir_ = root_ + "/run";
+    ASSERT_EQ(std::system(("rm -rf '" + root_ + "' && mkdir -p '" + run_dir_ + "'").c_str()), 0);
+    config_ = src_ + "/deploy/configs/tiny.textproto";
+    sets_ = {"--set", "run_id=" + run_id_, "--set", "run_dir=" + run_dir_, "--set",
+             "reward.model_path=" + root_ + "/vlm.pt"};
+  }
+  void TearDown() override {
+    if (HasFailure()) {
+      for (const char* name : {"vlm", "proposer", "reward", "learner", "learner2", "actor0", "actor1"}) {
+        const std::string log = root_ + "/" + name + ".log";
+        if (access(log.c_str(), R_OK) == 0) {
+          std::fprintf(stderr, "==== %s ====\n%s\n", log.c_str(), Tail(log).c_str());
+        }
+      }
+    } else {
+      std::system(("rm -rf '" + root_ + "'").c_str());
+    }
+  }
+  std::vector<std::string> Args(const std::string& binary, std::vector<std::string> extra) {
+    std::vector<std::string> a = {bin_ + "/" + binary, "--config", config_};
+    a.insert(a.end(), sets_.begin(), sets_.end());
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  }
+  std::unique_ptr<Child> Start(const std::string& name, const std::string& binary,
+                               std::vector<std::string> extra) {
+    return std::make_unique<Child>(name, Args(binary, std::move(extra)), root_ + "/" + name + ".log");
+  }
+  // Waits until pred() or the deadline; fails the test naming `what`.
+  template <typename Pred>
+  bool WaitUntil(const std::string& what, std::chrono::seconds deadline, Pred pred,
+                 const std::vector<Child*>& must_run) {
+    const auto until = Clock::now() + deadline;
+    while (Clock::now() < until) {
+      if (pred()) return true;
+      for (Child* c : must_run) {
+        if (!c->Running()) {
+          ADD_FAILURE() << c->name() << " exited (code " << c->ExitCode() << ") while waiting for "
+                        << what;
+          return false;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    }
+    ADD_FAILURE() << "timed out after " << deadline.count() << " s waiting for " << what;
+    return false;
+  }
+
+  std::string bin_, src_, run_id_, root_, run_dir_, config_;
+  std::vector<std::string> sets_;
+};
+
+TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
+  // A tiny video-text model, trained in seconds (the tiny config sizes it).
+  {
+    Child vlm("vlm", Args("lift-vlm", {"train", "--out", root_ + "/vlm.pt"}), root_ + "/vlm.log");
+    ASSERT_TRUE(WaitUntil("lift-vlm train", std::chrono::seconds(90), [&] { return !vlm.Running(); }, {}));
+    ASSERT_EQ(vlm.ExitCode(), 0);
+  }
+  const std::string csv = run_dir_ + "/metrics/learner.csv";
+  const std::string checkpoints = run_dir_ + "/checkpoints";
+
+  auto proposer = Start("proposer", "lift-proposer", {});
+  auto reward = Start("reward", "lift-reward", {"--id", "0"});
+  auto learner = Start("learner", "lift-learner", {});
+  auto actor0 = Start("actor0", "lift-actor", {"--id", "0"});
+  auto actor1 = Start("actor1", "lift-actor", {"--id", "1"});
+  std::vector<Child*> all = {proposer.get(), reward.get(), learner.get(), actor0.get(), actor1.get()};
+
+  // 1. Versions advance.
+  ASSERT_TRUE(WaitUntil("2 learner iterations", std::chrono::seconds(100),
+                        [&] { return ReadCsv(csv).size() >= 2; }, all));
+  ASSERT_TRUE(WaitUntil("a checkpoint", std::chrono::seconds(20),
+                        [&] { return LatestCheckpointVersion(checkpoints) >= 2; }, all));
+
+  // 2. Kill the learner hard, restart with --resume.
+  ASSERT_TRUE(learner->Stop(SIGKILL, std::chrono::seconds(10)));
+  const long resumed_from = LatestCheckpointVersion(checkpoints);
+  ASSERT_GE(resumed_from, 2);
+  const size_t rows_before = ReadCsv(csv).size();
+  auto learner2 = Start("learner2", "lift-learner", {"--resume"});
+  all[2] = learner2.get();
+  ASSERT_TRUE(WaitUntil("2 iterations after --resume", std::chrono::seconds(100),
+                        [&] { return ReadCsv(csv).size() >= rows_before + 2; }, {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
+  ASSERT_TRUE(WaitUntil("the resumed learner to finish", std::chrono::seconds(60),
+                        [&] { return !learner2->Running(); }, {}));
+  EXPECT_EQ(learner2->ExitCode(), 0);
+
+  for (Child* c : {actor0.get(), actor1.get(), reward.get(), proposer.get()}) {
+    EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
+    EXPECT_EQ(c->ExitCode(), 0) << c->name();
+  }
+
+  const auto rows = ReadCsv(csv);
+  ASSERT_GE(rows.size(), rows_before + 2);
+  // Versions: strictly increasing within each learner process, and the
+  // resumed one continues from its checkpoint's version.
+  for (size_t i = 1; i < rows_before; ++i) {
+    EXPECT_EQ(rows[i].at("policy_version"), rows[i - 1].at("policy_version") + 1);
+  }
+  EXPECT_EQ(rows[rows_before].at("policy_version"), resumed_from + 1);
+  EXPECT_EQ(rows[rows_before].at("step"), resumed_from + 1);
+  for (size_t i = rows_before + 1; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].at("policy_version"), rows[i - 1].at("policy_version") + 1);
+  }
+  EXPECT_EQ(rows.back().at("policy_version"), 5);  // tiny: learner.iterations = 5
+  // Accounting: every received segment is used, dropped with a reason, or pending.
+  double used = 0;
+  for (const auto& row : rows) {
+    EXPECT_EQ(row.at("segments/received"),
+              row.at("segments/used") + row.at("segments/dropped") + row.at("segments/pending"))
+        << "at step " << row.at("step");
+    double reasons = 0;
+    for (const auto& [k, v] : row) {
+      if (k.rfind("dropped/", 0) == 0) reasons += v;
+    }
+    EXPECT_EQ(reasons, row.at("segments/dropped"));
+    EXPECT_GT(row.at("episode/count"), 0);
+    used += row.at("segments/used");
+  }
+  EXPECT_GT(used, 0);
+  // Tiny: 4 training tasks (2 setups x 2 seeds), one episode each per iteration.
+  EXPECT_EQ(rows.back().at("episode/count"), 4);
+}
+
+}  // namespace
