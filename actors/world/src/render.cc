@@ -23,6 +23,11 @@ constexpr float kVFovDeg = 70.0f;  // vertical field of view (Minecraft default)
 constexpr int kMaxSprites = kMaxEntities + kMaxItems + kMaxParticles;
 constexpr int kMaxWords = 4;  // 256 rows
 
+enum FaceKind { kFaceTop = 0, kFaceSideZ, kFaceSideX, kFaceBottom, kFaceStripZ, kFaceStripX,
+                kFaceStripeZ, kFaceStripeX, kNumFaceKinds };
+constexpr int kTintLevels = 4;
+constexpr int kFogLevels = 16;
+
 struct Color {
   float r, g, b;
 };
@@ -38,6 +43,8 @@ struct Frame {
   Color fog;                 // fog colour (sky at the horizon)
   float view;
   float fog_start;
+  float fog_scale;  // fog levels per block beyond fog_start
+  const uint32_t (*palette)[kNumFaceKinds][kTintLevels][kFogLevels];
   uint8_t* rgb;
   const WorldState* s;
 };
@@ -95,26 +102,19 @@ inline void Put(const Frame& f, int row, int col, const Color& c) {
   p[2] = ToByte(c.b);
 }
 
-inline Color Shade(const Frame& f, Color c, float k, float depth, const Color& light) {
-  c.r *= k * light.r;
-  c.g *= k * light.g;
-  c.b *= k * light.b;
-  if (depth > f.fog_start) {
-    float t = (depth - f.fog_start) / (f.view - f.fog_start);
-    t = t > 1 ? 1 : t;
-    c.r += (f.fog.r - c.r) * t;
-    c.g += (f.fog.g - c.g) * t;
-    c.b += (f.fog.b - c.b) * t;
-  }
-  return c;
+
+inline uint32_t Pack(const Color& c) {
+  return (static_cast<uint32_t>(ToByte(c.r)) << 16) | (static_cast<uint32_t>(ToByte(c.g)) << 8) |
+         ToByte(c.b);
 }
 
-// Fills the free rows of [ra, rb) with one colour.
-inline void FillSpan(const Frame& f, ColumnMask& m, int col, int ra, int rb, const Color& c) {
+// Fills the free rows of [ra, rb) with one packed 0xRRGGBB colour.
+inline void FillSpan(const Frame& f, ColumnMask& m, int col, int ra, int rb, uint32_t packed) {
   if (ra < 0) ra = 0;
   if (rb > f.h) rb = f.h;
   if (ra >= rb) return;
-  const uint8_t r = ToByte(c.r), g = ToByte(c.g), b = ToByte(c.b);
+  const uint8_t r = static_cast<uint8_t>(packed >> 16), g = static_cast<uint8_t>(packed >> 8),
+                b = static_cast<uint8_t>(packed);
   bool wrote = false;
   for (int w = ra >> 6; w <= (rb - 1) >> 6; ++w) {
     const int lo = std::max(ra - w * 64, 0), hi = std::min(rb - w * 64, 64);
@@ -147,7 +147,21 @@ inline bool AnyFree(const ColumnMask& m, int ra, int rb) {
   return false;
 }
 
-inline int RowStart(float y) { return static_cast<int>(std::ceil(y - 0.5f)); }
+// First pixel row whose centre is at or below y: ceil(y - 0.5), clamped to a
+// safe range (fast: no libm call on baseline x86-64).
+inline int RowStart(float y) {
+  y = y < -8192.0f ? -8192.0f : (y > 8192.0f ? 8192.0f : y);
+  return static_cast<int>(y + 16384.5f) - 16384;
+}
+
+void SkyColor(bool night, float elev, Color* c) {
+  const float t = std::clamp(elev / 0.7f, 0.0f, 1.0f);
+  if (night) {
+    *c = {22 + (6 - 22) * t, 26 + (8 - 26) * t, 56 + (28 - 56) * t};
+  } else {
+    *c = {182 + (112 - 182) * t, 208 + (160 - 208) * t, 240 + (236 - 240) * t};
+  }
+}
 
 Color BlockTop(Block b) {
   switch (b) {
@@ -171,10 +185,63 @@ Color BlockSide(Block b) {
   }
 }
 
-inline float Tint(int x, int y, int z, Block b) {
-  const uint32_t h = Hash3(x, y, z, 77u) >> 24;  // 0..255
-  const float amp = b == Block::kLeaves ? 0.30f : (b == Block::kWater ? 0.04f : 0.12f);
-  return 1.0f - amp * 0.5f + amp * (static_cast<float>(h) / 255.0f);
+// Precomputed terrain colours: [night][block][face][tint][fog].
+
+struct TerrainPalette {
+  uint32_t c[2][kNumBlocks][kNumFaceKinds][kTintLevels][kFogLevels];
+  TerrainPalette() {
+    for (int night = 0; night < 2; ++night) {
+      const Color light = night ? Color{0.30f, 0.34f, 0.52f} : Color{1, 1, 1};
+      Color fog;
+      SkyColor(night != 0, 0, &fog);
+      for (int b = 0; b < kNumBlocks; ++b) {
+        const Block block = static_cast<Block>(b);
+        const float amp = block == Block::kLeaves ? 0.30f : (block == Block::kWater ? 0.04f : 0.12f);
+        for (int face = 0; face < kNumFaceKinds; ++face) {
+          Color base;
+          float k;
+          switch (face) {
+            case kFaceTop: base = BlockTop(block); k = 1.0f; break;
+            case kFaceSideZ: base = BlockSide(block); k = 0.86f; break;
+            case kFaceSideX: base = BlockSide(block); k = 0.74f; break;
+            case kFaceBottom: base = BlockSide(block); k = 0.55f; break;
+            case kFaceStripZ: base = BlockTop(block); k = 0.86f; break;
+            case kFaceStripX: base = BlockTop(block); k = 0.74f; break;
+            case kFaceStripeZ: base = {78, 58, 34}; k = 0.86f; break;
+            default: base = {78, 58, 34}; k = 0.74f; break;
+          }
+          for (int t = 0; t < kTintLevels; ++t) {
+            const float tint = 1.0f - amp * 0.5f + amp * t / (kTintLevels - 1.0f);
+            for (int q = 0; q < kFogLevels; ++q) {
+              const float fq = q / (kFogLevels - 1.0f);
+              Color c{base.r * k * tint * light.r, base.g * k * tint * light.g, base.b * k * tint * light.b};
+              c.r += (fog.r - c.r) * fq;
+              c.g += (fog.g - c.g) * fq;
+              c.b += (fog.b - c.b) * fq;
+              this->c[night][b][face][t][q] = Pack(c);
+            }
+          }
+        }
+      }
+    }
+  }
+};
+
+const TerrainPalette& Palette() {
+  static const TerrainPalette* palette = new TerrainPalette();
+  return *palette;
+}
+
+inline int TintLevel(int x, int y, int z) { return static_cast<int>(Hash3(x, y, z, 77u) >> 30); }
+
+inline int FogLevel(const Frame& f, float depth) {
+  if (depth <= f.fog_start) return 0;
+  const int q = static_cast<int>((depth - f.fog_start) * f.fog_scale);
+  return q >= kFogLevels ? kFogLevels - 1 : q;
+}
+
+inline uint32_t TerrainColor(const Frame& f, Block b, int face, int tint, int fog) {
+  return f.palette[static_cast<int>(b)][face][tint][fog];
 }
 
 void DrawSprite(const Frame& f, ColumnMask& m, int col, const SpriteInst& si) {
@@ -190,6 +257,14 @@ void DrawSprite(const Frame& f, ColumnMask& m, int col, const SpriteInst& si) {
   if (rb > m.max_free + 1) rb = m.max_free + 1;
   if (ra >= rb) return;
   const float inv_h = sp.h / (si.bot - si.top);
+  // Integer light and fog for this sprite: c' = (c * lit >> 8) * (256 - fog) + fog_c * fog.
+  float fogt = 0;
+  if (si.depth > f.fog_start) fogt = std::min(1.0f, (si.depth - f.fog_start) / (f.view - f.fog_start));
+  const int fog = static_cast<int>(fogt * 256.0f), keep = 256 - fog;
+  const int lr = static_cast<int>(si.light.r * 256.0f), lg = static_cast<int>(si.light.g * 256.0f),
+            lb = static_cast<int>(si.light.b * 256.0f);
+  const int fr = static_cast<int>(f.fog.r) * fog, fg = static_cast<int>(f.fog.g) * fog,
+            fb = static_cast<int>(f.fog.b) * fog;
   bool wrote = false;
   for (int r = ra; r < rb; ++r) {
     if (!m.Free(r)) continue;
@@ -198,17 +273,24 @@ void DrawSprite(const Frame& f, ColumnMask& m, int col, const SpriteInst& si) {
     if (ty >= sp.h) ty = sp.h - 1;
     const uint32_t t = si.solid != 0 ? si.solid : sp.At(tx, ty);
     if (t == 0) continue;
-    Color c{static_cast<float>((t >> 16) & 255), static_cast<float>((t >> 8) & 255),
-            static_cast<float>(t & 255)};
-    const bool emissive = (t >> 24) == kEmissiveAlpha;
+    int cr = (t >> 16) & 255, cg = (t >> 8) & 255, cb = t & 255;
     if (si.tint != 0) {
-      const float k = si.tint == 1 ? 0.55f : 0.45f;
-      c.r += (255 - c.r) * k;
-      c.g *= 1 - k;
-      c.b *= 1 - k;
+      // Hurt / dying: towards red.
+      const int k = si.tint == 1 ? 141 : 115;  // /256
+      cr += ((255 - cr) * k) >> 8;
+      cg -= (cg * k) >> 8;
+      cb -= (cb * k) >> 8;
     }
-    if (!emissive) c = Shade(f, c, 1.0f, si.depth, si.light);
-    Put(f, r, col, c);
+    uint8_t* p = f.rgb + (static_cast<size_t>(r) * f.w + col) * 3;
+    if ((t >> 24) == kEmissiveAlpha) {
+      p[0] = static_cast<uint8_t>(cr);
+      p[1] = static_cast<uint8_t>(cg);
+      p[2] = static_cast<uint8_t>(cb);
+    } else {
+      p[0] = static_cast<uint8_t>(std::min(255, (((cr * lr) >> 8) * keep + fr) >> 8));
+      p[1] = static_cast<uint8_t>(std::min(255, (((cg * lg) >> 8) * keep + fg) >> 8));
+      p[2] = static_cast<uint8_t>(std::min(255, (((cb * lb) >> 8) * keep + fb) >> 8));
+    }
     m.Set(r);
     wrote = true;
   }
@@ -246,46 +328,50 @@ void DrawPlant(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run
   DrawSprite(f, m, col, si);
 }
 
-void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run& run, float t0,
-               float inv_t0, bool side_x, float hit_u) {
+void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run& seg,
+               const uint8_t* voxels, float t0, float inv_t0, bool side_x, float hit_u, int fog) {
   const WorldState& s = *f.s;
-  const float k = side_x ? 0.74f : 0.86f;
-  for (int v = run.y1 - 1; v >= run.y0; --v) {
-    const float top = f.horizon - (v + 1 - f.ey) * f.fy * inv_t0;
-    const float bot = f.horizon - (v - f.ey) * f.fy * inv_t0;
-    const int ra = RowStart(top), rb = RowStart(bot);
+  const int face = side_x ? kFaceSideX : kFaceSideZ;
+  const bool stripe_u = hit_u * 4.0f - static_cast<int>(hit_u * 4.0f) < 0.3f;
+  const float scale = f.fy * inv_t0;
+  for (int v = seg.y1 - 1; v >= seg.y0; --v) {
+    const float top = f.horizon - (v + 1 - f.ey) * scale;
+    const int ra = RowStart(top);
     if (ra > m.max_free || ra >= f.h) break;  // this and all lower voxels are hidden
+    const int rb = RowStart(top + scale);
     if (rb <= 0) continue;
     if (!AnyFree(m, ra, rb)) continue;
-    const float tint = Tint(ix, v, iz, run.block);
+    const Block block = static_cast<Block>(voxels[v]);
+    const int tint = TintLevel(ix, v, iz);
+    if (block == Block::kGrassBlock && v == seg.y1 - 1) {
+      FillSpan(f, m, col, ra, RowStart(top + scale * 0.28f),
+               TerrainColor(f, block, side_x ? kFaceStripX : kFaceStripZ, tint, fog));
+    }
+    const bool stripe = block == Block::kLog && stripe_u;
+    const uint32_t color =
+        TerrainColor(f, block, stripe ? (side_x ? kFaceStripeX : kFaceStripeZ) : face, tint, fog);
     const bool dug = s.dig_progress > 0 && s.dig_x == ix && s.dig_y == v && s.dig_z == iz;
-    if (run.block == Block::kGrassBlock && v == run.y1 - 1) {
-      const float split = top + (bot - top) * 0.28f;
-      FillSpan(f, m, col, ra, RowStart(split), Shade(f, BlockTop(run.block), k * tint, t0, f.light));
-    }
-    Color c = BlockSide(run.block);
-    if (run.block == Block::kLog) {
-      const float stripe = hit_u * 4.0f - std::floor(hit_u * 4.0f);
-      if (stripe < 0.3f) c = {78, 58, 34};
-    }
     if (dug) {
       // Crack overlay: darken the crack texels of the current stage.
       const Sprite& crack =
-          CrackSprite(1 + (s.dig_progress * 4 - 1) / std::max(1, World::DigHitsNeeded(run.block)));
+          CrackSprite(1 + (s.dig_progress * 4 - 1) / std::max(1, World::DigHitsNeeded(block)));
       const int tx = std::min(7, static_cast<int>(hit_u * 8));
-      const Color base = Shade(f, c, k * tint, t0, f.light);
-      const Color dark = Shade(f, {c.r * 0.25f, c.g * 0.25f, c.b * 0.25f}, k, t0, f.light);
+      const uint32_t dark = (color >> 2) & 0x3F3F3Fu;
       const int a = std::max(ra, 0), b = std::min(rb, f.h);
       for (int r = a; r < b; ++r) {
         if (!m.Free(r)) continue;
-        const int ty = std::clamp(static_cast<int>((r + 0.5f - top) / (bot - top) * 8), 0, 7);
-        Put(f, r, col, crack.At(tx, ty) != 0 ? dark : base);
+        const int ty = std::clamp(static_cast<int>((r + 0.5f - top) / scale * 8), 0, 7);
+        const uint32_t c = crack.At(tx, ty) != 0 ? dark : color;
+        uint8_t* p = f.rgb + (static_cast<size_t>(r) * f.w + col) * 3;
+        p[0] = static_cast<uint8_t>(c >> 16);
+        p[1] = static_cast<uint8_t>(c >> 8);
+        p[2] = static_cast<uint8_t>(c);
         m.Set(r);
       }
       m.UpdateMaxFree();
       continue;
     }
-    FillSpan(f, m, col, ra, rb, Shade(f, c, k * tint, t0, f.light));
+    FillSpan(f, m, col, ra, rb, color);
   }
 }
 
@@ -372,17 +458,9 @@ void BuildSprites(const Frame& f, SpriteInst* out, int* n) {
   *n = count;
 }
 
-void SkyColor(bool night, float elev, Color* c) {
-  const float t = std::clamp(elev / 0.7f, 0.0f, 1.0f);
-  if (night) {
-    *c = {22 + (6 - 22) * t, 26 + (8 - 26) * t, 56 + (28 - 56) * t};
-  } else {
-    *c = {182 + (112 - 182) * t, 208 + (160 - 208) * t, 240 + (236 - 240) * t};
-  }
-}
 
 void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sprites,
-                  const Color* sky) {
+                  const uint32_t* sky) {
   const WorldState& s = *f.s;
   ColumnMask m;
   m.Init(f.h);
@@ -395,6 +473,7 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
     if (col >= sprites[i].c0 && col <= sprites[i].c1) list[nl++] = i;
   }
   int next = 0;
+  float next_depth = nl > 0 ? sprites[list[0]].depth : 1e30f;
 
   int ix = static_cast<int>(std::floor(f.ex)), iz = static_cast<int>(std::floor(f.ez));
   const int stx = dirx > 0 ? 1 : -1, stz = dirz > 0 ? 1 : -1;
@@ -404,75 +483,96 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
   float tmx = dirx != 0 ? (dirx > 0 ? (ix + 1 - f.ex) : (f.ex - ix)) * tdx : inf;
   float tmz = dirz != 0 ? (dirz > 0 ? (iz + 1 - f.ez) : (f.ez - iz)) * tdz : inf;
   float t0 = 0;
+  float inv_t0 = 1.0f / 0.02f;
+  float inv_t1 = 0;
   bool side_x = false;
-  const float max_top = static_cast<float>(s.max_top);
-  while (m.max_free >= 0) {
-    const float t1 = std::min(tmx, tmz);
-    const bool inside = ix >= 0 && iz >= 0 && ix < kSizeX && iz < kSizeZ;
-    const float tc0 = std::max(t0, 0.02f);
-    const float inv_t0 = 1.0f / tc0, inv_t1 = 1.0f / t1;
+  // Rows above the eye level of the highest block anywhere (scaled by 1/t).
+  const float max_rise = (static_cast<float>(s.max_top) - f.ey) * f.fy;
+  const uint8_t* tops = s.tops.data();
+  int check = 0;
+  for (;;) {
+    const float t1 = tmx < tmz ? tmx : tmz;
+    inv_t1 = -1.0f;
+    const bool inside = static_cast<unsigned>(ix) < static_cast<unsigned>(kSizeX) &&
+                        static_cast<unsigned>(iz) < static_cast<unsigned>(kSizeZ);
     if (inside) {
-      const Column& c = s.ColumnAt(ix, iz);
-      const float top = c.top;
-      // Highest screen row any block of this column can reach.
-      const float hi_row = f.horizon - (top - f.ey) * f.fy * (top > f.ey ? inv_t0 : inv_t1);
-      const bool visible = c.num_runs > 0 && RowStart(hi_row) <= m.max_free;
-      if (visible && t0 > 0.0f) {
-        const float hx = f.ex + dirx * t0, hz = f.ez + dirz * t0;
-        const float hit_u = side_x ? hz - std::floor(hz) : hx - std::floor(hx);
-        for (int r = c.num_runs - 1; r >= 0; --r) {
-          const Run& run = c.runs[r];
-          if (IsPlant(run.block)) continue;
-          DrawFront(f, m, col, ix, iz, run, tc0, inv_t0, side_x, hit_u);
-        }
-      }
-      while (next < nl && sprites[list[next]].depth < t1) DrawSprite(f, m, col, sprites[list[next++]]);
+      const size_t ci = static_cast<size_t>(ix) * kSizeZ + iz;
+      const float top = tops[ci];
+      // Visible iff the highest screen row of the column, horizon + (ey -
+      // top) * fy / t (t = t0 above the eye, t1 below), is at most the
+      // lowest free row: division-free form.
+      const float rise = (f.ey - top) * f.fy;
+      const bool visible =
+          top > 0 && rise <= (static_cast<float>(m.max_free) + 0.5f - f.horizon) * (top > f.ey ? t0 : t1);
       if (visible) {
-        for (int r = c.num_runs - 1; r >= 0; --r) {
-          const Run& run = c.runs[r];
-          if (IsPlant(run.block)) {
-            DrawPlant(f, m, col, ix, iz, run, 0.5f * (t0 + t1), dirx, dirz);
-            continue;
+        inv_t1 = 1.0f / t1;
+        if (inv_t0 < 0) inv_t0 = 1.0f / t0;
+        const Column& c = s.columns[ci];
+        const float tc0 = t0 > 0.02f ? t0 : 0.02f;
+        const int fog = FogLevel(f, tc0);
+        const uint8_t* voxels = &s.blocks[ci * kSizeY];
+        if (t0 > 0.0f) {
+          const float hx = f.ex + dirx * t0, hz = f.ez + dirz * t0;
+          const float hit_u = side_x ? hz - std::floor(hz) : hx - std::floor(hx);
+          for (int r = c.num_segments - 1; r >= 0; --r) {
+            DrawFront(f, m, col, ix, iz, c.segments[r], voxels, tc0, inv_t0, side_x, hit_u, fog);
           }
-          if (f.ey > run.y1) {
-            const float a = f.horizon - (run.y1 - f.ey) * f.fy * inv_t1;
-            const float b = f.horizon - (run.y1 - f.ey) * f.fy * inv_t0;
-            const int ra = RowStart(a), rb = RowStart(b);
+        }
+        while (next_depth < t1) {
+          DrawSprite(f, m, col, sprites[list[next++]]);
+          next_depth = next < nl ? sprites[list[next]].depth : 1e30f;
+        }
+        for (int r = 0; r < c.num_plants; ++r) {
+          DrawPlant(f, m, col, ix, iz, c.plants[r], 0.5f * (t0 + t1), dirx, dirz);
+        }
+        for (int r = c.num_segments - 1; r >= 0; --r) {
+          const Run& seg = c.segments[r];
+          if (f.ey > seg.y1) {
+            const float d = (f.ey - seg.y1) * f.fy;
+            const int ra = RowStart(f.horizon + d * inv_t1), rb = RowStart(f.horizon + d * inv_t0);
             if (AnyFree(m, ra, rb)) {
-              FillSpan(f, m, col, ra, rb,
-                       Shade(f, BlockTop(run.block), Tint(ix, run.y1 - 1, iz, run.block), tc0, f.light));
+              const Block b = static_cast<Block>(voxels[seg.y1 - 1]);
+              FillSpan(f, m, col, ra, rb, TerrainColor(f, b, kFaceTop, TintLevel(ix, seg.y1 - 1, iz), fog));
             }
-          } else if (f.ey < run.y0) {
-            const float a = f.horizon - (run.y0 - f.ey) * f.fy * inv_t0;
-            const float b = f.horizon - (run.y0 - f.ey) * f.fy * inv_t1;
-            const int ra = RowStart(a), rb = RowStart(b);
+          } else if (f.ey < seg.y0) {
+            const float d = (f.ey - seg.y0) * f.fy;
+            const int ra = RowStart(f.horizon + d * inv_t0), rb = RowStart(f.horizon + d * inv_t1);
             if (AnyFree(m, ra, rb)) {
-              FillSpan(f, m, col, ra, rb,
-                       Shade(f, BlockSide(run.block), 0.55f * Tint(ix, run.y0, iz, run.block), tc0,
-                             f.light));
+              const Block b = static_cast<Block>(voxels[seg.y0]);
+              FillSpan(f, m, col, ra, rb, TerrainColor(f, b, kFaceBottom, TintLevel(ix, seg.y0, iz), fog));
             }
           }
+        }
+      } else {
+        while (next_depth < t1) {
+          DrawSprite(f, m, col, sprites[list[next++]]);
+          next_depth = next < nl ? sprites[list[next]].depth : 1e30f;
         }
       }
     } else {
-      while (next < nl && sprites[list[next]].depth < t1) DrawSprite(f, m, col, sprites[list[next++]]);
+      inv_t1 = 1.0f / t1;
+      if (inv_t0 < 0) inv_t0 = 1.0f / t0;
+      while (next_depth < t1) {
+        DrawSprite(f, m, col, sprites[list[next++]]);
+        next_depth = next < nl ? sprites[list[next]].depth : 1e30f;
+      }
       // Outside the world: an endless sea at kSeaLevel.
       if (f.ey > kSeaLevel) {
-        const float a = f.horizon - (kSeaLevel - f.ey) * f.fy * inv_t1;
-        const float b = f.horizon - (kSeaLevel - f.ey) * f.fy * inv_t0;
-        FillSpan(f, m, col, RowStart(a), RowStart(b), Shade(f, BlockTop(Block::kWater), 1.0f, tc0, f.light));
+        const float d = (f.ey - kSeaLevel) * f.fy;
+        const float tc0 = t0 > 0.02f ? t0 : 0.02f;
+        FillSpan(f, m, col, RowStart(f.horizon + d * inv_t1), RowStart(f.horizon + d * inv_t0),
+                 TerrainColor(f, Block::kWater, kFaceTop, 1, FogLevel(f, tc0)));
       }
     }
-    if (t1 > f.view) break;
-    // Nothing beyond can reach a free row: everything farther projects
-    // between the horizon and the projection of max_top at t1.
-    if (max_top > f.ey) {
-      const float far_hi = f.horizon - (max_top - f.ey) * f.fy * inv_t1;
-      if (RowStart(far_hi) > m.max_free) break;
-    } else if (RowStart(f.horizon) > m.max_free) {
-      break;
+    if (m.max_free < 0 || t1 > f.view) break;
+    // Nothing farther can reach a free row: beyond t1 every block projects
+    // below horizon - max_rise / t1.
+    if (++check == 4) {
+      check = 0;
+      if ((f.horizon - static_cast<float>(m.max_free) - 0.5f) * t1 > max_rise) break;
     }
     t0 = t1;
+    inv_t0 = inv_t1;  // -1: computed on demand
     if (tmx < tmz) {
       tmx += tdx;
       ix += stx;
@@ -487,17 +587,23 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
   // Sky in the free rows.
   if (m.max_free >= 0) {
     const bool night = SetupIsNight(s.setup);
-    for (int r = 0; r <= m.max_free; ++r) {
-      if (!m.Free(r)) continue;
-      Color c = sky[r];
-      if (night) {
-        const float az = s.agent.yaw_deg + std::atan(sx) / kDegToRad;
-        const int ab = static_cast<int>(az * 3.0f + 10000.0f);
-        const float elev = (f.horizon - r - 0.5f) / f.fy;
-        const int eb = static_cast<int>(elev * 40.0f + 1000.0f);
-        if (elev > 0.08f && Hash3(ab, eb, 5, 991u) % 211u == 0) c = {210, 210, 230};
+    const int ab = night ? static_cast<int>((s.agent.yaw_deg + std::atan(sx) / kDegToRad) * 3.0f + 10000.0f) : 0;
+    for (int w = 0; w <= (m.max_free >> 6); ++w) {
+      uint64_t free = ~m.bits[w];
+      while (free) {
+        const int r = w * 64 + __builtin_ctzll(free);
+        free &= free - 1;
+        uint32_t c = sky[r];
+        if (night) {
+          const float elev = (f.horizon - r - 0.5f) / f.fy;
+          const int eb = static_cast<int>(elev * 40.0f + 1000.0f);
+          if (elev > 0.08f && Hash3(ab, eb, 5, 991u) % 211u == 0) c = 0xD2D2E6u;
+        }
+        uint8_t* p = f.rgb + (static_cast<size_t>(r) * f.w + col) * 3;
+        p[0] = static_cast<uint8_t>(c >> 16);
+        p[1] = static_cast<uint8_t>(c >> 8);
+        p[2] = static_cast<uint8_t>(c);
       }
-      Put(f, r, col, c);
     }
   }
 }
@@ -505,9 +611,11 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
 void Blend(const Frame& f, int row, int col, const Color& c, float a) {
   if (row < 0 || col < 0 || row >= f.h || col >= f.w) return;
   uint8_t* p = f.rgb + (static_cast<size_t>(row) * f.w + col) * 3;
-  p[0] = ToByte(p[0] + (c.r - p[0]) * a);
-  p[1] = ToByte(p[1] + (c.g - p[1]) * a);
-  p[2] = ToByte(p[2] + (c.b - p[2]) * a);
+  const int ai = static_cast<int>(a * 256.0f);
+  const int cr = static_cast<int>(c.r), cg = static_cast<int>(c.g), cb = static_cast<int>(c.b);
+  p[0] = static_cast<uint8_t>(p[0] + (((cr - p[0]) * ai) >> 8));
+  p[1] = static_cast<uint8_t>(p[1] + (((cg - p[1]) * ai) >> 8));
+  p[2] = static_cast<uint8_t>(p[2] + (((cb - p[2]) * ai) >> 8));
 }
 
 void BlitIcon(const Frame& f, const Sprite& sp, int x0, int y0, int scale) {
@@ -615,10 +723,16 @@ void RenderWorld(const WorldState& s, uint8_t* rgb) {
   f.ent_light = night ? Color{0.80f, 0.82f, 0.95f} : Color{1, 1, 1};
   SkyColor(night, 0, &f.fog);
   f.view = s.options.view_distance;
-  f.fog_start = f.view * 0.55f;
+  f.fog_start = f.view * 0.5f;
+  f.fog_scale = (kFogLevels - 1) / (f.view - f.fog_start);
+  f.palette = Palette().c[night ? 1 : 0];
 
-  Color sky[256];
-  for (int r = 0; r < f.h; ++r) SkyColor(night, (f.horizon - r - 0.5f) / f.fy, &sky[r]);
+  uint32_t sky[256];
+  for (int r = 0; r < f.h; ++r) {
+    Color c;
+    SkyColor(night, (f.horizon - r - 0.5f) / f.fy, &c);
+    sky[r] = Pack(c);
+  }
   SpriteInst sprites[kMaxSprites];
   int num_sprites = 0;
   BuildSprites(f, sprites, &num_sprites);

@@ -1,6 +1,10 @@
 // Terrain generation: value-noise height map, lakes, sand, trees and plants.
 #include <algorithm>
 #include <cmath>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <utility>
 
 #include "lift/common/check.h"
 #include "world_state.h"
@@ -62,36 +66,46 @@ int SurfaceY(const WorldState& s, int x, int z) {
 
 void RebuildColumn(WorldState& s, int x, int z) {
   Column& c = s.columns[Idx(x, z)];
-  c.num_runs = 0;
+  c.num_segments = 0;
+  c.num_plants = 0;
   c.top = 0;
+  const uint8_t* col = &s.blocks[Idx(x, z) * kSizeY];
   int y = 0;
   while (y < kSizeY) {
-    const Block b = s.GetBlock(x, y, z);
+    const Block b = static_cast<Block>(col[y]);
     if (b == Block::kAir) {
       ++y;
       continue;
     }
     int y1 = y + 1;
-    while (y1 < kSizeY && s.GetBlock(x, y1, z) == b) ++y1;
-    if (c.num_runs == kMaxRuns) {
-      // Too many runs: merge the two lowest (the lower becomes hidden).
-      for (int i = 1; i < kMaxRuns; ++i) c.runs[i - 1] = c.runs[i];
-      c.runs[0].y0 = 0;
-      --c.num_runs;
+    if (IsPlant(b)) {
+      while (y1 < kSizeY && col[y1] == col[y]) ++y1;
+      if (c.num_plants < kMaxPlants) {
+        c.plants[c.num_plants++] = Run{static_cast<uint8_t>(y), static_cast<uint8_t>(y1), b};
+      }
+    } else {
+      while (y1 < kSizeY && col[y1] != 0 && !IsPlant(static_cast<Block>(col[y1]))) ++y1;
+      if (c.num_segments == kMaxSegments) {
+        // Too many segments: merge the two lowest (the gap becomes hidden).
+        for (int i = 1; i < kMaxSegments; ++i) c.segments[i - 1] = c.segments[i];
+        c.segments[0].y0 = 0;
+        --c.num_segments;
+      }
+      c.segments[c.num_segments++] = Run{static_cast<uint8_t>(y), static_cast<uint8_t>(y1), b};
     }
-    c.runs[c.num_runs++] = Run{static_cast<uint8_t>(y), static_cast<uint8_t>(y1), b};
     c.top = static_cast<uint8_t>(y1);
     y = y1;
   }
+  s.tops[Idx(x, z)] = c.top;
+  if (c.top > s.max_top) s.max_top = c.top;
 }
 
 void RebuildAllColumns(WorldState& s) {
   s.max_top = 0;
+  s.columns.resize(static_cast<size_t>(kSizeX) * kSizeZ);
+  s.tops.resize(static_cast<size_t>(kSizeX) * kSizeZ);
   for (int x = 0; x < kSizeX; ++x) {
-    for (int z = 0; z < kSizeZ; ++z) {
-      RebuildColumn(s, x, z);
-      s.max_top = std::max<int>(s.max_top, s.columns[Idx(x, z)].top);
-    }
+    for (int z = 0; z < kSizeZ; ++z) RebuildColumn(s, x, z);
   }
 }
 
@@ -118,16 +132,69 @@ bool PlaceTree(WorldState& s, int x, int y, int z, int trunk_height, uint32_t sh
   return true;
 }
 
+namespace {
+
+// Process-wide cache of generated terrain, shared by all worlds (training
+// cycles through 40 start states; evaluation seeds miss and generate).
+struct TerrainCache {
+  std::mutex mu;
+  std::list<std::pair<uint64_t, std::shared_ptr<const Terrain>>> lru;  // front = newest
+};
+
+TerrainCache& Cache() {
+  static TerrainCache* cache = new TerrainCache();  // never destroyed: used from any thread
+  return *cache;
+}
+constexpr size_t kTerrainCacheSize = 64;
+
+void Generate(WorldState& s, Biome main_biome, uint32_t seed);
+
+}  // namespace
+
 void GenerateTerrain(WorldState& s, Biome main_biome, uint32_t seed) {
-  const size_t n = static_cast<size_t>(kSizeX) * kSizeZ;
-  if (s.pristine_seed == seed && s.pristine_biome == static_cast<int>(main_biome) &&
-      !s.pristine_blocks.empty()) {
-    s.blocks = s.pristine_blocks;
-    s.biomes = s.pristine_biomes;
-    s.columns.resize(n);
-    RebuildAllColumns(s);
-    return;
+  const uint64_t key = (static_cast<uint64_t>(seed) << 8) | static_cast<uint64_t>(main_biome);
+  std::shared_ptr<const Terrain> terrain;
+  if (s.terrain && s.terrain_key == key) {
+    terrain = s.terrain;
+  } else {
+    TerrainCache& cache = Cache();
+    std::lock_guard<std::mutex> lock(cache.mu);
+    for (auto it = cache.lru.begin(); it != cache.lru.end(); ++it) {
+      if (it->first == key) {
+        terrain = it->second;
+        cache.lru.splice(cache.lru.begin(), cache.lru, it);
+        break;
+      }
+    }
   }
+  if (!terrain) {
+    Generate(s, main_biome, seed);
+    auto t = std::make_shared<Terrain>();
+    t->blocks = s.blocks;
+    t->biomes = s.biomes;
+    t->columns = s.columns;
+    t->tops = s.tops;
+    t->max_top = s.max_top;
+    terrain = t;
+    TerrainCache& cache = Cache();
+    std::lock_guard<std::mutex> lock(cache.mu);
+    cache.lru.emplace_front(key, terrain);
+    if (cache.lru.size() > kTerrainCacheSize) cache.lru.pop_back();
+  } else {
+    s.blocks = terrain->blocks;
+    s.biomes = terrain->biomes;
+    s.columns = terrain->columns;
+    s.tops = terrain->tops;
+    s.max_top = terrain->max_top;
+  }
+  s.terrain = terrain;
+  s.terrain_key = key;
+}
+
+namespace {
+
+void Generate(WorldState& s, Biome main_biome, uint32_t seed) {
+  const size_t n = static_cast<size_t>(kSizeX) * kSizeZ;
   s.blocks.assign(n * kSizeY, 0);
   s.biomes.assign(n, static_cast<uint8_t>(main_biome));
   s.columns.assign(n, Column{});
@@ -225,11 +292,9 @@ void GenerateTerrain(WorldState& s, Biome main_biome, uint32_t seed) {
       if (plant == Block::kSunflower) s.SetRaw(x, h + 1, z, Block::kSunflower);
     }
   }
-  s.pristine_blocks = s.blocks;
-  s.pristine_biomes = s.biomes;
-  s.pristine_seed = seed;
-  s.pristine_biome = static_cast<int>(main_biome);
   RebuildAllColumns(s);
 }
+
+}  // namespace
 
 }  // namespace lift::world

@@ -742,7 +742,9 @@ void World::Reset(Setup setup, uint32_t world_seed, uint64_t episode_seed) {
     const int by = StandY(s, bx, bz, kSizeY - 2, nullptr);
     // Clear plants around the trunk, then grow the tree.
     PlaceTree(s, bx, by, bz, 5, world_seed ^ static_cast<uint32_t>(episode_seed));
-    RebuildAllColumns(s);
+    for (int x = bx - 2; x <= bx + 2; ++x) {
+      for (int z = bz - 2; z <= bz + 2; ++z) RebuildColumn(s, x, z);
+    }
     s.target_tree = std::array<int, 3>{bx, by, bz};
     tx = bx + 0.5f;
     tz = bz + 0.5f;

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -15,7 +16,8 @@ inline constexpr int kSizeX = 96;
 inline constexpr int kSizeZ = 96;
 inline constexpr int kSizeY = 32;
 inline constexpr int kSeaLevel = 5;  // water surface: water blocks fill y < kSeaLevel
-inline constexpr int kMaxRuns = 8;
+inline constexpr int kMaxSegments = 6;
+inline constexpr int kMaxPlants = 3;
 inline constexpr int kMaxEntities = 16;
 inline constexpr int kMaxItems = 48;
 inline constexpr int kMaxParticles = 32;
@@ -55,7 +57,9 @@ inline uint32_t Hash3(int x, int y, int z, uint32_t seed) {
   return h;
 }
 
-// A vertical run of identical blocks [y0, y1) in one column (for the renderer).
+// A vertical run [y0, y1) in one column (for the renderer): a segment of
+// contiguous opaque blocks (solid or water; the block of each voxel is read
+// from WorldState::blocks) or one plant (block = the plant).
 struct Run {
   uint8_t y0;
   uint8_t y1;
@@ -63,9 +67,11 @@ struct Run {
 };
 
 struct Column {
-  uint8_t top = 0;     // max y1 of all runs (0 when empty)
-  uint8_t num_runs = 0;
-  Run runs[kMaxRuns];  // bottom to top
+  uint8_t top = 0;  // max y1 of all runs (0 when empty)
+  uint8_t num_segments = 0;
+  uint8_t num_plants = 0;
+  Run segments[kMaxSegments];  // bottom to top
+  Run plants[kMaxPlants];
 };
 
 // Per-entity AI state beside the public EntityState.
@@ -86,6 +92,15 @@ struct Particle {
   uint8_t kind = 0;  // 0 smoke, 1 block bits (log), 2 milk splash
 };
 
+// Generated terrain of one (world seed, biome), shared between worlds.
+struct Terrain {
+  std::vector<uint8_t> blocks;
+  std::vector<uint8_t> biomes;
+  std::vector<Column> columns;
+  std::vector<uint8_t> tops;
+  int max_top = 0;
+};
+
 struct WorldState {
   WorldOptions options;
   Setup setup = Setup::kMilkCow;
@@ -101,11 +116,10 @@ struct WorldState {
   std::vector<uint8_t> biomes;   // x * kSizeZ + z
   int max_top = 0;               // max column top over the world
 
-  // Terrain cache: the pristine terrain of (world_seed, biome).
-  std::vector<uint8_t> pristine_blocks;
-  std::vector<uint8_t> pristine_biomes;
-  uint32_t pristine_seed = 0;
-  int pristine_biome = -1;
+  std::vector<uint8_t> tops;     // Column::top per column (renderer fast path)
+  // The pristine terrain this world was reset from (shared, immutable).
+  std::shared_ptr<const Terrain> terrain;
+  uint64_t terrain_key = ~0ULL;
 
   AgentState agent;
   std::vector<EntityState> entities;  // capacity kMaxEntities

@@ -1,6 +1,7 @@
 // lift-world: render frames, record scripted episodes, print scene
 // descriptions and benchmark the embedded world. See docs/world.md.
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -162,7 +163,16 @@ int CmdScene(const std::string& setup_name, uint32_t seed, uint64_t episode_seed
   return 0;
 }
 
-double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64_t* steps_out) {
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+// Steps per second of thread CPU time (robust on a loaded machine); the wall
+// clock rate goes to *wall_rate.
+double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64_t* steps_out,
+                 double* wall_rate) {
   const int k = static_cast<int>(worlds.size());
   std::vector<uint8_t> frame(static_cast<size_t>(worlds[0].height()) * worlds[0].width() * 3);
   uint64_t rng = 12345;
@@ -170,6 +180,7 @@ double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64
   int reset_index = 0;
   const auto& names = AllSetups();
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ThreadCpuSeconds();
   double elapsed = 0;
   uint32_t checksum = 0;
   while (elapsed < seconds) {
@@ -191,10 +202,12 @@ double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64
         ++steps;
       }
     }
-    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    elapsed = ThreadCpuSeconds() - cpu_start;
   }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (checksum == 1) std::cout << "";  // keeps the render from being optimised away
   *steps_out = steps;
+  *wall_rate = steps / wall;
   return steps / elapsed;
 }
 
@@ -207,13 +220,15 @@ int CmdBench(const std::string& size, int envs, double seconds) {
     worlds.back().Reset(AllSetups()[i % kNumSetups], TrainingWorldSeeds(1, Setup::kMilkCow)[i % 5], i);
   }
   uint64_t n1 = 0, n2 = 0;
-  const double with = BenchOnce(worlds, true, seconds, &n1);
-  const double without = BenchOnce(worlds, false, seconds, &n2);
+  double wall1 = 0, wall2 = 0;
+  const double with = BenchOnce(worlds, true, seconds, &n1, &wall1);
+  const double without = BenchOnce(worlds, false, seconds, &n2, &wall2);
   std::printf("lift-world bench: size %dx%d (HxW), %d env(s), 1 thread, random actions, resets included\n",
               o.height, o.width, envs);
-  std::printf("  with rendering:    %10.0f steps/s  (%llu steps)\n", with, static_cast<unsigned long long>(n1));
-  std::printf("  without rendering: %10.0f steps/s  (%llu steps)\n", without,
-              static_cast<unsigned long long>(n2));
+  std::printf("  with rendering:    %10.0f steps/s per core (thread CPU time; wall %.0f/s, %llu steps)\n",
+              with, wall1, static_cast<unsigned long long>(n1));
+  std::printf("  without rendering: %10.0f steps/s per core (thread CPU time; wall %.0f/s, %llu steps)\n",
+              without, wall2, static_cast<unsigned long long>(n2));
   return 0;
 }
 
@@ -271,7 +286,7 @@ int main(int argc, char** argv) {
   auto* bench = app.add_subcommand("bench", "steps/s on one thread, with and without rendering");
   bench->add_option("--size", size, "HxW")->capture_default_str();
   bench->add_option("--envs", envs, "number of world instances stepped round-robin")->capture_default_str();
-  bench->add_option("--seconds", seconds, "seconds per measurement")->capture_default_str();
+  bench->add_option("--seconds", seconds, "CPU seconds per measurement")->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
   try {

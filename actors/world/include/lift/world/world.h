@@ -30,7 +30,7 @@ struct WorldOptions {
   int width = 64;           // frame width in pixels, 16..256 (256 for MineCLIP)
   int max_steps = 200;      // time limit: Step() reports truncated at this step
   bool render_hud = true;   // hotbar, held-item sprite, health, crosshair
-  float view_distance = 24; // blocks; fog towards it
+  float view_distance = 20; // blocks (the paper's lidar range); fog towards it
   // InvalidArgument naming the field when a value is out of range.
   Status Validate() const;
 };
