@@ -1,0 +1,15 @@
+# lift_monitor: generic DDS observer (type discovery) and the lift-monitor binary.
+lift_add_library(NAME lift_monitor
+  SOURCES src/dynamic_type.cc src/monitor.cc
+  DEPS lift::dds lift::common CycloneDDS::ddsc)
+
+lift_add_binary(NAME lift-monitor SOURCES src/main.cc DEPS lift::monitor lift::common lift::proto)
+
+# Test publisher in its own process (type info only travels over SEDP).
+lift_add_binary(NAME lift_monitor_testpub SOURCES src/testpub_main.cc
+  DEPS lift::dds lift::common CLI11::CLI11)
+
+lift_add_test(NAME lift_monitor_tests
+  SOURCES src/monitor_test.cc
+  DEPS lift::monitor lift::dds
+  TIMEOUT 120)
