@@ -9,10 +9,18 @@ lift_add_library(NAME lift_dds
 target_include_directories(lift_dds PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/include)
 
 # Deterministic samples of every topic + JSON descriptions (probe, bench, tests).
-add_library(lift_dds_probe_samples STATIC tools/probe_samples.cc tools/probe.cc)
+add_library(lift_dds_probe_samples STATIC tools/probe_samples.cc tools/probe.cc
+            tools/subprocess.cc tools/bench.cc)
 add_library(lift::dds_probe_samples ALIAS lift_dds_probe_samples)
 target_include_directories(lift_dds_probe_samples PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_compile_options(lift_dds_probe_samples PRIVATE ${LIFT_WARNINGS})
 target_link_libraries(lift_dds_probe_samples PUBLIC lift::dds nlohmann_json::nlohmann_json)
 
 lift_add_binary(NAME lift-dds-probe SOURCES tools/probe/main.cc DEPS lift::dds_probe_samples)
+lift_add_binary(NAME lift-bench-dds SOURCES tools/bench/main.cc DEPS lift::dds_probe_samples)
+
+lift_add_test(NAME lift_dds_tests
+  SOURCES src/topics_test.cc src/checks_test.cc src/seq_test.cc src/endpoint_test.cc
+          src/validating_reader_test.cc
+  DEPS lift::dds_probe_samples
+  TIMEOUT 120)

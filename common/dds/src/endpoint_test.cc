@@ -1,0 +1,104 @@
+#include "lift/dds/endpoint.h"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "lift/dds/seq.h"
+#include "probe_samples.h"
+#include "test_util.h"
+
+namespace lift::dds {
+namespace {
+
+using testing::TestParticipant;
+using testing::UniqueRun;
+
+TEST(Endpoint, WriteAndTakeInOneProcess) {
+  const std::string run = UniqueRun("rt");
+  Writer<lift_msgs_Reward> writer(TestParticipant(), RunPartition(run));
+  Reader<lift_msgs_Reward> reader(TestParticipant(), RunPartition(run));
+  ASSERT_TRUE(writer.WaitForReaders(1, std::chrono::seconds(5)).ok());
+  probe::SampleStorage st;
+  lift_msgs_Reward r;
+  std::vector<nlohmann::json> sent;
+  for (uint64_t i = 0; i < 5; ++i) {
+    probe::SampleSpec spec;
+    spec.run_id = run;
+    spec.index = i;
+    spec.keys = 5;
+    spec.size = 256;
+    probe::Fill(spec, &st, &r);
+    ASSERT_TRUE(writer.Write(r).ok());
+    sent.push_back(probe::Describe(r));
+  }
+  std::vector<nlohmann::json> got;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (got.size() < 5 && std::chrono::steady_clock::now() < deadline) {
+    Result<int> n = reader.Take([&](const lift_msgs_Reward& s, const dds_sample_info_t&) {
+      got.push_back(probe::Describe(s));
+    }, std::chrono::milliseconds(100));
+    ASSERT_TRUE(n.ok());
+  }
+  EXPECT_EQ(got, sent);
+}
+
+TEST(Endpoint, TakeTimesOutWithoutDataWithinItsDeadline) {
+  Reader<lift_msgs_Task> reader(TestParticipant(), RunPartition(UniqueRun("to")));
+  const auto start = std::chrono::steady_clock::now();
+  Result<int> n = reader.Take([](const lift_msgs_Task&, const dds_sample_info_t&) {},
+                              std::chrono::milliseconds(150));
+  const auto elapsed = std::chrono::steady_clock::now() - start;
+  ASSERT_TRUE(n.ok());
+  EXPECT_EQ(*n, 0);
+  EXPECT_GE(elapsed, std::chrono::milliseconds(140));
+  EXPECT_LT(elapsed, std::chrono::seconds(2));
+  EXPECT_FALSE(reader.Take([](const lift_msgs_Task&, const dds_sample_info_t&) {},
+                           std::chrono::milliseconds(0), 0).ok());
+}
+
+TEST(Endpoint, WaitForReadersTimesOutAndNamesTheTopic) {
+  Writer<lift_msgs_Weights> writer(TestParticipant(), RunPartition(UniqueRun("nr")));
+  const Status s = writer.WaitForReaders(1, std::chrono::milliseconds(100));
+  EXPECT_TRUE(s.IsTimeout());
+  EXPECT_NE(s.message().find("lift_weights"), std::string::npos) << s.message();
+}
+
+TEST(Endpoint, PartitionsIsolateAndShardWildcardMatches) {
+  const std::string run = UniqueRun("part");
+  Writer<lift_msgs_Reward> shard1(TestParticipant(), ShardPartition(run, 1));
+  Reader<lift_msgs_Reward> all(TestParticipant(), AllShardsPattern(run));
+  Reader<lift_msgs_Reward> shard0(TestParticipant(), ShardPartition(run, 0));
+  Reader<lift_msgs_Reward> other(TestParticipant(), AllShardsPattern(run + "x"));
+  ASSERT_TRUE(shard1.WaitForReaders(1, std::chrono::seconds(5)).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_EQ(shard1.MatchedReaders(), 1);  // only the wildcard reader
+  EXPECT_EQ(shard0.MatchedWriters(), 0);
+  EXPECT_EQ(other.MatchedWriters(), 0);
+}
+
+TEST(Endpoint, WaitSetWakesForAnyAttachedReader) {
+  const std::string run = UniqueRun("ws");
+  Reader<lift_msgs_Task> tasks(TestParticipant(), RunPartition(run));
+  Reader<lift_msgs_Status> status(TestParticipant(), RunPartition(run));
+  WaitSet waitset(TestParticipant());
+  waitset.Attach(tasks);
+  waitset.Attach(status);
+  EXPECT_EQ(waitset.Wait(std::chrono::milliseconds(50)), 0);
+  Writer<lift_msgs_Task> writer(TestParticipant(), RunPartition(run));
+  ASSERT_TRUE(writer.WaitForReaders(1, std::chrono::seconds(5)).ok());
+  probe::SampleStorage st;
+  lift_msgs_Task t;
+  probe::SampleSpec spec;
+  spec.run_id = run;
+  probe::Fill(spec, &st, &t);
+  ASSERT_TRUE(writer.Write(t).ok());
+  EXPECT_GE(waitset.Wait(std::chrono::seconds(5)), 1);
+  int got = 0;
+  ASSERT_TRUE(tasks.Take([&](const lift_msgs_Task&, const dds_sample_info_t&) { ++got; },
+                         std::chrono::seconds(1)).ok());
+  EXPECT_EQ(got, 1);
+}
+
+}  // namespace
+}  // namespace lift::dds

@@ -1,0 +1,427 @@
+// lift-bench-dds: throughput and one-way latency of the project's own DDS
+// writer/reader (lift::dds::Writer / Reader, Trajectory QoS profile: reliable,
+// keep-all, bounded reader) between two processes, next to ddsperf on the
+// same Cyclone config (the embedded deploy/cyclonedds/localhost.xml), for
+// each sample size. See docs/benchmarks.md for recorded figures.
+//
+//   build/bin/lift-bench-dds                      # 200k, 1M, 4M, 32M; ~1.5 min
+//   build/bin/lift-bench-dds --sizes 4M --seconds 5 --json
+//
+// Throughput: the writer writes back to back for --seconds; the reader
+// process counts samples between its first and last receive. Latency: the
+// writer paces samples (--latency-seconds, rate scaled to the size) and the
+// reader subtracts the CLOCK_MONOTONIC send stamp (same host) from its
+// receive time. ddsperf: "sub" + "pub size S" (-k all) for throughput,
+// "pong" + "ping size S" for latency (round trip / 2).
+#include "bench.h"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "lift/common/cli.h"
+#include "lift/common/logging.h"
+#include "lift/dds/endpoint.h"
+#include "lift/dds/participant.h"
+#include "lift/dds/seq.h"
+#include "subprocess.h"
+
+namespace lift::dds::probe {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+      .count();
+}
+
+size_t ParseSize(const std::string& text) {
+  size_t pos = 0;
+  const double value = std::stod(text, &pos);
+  std::string unit = text.substr(pos);
+  std::transform(unit.begin(), unit.end(), unit.begin(), ::tolower);
+  double mult = 1;
+  if (unit == "k" || unit == "kb") mult = 1e3;
+  else if (unit == "kib") mult = 1024;
+  else if (unit == "m" || unit == "mb") mult = 1e6;
+  else if (unit == "mib") mult = 1024 * 1024;
+  else if (!unit.empty() && unit != "b") throw std::invalid_argument("bad size '" + text + "'");
+  return static_cast<size_t>(value * mult);
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0));
+  return v[i];
+}
+
+// Reader side bound: the profile's 64 samples, but at most ~256 MB held.
+int MaxSamplesFor(size_t size) {
+  return static_cast<int>(std::clamp<size_t>((256u << 20) / std::max<size_t>(size, 1), 4, 64));
+}
+
+int g_reader_max_samples = 0;  // --reader-max-samples override (experiments)
+
+ReaderOptions BenchReaderOptions(size_t size) {
+  ReaderOptions o;
+  o.max_samples = g_reader_max_samples > 0 ? g_reader_max_samples : MaxSamplesFor(size);
+  return o;
+}
+
+// The reader process: counts samples until the writer's end marker.
+int RunReader(uint32_t domain, const std::string& run, size_t size, double max_seconds) {
+  ParticipantPtr pp = MakeParticipant({domain, ""});
+  Reader<lift_msgs_Trajectory> reader(pp, ShardPartition(run, 0), BenchReaderOptions(size));
+  std::cout << json{{"event", "ready"}}.dump() << "\n" << std::flush;
+  std::vector<double> latency_us;
+  uint64_t received = 0;
+  int64_t first_ns = 0;
+  int64_t last_ns = 0;
+  bool done = false;
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(max_seconds));
+  while (!done && Clock::now() < deadline) {
+    Result<int> n = reader.Take(
+        [&](const lift_msgs_Trajectory& t, const dds_sample_info_t&) {
+          const int64_t now = NowNs();
+          if (t.last_segment) {
+            done = true;
+            return;
+          }
+          if (t.frames._length != size) return;
+          if (received == 0) first_ns = now;
+          last_ns = now;
+          ++received;
+          latency_us.push_back(static_cast<double>(now - static_cast<int64_t>(t.episode_id)) / 1e3);
+        },
+        std::chrono::milliseconds(200));
+    if (!n.ok()) {
+      Log()->error("{}", n.status().ToString());
+      return kExitFailure;
+    }
+  }
+  const double seconds = static_cast<double>(last_ns - first_ns) / 1e9;
+  std::cout << json{{"event", "result"},
+                    {"received", received},
+                    {"seconds", seconds},
+                    {"samples_per_s", received > 1 && seconds > 0 ? (received - 1) / seconds : 0.0},
+                    {"p50_us", Percentile(latency_us, 0.5)},
+                    {"p99_us", Percentile(latency_us, 0.99)},
+                    {"complete", done}}
+                   .dump()
+            << "\n"
+            << std::flush;
+  return done ? kExitOk : 3;
+}
+
+struct Measure {
+  double samples_per_s = NAN;
+  double mb_per_s = NAN;
+  double p50_us = NAN;
+  double p99_us = NAN;
+  std::string note;
+};
+
+std::string SelfExe() {
+  char path[4096];
+  const ssize_t n = readlink("/proc/self/exe", path, sizeof(path) - 1);
+  if (n <= 0) throw std::runtime_error("cannot resolve /proc/self/exe");
+  path[n] = '\0';
+  return path;
+}
+
+// One run of our writer against a reader process. rate_hz 0: back to back.
+Result<json> RunOurs(uint32_t domain, const std::string& run, size_t size, double seconds,
+                     double rate_hz) {
+  Subprocess child({SelfExe(), "--role", "reader", "--domain", std::to_string(domain), "--run", run,
+                    "--size", std::to_string(size), "--max-seconds",
+                    std::to_string(seconds + 30), "--reader-max-samples",
+                    std::to_string(g_reader_max_samples)});
+  if (!child.WaitForLine("\"ready\"", std::chrono::seconds(15))) {
+    return Status::Unavailable("bench reader did not start");
+  }
+  ParticipantPtr pp = MakeParticipant({domain, ""});
+  WriterOptions wo;
+  wo.max_blocking = std::chrono::seconds(1);
+  Writer<lift_msgs_Trajectory> writer(pp, ShardPartition(run, 0), wo);
+  if (Status s = writer.WaitForReaders(1, std::chrono::seconds(15)); !s.ok()) return s;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::vector<uint8_t> frames(size);
+  for (size_t i = 0; i < size; ++i) frames[i] = static_cast<uint8_t>(i * 131);
+  std::vector<uint16_t> actions(1, 0);
+  std::vector<float> zeros(1, 0.0f);
+  std::vector<uint8_t> done(1, 0);
+  lift_msgs_Trajectory t{};
+  SetString(t.run_id, run);
+  t.num_steps = 1;
+  Borrow(&t.frames, frames);
+  Borrow(&t.actions, actions);
+  Borrow(&t.log_probs, zeros);
+  Borrow(&t.values, zeros);
+  Borrow(&t.done, done);
+  const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(seconds));
+  auto next = Clock::now();
+  const auto period = rate_hz > 0 ? std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double>(1.0 / rate_hz))
+                                  : Clock::duration(0);
+  uint64_t written = 0;
+  uint64_t timeouts = 0;
+  while (Clock::now() < end) {
+    t.seq = written;
+    t.episode_id = static_cast<uint64_t>(NowNs());
+    Status s = writer.Write(t);
+    if (s.IsTimeout()) {
+      ++timeouts;  // reader full: back-pressure, try again
+      continue;
+    }
+    if (!s.ok()) return s;
+    ++written;
+    if (rate_hz > 0) {
+      next += period;
+      std::this_thread::sleep_until(next);
+    }
+  }
+  // End marker (small: frames of another size are not counted).
+  t.last_segment = true;
+  Borrow(&t.frames, frames.data(), 0);
+  if (Status s = writer.WriteWithRetry(t, std::chrono::seconds(10)); !s.ok()) return s;
+  (void)writer.WaitForAcks(std::chrono::seconds(10));
+  std::optional<std::string> line = child.WaitForLine("\"result\"", std::chrono::seconds(30));
+  const int rc = child.Wait(std::chrono::seconds(5));
+  if (!line) return Status::Timeout("bench reader gave no result (exit " + std::to_string(rc) + ")");
+  json result = json::parse(*line);
+  result["written"] = written;
+  result["write_timeouts"] = timeouts;
+  return result;
+}
+
+std::string g_config_file;  // the embedded config, for ddsperf
+
+std::map<std::string, std::string> DdsperfEnv() {
+  return {{"CYCLONEDDS_URI", "file://" + g_config_file}};
+}
+
+// ddsperf sub + pub: samples/s from the sub's per-second totals, skipping
+// the first (discovery, warm-up) and last (partial) report.
+Result<double> DdsperfThroughput(const std::string& ddsperf, uint32_t domain, size_t size,
+                                 double seconds) {
+  const std::string d = std::to_string(domain);
+  const int sub_s = static_cast<int>(std::ceil(seconds)) + 3;
+  Subprocess sub({ddsperf, "-i", d, "-k", "all", "-D", std::to_string(sub_s), "sub", "waitset"},
+                 DdsperfEnv(), "/dev/null");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  Subprocess pub({ddsperf, "-i", d, "-k", "all", "-D", std::to_string(static_cast<int>(std::ceil(seconds)) + 1),
+                  "pub", "size", std::to_string(size)},
+                 DdsperfEnv(), "/dev/null");
+  pub.Wait(std::chrono::seconds(sub_s + 10));
+  sub.Wait(std::chrono::seconds(sub_s + 10));
+  static const std::regex kLine(R"(^\[\d+\]\s+([\d.]+)\s+size (\d+) total (\d+) lost (\d+) delta (\d+))");
+  std::vector<std::pair<double, double>> points;  // (time, total)
+  for (const std::string& line : sub.lines()) {
+    std::smatch m;
+    if (std::regex_search(line, m, kLine) && std::stoull(m[5]) > 0) {
+      points.emplace_back(std::stod(m[1]), std::stod(m[3]));
+    }
+  }
+  if (points.size() < 3) {
+    return Status::Unavailable("ddsperf sub printed " + std::to_string(points.size()) +
+                               " rate lines");
+  }
+  const auto& a = points[1];
+  const auto& b = points[points.size() - 2];
+  if (b.first <= a.first) return (b.second - points[0].second) / (b.first - points[0].first);
+  return (b.second - a.second) / (b.first - a.first);
+}
+
+// ddsperf pong + ping: one-way = round trip / 2, from the report with the
+// most round trips (after the first).
+Result<std::pair<double, double>> DdsperfLatency(const std::string& ddsperf, uint32_t domain,
+                                                 size_t size, double seconds) {
+  const std::string d = std::to_string(domain);
+  const int ping_s = std::max(3, static_cast<int>(std::ceil(seconds)) + 1);
+  Subprocess pong({ddsperf, "-i", d, "-D", std::to_string(ping_s + 3), "pong", "waitset"},
+                  DdsperfEnv(), "/dev/null");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  Subprocess ping({ddsperf, "-i", d, "-D", std::to_string(ping_s), "ping", "size",
+                   std::to_string(size), "waitset"},
+                  DdsperfEnv(), "/dev/null");
+  ping.Wait(std::chrono::seconds(ping_s + 10));
+  pong.Kill(SIGTERM);
+  pong.Wait(std::chrono::seconds(5));
+  static const std::regex kLine(R"(size (\d+) mean [\d.]+us min [\d.]+us 50% ([\d.]+)us 90% [\d.]+us 99% ([\d.]+)us max [\d.]+us cnt (\d+))");
+  double best_cnt = 0;
+  std::pair<double, double> best{NAN, NAN};
+  bool first = true;
+  for (const std::string& line : ping.lines()) {
+    std::smatch m;
+    if (!std::regex_search(line, m, kLine)) continue;
+    const double cnt = std::stod(m[4]);
+    if (first) {
+      first = false;
+      if (best_cnt == 0) best = {std::stod(m[2]) / 2, std::stod(m[3]) / 2};
+      continue;
+    }
+    if (cnt > best_cnt) {
+      best_cnt = cnt;
+      best = {std::stod(m[2]) / 2, std::stod(m[3]) / 2};
+    }
+  }
+  if (std::isnan(best.first)) return Status::Unavailable("ddsperf ping printed no latency line");
+  return best;
+}
+
+std::string Fmt(double v, const char* format) {
+  if (std::isnan(v)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, v);
+  return buffer;
+}
+
+std::string SizeName(size_t size) {
+  if (size >= 1000000 && size % 1000000 == 0) return std::to_string(size / 1000000) + " MB";
+  if (size >= 1000 && size % 1000 == 0) return std::to_string(size / 1000) + " KB";
+  return std::to_string(size) + " B";
+}
+
+}  // namespace
+
+int BenchMain(int argc, char** argv) {
+  return RunMain("bench-dds", [&]() -> int {
+    CLI::App app{"lift-bench-dds: the project's DDS writer/reader vs ddsperf, same config"};
+    std::string role = "main";
+    std::string sizes_text = "200k,1M,4M,32M";
+    double seconds = 4;
+    double latency_seconds = 2;
+    std::string ddsperf = "/usr/bin/ddsperf";
+    uint32_t domain = 0;
+    std::string run;
+    size_t size = 0;
+    double max_seconds = 60;
+    bool json_lines = false;
+    std::string log_level;
+    app.add_option("--role", role, "main | reader (internal)");
+    app.add_option("--sizes", sizes_text, "comma-separated sample sizes (k/M = 1e3/1e6, KiB/MiB)");
+    app.add_option("--seconds", seconds, "throughput run per size and side");
+    app.add_option("--latency-seconds", latency_seconds, "paced latency run per size and side");
+    app.add_option("--ddsperf", ddsperf, "ddsperf binary ('' to skip)");
+    app.add_option("--domain", domain, "DDS domain (default: 200 + pid % 30)");
+    app.add_option("--run", run, "run id / partition prefix (internal)");
+    app.add_option("--size", size, "sample size (internal)");
+    app.add_option("--max-seconds", max_seconds, "reader deadline (internal)");
+    app.add_option("--reader-max-samples", g_reader_max_samples,
+                   "reader resource limit (default: 64, at most ~256 MB held)");
+    app.add_flag("--json", json_lines, "also print one JSON line per size");
+    app.add_option("--log-level", log_level, "log level");
+    LIFT_PARSE_CLI(app, argc, argv);
+    InitLogging({"bench-dds", 0, log_level.empty() ? "warn" : log_level, ""});
+    if (role == "reader") return RunReader(domain, run, size, max_seconds);
+    if (domain == 0) domain = 200 + static_cast<uint32_t>(getpid() % 30);
+    if (run.empty()) run = "bench" + std::to_string(getpid());
+
+    // ddsperf gets the very config our participants use (embedded copy).
+    g_config_file = "/tmp/lift-bench-dds-" + std::to_string(getpid()) + ".xml";
+    {
+      std::ofstream out(g_config_file);
+      out << DefaultCycloneConfig();
+    }
+    const bool have_ddsperf = !ddsperf.empty() && access(ddsperf.c_str(), X_OK) == 0;
+    if (!ddsperf.empty() && !have_ddsperf) {
+      std::fprintf(stderr, "lift-bench-dds: %s not found (apt-get install cyclonedds-tools); "
+                           "measuring lift only\n", ddsperf.c_str());
+    }
+    std::vector<size_t> sizes;
+    std::stringstream list(sizes_text);
+    for (std::string item; std::getline(list, item, ',');) sizes.push_back(ParseSize(item));
+
+    std::printf("lift-bench-dds: domain %u, config = embedded deploy/cyclonedds/localhost.xml, "
+                "%.0f s throughput + %.0f s latency per size and side\n",
+                domain, seconds, latency_seconds);
+    std::printf("%-8s | %-30s | %-30s | %s\n", "size", "lift: samples/s  MB/s  p50/p99 ms",
+                "ddsperf: samples/s  MB/s  p50/p99 ms", "ratio");
+    int failures = 0;
+    for (size_t s : sizes) {
+      Measure ours;
+      Measure theirs;
+      int idx = 0;
+      Result<json> tp = RunOurs(domain, run + "t" + std::to_string(idx++) + std::to_string(s), s,
+                                seconds, 0);
+      if (tp.ok()) {
+        Log()->info("lift {} B: {}", s, tp->dump());
+        ours.samples_per_s = (*tp)["samples_per_s"].get<double>();
+        ours.mb_per_s = ours.samples_per_s * static_cast<double>(s) / 1e6;
+      } else {
+        ours.note = tp.status().ToString();
+        ++failures;
+      }
+      // Pace at about a tenth of the measured rate, at most 100 Hz.
+      const double rate = std::clamp(std::isnan(ours.samples_per_s) ? 10.0 : ours.samples_per_s / 10,
+                                     2.0, 100.0);
+      Result<json> lat = RunOurs(domain, run + "l" + std::to_string(s), s, latency_seconds, rate);
+      if (lat.ok()) {
+        ours.p50_us = (*lat)["p50_us"].get<double>();
+        ours.p99_us = (*lat)["p99_us"].get<double>();
+      } else {
+        ours.note += " " + lat.status().ToString();
+        ++failures;
+      }
+      if (have_ddsperf) {
+        Result<double> dtp = DdsperfThroughput(ddsperf, domain, s, seconds);
+        if (dtp.ok()) {
+          theirs.samples_per_s = *dtp;
+          theirs.mb_per_s = *dtp * static_cast<double>(s) / 1e6;
+        } else {
+          theirs.note = dtp.status().ToString();
+        }
+        Result<std::pair<double, double>> dlat = DdsperfLatency(ddsperf, domain, s, latency_seconds);
+        if (dlat.ok()) {
+          theirs.p50_us = dlat->first;
+          theirs.p99_us = dlat->second;
+        } else {
+          theirs.note += " " + dlat.status().ToString();
+        }
+      }
+      const double ratio = ours.samples_per_s / theirs.samples_per_s;
+      std::printf("%-8s | %9s %8s %5s/%-6s | %9s %8s %5s/%-6s | %s%s%s\n", SizeName(s).c_str(),
+                  Fmt(ours.samples_per_s, "%.0f").c_str(), Fmt(ours.mb_per_s, "%.0f").c_str(),
+                  Fmt(ours.p50_us / 1e3, "%.2f").c_str(), Fmt(ours.p99_us / 1e3, "%.2f").c_str(),
+                  Fmt(theirs.samples_per_s, "%.0f").c_str(), Fmt(theirs.mb_per_s, "%.0f").c_str(),
+                  Fmt(theirs.p50_us / 1e3, "%.2f").c_str(), Fmt(theirs.p99_us / 1e3, "%.2f").c_str(),
+                  Fmt(ratio, "%.2f").c_str(), ours.note.empty() ? "" : "  lift: ",
+                  (ours.note + (theirs.note.empty() ? "" : " ddsperf: " + theirs.note)).c_str());
+      std::fflush(stdout);
+      if (json_lines) {
+        std::cout << json{{"size", s},
+                          {"lift", {{"samples_per_s", ours.samples_per_s}, {"mb_per_s", ours.mb_per_s},
+                                    {"p50_us", ours.p50_us}, {"p99_us", ours.p99_us}}},
+                          {"ddsperf", {{"samples_per_s", theirs.samples_per_s},
+                                       {"mb_per_s", theirs.mb_per_s},
+                                       {"p50_us", theirs.p50_us}, {"p99_us", theirs.p99_us}}},
+                          {"ratio", ratio}}
+                         .dump()
+                  << "\n"
+                  << std::flush;
+      }
+    }
+    std::remove(g_config_file.c_str());
+    std::printf("MB = 1e6 bytes. lift latency: one-way at a paced rate; ddsperf latency: ping "
+                "round trip / 2.\n");
+    return failures == 0 ? kExitOk : kExitFailure;
+  });
+}
+
+}  // namespace lift::dds::probe
