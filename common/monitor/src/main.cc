@@ -68,7 +68,8 @@ int main(int argc, char** argv) {
     double duration_s = -1;
     app.add_option("--config", config_path,
                    "run configuration: run_id, dds.domain and dds.cyclone_config come from it");
-    app.add_option("--set", overrides, "override a config field (repeatable)");
+    app.add_option("--set", overrides, "override a config field (repeatable)")
+        ->allow_extra_args(false);  // one value per --set: positionals may follow
     app.add_option("--run-id", run_id, "only this run's partitions (default: the config's run_id, "
                                        "else every run)");
     app.add_option("--domain", domain, "DDS domain (default: the config's dds.domain, else 0)");
