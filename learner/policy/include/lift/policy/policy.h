@@ -44,6 +44,8 @@ struct PolicyOutput {
   torch::Tensor value;
 };
 
+class BlockImpl;  // one transformer block (policy.cc)
+
 // Validates a PolicyConfig (sizes, divisibility); InvalidArgument naming the
 // field.
 Status ValidatePolicyConfig(const lift::config::PolicyConfig& cfg);
@@ -107,24 +109,18 @@ class PolicyNetImpl : public torch::nn::Module {
   int heads() const { return static_cast<int>(cfg_.heads()); }
 
  private:
-  struct Block {
-    torch::nn::LayerNorm ln1{nullptr}, ln2{nullptr};
-    torch::nn::Linear q{nullptr}, k{nullptr}, v{nullptr}, out{nullptr};
-    torch::nn::Linear mlp1{nullptr}, mlp2{nullptr};
-    torch::Tensor rel_bias;  // [heads, context]
-    torch::nn::Linear att_f{nullptr}, att_g{nullptr}, mlp_f{nullptr}, mlp_g{nullptr};
-  };
   torch::Tensor Adapter(const torch::nn::Linear& f, const torch::nn::Linear& g,
                         const torch::Tensor& u, const torch::Tensor& instruction);
+  bool IsTrainableName(const std::string& name) const;
+  Status LoadGroup(const lift::NamedTensors& tensors, bool trainable);
 
   lift::config::PolicyConfig cfg_;
   torch::nn::Sequential cnn_{nullptr};
   torch::nn::Linear cnn_fc_{nullptr};
-  std::vector<Block> blocks_;
+  std::vector<std::shared_ptr<BlockImpl>> blocks_;
   torch::nn::LayerNorm final_ln_{nullptr};
   std::vector<torch::nn::Linear> action_heads_;
   torch::nn::Linear value_head_{nullptr};
-  std::vector<std::string> trainable_names_;
 };
 TORCH_MODULE(PolicyNet);
 

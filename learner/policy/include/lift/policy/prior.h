@@ -29,9 +29,9 @@ struct PlayData {
 
 // cfg.episodes play episodes, round-robin over the 8 setups and their
 // training world seeds (seed 1 of the seed table), deterministic given
-// cfg.seed.
+// cfg.seed (whatever `threads`, the number of generator threads).
 PlayData GeneratePlayData(const lift::config::PriorConfig& cfg,
-                          const lift::world::WorldOptions& world);
+                          const lift::world::WorldOptions& world, int threads = 1);
 
 struct BcStats {
   int steps = 0;

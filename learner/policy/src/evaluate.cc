@@ -1,0 +1,139 @@
+#include "lift/common/check.h"
+#include "lift/policy/evaluate.h"
+
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <stdexcept>
+
+#include "lift/common/hash.h"
+#include "lift/common/logging.h"
+
+namespace lift::policy {
+
+namespace {
+
+struct Job {
+  int setup_index;
+  lift::world::Setup setup;
+  uint32_t world_seed;
+  uint64_t episode_seed;
+};
+
+}  // namespace
+
+EvalResult EvaluateInWorld(PolicyNet net, const EvalOptions& options,
+                           const std::function<std::vector<float>(lift::world::Setup)>& instruction) {
+  if (options.episodes_per_setup < 1) throw std::invalid_argument("episodes_per_setup must be >= 1");
+  if (options.num_envs < 1) throw std::invalid_argument("num_envs must be >= 1");
+  if (Status s = options.world.Validate(); !s.ok()) throw std::invalid_argument(s.message());
+  const auto& pc = net->config();
+  if (options.world.height != int(pc.height()) || options.world.width != int(pc.width())) {
+    throw std::invalid_argument("world frames " + std::to_string(options.world.height) + "x" +
+                                std::to_string(options.world.width) + " but the policy wants " +
+                                std::to_string(pc.height()) + "x" + std::to_string(pc.width()));
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const int d = net->instruction_dim();
+  EvalResult result;
+  std::deque<Job> jobs;
+  std::vector<std::vector<float>> embeddings;
+  for (size_t i = 0; i < options.setups.size(); ++i) {
+    const auto setup = options.setups[i];
+    SetupResult r;
+    r.setup = setup;
+    result.per_setup.push_back(r);
+    std::vector<float> emb = instruction(setup);
+    if (int(emb.size()) != d) {
+      throw std::invalid_argument("instruction for " + lift::world::SetupName(setup) + " has " +
+                                  std::to_string(emb.size()) + " floats, policy wants " +
+                                  std::to_string(d));
+    }
+    embeddings.push_back(std::move(emb));
+    const auto seeds = lift::world::EvaluationWorldSeeds(options.episodes_per_setup,
+                                                         options.seed * 1000003ull + i);
+    for (int e = 0; e < options.episodes_per_setup; ++e) {
+      const uint64_t key[3] = {options.seed, uint64_t(i), uint64_t(e)};
+      jobs.push_back({int(i), setup, seeds[e], lift::Hash64(key, sizeof(key))});
+    }
+  }
+  const int k = options.num_envs;
+  ActingPolicy acting(net, k);
+  std::vector<lift::world::World> worlds(k, lift::world::World(options.world));
+  std::vector<int> job_of(k, -1);  // index into per_setup, -1 = idle
+  std::vector<Job> running(k);
+  std::vector<bool> active(k, false);
+  auto instructions = torch::zeros({k, d});
+  std::vector<std::vector<uint8_t>> frames(k, std::vector<uint8_t>(size_t(pc.height()) * pc.width() * 3));
+  std::vector<double> length_sum(options.setups.size(), 0);
+  auto start_next = [&](int env) {
+    if (jobs.empty()) {
+      active[env] = false;
+      return;
+    }
+    running[env] = jobs.front();
+    jobs.pop_front();
+    const Job& j = running[env];
+    worlds[env].Reset(j.setup, j.world_seed, j.episode_seed);
+    acting.ResetEnv(env);
+    instructions[env].copy_(torch::from_blob(embeddings[j.setup_index].data(), {d}, torch::kFloat32));
+    active[env] = true;
+  };
+  for (int env = 0; env < k; ++env) start_next(env);
+  uint64_t tick = 0;
+  while (true) {
+    std::vector<const uint8_t*> ptrs(k, nullptr);
+    bool any = false;
+    for (int env = 0; env < k; ++env) {
+      if (!active[env]) continue;
+      worlds[env].Render(frames[env].data());
+      ptrs[env] = frames[env].data();
+      any = true;
+    }
+    if (!any) break;
+    const auto step = acting.Act(ptrs, instructions, active, options.sample,
+                                 options.seed * 0x9E3779B97F4A7C15ull + tick++);
+    for (int env = 0; env < k; ++env) {
+      if (!active[env]) continue;
+      auto r = worlds[env].Step(step.actions[env]);
+      LIFT_CHECK_MSG(r.ok(), r.status().ToString());
+      ++result.env_steps;
+      const Job& j = running[env];
+      const bool success = worlds[env].Success(j.setup);
+      if (success || worlds[env].done()) {
+        auto& sr = result.per_setup[j.setup_index];
+        ++sr.episodes;
+        sr.successes += success ? 1 : 0;
+        length_sum[j.setup_index] += worlds[env].step();
+        start_next(env);
+      }
+    }
+  }
+  double total = 0;
+  for (size_t i = 0; i < result.per_setup.size(); ++i) {
+    auto& sr = result.per_setup[i];
+    sr.mean_length = sr.episodes ? length_sum[i] / sr.episodes : 0;
+    total += sr.success_rate();
+  }
+  result.mean_success = result.per_setup.empty() ? 0 : total / result.per_setup.size();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+std::string FormatEvalTable(const EvalResult& result) {
+  std::string out;
+  char line[160];
+  std::snprintf(line, sizeof(line), "%-14s %9s %7s %8s\n", "task", "success", "rate", "length");
+  out += line;
+  for (const auto& r : result.per_setup) {
+    std::snprintf(line, sizeof(line), "%-14s %4d/%-4d %7.2f %8.1f\n",
+                  lift::world::SetupName(r.setup).c_str(), r.successes, r.episodes,
+                  r.success_rate(), r.mean_length);
+    out += line;
+  }
+  std::snprintf(line, sizeof(line), "%-14s %9s %7.3f\n", "mean", "", result.mean_success);
+  out += line;
+  return out;
+}
+
+}  // namespace lift::policy

@@ -1,0 +1,180 @@
+// lift-prior: the behaviour prior. `train` clones task-agnostic scripted play
+// into a policy checkpoint, `eval` runs a checkpoint in the world (the
+// "prior only" success table), `bench-act` measures acting cost per env-step.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <random>
+
+#include <torch/torch.h>
+
+#include "lift/common/cli.h"
+#include "lift/common/hash.h"
+#include "lift/common/logging.h"
+#include "lift/common/metrics.h"
+#include "lift/policy/config_check.h"
+#include "lift/policy/evaluate.h"
+#include "lift/policy/policy.h"
+#include "lift/policy/prior.h"
+#include "run_config.pb.h"
+
+namespace {
+
+lift::world::WorldOptions WorldFromConfig(const lift::config::RunConfig& cfg) {
+  lift::world::WorldOptions w;
+  w.height = int(cfg.world().height());
+  w.width = int(cfg.world().width());
+  w.max_steps = int(cfg.world().max_steps());
+  return w;
+}
+
+void CheckSizes(const lift::config::RunConfig& cfg, const lift::ConfigSource& source) {
+  const auto& p = cfg.learner().policy();
+  if (p.height() != cfg.world().height() || p.width() != cfg.world().width()) {
+    throw lift::ConfigError(source.Where("learner.policy.height"),
+                            "policy input " + std::to_string(p.height()) + "x" +
+                                std::to_string(p.width()) + " must equal world frames " +
+                                std::to_string(cfg.world().height()) + "x" +
+                                std::to_string(cfg.world().width()));
+  }
+}
+
+int Train(const lift::config::RunConfig& cfg, const std::string& out) {
+  auto log = lift::Log();
+  const auto& pc = cfg.learner().prior();
+  const auto t0 = std::chrono::steady_clock::now();
+  log->info("generating {} scripted play episodes ({}x{}, {} steps max, {} threads)", pc.episodes(),
+            cfg.world().height(), cfg.world().width(), cfg.world().max_steps(), cfg.torch_threads());
+  auto data = lift::policy::GeneratePlayData(pc, WorldFromConfig(cfg), int(cfg.torch_threads()));
+  const double gen_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log->info("play data: {} episodes, {} steps in {:.1f} s", data.actions.size(), data.steps(), gen_s);
+  lift::policy::PolicyNet net(cfg.learner().policy());
+  lift::MetricsWriter metrics(cfg.run_dir() + "/prior", "prior");
+  auto stats = lift::policy::TrainPrior(net, data, pc, &metrics);
+  log->info("behaviour cloning: {} steps in {:.1f} s, loss {:.4f} -> {:.4f}, accuracy {:.3f}{}",
+            stats.steps, stats.seconds, stats.first_loss, stats.last_loss, stats.last_accuracy,
+            stats.budget_stopped ? " (time budget)" : "");
+  char buf[64];
+  std::map<std::string, std::string> meta;
+  meta["trained_by"] = "lift-prior train";
+  meta["play_episodes"] = std::to_string(data.actions.size());
+  meta["play_steps"] = std::to_string(data.steps());
+  meta["bc_steps"] = std::to_string(stats.steps);
+  std::snprintf(buf, sizeof(buf), "%.6f", stats.last_loss);
+  meta["bc_final_loss"] = buf;
+  auto blob = lift::policy::EncodePolicy(net, meta);
+  lift::WriteBlobFile(out, blob);
+  log->info("wrote prior {} ({} bytes, content hash {}); total {:.1f} s", out, blob.bytes.size(),
+            lift::HashHex(blob.content_hash),
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return 0;
+}
+
+int Eval(const lift::config::RunConfig& cfg, const std::string& model, int episodes, int envs,
+         bool argmax) {
+  auto net = lift::policy::LoadPolicy(model);
+  if (!net.ok()) throw std::runtime_error(net.status().ToString());
+  lift::policy::EvalOptions o;
+  o.episodes_per_setup = episodes;
+  o.num_envs = envs;
+  o.sample = !argmax;
+  o.seed = cfg.seed();
+  o.world = WorldFromConfig(cfg);
+  const int d = (*net)->instruction_dim();
+  lift::Log()->info("evaluating {} on 8 setups x {} episodes ({} envs, {})", model, episodes, envs,
+                    argmax ? "argmax" : "sampled");
+  // The bare prior ignores the instruction; with adapters it would need one.
+  auto result = lift::policy::EvaluateInWorld(*net, o, [d](lift::world::Setup) {
+    return std::vector<float>(size_t(d), 0.f);
+  });
+  std::cout << lift::policy::FormatEvalTable(result);
+  std::printf("%lld env steps in %.1f s (%.0f steps/s)\n", (long long)result.env_steps,
+              result.seconds, result.env_steps / std::max(result.seconds, 1e-9));
+  return 0;
+}
+
+int BenchAct(const lift::config::RunConfig& cfg, const std::string& model,
+             const std::vector<int>& env_counts, int steps) {
+  lift::policy::PolicyNet net(cfg.learner().policy());
+  if (!model.empty()) {
+    auto loaded = lift::policy::LoadPolicy(model);
+    if (!loaded.ok()) throw std::runtime_error(loaded.status().ToString());
+    net = *loaded;
+  }
+  const auto& pc = net->config();
+  std::mt19937 rng(1);
+  std::printf("acting cost (policy hidden %u, layers %u, context %u, %ux%u, cnn_width %u, %d torch threads)\n",
+              pc.hidden(), pc.layers(), pc.context(), pc.height(), pc.width(), pc.cnn_width(),
+              torch::get_num_threads());
+  std::printf("%6s %12s %16s\n", "envs", "ms/step", "ms/env-step");
+  for (int k : env_counts) {
+    lift::policy::ActingPolicy acting(net, k);
+    std::vector<std::vector<uint8_t>> frames(k, std::vector<uint8_t>(size_t(pc.height()) * pc.width() * 3));
+    for (auto& f : frames) for (auto& b : f) b = uint8_t(rng());
+    std::vector<const uint8_t*> ptrs;
+    for (auto& f : frames) ptrs.push_back(f.data());
+    auto tau = torch::zeros({k, net->instruction_dim()});
+    std::vector<bool> active(k, true);
+    for (int i = 0; i < 20; ++i) acting.Act(ptrs, tau, active, true, i);  // warm-up, fills memory
+    std::vector<double> runs;
+    for (int r = 0; r < 3; ++r) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int i = 0; i < steps; ++i) acting.Act(ptrs, tau, active, true, 1000 + i);
+      runs.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / steps);
+    }
+    std::sort(runs.begin(), runs.end());
+    std::printf("%6d %12.3f %16.3f\n", k, runs[1], runs[1] / k);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return lift::RunMain("prior", [&]() -> int {
+    CLI::App app{"lift-prior: behaviour prior by cloning task-agnostic scripted play"};
+    app.fallthrough();
+    lift::CommonFlags flags;
+    lift::AddCommonFlags(app, &flags);
+    std::string out, model;
+    int episodes = 0, envs = 8, steps = 200;
+    bool argmax = false;
+    std::vector<int> env_counts = {1, 4, 8};
+    auto* train = app.add_subcommand("train", "clone scripted play into a prior checkpoint");
+    train->add_option("--out", out, "output checkpoint (policy blob)")->required();
+    auto* eval = app.add_subcommand("eval", "success per setup of a checkpoint in the world");
+    eval->add_option("--model", model, "policy checkpoint")->required();
+    eval->add_option("--episodes", episodes, "episodes per setup (default learner.prior.eval_episodes)");
+    eval->add_option("--envs", envs, "environments stepped together");
+    eval->add_flag("--argmax", argmax, "greedy actions (default: sampled, as the paper)");
+    auto* bench = app.add_subcommand("bench-act", "acting cost per env-step");
+    bench->add_option("--model", model, "policy checkpoint (default: untrained learner.policy)");
+    bench->add_option("--envs", env_counts, "env counts to measure");
+    bench->add_option("--steps", steps, "steps per measurement");
+    app.require_subcommand(0, 1);
+    LIFT_PARSE_CLI(app, argc, argv);
+    if (flags.help_config) {
+      lift::PrintConfigFields();
+      return 0;
+    }
+    if (app.get_subcommands().empty()) {
+      std::cerr << app.help();
+      return lift::kExitUsage;
+    }
+    lift::InitLogging({"prior", flags.id, flags.log_level, ""});
+    lift::config::RunConfig cfg;
+    auto source = lift::LoadRunConfig(flags, &cfg);
+    lift::policy::ThrowIfInvalid(lift::policy::ValidatePolicyConfig(cfg.learner().policy()), source,
+                                 "learner.policy");
+    lift::policy::ThrowIfInvalid(lift::policy::ValidatePriorConfig(cfg.learner().prior()), source,
+                                 "learner.prior");
+    CheckSizes(cfg, source);
+    torch::set_num_threads(int(cfg.torch_threads()));
+    if (*train) return Train(cfg, out);
+    if (*eval) {
+      if (episodes <= 0) episodes = int(cfg.learner().prior().eval_episodes());
+      return Eval(cfg, model, episodes, envs, argmax);
+    }
+    return BenchAct(cfg, model, env_counts, steps);
+  });
+}

@@ -1,0 +1,81 @@
+#include "lift/policy/prior.h"
+
+#include <gtest/gtest.h>
+
+#include "lift/world/action.h"
+#include "test_util.h"
+
+namespace lift::policy {
+namespace {
+
+// Frames of one flat colour whose red level decides the action: a policy
+// that looks at the frame can clone it, a constant one cannot.
+PlayData SyntheticData(int episodes, int steps, uint64_t seed) {
+  std::mt19937 rng(seed);
+  PlayData d;
+  d.height = d.width = 16;
+  for (int e = 0; e < episodes; ++e) {
+    std::vector<uint8_t> frames;
+    std::vector<uint16_t> actions;
+    for (int t = 0; t < steps; ++t) {
+      const int bucket = int(rng() % 3);
+      const uint8_t red = uint8_t(bucket * 100 + rng() % 40), green = uint8_t(rng() % 256);
+      for (int p = 0; p < 16 * 16; ++p) {
+        frames.push_back(red);
+        frames.push_back(green);
+        frames.push_back(uint8_t(rng() % 256));
+      }
+      lift::world::Action a;
+      a.move = uint8_t(bucket + 1);
+      a.functional = uint8_t(bucket == 2 ? 1 : 0);
+      actions.push_back(lift::world::EncodeAction(a));
+    }
+    d.frames.push_back(std::move(frames));
+    d.actions.push_back(std::move(actions));
+  }
+  return d;
+}
+
+TEST(Prior, BehaviourCloningReducesLossAndLeavesAdaptersAlone) {
+  PolicyNet net(testing::TinyConfig());
+  auto data = SyntheticData(4, 40, 1);
+  lift::config::PriorConfig cfg;
+  cfg.set_steps(120);
+  cfg.set_batch(4);
+  cfg.set_sequence(8);
+  cfg.set_learning_rate(3e-3);
+  auto before = net->TrainableNamed();
+  std::vector<torch::Tensor> copies;
+  for (auto& [n, t] : before) copies.push_back(t.clone());
+  auto stats = TrainPrior(net, data, cfg, nullptr);
+  EXPECT_EQ(stats.steps, 120);
+  EXPECT_LT(stats.last_loss, 0.6 * stats.first_loss)
+      << "first " << stats.first_loss << " last " << stats.last_loss;
+  EXPECT_GT(stats.last_accuracy, 0.8);
+  // Adapters and value head are untouched; the prior is frozen again.
+  auto after = net->TrainableNamed();
+  for (size_t i = 0; i < after.size(); ++i) EXPECT_TRUE(torch::equal(after[i].second, copies[i])) << after[i].first;
+  for (auto& p : net->PriorParameters()) EXPECT_FALSE(p.requires_grad());
+}
+
+TEST(Prior, PlayDataIsDeterministicAndShaped) {
+  lift::config::PriorConfig cfg;
+  cfg.set_episodes(3);
+  lift::world::WorldOptions w;
+  w.height = w.width = 16;
+  w.max_steps = 12;
+  auto a = GeneratePlayData(cfg, w, 1);
+  auto b = GeneratePlayData(cfg, w, 2);
+  ASSERT_EQ(a.actions.size(), 3u);
+  for (size_t e = 0; e < 3; ++e) {
+    EXPECT_GT(a.actions[e].size(), 0u);
+    EXPECT_LE(a.actions[e].size(), 12u);
+    EXPECT_EQ(a.frames[e].size(), a.actions[e].size() * 16 * 16 * 3);
+    EXPECT_EQ(a.actions[e], b.actions[e]);
+    EXPECT_EQ(a.frames[e], b.frames[e]);
+  }
+  EXPECT_EQ(a.steps(), b.steps());
+}
+
+}  // namespace
+}  // namespace lift::policy
