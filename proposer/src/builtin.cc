@@ -35,7 +35,9 @@ bool IsWeapon(const std::string& item) {
 }
 
 // Entity-specific affordances: {tool, priority, phrases}. Tool "" = any
-// held item or the empty hand; "weapon" = a sword or an axe.
+// held item or the empty hand; "weapon" = a sword or an axe. Empty-handed
+// passive-mob tasks rank below chopping a tree (45): with nothing useful in
+// hand, breaking wood is the interaction that changes something.
 struct EntityRule {
   const char* tool;
   int priority;
@@ -47,23 +49,23 @@ const std::map<std::string, std::vector<EntityRule>>& EntityRules() {
        {{"bucket", 100, {"milk a cow", "get milk from a cow", "milk the cow"}},
         {"weapon", 90, {"kill a cow", "hunt a cow", "attack a cow", "slay a cow"}},
         {"wheat", 80, {"feed the cow", "feed wheat to a cow"}},
-        {"", 60, {"chase a cow", "approach a cow", "follow the cow"}}}},
+        {"", 42, {"chase a cow", "approach a cow", "follow the cow"}}}},
       {"sheep",
        {{"shears", 100, {"shear a sheep", "shear the sheep", "get wool from a sheep"}},
         {"weapon", 90, {"kill a sheep", "hunt a sheep", "attack a sheep"}},
         {"wheat", 80, {"feed the sheep", "feed wheat to a sheep"}},
-        {"", 60, {"shepherd sheep", "chase a sheep", "approach a sheep"}}}},
+        {"", 42, {"shepherd sheep", "chase a sheep", "approach a sheep"}}}},
       {"chicken",
        {{"weapon", 90, {"hunt a chicken", "kill a chicken", "attack a chicken"}},
         {"wheat seeds", 80, {"feed a chicken", "feed seeds to a chicken"}},
-        {"", 60, {"chase a chicken", "catch a chicken", "approach a chicken"}}}},
+        {"", 42, {"chase a chicken", "catch a chicken", "approach a chicken"}}}},
       {"pig",
        {{"weapon", 90, {"kill a pig", "hunt a pig", "attack a pig"}},
-        {"", 60, {"chase a pig", "approach a pig", "follow the pig"}}}},
+        {"", 42, {"chase a pig", "approach a pig", "follow the pig"}}}},
       {"horse",
        {{"weapon", 90, {"combat a horse", "attack a horse", "kill a horse"}},
         {"wheat", 80, {"feed the horse", "feed wheat to a horse"}},
-        {"", 60, {"ride a horse", "tame a horse", "approach a horse"}}}},
+        {"", 42, {"ride a horse", "tame a horse", "approach a horse"}}}},
       {"spider",
        {{"weapon", 95, {"kill a spider", "fight a spider", "slay a spider", "combat a spider"}},
         {"", 65, {"fight the spider", "escape from the spider", "avoid the spider"}}}},
@@ -167,7 +169,7 @@ std::vector<Affordance> BuiltinProposer::Affordances(const SceneText& scene) con
     auto it = EntityRules().find(e);
     if (it == EntityRules().end()) {
       if (IsWeapon(item)) out.push_back({85 + nearness, e, {"kill the " + e, "attack the " + e}});
-      out.push_back({55 + nearness, e, {"approach the " + e, "look at the " + e}});
+      out.push_back({42 + nearness, e, {"approach the " + e, "look at the " + e}});
       continue;
     }
     for (const EntityRule& r : it->second) {

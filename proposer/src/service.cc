@@ -1,0 +1,232 @@
+#include "lift/proposer/service.h"
+
+#include <chrono>
+
+#include "lift/common/logging.h"
+#include "lift/dds/seq.h"
+#include "lift/dds/topics.h"
+#include "lift/dds/validating_reader.h"
+#include "lift/proposer/training_scenes.h"
+
+namespace lift::proposer {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+}  // namespace
+
+bool FillTask(const Proposal& p, const std::string& run_id, lift_msgs_Task* task,
+              TaskStorage* storage) {
+  *task = lift_msgs_Task{};
+  bool complete = dds::SetString(task->task_id, p.start_state);
+  complete &= dds::SetString(task->run_id, run_id);
+  complete &= dds::SetString(task->setup, p.setup);
+  task->world_seed = p.world_seed;
+  complete &= dds::SetString(task->instruction, p.instruction);
+  std::vector<std::string> negatives = p.negatives;
+  if (negatives.size() > 16) {
+    negatives.resize(16);
+    complete = false;
+  }
+  for (const auto& n : negatives) complete &= n.size() <= 256;
+  dds::BorrowStrings(&task->negatives, negatives, &storage->negatives);
+  complete &= dds::SetString(task->backend, p.backend);
+  task->prompt_hash = p.prompt_hash;
+  task->revision = p.revision;
+  return complete;
+}
+
+Service::Service(const ProposerSettings& settings, const ServiceDds& dds)
+    : settings_(settings) {
+  participant_ = dds::MakeParticipant({dds.domain, dds.cyclone_config});
+  status_ = std::make_unique<dds::StatusPublisher>(
+      participant_, settings_.run_id, "proposer", dds.id,
+      std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(dds.status_period_s)));
+  status_->SetProvider([this](dds::StatusReport* r) { Provide(r); });
+  status_->SetState("checking backend " + settings_.backend);
+  std::unique_ptr<Backend> backend = MakeBackend(settings_, &counters_);
+  store_ = std::make_unique<ProposalStore>(settings_.cache_path, backend->Key());
+  Log()->info("backend {} ({}); cache {}: {} current proposals, {} lines of other backends",
+              backend->Name(), backend->Key(), settings_.cache_path, store_->Current().size(),
+              store_->other_backend_lines());
+  proposer_ = std::make_unique<Proposer>(std::move(backend), settings_.builtin, settings_.proposer,
+                                         store_.get(), &counters_);
+  writer_ = std::make_unique<dds::Writer<lift_msgs_Task>>(participant_,
+                                                          dds::RunPartition(settings_.run_id));
+}
+
+Service::~Service() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closing_ = true;
+  }
+  wake_.notify_all();
+  if (proposer_) proposer_->Cancel();
+  for (auto& t : workers_) t.join();
+}
+
+void Service::Provide(dds::StatusReport* report) {
+  for (const auto& [name, value] : counters_.Snapshot()) {
+    report->values[name] = static_cast<double>(value);
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    report->values["queue_depth"] = static_cast<double>(order_.size() + in_flight_.size());
+  }
+  report->values["tasks"] = static_cast<double>(store_ ? store_->Current().size() : 0);
+}
+
+void Service::Publish(const Proposal& p) {
+  lift_msgs_Task task;
+  TaskStorage storage;
+  if (!FillTask(p, settings_.run_id, &task, &storage)) {
+    counters_.Add("truncated");
+    Log()->warn("{}: task fields truncated to the IDL bounds", p.start_state);
+  }
+  const Status s = writer_->WriteWithRetry(task, std::chrono::seconds(2));
+  if (!s.ok()) {
+    counters_.Add("publish_errors");
+    Log()->error("{}: publishing the task failed: {}", p.start_state, s.ToString());
+    return;
+  }
+  counters_.Add("published");
+  Log()->info("task {} rev {} [{}{}]: '{}'", p.start_state, p.revision, p.backend,
+              p.fallback ? ", fallback" : "", p.instruction);
+}
+
+void Service::Enqueue(StartStateScene scene, bool count_scene) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::string key = scene.start_state;
+  auto it = pending_.find(key);
+  if (it != pending_.end()) {
+    it->second = std::move(scene);  // the newest scene of a waiting start state wins
+    if (count_scene) counters_.Add("scenes.superseded");
+    return;
+  }
+  if (static_cast<int>(order_.size()) >= settings_.queue_capacity) {
+    counters_.Add("dropped.queue_full");
+    return;
+  }
+  pending_.emplace(key, std::move(scene));
+  order_.push_back(key);
+  wake_.notify_one();
+}
+
+void Service::Worker() {
+  while (true) {
+    StartStateScene job;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      // Take the first waiting start state that no other worker holds.
+      auto ready = [&] {
+        for (auto it = order_.begin(); it != order_.end(); ++it) {
+          if (!in_flight_.count(*it)) return it;
+        }
+        return order_.end();
+      };
+      wake_.wait(lock, [&] { return closing_ || ready() != order_.end(); });
+      if (closing_) return;
+      auto it = ready();
+      const std::string key = *it;
+      order_.erase(it);
+      job = std::move(pending_.at(key));
+      pending_.erase(key);
+      in_flight_.insert(key);
+    }
+    const Resolution r = proposer_->Resolve(job);
+    switch (r.outcome) {
+      case Resolution::Outcome::kUnchanged:
+        break;
+      case Resolution::Outcome::kCached:
+      case Resolution::Outcome::kProposed:
+        Publish(r.proposal);
+        break;
+      case Resolution::Outcome::kFailed:
+        if (!r.status.IsClosed()) {
+          Log()->error("{}: no task: {}", job.start_state, r.status.ToString());
+        }
+        break;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      in_flight_.erase(job.start_state);
+    }
+    wake_.notify_all();  // a newer scene of the same start state may wait
+  }
+}
+
+int Service::Run(const std::atomic<bool>* stop) {
+  status_->SetState("republishing");
+  const auto cached = store_->Current();
+  for (const Proposal& p : cached) {
+    Publish(p);
+    counters_.Add("republished");
+  }
+  Log()->info("republished {} cached proposals from {} without asking the backend", cached.size(),
+              settings_.cache_path);
+
+  dds::ValidatingReaderOptions ro;
+  ro.run_id = settings_.run_id;
+  ro.counters = &counters_;
+  dds::ValidatingReader<lift_msgs_Scene> scenes(participant_, dds::RunPartition(settings_.run_id),
+                                                ro);
+  for (int i = 0; i < settings_.workers; ++i) workers_.emplace_back([this] { Worker(); });
+
+  if (settings_.prepublish) {
+    status_->SetState("prepublishing training start states");
+    const auto t0 = Clock::now();
+    const std::vector<StartStateScene> training = TrainingScenes(settings_);
+    Log()->info("described {} training start states in {:.2f} s", training.size(),
+                Seconds(Clock::now() - t0));
+    for (const auto& s : training) Enqueue(s, false);
+  }
+  status_->SetState("running");
+  Log()->info("serving scenes of run '{}' with {} worker(s)", settings_.run_id, settings_.workers);
+  while (!stop->load()) {
+    Result<int> n = scenes.Take(
+        [&](const lift_msgs_Scene& s, const dds_sample_info_t&) {
+          StartStateScene job;
+          job.start_state = dds::GetString(s.start_state);
+          job.setup = dds::GetString(s.setup);
+          job.world_seed = s.world_seed;
+          job.scene.objects = dds::StringsToVector(s.blocks_seen);
+          job.scene.entities = dds::StringsToVector(s.entities_faced);
+          job.scene.item = dds::GetString(s.item_in_hand);
+          if (job.start_state.empty() ||
+              job.start_state != StartStateKey(job.setup, job.world_seed)) {
+            counters_.Add("dropped.bad_key");
+            Log()->warn("scene with start_state '{}' for setup '{}' seed {} dropped (expected "
+                        "'<setup>/<world_seed>')",
+                        job.start_state, job.setup, job.world_seed);
+            return;
+          }
+          counters_.Add("scenes");
+          Enqueue(std::move(job), true);
+        },
+        std::chrono::milliseconds(200));
+    if (!n.ok()) {
+      counters_.Add("take_errors");
+      Log()->error("taking scenes failed: {}", n.status().ToString());
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  }
+  Log()->info("stopping: {} start states still waiting", [&] {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return order_.size();
+  }());
+  status_->SetState("stopping");
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closing_ = true;
+  }
+  wake_.notify_all();
+  proposer_->Cancel();
+  for (auto& t : workers_) t.join();
+  workers_.clear();
+  status_->PublishNow();
+  return 0;
+}
+
+}  // namespace lift::proposer

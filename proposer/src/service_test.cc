@@ -1,0 +1,375 @@
+// Multi-process tests of lift-proposer: the real binary (LIFT_BIN_DIR) on
+// loopback DDS with a per-test run id, an in-process mock OpenAI server on
+// 127.0.0.1, kill + restart from the proposal cache.
+#include "lift/proposer/service.h"
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "lift/dds/endpoint.h"
+#include "lift/dds/seq.h"
+#include "lift/dds/topics.h"
+#include "lift/proposer/store.h"
+#include "mock_openai_server.h"
+
+namespace lift::proposer {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// LIFT_BIN_DIR, else the directory of this test binary (tests and the lift
+// binaries share build/bin).
+std::string BinDir() {
+  const char* dir = std::getenv("LIFT_BIN_DIR");
+  if (dir != nullptr && *dir != '\0') return dir;
+  char exe[4096];
+  const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+  if (n <= 0) return "";
+  const std::string path(exe, static_cast<size_t>(n));
+  return path.substr(0, path.rfind('/'));
+}
+
+std::string UniqueRun() {
+  static int counter = 0;
+  return "tprop" + std::to_string(getpid()) + "_" + std::to_string(counter++);
+}
+
+// A loopback port nothing listens on.
+int ClosedPort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr));
+  socklen_t len = sizeof(addr);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  close(fd);
+  return ntohs(addr.sin_port);
+}
+
+// A child process with its output in a log file; killed on destruction.
+class Child {
+ public:
+  Child(const std::vector<std::string>& argv, const std::string& log) : log_(log) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      FILE* f = std::fopen(log.c_str(), "w");
+      if (f != nullptr) {
+        dup2(fileno(f), 1);
+        dup2(fileno(f), 2);
+      }
+      std::vector<char*> args;
+      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      execv(args[0], args.data());
+      std::perror("execv");
+      _exit(127);
+    }
+  }
+  ~Child() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      int status = 0;
+      waitpid(pid_, &status, 0);
+    }
+  }
+  // Sends sig and waits up to `deadline` for the exit; the exit code or -1.
+  int Stop(int sig, std::chrono::seconds deadline) {
+    kill(pid_, sig);
+    const auto until = Clock::now() + deadline;
+    while (Clock::now() < until) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return -1;
+  }
+  std::string Log() const {
+    std::ifstream in(log_);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+
+ private:
+  pid_t pid_ = -1;
+  bool exited_ = false;
+  std::string log_;
+};
+
+// Runs a command through the shell; returns (exit code, stdout).
+std::pair<int, std::string> Shell(const std::string& command) {
+  FILE* p = popen(command.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof(buf), p)) > 0) out.append(buf, n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+struct TaskSeen {
+  std::string instruction;
+  uint32_t revision = 0;
+  std::string backend;
+};
+
+// Collects Tasks (new reader: transient-local history included) until n
+// distinct task ids or the deadline.
+std::map<std::string, TaskSeen> CollectTasks(const dds::ParticipantPtr& pp, const std::string& run,
+                                             size_t n, std::chrono::seconds deadline) {
+  dds::Reader<lift_msgs_Task> reader(pp, dds::RunPartition(run));
+  std::map<std::string, TaskSeen> out;
+  const auto until = Clock::now() + deadline;
+  while (out.size() < n && Clock::now() < until) {
+    (void)reader.Take(
+        [&](const lift_msgs_Task& t, const dds_sample_info_t&) {
+          out[dds::GetString(t.task_id)] = {dds::GetString(t.instruction), t.revision,
+                                            dds::GetString(t.backend)};
+        },
+        std::chrono::milliseconds(100));
+  }
+  return out;
+}
+
+// The newest Status values of the proposer whose values satisfy `done`, or
+// the last seen when the deadline passes.
+std::map<std::string, double> WaitStatus(
+    const dds::ParticipantPtr& pp, const std::string& run, uint64_t not_incarnation,
+    const std::function<bool(const std::map<std::string, double>&)>& done,
+    std::chrono::seconds deadline, uint64_t* incarnation) {
+  dds::Reader<lift_msgs_Status> reader(pp, dds::RunPartition(run));
+  std::map<std::string, double> last;
+  const auto until = Clock::now() + deadline;
+  bool finished = false;
+  while (!finished && Clock::now() < until) {
+    (void)reader.Take(
+        [&](const lift_msgs_Status& s, const dds_sample_info_t&) {
+          if (dds::GetString(s.role) != "proposer" || s.incarnation == not_incarnation) return;
+          std::map<std::string, double> v;
+          for (uint32_t i = 0; i < s.values._length; ++i) {
+            v[dds::GetString(s.values._buffer[i].name)] = s.values._buffer[i].value;
+          }
+          last = v;
+          *incarnation = s.incarnation;
+          if (done(v)) finished = true;
+        },
+        std::chrono::milliseconds(100));
+  }
+  return last;
+}
+
+double Get(const std::map<std::string, double>& v, const std::string& k) {
+  auto it = v.find(k);
+  return it == v.end() ? 0 : it->second;
+}
+
+void PublishScene(dds::Writer<lift_msgs_Scene>* w, const std::string& run, const std::string& setup,
+                  uint32_t seed, const std::vector<std::string>& blocks,
+                  const std::vector<std::string>& entities, const std::string& item) {
+  lift_msgs_Scene s{};
+  dds::SetString(s.start_state, setup + "/" + std::to_string(seed));
+  dds::SetString(s.run_id, run);
+  dds::SetString(s.setup, setup);
+  s.world_seed = seed;
+  std::vector<std::array<char, 33>> b, e;
+  dds::BorrowStrings(&s.blocks_seen, blocks, &b);
+  dds::BorrowStrings(&s.entities_faced, entities, &e);
+  dds::SetString(s.item_in_hand, item);
+  ASSERT_TRUE(w->Write(s).ok());
+}
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    bin_ = BinDir();
+    ASSERT_EQ(access((bin_ + "/lift-proposer").c_str(), X_OK), 0) << "no lift-proposer in " << bin_;
+    run_ = UniqueRun();
+    dir_ = ::testing::TempDir() + "/" + run_;
+    ASSERT_EQ(std::system(("mkdir -p " + dir_).c_str()), 0);
+  }
+  std::string WriteConfig(const std::string& proposer_body) {
+    const std::string path = dir_ + "/run.textproto";
+    std::ofstream out(path);
+    out << "run_id: \"" << run_ << "\"\nrun_dir: \"" << dir_ << "/run\"\n"
+        << "dds { status_period_s: 0.2 }\nproposer {\n" << proposer_body << "\n}\n";
+    return path;
+  }
+  std::string bin_, run_, dir_;
+};
+
+TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
+  testing::MockOpenAiServer llm;
+  const std::string config = WriteConfig(
+      "backend: \"openai\"\nprepublish_training_states: false\n"
+      "openai { base_url: \"" + llm.base_url() + "\" health_timeout_s: 5 }");
+  auto pp = dds::MakeParticipant({});
+  dds::Writer<lift_msgs_Scene> scenes(pp, dds::RunPartition(run_));
+  PublishScene(&scenes, run_, "milk_cow", 171529, {"grass", "grass block"}, {"cow"}, "bucket");
+  PublishScene(&scenes, run_, "kill_zombie", 171529, {"grass"}, {"zombie"}, "diamond sword");
+  PublishScene(&scenes, run_, "collect_logs", 171529, {"wood", "leaves"}, {}, "");
+
+  std::map<std::string, TaskSeen> first;
+  uint64_t first_incarnation = 0;
+  {
+    Child proposer({bin_ + "/lift-proposer", "serve", "--config", config}, dir_ + "/p1.log");
+    first = CollectTasks(pp, run_, 3, std::chrono::seconds(30));
+    ASSERT_EQ(first.size(), 3u) << proposer.Log();
+    for (const auto& [id, t] : first) {
+      EXPECT_EQ(t.instruction, "milk a cow") << id;  // the mock's reply
+      EXPECT_EQ(t.backend, "openai");
+      EXPECT_EQ(t.revision, 0u);
+    }
+    const auto status = WaitStatus(
+        pp, run_, 0, [](const auto& v) { return Get(v, "successes") >= 3; },
+        std::chrono::seconds(10), &first_incarnation);
+    EXPECT_EQ(Get(status, "requests"), 3) << proposer.Log();
+    EXPECT_EQ(Get(status, "scenes"), 3);
+    EXPECT_EQ(proposer.Stop(SIGTERM, std::chrono::seconds(10)), 0) << proposer.Log();
+  }
+  const size_t llm_requests = llm.requests().size();
+  EXPECT_EQ(llm_requests, 3u);
+  int bad = 0;
+  EXPECT_EQ(ReadProposalFile(dir_ + "/run/proposals.jsonl", &bad).size(), 3u);
+
+  // Restart: the same scenes are still there (transient-local), the tasks
+  // come back from the cache, and the LLM is not asked again.
+  Child proposer({bin_ + "/lift-proposer", "--config", config}, dir_ + "/p2.log");
+  const auto second = CollectTasks(pp, run_, 3, std::chrono::seconds(30));
+  ASSERT_EQ(second.size(), 3u) << proposer.Log();
+  for (const auto& [id, t] : second) {
+    EXPECT_EQ(t.instruction, first[id].instruction);
+    EXPECT_EQ(t.revision, first[id].revision);
+  }
+  uint64_t second_incarnation = 0;
+  const auto status = WaitStatus(
+      pp, run_, first_incarnation,
+      [](const auto& v) { return Get(v, "republished") >= 3 && Get(v, "unchanged") >= 3; },
+      std::chrono::seconds(15), &second_incarnation);
+  EXPECT_NE(second_incarnation, first_incarnation);
+  EXPECT_EQ(Get(status, "republished"), 3) << proposer.Log();
+  EXPECT_EQ(Get(status, "unchanged"), 3) << proposer.Log();
+  EXPECT_EQ(Get(status, "requests"), 0) << proposer.Log();
+  EXPECT_EQ(llm.requests().size(), llm_requests);
+
+  // A changed scene of a known start state is proposed again (revision 1).
+  PublishScene(&scenes, run_, "milk_cow", 171529, {"water"}, {}, "bucket");
+  const auto changed = WaitStatus(
+      pp, run_, first_incarnation, [](const auto& v) { return Get(v, "successes") >= 1; },
+      std::chrono::seconds(15), &second_incarnation);
+  EXPECT_EQ(Get(changed, "requests"), 1) << proposer.Log();
+  const auto third = CollectTasks(pp, run_, 3, std::chrono::seconds(10));
+  ASSERT_EQ(third.count("milk_cow/171529"), 1u);
+  EXPECT_EQ(third.at("milk_cow/171529").revision, 1u);
+  EXPECT_EQ(proposer.Stop(SIGINT, std::chrono::seconds(10)), 0) << proposer.Log();
+}
+
+TEST_F(ServiceTest, UnreachableLlmFallsBackToBuiltinOrExits) {
+  const std::string config = WriteConfig(
+      "backend: \"openai\"\nprepublish_training_states: false\n"
+      "openai { base_url: \"http://127.0.0.1:" + std::to_string(ClosedPort()) +
+      "/v1\" health_timeout_s: 0.5 connect_timeout_s: 0.2 "
+      "on_unreachable: \"exit\" }");
+  Child exits({bin_ + "/lift-proposer", "--config", config}, dir_ + "/exit.log");
+  const auto until = Clock::now() + std::chrono::seconds(15);
+  int rc = -1;
+  while (rc == -1 && Clock::now() < until) rc = exits.Stop(0, std::chrono::seconds(1));
+  EXPECT_EQ(rc, 1) << exits.Log();
+  EXPECT_NE(exits.Log().find("LLM server unreachable"), std::string::npos) << exits.Log();
+
+  // on_unreachable "fallback": the builtin proposer answers for the run.
+  auto pp = dds::MakeParticipant({});
+  dds::Writer<lift_msgs_Scene> scenes(pp, dds::RunPartition(run_));
+  PublishScene(&scenes, run_, "shear_sheep", 171529, {"grass"}, {"sheep"}, "shears");
+  Child falls_back({bin_ + "/lift-proposer", "--config", config, "--set",
+                    "proposer.openai.on_unreachable=fallback"},
+                   dir_ + "/fallback.log");
+  const auto tasks = CollectTasks(pp, run_, 1, std::chrono::seconds(30));
+  ASSERT_EQ(tasks.size(), 1u) << falls_back.Log();
+  EXPECT_EQ(tasks.begin()->second.backend, "builtin");
+  EXPECT_NE(falls_back.Log().find("using the builtin proposer"), std::string::npos)
+      << falls_back.Log();
+  EXPECT_EQ(falls_back.Stop(SIGTERM, std::chrono::seconds(10)), 0) << falls_back.Log();
+}
+
+TEST_F(ServiceTest, PrecomputeFillsTheCacheOnce) {
+  const std::string config = WriteConfig("builtin { paraphrase: false }");
+  auto [rc, out] = Shell(bin_ + "/lift-proposer precompute --config " + config + " 2>/dev/null");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("40 start states, 40 backend requests"), std::string::npos) << out;
+  int bad = 0;
+  const auto cached = ReadProposalFile(dir_ + "/run/proposals.jsonl", &bad);
+  EXPECT_EQ(cached.size(), 40u);
+  EXPECT_EQ(bad, 0);
+  auto [rc2, out2] = Shell(bin_ + "/lift-proposer precompute --config " + config + " 2>/dev/null");
+  ASSERT_EQ(rc2, 0) << out2;
+  EXPECT_NE(out2.find("40 start states, 0 backend requests"), std::string::npos) << out2;
+  EXPECT_NE(out2.find("40 unchanged"), std::string::npos) << out2;
+}
+
+TEST_F(ServiceTest, ParsePromptAndOracleCommands) {
+  auto [rc, out] = Shell("printf 'Sure!\\nTarget Task: **Milk a cow**.\\nNegative Tasks: dig, "
+                         "explore' | " + bin_ + "/lift-proposer parse");
+  EXPECT_EQ(rc, 0);
+  EXPECT_EQ(out, "{\"target\":\"milk a cow\",\"negatives\":[\"dig\",\"explore\"]}\n");
+  auto [rc2, out2] = Shell("printf 'Target Task: (nothing)' | " + bin_ +
+                           "/lift-proposer parse 2>&1");
+  EXPECT_EQ(rc2, 1);
+  EXPECT_NE(out2.find("nothing"), std::string::npos) << out2;
+  auto [rc3, out3] = Shell(bin_ + "/lift-proposer prompt --scene "
+                           "'objects=grass,wheat;entities=cow;item=bucket'");
+  EXPECT_EQ(rc3, 0);
+  EXPECT_EQ(out3, BuildPrompt(ParseSceneSpec("objects=grass,wheat;entities=cow;item=bucket")));
+  auto [rc4, out4] = Shell(bin_ + "/lift-proposer oracle");
+  EXPECT_EQ(rc4, 0);
+  EXPECT_NE(out4.find("task,instruction\nmilk_cow,get milk from a cow\n"), std::string::npos);
+  // The oracle CSV is a valid file backend for all 8 tasks.
+  std::ofstream(dir_ + "/oracle.csv") << out4;
+  FileBackend oracle(dir_ + "/oracle.csv");
+  EXPECT_EQ(oracle.size(), 8u);
+  auto [rc5, out5] = Shell(bin_ + "/lift-proposer --set proposer.backend=gpt 2>&1");
+  EXPECT_EQ(rc5, 2) << out5;
+  EXPECT_NE(out5.find("proposer.backend"), std::string::npos) << out5;
+}
+
+TEST(FillTaskTest, FieldsAndBounds) {
+  Proposal p;
+  p.start_state = "milk_cow/1";
+  p.setup = "milk_cow";
+  p.world_seed = 1;
+  p.instruction = "milk a cow";
+  p.negatives = {"dig", "explore"};
+  p.backend = "builtin";
+  p.prompt_hash = 77;
+  p.revision = 4;
+  lift_msgs_Task t;
+  TaskStorage storage;
+  EXPECT_TRUE(FillTask(p, "r", &t, &storage));
+  EXPECT_EQ(dds::GetString(t.task_id), "milk_cow/1");
+  EXPECT_EQ(dds::GetString(t.run_id), "r");
+  EXPECT_EQ(dds::StringsToVector(t.negatives), p.negatives);
+  EXPECT_EQ(t.prompt_hash, 77u);
+  EXPECT_EQ(t.revision, 4u);
+  p.negatives.assign(20, "x");
+  EXPECT_FALSE(FillTask(p, "r", &t, &storage));
+  EXPECT_EQ(t.negatives._length, 16u);
+}
+
+}  // namespace
+}  // namespace lift::proposer
