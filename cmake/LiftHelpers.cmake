@@ -13,6 +13,12 @@ set(LIFT_TORCH_PCH_TARGET "" CACHE INTERNAL "")
 
 function(lift_use_torch target)
   target_link_libraries(${target} PUBLIC ${TORCH_LIBRARIES})
+  # The shared PCH is built for a PIC library; executables default to -fPIE
+  # and GCC would silently ignore the PCH (-Winvalid-pch): compile them PIC.
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "EXECUTABLE")
+    target_compile_options(${target} PRIVATE -fPIC)
+  endif()
   target_compile_options(${target} PRIVATE -Wno-error=deprecated-declarations)
   if(LIFT_TORCH_PCH_TARGET STREQUAL "")
     target_precompile_headers(${target} PRIVATE <torch/torch.h>)

@@ -1,1 +1,7 @@
-# tests: see the component's README in docs/.
+# Cross-component tests. Each folder is added when it exists (other
+# components create theirs).
+foreach(dir dds e2e proposer reward launch netns)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
