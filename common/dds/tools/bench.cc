@@ -181,10 +181,13 @@ Result<json> RunOurs(uint32_t domain, const std::string& run, size_t size, doubl
                                   : Clock::duration(0);
   uint64_t written = 0;
   uint64_t timeouts = 0;
+  std::vector<double> write_us;
   while (Clock::now() < end) {
     t.seq = written;
-    t.episode_id = static_cast<uint64_t>(NowNs());
+    const int64_t stamp = NowNs();
+    t.episode_id = static_cast<uint64_t>(stamp);
     Status s = writer.Write(t);
+    write_us.push_back(static_cast<double>(NowNs() - stamp) / 1e3);
     if (s.IsTimeout()) {
       ++timeouts;  // reader full: back-pressure, try again
       continue;
@@ -207,6 +210,8 @@ Result<json> RunOurs(uint32_t domain, const std::string& run, size_t size, doubl
   json result = json::parse(*line);
   result["written"] = written;
   result["write_timeouts"] = timeouts;
+  result["write_p50_us"] = Percentile(write_us, 0.5);
+  result["write_p99_us"] = Percentile(write_us, 0.99);
   return result;
 }
 

@@ -45,7 +45,7 @@ struct ProbeOptions {
   uint64_t version_start = 1;
   int wait_readers = 0;
   double wait_s = 20;
-  int settle_ms = 300;
+  int settle_ms = 1000;
   std::vector<std::string> corrupt;  // "index=frames|actions"
   double linger_s = 0;
   double rate_hz = 0;
