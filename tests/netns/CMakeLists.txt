@@ -1,0 +1,8 @@
+# Three network namespaces joined by veth pairs: discovery over unicast
+# peers only (needs root; skips otherwise). Serial: it creates interfaces.
+lift_add_test(NAME lift_netns_tests
+  SOURCES netns_test.cc
+  DEPS Threads::Threads
+  TIMEOUT 420
+  LABELS netns
+  SERIAL)
