@@ -25,5 +25,9 @@ lift_add_test(NAME lift_world_tests
     src/render_test.cc
     src/scripted_agent_test.cc
     src/world_test.cc
+    tools/lift_world_tool_test.cc
   DEPS lift::world lift::image
   TIMEOUT 120)
+if(TARGET lift_world_tests)
+  add_dependencies(lift_world_tests lift-world)  # the tool tests run the binary
+endif()

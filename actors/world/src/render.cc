@@ -375,7 +375,8 @@ void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run
   }
 }
 
-void BuildSprites(const Frame& f, SpriteInst* out, int* n) {
+// only_entity >= 0: just that entity (for ProjectEntity).
+void BuildSprites(const Frame& f, SpriteInst* out, int* n, int only_entity = -1) {
   const WorldState& s = *f.s;
   int count = 0;
   auto add = [&](float wx, float wy, float wz, float width, float height, const Sprite* sp,
@@ -404,8 +405,10 @@ void BuildSprites(const Frame& f, SpriteInst* out, int* n) {
     si.light = light;
     ++count;
   };
-  for (const EntityState& e : s.entities) {
+  for (size_t ei = 0; ei < s.entities.size(); ++ei) {
+    const EntityState& e = s.entities[ei];
     if (e.removed()) continue;
+    if (only_entity >= 0 && static_cast<int>(ei) != only_entity) continue;
     const EntityLook& look = LookOf(e.species, e.sheared);
     const float vx = e.x - f.ex, vz = e.z - f.ez;
     const float len = std::sqrt(vx * vx + vz * vz) + 1e-6f;
@@ -430,6 +433,10 @@ void BuildSprites(const Frame& f, SpriteInst* out, int* n) {
     const uint8_t tint = dying ? 2 : (e.hurt_timer > 0 ? 1 : 0);
     add(e.x, e.y, e.z, w, h, sp, front ? false : flip, tint, 0, f.ent_light);
   }
+  if (only_entity >= 0) {
+    *n = count;
+    return;
+  }
   for (const ItemEntity& it : s.items) {
     const float bob = 0.12f + 0.06f * std::sin(it.age * 0.6f);
     add(it.x, it.y + bob, it.z, 0.4f, 0.4f, &ItemIcon(it.item), false, 0, 0, f.ent_light);
@@ -439,11 +446,12 @@ void BuildSprites(const Frame& f, SpriteInst* out, int* n) {
     uint32_t color;
     float size;
     switch (p.kind) {
-      case 0: color = 0xFFD8D8D8u; size = 0.22f + 0.03f * p.age; break;  // smoke
-      case 1: color = 0xFF5A3E22u; size = 0.14f; break;                   // wood bits
-      default: color = 0xFFF8F8F8u; size = 0.12f; break;                  // milk
+      case 0: color = 0xFFE0E0E0u; size = 0.16f + 0.02f * p.age; break;  // smoke
+      case 1: color = 0xFF5A3E22u; size = 0.12f; break;                   // wood bits
+      default: color = 0xFFF8F8F8u; size = 0.10f; break;                  // milk
     }
-    add(p.x, p.y, p.z, size, size, &ItemIcon(Item::kNone), false, 0, color, f.ent_light);
+    // World-square particles (pixels are not square at every size).
+    add(p.x, p.y, p.z, size, size * f.fx / f.fy, &PuffSprite(), false, 0, color, f.ent_light);
   }
   // Front to back (insertion sort: n is small).
   for (int i = 1; i < count; ++i) {
@@ -698,9 +706,7 @@ void DrawHud(const Frame& f) {
   }
 }
 
-}  // namespace
-
-void RenderWorld(const WorldState& s, uint8_t* rgb) {
+Frame MakeFrame(const WorldState& s, uint8_t* rgb) {
   Frame f;
   f.s = &s;
   f.h = s.options.height;
@@ -726,7 +732,41 @@ void RenderWorld(const WorldState& s, uint8_t* rgb) {
   f.fog_start = f.view * 0.5f;
   f.fog_scale = (kFogLevels - 1) / (f.view - f.fog_start);
   f.palette = Palette().c[night ? 1 : 0];
+  return f;
+}
 
+}  // namespace
+
+std::optional<std::array<int, 4>> ProjectEntity(const WorldState& s, int index) {
+  const Frame f = MakeFrame(s, nullptr);
+  SpriteInst sprites[kMaxSprites];
+  int n = 0;
+  BuildSprites(f, sprites, &n, index);
+  if (n == 0) return std::nullopt;
+  const SpriteInst& si = sprites[0];
+  std::array<int, 4> box{std::max(0, static_cast<int>(std::floor(si.left))),
+                         std::max(0, RowStart(si.top)),
+                         std::min(f.w, static_cast<int>(std::ceil(si.left + si.width))),
+                         std::min(f.h, RowStart(si.bot))};
+  if (box[0] >= box[2] || box[1] >= box[3]) return std::nullopt;
+  return box;
+}
+
+std::optional<std::array<int, 2>> ProjectWorldPoint(const WorldState& s, float x, float y, float z) {
+  const Frame f = MakeFrame(s, nullptr);
+  const float vx = x - f.ex, vz = z - f.ez;
+  const float depth = vx * f.dfx + vz * f.dfz;
+  if (depth < 0.05f) return std::nullopt;
+  const float lat = vx * f.drx + vz * f.drz;
+  const float col = f.w * 0.5f + lat * f.fx / depth;
+  const float row = f.horizon - (y - f.ey) * f.fy / depth;
+  return std::array<int, 2>{static_cast<int>(std::floor(col)), static_cast<int>(std::floor(row))};
+}
+
+void RenderWorld(const WorldState& s, uint8_t* rgb) {
+  Frame f = MakeFrame(s, rgb);
+  const AgentState& ag = s.agent;
+  const bool night = SetupIsNight(s.setup);
   uint32_t sky[256];
   for (int r = 0; r < f.h; ++r) {
     Color c;
@@ -748,8 +788,13 @@ void RenderWorld(const WorldState& s, uint8_t* rgb) {
   }
   if (s.options.render_hud) DrawHud(f);
   if (ag.hurt_timer > 0) {
+    // The agent was hurt: a red vignette, strongest at the border.
+    const int band = std::max(2, std::min(f.h, f.w) / 12);
     for (int r = 0; r < f.h; ++r) {
-      for (int c = 0; c < f.w; ++c) Blend(f, r, c, {230, 20, 20}, 0.3f);
+      for (int c = 0; c < f.w; ++c) {
+        const int d = std::min(std::min(r, f.h - 1 - r), std::min(c, f.w - 1 - c));
+        if (d < band) Blend(f, r, c, {230, 20, 20}, 0.6f * (band - d) / band);
+      }
     }
   }
 }

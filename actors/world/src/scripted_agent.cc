@@ -155,6 +155,15 @@ struct ScriptedAgent::Impl {
     return best;
   }
 
+  // A dying (killed, animation running) entity of the species, -1 if none.
+  static int DyingEntity(const World& w, Species sp) {
+    for (size_t i = 0; i < w.entities().size(); ++i) {
+      const EntityState& e = w.entities()[i];
+      if (!e.alive && !e.removed() && e.species == sp) return static_cast<int>(i);
+    }
+    return -1;
+  }
+
   // Nearest dropped item of the given type, -1 if none.
   static int FindItem(const World& w, Item item) {
     int best = -1;
@@ -172,17 +181,20 @@ struct ScriptedAgent::Impl {
     return best;
   }
 
-  // Goes to a dropped item (it flies to the agent within 3.5 blocks).
+  // Goes to a dropped item. Within the pickup magnet radius the item flies
+  // to the agent: just wait, camera level.
   bool CollectItem(const World& w, Item item, Action* a) {
     const int i = FindItem(w, item);
     if (i < 0) return false;
     const ItemEntity& it = w.items()[i];
     const Aim aim = AimAt(w, it.x, it.y, it.z);
+    const Aim level{aim.yaw_err, -w.agent().pitch_deg, aim.dist};
     Action steer;
-    Steer(aim, &steer);
-    a->yaw = steer.yaw;
+    Steer(level, &steer);
     a->pitch = steer.pitch;
-    Approach(w, aim, 0.5f, a);
+    if (aim.dist < 3.0f) return true;
+    a->yaw = aim.yaw_err > kYawStepDeg * 0.5f ? kYawRight : (aim.yaw_err < -kYawStepDeg * 0.5f ? kYawLeft : kYawNone);
+    Approach(w, aim, 1.0f, a);
     return true;
   }
 
@@ -226,6 +238,15 @@ struct ScriptedAgent::Impl {
     const int target = FindEntity(w, sp);
     const bool sheared = task == Setup::kShearSheep && target >= 0 && w.entities()[target].sheared;
     if (demo && goal_item != Item::kNone && CollectItem(w, goal_item, a)) return;
+    if (demo) {
+      // Watch the death animation of a killed target until it is gone.
+      const int dying = DyingEntity(w, sp);
+      if (dying >= 0) {
+        const EntityState& e = w.entities()[dying];
+        Steer(AimAt(w, e.x, e.y + 0.3f, e.z), a);
+        return;
+      }
+    }
     if (target < 0 || (demo && sheared)) {
       // Nothing left to do: look around slowly.
       if (rng.Chance(0.1f)) a->yaw = kYawRight;

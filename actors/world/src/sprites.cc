@@ -36,8 +36,8 @@ uint32_t PaletteColor(char c) {
     case 'N': return Rgb(52, 56, 150);    // zombie pants navy
     case 'H': return Rgb(176, 112, 56);   // horse chestnut
     case 'h': return Rgb(60, 36, 18);     // horse mane
-    case 'M': return Rgb(58, 50, 46);     // spider body
-    case 'm': return Rgb(30, 26, 24);     // spider legs
+    case 'M': return Rgb(84, 72, 64);     // spider body
+    case 'm': return Rgb(44, 38, 34);     // spider legs
     case 'L': return Rgb(200, 200, 205);  // light metal
     case 'l': return Rgb(130, 130, 138);  // mid metal
     case 'k': return Rgb(55, 55, 62);     // dark metal / empty bucket inside
@@ -732,6 +732,11 @@ const Sprite& PlantSprite(Block block) {
     case Block::kSunflower: return Plants().sunflower;
     default: return Plants().grass;
   }
+}
+
+const Sprite& PuffSprite() {
+  static const Sprite* puff = new Sprite(Make({".WW.", "WWWW", "WWWW", ".WW."}));
+  return *puff;
 }
 
 const Sprite& CrackSprite(int stage) {

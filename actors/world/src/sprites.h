@@ -34,6 +34,8 @@ const Sprite& ItemIconSmall(Item item);  // 6x6 (hotbar at scale 1)
 const Sprite& HandSprite();              // empty hand (arm), 12x12
 // 8x8 masks for plants (tall grass, flower, wheat) and 8x16 (sunflower).
 const Sprite& PlantSprite(Block block);
+// 4x4 round mask for particles (drawn in a solid colour).
+const Sprite& PuffSprite();
 // 8x8 crack overlay of stage 1..4 (texels: 1 = crack).
 const Sprite& CrackSprite(int stage);
 

@@ -213,7 +213,7 @@ void Generate(WorldState& s, Biome main_biome, uint32_t seed) {
       height[Idx(x, z)] = std::clamp(static_cast<int>(std::lround(h)), 2, 14);
       // Sub-biome patches: plains inside sunflower plains or forest.
       const float b = ValueNoise(static_cast<float>(x), static_cast<float>(z), 16.0f, seed + 101);
-      if (main_biome != Biome::kPlains && b > 0.72f) s.biomes[Idx(x, z)] = static_cast<uint8_t>(Biome::kPlains);
+      if (main_biome != Biome::kPlains && b > 0.72f && w == 0.0f) s.biomes[Idx(x, z)] = static_cast<uint8_t>(Biome::kPlains);
     }
   }
   // Columns.

@@ -186,8 +186,17 @@ std::string HeldName(const WorldState& s) {
   return held == Item::kNone ? "hand" : ItemName(held);
 }
 
-void KillDrops(WorldState& s, const EntityState& e) {
+void KillDrops(WorldState& s, const EntityState& src) {
   Rng& r = s.rng;
+  // Drops pop out towards the agent, in front of the carcass.
+  EntityState e = src;
+  {
+    const float dx = s.agent.x - e.x, dz = s.agent.z - e.z;
+    const float d = std::max(0.01f, std::sqrt(dx * dx + dz * dz));
+    const float k = std::min(0.7f, d * 0.4f) / d;
+    e.x += dx * k;
+    e.z += dz * k;
+  }
   const float y = e.y + 0.3f;
   switch (e.species) {
     case Species::kCow:
@@ -866,6 +875,13 @@ Biome World::BiomeAt(int x, int z) const {
 int World::target_entity() const { return state_->target_entity; }
 std::optional<std::array<int, 3>> World::target_tree() const { return state_->target_tree; }
 CrosshairHit World::Crosshair() const { return CastCrosshair(*state_); }
+std::optional<std::array<int, 2>> World::ProjectPoint(float x, float y, float z) const {
+  return ProjectWorldPoint(*state_, x, y, z);
+}
+std::optional<std::array<int, 4>> World::EntityScreenBox(int index) const {
+  if (index < 0 || index >= static_cast<int>(state_->entities.size())) return std::nullopt;
+  return ProjectEntity(*state_, index);
+}
 std::array<float, 3> World::Eye() const {
   const AgentState& a = state_->agent;
   return {a.x, a.y + kEyeHeight, a.z};

@@ -162,6 +162,8 @@ int SurfaceY(const WorldState& s, int x, int z);
 
 // render.cc
 void RenderWorld(const WorldState& s, uint8_t* rgb);
+std::optional<std::array<int, 4>> ProjectEntity(const WorldState& s, int index);
+std::optional<std::array<int, 2>> ProjectWorldPoint(const WorldState& s, float x, float y, float z);
 
 // scene.cc
 SceneDescription Describe(const WorldState& s);

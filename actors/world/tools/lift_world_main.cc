@@ -82,9 +82,31 @@ int CmdRender(const std::string& setup_name, uint32_t seed, uint64_t episode_see
   return 0;
 }
 
+// Frames in a grid (10 per row), every `every`-th frame, upscaled by `scale`.
+void WriteStrip(const std::string& path, const std::vector<std::vector<uint8_t>>& frames, int h, int w,
+                int every, int scale) {
+  std::vector<const std::vector<uint8_t>*> picked;
+  for (size_t i = 0; i < frames.size(); i += static_cast<size_t>(every)) picked.push_back(&frames[i]);
+  const int per_row = 10, gap = 2;
+  const int rows = static_cast<int>((picked.size() + per_row - 1) / per_row);
+  const int cols = std::min<int>(per_row, static_cast<int>(picked.size()));
+  const int fh = h * scale, fw = w * scale;
+  const int sh = rows * (fh + gap), sw = cols * (fw + gap);
+  std::vector<uint8_t> sheet(static_cast<size_t>(sh) * sw * 3, 255);
+  for (size_t i = 0; i < picked.size(); ++i) {
+    const auto img = Upscale(*picked[i], h, w, scale);
+    const int oy = static_cast<int>(i / per_row) * (fh + gap), ox = static_cast<int>(i % per_row) * (fw + gap);
+    for (int y = 0; y < fh; ++y) {
+      std::copy(img.begin() + static_cast<size_t>(y) * fw * 3, img.begin() + static_cast<size_t>(y + 1) * fw * 3,
+                sheet.begin() + (static_cast<size_t>(oy + y) * sw + ox) * 3);
+    }
+  }
+  lift::image::WritePng(path, sheet, sh, sw);
+}
+
 int CmdDemo(const std::string& task_name, uint32_t seed, uint64_t episode_seed, const std::string& size,
             const std::string& policy, int delay_cs, const std::string& out, const std::string& frames_dir,
-            int steps_after) {
+            int steps_after, const std::string& strip, int strip_every, int scale) {
   EpisodeOptions eo;
   eo.setup = ParseSetup(task_name);
   eo.task = eo.setup;
@@ -105,6 +127,10 @@ int CmdDemo(const std::string& task_name, uint32_t seed, uint64_t episode_seed, 
     }
   }
   gif.Close();
+  if (!strip.empty()) {
+    if (strip_every < 1 || scale < 1 || scale > 16) throw std::invalid_argument("bad --strip-every or --scale");
+    WriteStrip(strip, rec.frames, eo.world.height, eo.world.width, strip_every, scale);
+  }
   std::cout << "agent " << rec.agent_name << ", task " << task_name << " (\"" << HumanInstruction(eo.task)
             << "\"), seed " << seed << "\n";
   for (const Event& e : rec.events) {
@@ -241,10 +267,10 @@ int main(int argc, char** argv) {
   std::string log_level;
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error");
 
-  std::string setup_name, size = "64x64", out, policy = "demo", frames_dir;
+  std::string setup_name, size = "64x64", out, policy = "demo", frames_dir, strip;
   uint32_t seed = 171529;
   uint64_t episode_seed = 0;
-  int steps = 0, envs = 1, delay_cs = 10, steps_after = 8, scale = 1;
+  int steps = 0, envs = 1, delay_cs = 10, steps_after = 8, scale = 1, strip_every = 1;
   double seconds = 2.0;
 
   auto* render = app.add_subcommand("render", "write one first-person frame as PNG");
@@ -276,6 +302,9 @@ int main(int argc, char** argv) {
   demo->add_option("--steps-after-success", steps_after, "stop this many steps after success (-1: run to 200)")
       ->capture_default_str();
   demo->add_option("--frames-dir", frames_dir, "also write every frame as PNG into this folder");
+  demo->add_option("--strip", strip, "also write a PNG grid of the frames (for viewing)");
+  demo->add_option("--strip-every", strip_every, "every k-th frame in the strip")->capture_default_str();
+  demo->add_option("--scale", scale, "upscale factor of the strip")->capture_default_str();
   demo->add_option("--out", out, "output GIF")->required();
 
   auto* scene = app.add_subcommand("scene", "print the lidar scene description");
@@ -297,7 +326,8 @@ int main(int argc, char** argv) {
     if (render->parsed()) return CmdRender(setup_name, seed, episode_seed, size, policy, steps, scale, out);
     if (sheet->parsed()) return CmdSheet(seed, episode_seed, size, policy, steps, scale, out);
     if (demo->parsed()) {
-      return CmdDemo(setup_name, seed, episode_seed, size, policy, delay_cs, out, frames_dir, steps_after);
+      return CmdDemo(setup_name, seed, episode_seed, size, policy, delay_cs, out, frames_dir, steps_after, strip,
+                     strip_every, scale);
     }
     if (scene->parsed()) return CmdScene(setup_name, seed, episode_seed);
     if (bench->parsed()) return CmdBench(size, envs, seconds);

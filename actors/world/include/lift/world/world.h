@@ -210,6 +210,13 @@ class World {
   // Block (x, y, z) of the target tree's lowest log (collect_logs), else nullopt.
   std::optional<std::array<int, 3>> target_tree() const;
   CrosshairHit Crosshair() const;
+  // Screen rectangle {x0, y0, x1, y1} (pixels, exclusive end, clipped to the
+  // frame) where entity `index` is drawn before occlusion; nullopt when it is
+  // removed, behind the camera, beyond the view distance or off screen.
+  std::optional<std::array<int, 4>> EntityScreenBox(int index) const;
+  // Pixel {column, row} where the world point (x, y, z) projects (may lie
+  // outside the frame); nullopt behind the camera.
+  std::optional<std::array<int, 2>> ProjectPoint(float x, float y, float z) const;
   // Eye position.
   std::array<float, 3> Eye() const;
   // Breaking progress of the block being dug, 0 when none.
