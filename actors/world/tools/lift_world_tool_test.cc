@@ -12,9 +12,15 @@
 
 namespace {
 
+// $LIFT_BIN_DIR/lift-world, else beside this test executable (build/bin).
 std::string Binary() {
   const char* dir = std::getenv("LIFT_BIN_DIR");
-  return std::string(dir != nullptr ? dir : ".") + "/lift-world";
+  if (dir != nullptr && *dir != '\0') return std::string(dir) + "/lift-world";
+  char self[4096];
+  const ssize_t n = readlink("/proc/self/exe", self, sizeof(self) - 1);
+  if (n <= 0) return "./lift-world";
+  std::string path(self, static_cast<size_t>(n));
+  return path.substr(0, path.rfind('/')) + "/lift-world";
 }
 
 // Runs a command, returns the exit code; output (stdout+stderr) in *out.
