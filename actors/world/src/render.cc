@@ -329,10 +329,11 @@ void DrawPlant(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run
 }
 
 void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run& seg,
-               const uint8_t* voxels, float t0, float inv_t0, bool side_x, float hit_u, int fog) {
+               const uint8_t* voxels, float t0, float inv_t0, bool side_x, float hit, int fog) {
   const WorldState& s = *f.s;
   const int face = side_x ? kFaceSideX : kFaceSideZ;
-  const bool stripe_u = hit_u * 4.0f - static_cast<int>(hit_u * 4.0f) < 0.3f;
+  // Texture coordinate across the face (world coordinates are >= 0 here).
+  const float hit_u = hit - static_cast<float>(static_cast<int>(hit));
   const float scale = f.fy * inv_t0;
   for (int v = seg.y1 - 1; v >= seg.y0; --v) {
     const float top = f.horizon - (v + 1 - f.ey) * scale;
@@ -347,7 +348,7 @@ void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run
       FillSpan(f, m, col, ra, RowStart(top + scale * 0.28f),
                TerrainColor(f, block, side_x ? kFaceStripX : kFaceStripZ, tint, fog));
     }
-    const bool stripe = block == Block::kLog && stripe_u;
+    const bool stripe = block == Block::kLog && hit_u * 4.0f - static_cast<float>(static_cast<int>(hit_u * 4.0f)) < 0.3f;
     const uint32_t color =
         TerrainColor(f, block, stripe ? (side_x ? kFaceStripeX : kFaceStripeZ) : face, tint, fog);
     const bool dug = s.dig_progress > 0 && s.dig_x == ix && s.dig_y == v && s.dig_z == iz;
@@ -520,10 +521,9 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
         const int fog = FogLevel(f, tc0);
         const uint8_t* voxels = &s.blocks[ci * kSizeY];
         if (t0 > 0.0f) {
-          const float hx = f.ex + dirx * t0, hz = f.ez + dirz * t0;
-          const float hit_u = side_x ? hz - std::floor(hz) : hx - std::floor(hx);
+          const float hit = side_x ? f.ez + dirz * t0 : f.ex + dirx * t0;
           for (int r = c.num_segments - 1; r >= 0; --r) {
-            DrawFront(f, m, col, ix, iz, c.segments[r], voxels, tc0, inv_t0, side_x, hit_u, fog);
+            DrawFront(f, m, col, ix, iz, c.segments[r], voxels, tc0, inv_t0, side_x, hit, fog);
           }
         }
         while (next_depth < t1) {
@@ -538,7 +538,7 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
           if (f.ey > seg.y1) {
             const float d = (f.ey - seg.y1) * f.fy;
             const int ra = RowStart(f.horizon + d * inv_t1), rb = RowStart(f.horizon + d * inv_t0);
-            if (AnyFree(m, ra, rb)) {
+            if (ra < rb && ra <= m.max_free) {
               const Block b = static_cast<Block>(voxels[seg.y1 - 1]);
               FillSpan(f, m, col, ra, rb, TerrainColor(f, b, kFaceTop, TintLevel(ix, seg.y1 - 1, iz), fog));
             }
