@@ -237,9 +237,10 @@ double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64
   return steps / elapsed;
 }
 
-int CmdBench(const std::string& size, int envs, double seconds) {
+int CmdBench(const std::string& size, int envs, double seconds, bool no_hud) {
   if (envs < 1) throw std::invalid_argument("--envs must be >= 1");
-  const WorldOptions o = MakeOptions(size, 200);
+  WorldOptions o = MakeOptions(size, 200);
+  o.render_hud = !no_hud;
   std::vector<World> worlds;
   for (int i = 0; i < envs; ++i) {
     worlds.emplace_back(o);
@@ -249,8 +250,8 @@ int CmdBench(const std::string& size, int envs, double seconds) {
   double wall1 = 0, wall2 = 0;
   const double with = BenchOnce(worlds, true, seconds, &n1, &wall1);
   const double without = BenchOnce(worlds, false, seconds, &n2, &wall2);
-  std::printf("lift-world bench: size %dx%d (HxW), %d env(s), 1 thread, random actions, resets included\n",
-              o.height, o.width, envs);
+  std::printf("lift-world bench: size %dx%d (HxW), %d env(s), 1 thread, random actions, resets included%s\n",
+              o.height, o.width, envs, no_hud ? ", no HUD" : "");
   std::printf("  with rendering:    %10.0f steps/s per core (thread CPU time; wall %.0f/s, %llu steps)\n",
               with, wall1, static_cast<unsigned long long>(n1));
   std::printf("  without rendering: %10.0f steps/s per core (thread CPU time; wall %.0f/s, %llu steps)\n",
@@ -316,6 +317,8 @@ int main(int argc, char** argv) {
   bench->add_option("--size", size, "HxW")->capture_default_str();
   bench->add_option("--envs", envs, "number of world instances stepped round-robin")->capture_default_str();
   bench->add_option("--seconds", seconds, "CPU seconds per measurement")->capture_default_str();
+  bool no_hud = false;
+  bench->add_flag("--no-hud", no_hud, "render without the HUD");
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -330,7 +333,7 @@ int main(int argc, char** argv) {
                      strip_every, scale);
     }
     if (scene->parsed()) return CmdScene(setup_name, seed, episode_seed);
-    if (bench->parsed()) return CmdBench(size, envs, seconds);
+    if (bench->parsed()) return CmdBench(size, envs, seconds, no_hud);
   } catch (const std::invalid_argument& e) {
     std::cerr << "lift-world: " << e.what() << "\n";
     return kExitUsage;
