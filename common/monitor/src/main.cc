@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
     CLI::App app{
         "lift-monitor: watch a running lift system over DDS (best-effort; never slows writers).\n"
         "Discovery from the DDS built-in topics; samples decoded through type discovery."};
-    app.require_subcommand(1);
+    app.require_subcommand(0, 1);
     app.fallthrough();  // global options may follow the subcommand
     app.set_version_flag("--version", std::string("lift ") + LIFT_VERSION);
     std::string config_path, run_id, cyclone_config, log_level;
@@ -78,6 +78,8 @@ int main(int argc, char** argv) {
     app.add_option("--duration", duration_s,
                    "seconds to observe (list/status 3, hz 5, echo 10; 0 = until Ctrl-C)");
     app.add_option("--log-level", log_level, "trace|debug|info|warn|error");
+    bool help_config = false;
+    app.add_flag("--help-config", help_config, "list every run config field with its default");
 
     auto* list = app.add_subcommand("list", "participants (host, process, role) and topics (types, "
                                             "writers, readers, partitions, QoS)");
@@ -97,6 +99,14 @@ int main(int argc, char** argv) {
     std::vector<std::string> fields;
     resolve->add_option("field", fields, "dotted field paths, e.g. run_id dds.domain")->required();
     LIFT_PARSE_CLI(app, argc, argv);
+    if (help_config) {
+      lift::PrintConfigFields();
+      return 0;
+    }
+    if (app.get_subcommands().empty()) {
+      std::cerr << app.help() << "a subcommand is required (list, hz, echo, status, config)\n";
+      return lift::kExitUsage;
+    }
 
     lift::InitLogging({"monitor", 0, log_level, ""});
     lift::config::RunConfig cfg;
