@@ -10,6 +10,7 @@
 #include <chrono>
 #include <iostream>
 #include <iterator>
+#include <memory>
 #include <mutex>
 #include <thread>
 
@@ -140,8 +141,15 @@ int main(int argc, char** argv) {
     dds.cyclone_config = cfg.dds().cyclone_config();
     dds.status_period_s = cfg.dds().status_period_s();
     dds.id = static_cast<uint32_t>(flags.id);
-    lift::proposer::Service service(settings, dds);
-    const int rc = service.Run(&g_stop);
+    std::unique_ptr<lift::proposer::Service> service;
+    try {
+      service = std::make_unique<lift::proposer::Service>(settings, dds, &g_stop);
+    } catch (const std::exception& e) {
+      if (!g_stop) throw;
+      lift::Log()->info("stopped during start-up ({})", e.what());
+      return lift::kExitOk;
+    }
+    const int rc = service->Run();
     lift::Log()->info("stopped");
     return rc;
   });

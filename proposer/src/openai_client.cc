@@ -196,7 +196,7 @@ bool OpenAiClient::SleepFor(double seconds) {
   return !cancelled_;
 }
 
-Status OpenAiClient::CheckHealth() {
+Status OpenAiClient::CheckHealth(const std::atomic<bool>* stop) {
   if (options_.health_path.empty() && !model_.empty()) return Status::Ok();
   // Without a model name the list of models is needed anyway.
   const std::string path = options_.health_path.empty() ? "models" : options_.health_path;
@@ -205,7 +205,8 @@ Status OpenAiClient::CheckHealth() {
                                         std::chrono::duration<double>(options_.health_timeout_s));
   std::string last;
   int polls = 0;
-  while (!cancelled_) {
+  auto stopped = [&] { return cancelled_.load() || (stop != nullptr && stop->load()); };
+  while (!stopped()) {
     ++polls;
     const HttpResult r = Http("GET", url, "", std::max(0.5, options_.connect_timeout_s));
     if (r.status >= 200 && r.status < 300) {
@@ -241,10 +242,13 @@ Status OpenAiClient::CheckHealth() {
       Log("openai")->warn("LLM server {} not ready ({}); polling for up to {:.1f} s",
                           options_.base_url, last, options_.health_timeout_s);
     }
-    const double left = Seconds(until - Clock::now());
-    if (!SleepFor(std::min(1.0, std::max(0.0, left)))) break;
+    // Short sleeps so a stop request is seen within 0.1 s.
+    const auto next = Clock::now() + std::chrono::seconds(1);
+    while (Clock::now() < std::min(next, until) && !stopped()) {
+      if (!SleepFor(0.1)) break;
+    }
   }
-  if (cancelled_) return Status::Closed("health check cancelled");
+  if (stopped()) return Status::Closed("health check stopped");
   return Status::Unavailable("LLM server unreachable: GET " + url + " failed after " +
                              std::to_string(polls) + " tries within " +
                              std::to_string(static_cast<int>(options_.health_timeout_s)) +

@@ -36,6 +36,8 @@ ProposerSettings SettingsFromConfig(const config::RunConfig& cfg, const ConfigSo
   s.proposer.reply_retries = static_cast<int>(pc.reply_retries());
   s.proposer.fallback_to_builtin = pc.fallback_to_builtin();
   s.proposer.repropose_changed_scenes = pc.repropose_changed_scenes();
+  if (pc.max_reproposals() > 1000) throw ConfigError(where("max_reproposals"), "must be in 0..1000");
+  s.proposer.max_reproposals = static_cast<int>(pc.max_reproposals());
   s.prepublish = pc.prepublish_training_states();
   s.precompute_episode_seed = pc.precompute_episode_seed();
   s.queue_capacity = static_cast<int>(pc.queue_capacity());
@@ -110,7 +112,8 @@ ProposerSettings SettingsFromConfig(const config::RunConfig& cfg, const ConfigSo
   return s;
 }
 
-std::unique_ptr<Backend> MakeBackend(const ProposerSettings& s, Counters* counters) {
+std::unique_ptr<Backend> MakeBackend(const ProposerSettings& s, Counters* counters,
+                                     const std::atomic<bool>* stop) {
   if (s.backend == "file") {
     auto backend = std::make_unique<FileBackend>(s.file_path);
     Log()->info("file backend: {} proposals from {}", backend->size(), s.file_path);
@@ -121,8 +124,9 @@ std::unique_ptr<Backend> MakeBackend(const ProposerSettings& s, Counters* counte
       Log()->info("openai: ${} is not set: sending no API key", s.api_key_env);
     }
     auto backend = std::make_unique<OpenAiBackend>(s.openai, counters);
-    const Status health = backend->client().CheckHealth();
+    const Status health = backend->client().CheckHealth(stop);
     if (health.ok()) return backend;
+    if (health.IsClosed()) throw std::runtime_error("stopped during the LLM health check");
     counters->Add("health_check_failed");
     if (s.on_unreachable == "exit") {
       throw std::runtime_error(health.message() + " (proposer.openai.on_unreachable=exit)");

@@ -310,6 +310,11 @@ Status CheckTask(const std::string& task, const ParseOptions& options) {
 Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& options) {
   std::string text = reply;
   text.erase(std::remove(text.begin(), text.end(), '\r'), text.end());
+  // Reasoning models put their deliberation in <think>...</think> first.
+  for (size_t open = text.find("<think>"); open != std::string::npos; open = text.find("<think>")) {
+    const size_t close = text.find("</think>", open);
+    text.erase(open, close == std::string::npos ? std::string::npos : close + 8 - open);
+  }
   if (Trim(text).empty()) return Status::InvalidArgument("empty: the reply is empty");
 
   std::vector<std::string> target_texts;  // raw candidate targets, in order
@@ -336,6 +341,7 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
                     [](const Segment& s) { return s.kind == Kind::kTarget; });
     Kind mode = Kind::kNone;
     bool unlabeled_taken = false;
+    bool target_label_open = false;  // "Target Task:" with the answer on the next line
     for (const Segment& seg : segments) {
       if (seg.kind == Kind::kInput) {
         // What follows "Input:" or a separator is an echoed prompt; stop once
@@ -351,12 +357,17 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
         mode = seg.kind;
       }
       const std::string body = Trim(seg.text);
-      if (body.empty()) continue;
+      if (body.empty()) {
+        target_label_open = seg.kind == Kind::kTarget;
+        continue;
+      }
       if (mode == Kind::kTarget) {
-        // A continuation line of a target block counts only as a list item.
-        if (seg.kind == Kind::kTarget || seg.bulleted) {
+        // A continuation line of a target block counts only as a list item,
+        // or as the answer when the label line itself was empty.
+        if (seg.kind == Kind::kTarget || seg.bulleted || target_label_open) {
           for (const auto& c : Candidates(body, true)) target_texts.push_back(c);
         }
+        target_label_open = false;
       } else if (mode == Kind::kNegatives) {
         for (const auto& c : Candidates(body, false)) negative_texts.push_back(c);
       } else if (mode == Kind::kNone && !has_target_label) {

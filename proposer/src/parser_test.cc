@@ -130,6 +130,12 @@ TEST(ParserTest, MessyReplies) {
       {"Target Task: to collect logs", "collect logs", {}},
       {"Target Task: Milk a cow. Negative Tasks: Kill a cow, Explore.", "milk a cow",
        {"kill a cow", "explore"}},
+      {"Target Task:\nShear a sheep\nThis uses the shears you hold.", "shear a sheep", {}},
+      {"**Target Task:**\n\n\"Kill a zombie\"\n\n**Negative Tasks:**\n- dig dirt", "kill a zombie",
+       {"dig dirt"}},
+      {"<think>\nThe agent holds a bucket. Target Task: maybe kill a cow? No.\n</think>\n\n"
+       "Target Task: milk a cow.",
+       "milk a cow", {}},
       // Rejections.
       {"", "", {}, "empty"},
       {"   \n\n  ", "", {}, "empty"},
@@ -139,6 +145,7 @@ TEST(ParserTest, MessyReplies) {
        {}, "too_long"},
       {"Negative Tasks: dig the ground", "", {}, "no_target"},
       {"Target Task: ...", "", {}, "empty"},
+      {"<think>I am not sure what to propose.", "", {}, "empty"},
   };
   for (const Messy& c : cases) {
     Result<ParsedReply> r = ParseReply(c.reply);

@@ -133,8 +133,15 @@ Result<Proposal> Proposer::Propose(const StartStateScene& r) {
 Resolution Proposer::Resolve(const StartStateScene& r) {
   Resolution out;
   const std::optional<Proposal> current = store_->CurrentFor(r.start_state);
-  if (current && (current->scene == r.scene || !options_.repropose_changed_scenes)) {
+  if (current && current->scene == r.scene) {
     counters_->Add("unchanged");
+    out.outcome = Resolution::Outcome::kUnchanged;
+    out.proposal = *current;
+    return out;
+  }
+  if (current && (!options_.repropose_changed_scenes ||
+                  store_->SceneCount(r.start_state) > options_.max_reproposals)) {
+    counters_->Add("changed_kept");
     out.outcome = Resolution::Outcome::kUnchanged;
     out.proposal = *current;
     return out;

@@ -64,7 +64,9 @@ TEST(ProposerTest, ResolveUsesTheCacheAndBumpsRevisions) {
   const std::string path = TempPath();
   Counters counters;
   ProposalStore store(path, BuiltinProposer(Canonical()).Key());
-  Proposer proposer(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), {}, &store,
+  ProposerOptions options;
+  options.max_reproposals = 5;
+  Proposer proposer(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store,
                     &counters);
   Resolution r = proposer.Resolve(Cow());
   ASSERT_EQ(r.outcome, Resolution::Outcome::kProposed);
@@ -88,6 +90,38 @@ TEST(ProposerTest, ResolveUsesTheCacheAndBumpsRevisions) {
   EXPECT_EQ(counters.Get("cache_hits"), 1u);
   EXPECT_EQ(counters.Get("unchanged"), 1u);
   EXPECT_EQ(counters.Get("successes"), 2u);
+}
+
+TEST(ProposerTest, ReproposalsAreBoundedOverRestarts) {
+  const std::string path = TempPath();
+  StartStateScene a = Cow(), b = Cow(), c = Cow();
+  b.scene.entities = {"pig", "cow"};
+  c.scene.entities = {"horse"};
+  ProposerOptions options;  // max_reproposals = 1
+  {
+    Counters counters;
+    ProposalStore store(path, BuiltinProposer(Canonical()).Key());
+    Proposer p(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store,
+               &counters);
+    EXPECT_EQ(p.Resolve(a).outcome, Resolution::Outcome::kProposed);
+    Resolution r = p.Resolve(b);
+    EXPECT_EQ(r.outcome, Resolution::Outcome::kProposed);
+    EXPECT_EQ(r.proposal.revision, 1u);
+    r = p.Resolve(c);  // the bound is reached: the current proposal stays
+    EXPECT_EQ(r.outcome, Resolution::Outcome::kUnchanged);
+    EXPECT_EQ(r.proposal.revision, 1u);
+    EXPECT_EQ(counters.Get("changed_kept"), 1u);
+  }
+  Counters counters;
+  ProposalStore store(path, BuiltinProposer(Canonical()).Key());
+  Proposer p(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store,
+             &counters);
+  EXPECT_EQ(p.Resolve(c).outcome, Resolution::Outcome::kUnchanged);  // still bounded
+  EXPECT_EQ(counters.Get("requests"), 0u);
+  options.repropose_changed_scenes = false;
+  Proposer off(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store,
+               &counters);
+  EXPECT_EQ(off.Resolve(a).outcome, Resolution::Outcome::kUnchanged);
 }
 
 TEST(ProposerTest, RestartDoesNotAskTheBackendAgain) {

@@ -38,15 +38,16 @@ bool FillTask(const Proposal& p, const std::string& run_id, lift_msgs_Task* task
   return complete;
 }
 
-Service::Service(const ProposerSettings& settings, const ServiceDds& dds)
-    : settings_(settings) {
+Service::Service(const ProposerSettings& settings, const ServiceDds& dds,
+                 const std::atomic<bool>* stop)
+    : settings_(settings), stop_(stop) {
   participant_ = dds::MakeParticipant({dds.domain, dds.cyclone_config});
   status_ = std::make_unique<dds::StatusPublisher>(
       participant_, settings_.run_id, "proposer", dds.id,
       std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(dds.status_period_s)));
   status_->SetProvider([this](dds::StatusReport* r) { Provide(r); });
   status_->SetState("checking backend " + settings_.backend);
-  std::unique_ptr<Backend> backend = MakeBackend(settings_, &counters_);
+  std::unique_ptr<Backend> backend = MakeBackend(settings_, &counters_, stop_);
   store_ = std::make_unique<ProposalStore>(settings_.cache_path, backend->Key());
   Log()->info("backend {} ({}); cache {}: {} current proposals, {} lines of other backends",
               backend->Name(), backend->Key(), settings_.cache_path, store_->Current().size(),
@@ -157,7 +158,7 @@ void Service::Worker() {
   }
 }
 
-int Service::Run(const std::atomic<bool>* stop) {
+int Service::Run() {
   status_->SetState("republishing");
   const auto cached = store_->Current();
   for (const Proposal& p : cached) {
@@ -184,7 +185,7 @@ int Service::Run(const std::atomic<bool>* stop) {
   }
   status_->SetState("running");
   Log()->info("serving scenes of run '{}' with {} worker(s)", settings_.run_id, settings_.workers);
-  while (!stop->load()) {
+  while (!stop_->load()) {
     Result<int> n = scenes.Take(
         [&](const lift_msgs_Scene& s, const dds_sample_info_t&) {
           StartStateScene job;

@@ -321,6 +321,34 @@ TEST_F(ServiceTest, PrecomputeFillsTheCacheOnce) {
   ASSERT_EQ(rc2, 0) << out2;
   EXPECT_NE(out2.find("40 start states, 0 backend requests"), std::string::npos) << out2;
   EXPECT_NE(out2.find("40 unchanged"), std::string::npos) << out2;
+
+  // Serve pre-publishes all 40 from the cache: no backend request.
+  auto pp = dds::MakeParticipant({});
+  Child proposer({bin_ + "/lift-proposer", "--config", config}, dir_ + "/serve.log");
+  const auto tasks = CollectTasks(pp, run_, 40, std::chrono::seconds(30));
+  EXPECT_EQ(tasks.size(), 40u) << proposer.Log();
+  uint64_t incarnation = 0;
+  const auto status = WaitStatus(
+      pp, run_, 0, [](const auto& v) { return Get(v, "unchanged") >= 40; },
+      std::chrono::seconds(15), &incarnation);
+  EXPECT_EQ(Get(status, "republished"), 40) << proposer.Log();
+  EXPECT_EQ(Get(status, "unchanged"), 40) << proposer.Log();
+  EXPECT_EQ(Get(status, "requests"), 0) << proposer.Log();
+  EXPECT_EQ(proposer.Stop(SIGTERM, std::chrono::seconds(10)), 0) << proposer.Log();
+}
+
+TEST_F(ServiceTest, PrepublishesTrainingStartStatesWithoutScenes) {
+  const std::string config = WriteConfig("");
+  auto pp = dds::MakeParticipant({});
+  Child proposer({bin_ + "/lift-proposer", "--config", config}, dir_ + "/serve.log");
+  const auto tasks = CollectTasks(pp, run_, 40, std::chrono::seconds(30));
+  ASSERT_EQ(tasks.size(), 40u) << proposer.Log();
+  for (const auto& [id, t] : tasks) {
+    EXPECT_EQ(t.backend, "builtin") << id;
+    EXPECT_FALSE(t.instruction.empty()) << id;
+  }
+  EXPECT_EQ(tasks.count("kill_zombie/148055"), 1u);
+  EXPECT_EQ(proposer.Stop(SIGTERM, std::chrono::seconds(10)), 0) << proposer.Log();
 }
 
 TEST_F(ServiceTest, ParsePromptAndOracleCommands) {

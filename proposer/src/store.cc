@@ -113,7 +113,15 @@ std::string ProposalStore::SceneKey(const std::string& start_state, const SceneT
 
 void ProposalStore::Index(const Proposal& p) {
   current_[p.start_state] = p;
-  by_scene_[SceneKey(p.start_state, p.scene, p.prompt_hash)] = p;
+  if (by_scene_.insert_or_assign(SceneKey(p.start_state, p.scene, p.prompt_hash), p).second) {
+    ++scene_count_[p.start_state];
+  }
+}
+
+int ProposalStore::SceneCount(const std::string& start_state) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = scene_count_.find(start_state);
+  return it == scene_count_.end() ? 0 : it->second;
 }
 
 std::vector<Proposal> ProposalStore::Current() const {

@@ -70,8 +70,9 @@ class OpenAiClient {
   // Polls the health path until it answers 2xx or health_timeout_s passes
   // (a 503 "loading model" or a refused connection are polled again). When
   // the model is unset, takes the first id listed by <base_url>/models.
-  // Unavailable with a message that names the URL and the last error.
-  Status CheckHealth();
+  // Unavailable with a message that names the URL and the last error;
+  // Closed when *stop (may be null) becomes true or Cancel() is called.
+  Status CheckHealth(const std::atomic<bool>* stop = nullptr);
   // The text of choices[0] for the prompt; attempt > 0 uses
   // retry_temperature and seed + attempt.
   Result<std::string> Complete(const std::string& prompt, int attempt);

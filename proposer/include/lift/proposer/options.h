@@ -2,6 +2,7 @@
 // (msgs/proposer_config.proto), and the configured backend.
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -49,6 +50,8 @@ ProposerSettings SettingsFromConfig(const config::RunConfig& cfg, const ConfigSo
 // server is unreachable, logs an error and returns the builtin backend
 // (on_unreachable "fallback"; counted "health_check_failed") or throws
 // std::runtime_error ("exit"). file: throws when the file is unusable.
-std::unique_ptr<Backend> MakeBackend(const ProposerSettings& settings, Counters* counters);
+// *stop (may be null) interrupts the health check: throws std::runtime_error.
+std::unique_ptr<Backend> MakeBackend(const ProposerSettings& settings, Counters* counters,
+                                     const std::atomic<bool>* stop = nullptr);
 
 }  // namespace lift::proposer

@@ -2,7 +2,8 @@
 // parser, with retries, the builtin fallback, and the run's cache.
 //
 //   Resolve(scene):
-//     current proposal has this scene (or repropose is off)  -> kUnchanged
+//     current proposal has this scene, or repropose is off, or the start
+//       state already has max_reproposals + 1 proposed scenes   -> kUnchanged
 //     the cache has this backend's proposal for this scene   -> kCached (revision + 1)
 //     else Propose(): ask, parse; rejected or failed -> ask again up to
 //       reply_retries times; then the builtin answers (fallback) or kFailed
@@ -10,7 +11,8 @@
 //
 // Counters (Status values): requests, successes, retries,
 // rejected.<empty|nothing|too_long|no_target>, backend_error.<reason>,
-// fallbacks, failed, cache_hits, unchanged. Thread-safe; callers must not
+// fallbacks, failed, cache_hits, unchanged, changed_kept (a changed scene
+// not re-proposed because of the bound). Thread-safe; callers must not
 // resolve the same start state on two threads at once (the service queue
 // guarantees it) or revisions may repeat.
 #pragma once
@@ -29,6 +31,7 @@ struct ProposerOptions {
   int reply_retries = 2;
   bool fallback_to_builtin = true;
   bool repropose_changed_scenes = true;
+  int max_reproposals = 1;
 };
 
 struct StartStateScene {

@@ -53,14 +53,15 @@ bool FillTask(const Proposal& p, const std::string& run_id, lift_msgs_Task* task
 class Service {
  public:
   // Throws on setup failures (DDS, unreadable cache, bad file backend,
-  // unreachable LLM with on_unreachable=exit).
-  Service(const ProposerSettings& settings, const ServiceDds& dds);
+  // unreachable LLM with on_unreachable=exit, *stop set during the health
+  // check). stop must outlive the Service.
+  Service(const ProposerSettings& settings, const ServiceDds& dds, const std::atomic<bool>* stop);
   ~Service();
   Service(const Service&) = delete;
   Service& operator=(const Service&) = delete;
 
   // Serves until *stop becomes true (checked every 200 ms). Returns 0.
-  int Run(const std::atomic<bool>* stop);
+  int Run();
 
   const Counters& counters() const { return counters_; }
 
@@ -71,6 +72,7 @@ class Service {
   void Provide(dds::StatusReport* report);
 
   ProposerSettings settings_;
+  const std::atomic<bool>* stop_;
   Counters counters_;
   dds::ParticipantPtr participant_;
   std::unique_ptr<dds::StatusPublisher> status_;

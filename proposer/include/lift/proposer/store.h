@@ -58,6 +58,8 @@ class ProposalStore {
   // A proposal of this backend for exactly this scene and prompt.
   std::optional<Proposal> Find(const std::string& start_state, const SceneText& scene,
                                uint64_t prompt_hash) const;
+  // Distinct scenes this backend has proposals for, for the start state.
+  int SceneCount(const std::string& start_state) const;
   // Highest revision of the start state over every backend (-1: none).
   int64_t MaxRevision(const std::string& start_state) const;
   // Appends and makes it current. Internal on an I/O failure.
@@ -79,6 +81,7 @@ class ProposalStore {
   std::map<std::string, Proposal> current_;
   std::map<std::string, Proposal> by_scene_;
   std::map<std::string, int64_t> max_revision_;
+  std::map<std::string, int> scene_count_;
   int other_backend_lines_ = 0;
   int bad_lines_ = 0;
 };
