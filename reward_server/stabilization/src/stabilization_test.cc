@@ -116,3 +116,27 @@ TEST(Stabilization, RejectsBadOptions) {
 
 }  // namespace
 }  // namespace lift::reward
+
+#include "lift/reward/stabilization_config.h"
+
+namespace lift::reward {
+namespace {
+
+TEST(StabilizationConfig, DefaultsAndErrors) {
+  config::StabilizationConfig c;
+  ConfigSource source;
+  const auto o = StabilizationFromConfig(c, source);
+  EXPECT_TRUE(o.enabled);
+  EXPECT_DOUBLE_EQ(o.a, 0.005);
+  EXPECT_EQ(o.window, 50);
+  c.set_window(0);
+  try {
+    StabilizationFromConfig(c, source);
+    FAIL() << "window 0 accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("reward.stabilization.window"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace lift::reward

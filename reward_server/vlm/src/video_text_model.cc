@@ -250,8 +250,20 @@ torch::Tensor TinyClip::ClassLogits(const torch::Tensor& video_embeddings) {
   return impl_->class_head->forward(video_embeddings);
 }
 
+namespace {
+// Every parameter but the training-only class head.
+NamedTensors ScoringParameters(torch::nn::Module& m) {
+  NamedTensors out;
+  for (auto& [name, t] : ModuleParameters(m, false)) {
+    if (name.rfind("class_head.", 0) == 0) continue;
+    out.emplace_back(name, t);
+  }
+  return out;
+}
+}  // namespace
+
 void TinyClip::RehashWeights() {
-  const TensorBlob blob = EncodeTensors(ModuleParameters(*impl_, false));
+  const TensorBlob blob = EncodeTensors(ScoringParameters(*impl_));
   Hasher h;
   h.Update(kFormat);
   h.Update(ArchText(arch_));
@@ -266,13 +278,8 @@ void SaveTinyClip(TinyClip& model, const std::string& path, const std::string& n
   meta["architecture"] = ArchText(model.architecture());
   meta["window"] = std::to_string(model.window());
   meta["note"] = note;
-  NamedTensors tensors;
   // The class head is a training aid: checkpoints hold the scoring model only.
-  for (auto& [name, t] : ModuleParameters(model.module(), false)) {
-    if (name.rfind("class_head.", 0) == 0) continue;
-    tensors.emplace_back(name, t);
-  }
-  WriteBlobFile(path, EncodeTensors(tensors, meta));
+  WriteBlobFile(path, EncodeTensors(ScoringParameters(model.module()), meta));
 }
 
 std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path, const ExpectedModel* expected) {

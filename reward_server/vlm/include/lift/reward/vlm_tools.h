@@ -1,0 +1,65 @@
+// The offline tools of lift-vlm: contrastive training, the quality report
+// and the scoring benchmark (docs/reward.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "lift/reward/video_text_model.h"
+#include "reward_config.pb.h"
+
+namespace lift::reward {
+
+// Seed of the report's held-out world seeds (EvaluationWorldSeeds(n, it));
+// training data never uses these seeds.
+inline constexpr uint64_t kReportSeedRng = 20231214;
+
+struct TrainOptions {
+  std::string out_path;     // checkpoint
+  std::string metrics_dir;  // TensorBoard + CSV ("" = none)
+  int steps_override = -1;  // >= 0: replaces training.steps (tests)
+};
+
+struct TrainResult {
+  int steps = 0;
+  double seconds = 0;
+  double data_seconds = 0;
+  double clips_per_s = 0;
+  double final_loss = 0;
+  size_t episodes = 0;
+  size_t clips = 0;
+  size_t positives = 0;
+  uint64_t content_hash = 0;
+};
+
+// Builds the data set, trains, saves the checkpoint. Throws on failure.
+TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& options);
+
+struct ReportOptions {
+  std::string model_path;
+  std::string out_dir;
+  std::string instructions_csv;  // "" = none; rows "task,instruction"
+  int world_seeds = 5;           // held-out world seeds per setup
+  int episodes_per_seed = 2;     // demos per (setup, seed)
+};
+
+struct ReportResult {
+  std::vector<double> auc;          // per task (8), success vs hard negatives
+  double mean_auc = 0;
+  double r1 = 0;                    // 8 human instructions, class-balanced
+  double r1_paraphrase = 0;         // held-out paraphrases, class-balanced
+  double recommended_b = 0;         // p95 of negatives' raw scores
+  double positive_median = 0;
+  double negative_median = 0;
+  std::string report_path;
+};
+
+ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions& options);
+
+// Parses "task,instruction" lines (header "task,instruction" optional, '#'
+// comments, quotes around the instruction allowed). Throws
+// std::invalid_argument naming the line on an unknown task.
+std::vector<std::pair<int, std::string>> ReadInstructionsCsv(const std::string& path);
+
+}  // namespace lift::reward

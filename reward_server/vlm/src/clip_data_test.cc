@@ -1,0 +1,103 @@
+#include "lift/reward/clip_data.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "lift/reward/captions.h"
+#include "lift/reward/vlm_tools.h"
+
+namespace lift::reward {
+namespace {
+
+using lift::world::Event;
+
+TEST(Captions, EventsToClasses) {
+  EXPECT_EQ(EventCaption({3, "use", "bucket", "cow"}), kCaptionMilkCow);
+  EXPECT_EQ(EventCaption({3, "use", "bucket", "water"}), kCaptionFillWater);
+  EXPECT_EQ(EventCaption({3, "kill", "diamond_sword", "zombie"}), kCaptionKillZombie);
+  EXPECT_EQ(EventCaption({3, "kill", "hand", "chicken"}), kCaptionHuntChicken);
+  EXPECT_EQ(EventCaption({3, "collect", "hand", "log"}), kCaptionCollectLogs);
+  EXPECT_EQ(EventCaption({3, "hit", "diamond_sword", "cow"}), kNoCaption);  // a near miss
+  for (int c = 0; c < kNumCaptionClasses; ++c) EXPECT_GE(TrainParaphrases(c).size(), 20u) << c;
+  // Held-out paraphrases are never training wordings.
+  for (int c = 0; c < lift::world::kNumSetups; ++c) {
+    for (const auto& p : HeldOutParaphrases(c)) {
+      for (int k = 0; k < kNumCaptionClasses; ++k) {
+        for (const auto& t : TrainParaphrases(k)) EXPECT_NE(p, t);
+      }
+    }
+  }
+}
+
+TEST(ClipData, LabelsFollowTheEventLog) {
+  EpisodeData e;
+  e.kind = lift::world::AgentKind::kDemo;
+  e.num_frames = 30;
+  e.events = {{10, "hit", "diamond_sword", "cow"}, {20, "kill", "diamond_sword", "cow"}};
+  std::vector<Clip> clips;
+  LabelEpisode(e, 0, 16, &clips);
+  std::map<int, int> label;
+  for (const auto& c : clips) label[c.end_frame] = c.label;
+  EXPECT_EQ(label.at(19), kNoCaption);                 // before the kill shows
+  EXPECT_EQ(label.at(20), kCaptionKillCow);            // frames[20] is after step 20
+  EXPECT_EQ(label.at(20 + kPositiveFrames - 1), kCaptionKillCow);
+  EXPECT_EQ(label.count(20 + kPositiveFrames), 0u);    // ambiguous: skipped
+  EXPECT_EQ(label.at(10), kNoCaption);                 // a hit is not a kill
+}
+
+TEST(ClipData, SeedsAvoidTheReportSeeds) {
+  const auto train = TrainingDataSeeds(30, 7, kReportSeedRng);
+  ASSERT_EQ(train.size(), 30u);
+  const auto eval = lift::world::EvaluationWorldSeeds(64, kReportSeedRng);
+  for (uint32_t s : train) EXPECT_EQ(std::count(eval.begin(), eval.end(), s), 0) << s;
+  EXPECT_EQ(train, TrainingDataSeeds(30, 7, kReportSeedRng));  // deterministic
+}
+
+TEST(ClipData, WorldEpisodesGiveLabelledClips) {
+  DataOptions o;
+  o.world_seeds = {TrainingDataSeeds(1, 7, kReportSeedRng)[0]};
+  o.setups = {lift::world::Setup::kKillCow};
+  o.demo_episodes = 1;
+  o.near_miss_episodes = 1;
+  o.play_episodes = 0;
+  o.cross_task_episodes = 0;
+  o.max_steps = 120;
+  const ClipDataset d = BuildClipDataset(o);
+  ASSERT_EQ(d.episodes.size(), 2u);
+  EXPECT_GT(d.negatives.size(), 0u);
+  EXPECT_GT(d.hard_negatives.size(), 0u);
+  // Frames of a clip come from its episode, clamped at frame 0.
+  const auto frames = GatherClipFrames(d, {0}, {0, 15});
+  EXPECT_EQ(frames.size(0), 2);
+  EXPECT_EQ(std::memcmp(frames[0].data_ptr<uint8_t>(), d.episodes[0].Frame(0), d.FrameBytes()), 0);
+  if (d.episodes[0].success) {
+    EXPECT_GT(d.positives_by_class[kCaptionKillCow].size(), 0u);
+  }
+}
+
+TEST(Instructions, CsvParsing) {
+  const std::string path = "/tmp/lift_vlm_csv_" + std::to_string(getpid());
+  {
+    std::ofstream f(path);
+    f << "task,instruction\n# comment\nmilk_cow, milk entities\nkill_zombie,\"slay zombie, now\"\n";
+  }
+  const auto rows = ReadInstructionsCsv(path);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0], (std::pair<int, std::string>{0, "milk entities"}));
+  EXPECT_EQ(rows[1], (std::pair<int, std::string>{7, "slay zombie, now"}));
+  {
+    std::ofstream f(path);
+    f << "milk_goat,milk a goat\n";
+  }
+  EXPECT_THROW(ReadInstructionsCsv(path), std::invalid_argument);
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace lift::reward

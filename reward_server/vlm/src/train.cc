@@ -1,0 +1,179 @@
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "lift/common/hash.h"
+#include "lift/common/logging.h"
+#include "lift/common/metrics.h"
+#include "lift/common/progress.h"
+#include "lift/reward/captions.h"
+#include "lift/reward/clip_data.h"
+#include "lift/reward/vlm_tools.h"
+
+namespace lift::reward {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// -log(sum over positives of softmax) per row with at least one positive.
+torch::Tensor MultiPositiveNce(const torch::Tensor& logits, const torch::Tensor& pos) {
+  const torch::Tensor has = pos.any(1);
+  if (!has.any().item<bool>()) return torch::zeros({}, logits.options());
+  const auto neg_inf = -std::numeric_limits<float>::infinity();
+  const torch::Tensor num = logits.masked_fill(pos.logical_not(), neg_inf).logsumexp(1);
+  const torch::Tensor den = logits.logsumexp(1);
+  return (den - num).masked_select(has).mean();
+}
+
+}  // namespace
+
+TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& options) {
+  const auto& tc = cfg.training();
+  const auto& arch = cfg.architecture();
+  const int window = static_cast<int>(cfg.window());
+  const int steps = options.steps_override >= 0 ? options.steps_override : static_cast<int>(tc.steps());
+  const int batch = static_cast<int>(tc.batch_size());
+  if (batch < 4) throw std::invalid_argument("reward.training.batch_size must be >= 4");
+  TrainResult result;
+  auto log = Log("vlm");
+
+  // 1. Data.
+  const auto t0 = Clock::now();
+  DataOptions d;
+  d.world_seeds = TrainingDataSeeds(static_cast<int>(tc.world_seeds()), tc.seed(), kReportSeedRng);
+  d.demo_episodes = static_cast<int>(tc.demo_episodes());
+  d.near_miss_episodes = static_cast<int>(tc.near_miss_episodes());
+  d.play_episodes = static_cast<int>(tc.play_episodes());
+  d.cross_task_episodes = static_cast<int>(tc.cross_task_episodes());
+  d.max_steps = static_cast<int>(tc.max_episode_steps());
+  d.threads = static_cast<int>(tc.data_threads());
+  d.height = static_cast<int>(arch.frame_height());
+  d.width = static_cast<int>(arch.frame_width());
+  d.window = window;
+  d.seed = tc.seed();
+  log->info("generating training episodes: 8 setups x {} world seeds, {} threads", d.world_seeds.size(),
+            d.threads);
+  ClipDataset data = BuildClipDataset(d);
+  result.data_seconds = Seconds(t0, Clock::now());
+  result.episodes = data.episodes.size();
+  result.clips = data.clips.size();
+  std::vector<int> classes;  // classes with positives
+  for (int c = 0; c < kNumCaptionClasses; ++c) {
+    result.positives += data.positives_by_class[c].size();
+    log->info("  class {:<13} {:>6} positive clips", CaptionClassName(c), data.positives_by_class[c].size());
+    if (!data.positives_by_class[c].empty()) classes.push_back(c);
+  }
+  log->info("data: {} episodes, {} clips ({} positive, {} negative, {} hard) in {:.1f} s",
+            data.episodes.size(), data.clips.size(), result.positives, data.negatives.size(),
+            data.hard_negatives.size(), result.data_seconds);
+  if (classes.empty() || data.negatives.empty()) {
+    throw std::runtime_error("training data has no positive or no negative clips");
+  }
+
+  // 2. Model and optimizer.
+  TinyClip model(arch, window, tc.seed());
+  model.SetNumClasses(kNumCaptionClasses + 1);
+  model.Train(true);
+  torch::optim::AdamW opt(model.module().parameters(),
+                          torch::optim::AdamWOptions(tc.learning_rate()).weight_decay(tc.weight_decay()));
+  std::mt19937_64 rng(tc.seed() ^ 0x5eedULL);
+  auto pick = [&rng](const std::vector<int>& v) {
+    return v[std::uniform_int_distribution<size_t>(0, v.size() - 1)(rng)];
+  };
+  const std::vector<int64_t>& positions = model.temporal_indices();
+  const int64_t tp = static_cast<int64_t>(positions.size());
+  const torch::Tensor pos_index = torch::tensor(positions, torch::kInt64);
+  std::unique_ptr<MetricsWriter> metrics;
+  if (!options.metrics_dir.empty()) metrics = std::make_unique<MetricsWriter>(options.metrics_dir, "vlm_train");
+  Progress progress("train vlm", steps, "step");
+  const int n_pos = std::max(1, static_cast<int>(std::lround(batch * tc.positive_fraction())));
+  const int n_texts = std::max(static_cast<int>(classes.size()), static_cast<int>(tc.texts_per_batch()));
+  const auto t1 = Clock::now();
+  double loss_ema = 0;
+  for (int step = 0; step < steps; ++step) {
+    // Learning rate: 50 warm-up steps, cosine decay to 10%.
+    const double frac = steps > 1 ? static_cast<double>(step) / (steps - 1) : 1.0;
+    double lr = tc.learning_rate() * (0.1 + 0.9 * 0.5 * (1 + std::cos(M_PI * frac)));
+    if (step < 50) lr *= (step + 1) / 50.0;
+    for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
+
+    std::vector<int> ids;
+    std::vector<int64_t> labels;
+    for (int i = 0; i < batch; ++i) {
+      int id;
+      if (i < n_pos) {
+        id = pick(data.positives_by_class[classes[i % classes.size()]]);
+      } else if (!data.hard_negatives.empty() && (i % 2 == 0)) {
+        id = pick(data.hard_negatives);
+      } else {
+        id = pick(data.negatives);
+      }
+      ids.push_back(id);
+      labels.push_back(data.clips[id].label);
+    }
+    std::vector<std::string> texts;
+    std::vector<int64_t> text_cls;
+    for (int k = 0; k < n_texts; ++k) {
+      const int c = classes[k % classes.size()];
+      texts.push_back(TrainParaphrases(c)[std::uniform_int_distribution<size_t>(
+          0, TrainParaphrases(c).size() - 1)(rng)]);
+      text_cls.push_back(c);
+    }
+    const torch::Tensor frames = GatherClipFrames(data, ids, positions);
+    const torch::Tensor f = model.EncodeFrames(frames).view({batch, tp, -1});
+    const torch::Tensor feats =
+        torch::zeros({batch, window, f.size(2)}).index_copy(1, pos_index, f);
+    const torch::Tensor v = model.EncodeVideo(feats);
+    const torch::Tensor t = model.EncodeText(texts);
+    const torch::Tensor scale = model.logit_scale_param().clamp_max(std::log(100.0)).exp();
+    const torch::Tensor logits = v.matmul(t.t()) * scale;  // [B, P]
+    const torch::Tensor lab = torch::tensor(labels, torch::kInt64);
+    const torch::Tensor tcls = torch::tensor(text_cls, torch::kInt64);
+    const torch::Tensor pos = lab.unsqueeze(1).eq(tcls.unsqueeze(0));  // [B, P]
+    const torch::Tensor v2t = MultiPositiveNce(logits, pos);
+    const torch::Tensor t2v = MultiPositiveNce(logits.t(), pos.t());
+    const torch::Tensor cls_loss =
+        torch::nn::functional::cross_entropy(model.ClassLogits(v), lab + 1);
+    const torch::Tensor loss = 0.5 * (v2t + t2v) + tc.class_loss_weight() * cls_loss;
+    opt.zero_grad();
+    loss.backward();
+    torch::nn::utils::clip_grad_norm_(model.module().parameters(), 5.0);
+    opt.step();
+    const double lv = loss.item<double>();
+    loss_ema = step == 0 ? lv : 0.95 * loss_ema + 0.05 * lv;
+    if (!std::isfinite(lv)) throw std::runtime_error("training diverged (loss is not finite) at step " + std::to_string(step));
+    const bool report = (step + 1) % std::max(1u, tc.log_every()) == 0 || step + 1 == steps;
+    if (report) {
+      const double el = Seconds(t1, Clock::now());
+      const double cps = (step + 1) * static_cast<double>(batch) / std::max(el, 1e-9);
+      progress.Update(step + 1, fmt::format("loss={:.3f} clips/s={:.0f} scale={:.1f} lr={:.2g}", loss_ema,
+                                            cps, scale.item<double>(), lr));
+      if (metrics) {
+        metrics->Write(step + 1, {{"vlm/loss", lv}, {"vlm/loss_ema", loss_ema}, {"vlm/v2t", v2t.item<double>()},
+                                  {"vlm/t2v", t2v.item<double>()}, {"vlm/class", cls_loss.item<double>()},
+                                  {"vlm/logit_scale", scale.item<double>()}, {"vlm/lr", lr},
+                                  {"vlm/clips_per_s", cps}});
+      }
+    }
+  }
+  result.steps = steps;
+  result.seconds = Seconds(t1, Clock::now());
+  result.clips_per_s = steps * static_cast<double>(batch) / std::max(result.seconds, 1e-9);
+  result.final_loss = loss_ema;
+  model.Train(false);
+  model.RehashWeights();
+  result.content_hash = model.content_hash();
+  SaveTinyClip(model, options.out_path,
+               fmt::format("lift-vlm train: {} steps, batch {}, seed {}, {} episodes, {} clips", steps,
+                           batch, tc.seed(), result.episodes, result.clips));
+  log->info("saved {} (hash {}): {} steps in {:.0f} s ({:.0f} clips/s), loss {:.3f}", options.out_path,
+            HashHex(result.content_hash), steps, result.seconds, result.clips_per_s, loss_ema);
+  return result;
+}
+
+}  // namespace lift::reward

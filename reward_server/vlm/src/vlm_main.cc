@@ -1,0 +1,173 @@
+// lift-vlm: train, evaluate and benchmark the video-text reward model
+// (docs/reward.md).
+//   lift-vlm train  --config FILE --out PATH [--metrics DIR] [--steps N]
+//   lift-vlm report --model PATH [--instructions FILE] --out DIR
+//   lift-vlm init   --out PATH [--seed N]         (random weights, for tests)
+//   lift-vlm bench  [--model PATH] [--segments N] [--steps T]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <random>
+
+#include <torch/torch.h>
+
+#include "lift/common/cli.h"
+#include "lift/common/hash.h"
+#include "lift/common/logging.h"
+#include "lift/reward/scoring.h"
+#include "lift/reward/vlm_tools.h"
+#include "run_config.pb.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Median3(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batch, int reps) {
+  torch::NoGradGuard no_grad;
+  const int h = model.window();
+  const size_t fb = static_cast<size_t>(model.frame_height()) * model.frame_width() * 3;
+  std::mt19937 rng(1);
+  std::vector<std::vector<uint8_t>> data(segments);
+  std::vector<lift::reward::SegmentView> views;
+  for (auto& d : data) {
+    d.resize((steps + h - 1) * fb);
+    for (auto& b : d) b = static_cast<uint8_t>(rng() & 0xff);
+    views.push_back({d.data(), steps, model.frame_height(), model.frame_width()});
+  }
+  auto run = [&](auto&& fn) {
+    std::vector<double> rates;
+    for (int r = 0; r < reps; ++r) {
+      const auto t0 = Clock::now();
+      for (int i = 0; i < segments; i += batch) {
+        std::vector<lift::reward::SegmentView> b(views.begin() + i,
+                                                 views.begin() + std::min(segments, i + batch));
+        fn(b);
+      }
+      const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+      rates.push_back(static_cast<double>(segments) * steps / s);
+    }
+    return Median3(rates);
+  };
+  const double frame_once = run([&](const auto& b) { lift::reward::EncodeSegmentWindows(model, b, 512); });
+  const double naive = run([&](const auto& b) { lift::reward::EncodeSegmentWindowsNaive(model, b, 64); });
+  double naive_used = 0;
+  if (auto* tiny = dynamic_cast<lift::reward::TinyClip*>(&model)) {
+    naive_used = run([&](const auto& b) {
+      lift::reward::EncodeSegmentWindowsNaive(model, b, 64, tiny->temporal_indices());
+    });
+  }
+  std::printf("lift-vlm bench: %d segments x %d steps (H=%d), batches of %d segments, torch threads %d, median of %d\n",
+              segments, steps, h, batch, torch::get_num_threads(), reps);
+  std::printf("  frame-once (batched encoder forward): %9.0f scored steps/s\n", frame_once);
+  std::printf("  naive, all H frames re-encoded:       %9.0f scored steps/s  (frame-once is %.1fx faster)\n",
+              naive, frame_once / naive);
+  if (naive_used > 0) {
+    std::printf("  naive, only the frames the model reads:%8.0f scored steps/s  (frame-once is %.1fx faster)\n",
+                naive_used, frame_once / naive_used);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return lift::RunMain("vlm", [&]() -> int {
+    CLI::App app{"lift-vlm: the video-text reward model (train, report, init, bench)"};
+    app.require_subcommand(1);
+    lift::CommonFlags flags;
+    lift::AddCommonFlags(app, &flags);
+    int threads = 0;
+    app.add_option("--threads", threads, "torch threads (default: torch_threads of the config)");
+
+    auto* train = app.add_subcommand("train", "build the clip data set from the world and train contrastively");
+    std::string out;
+    std::string metrics_dir;
+    int steps = -1;
+    train->add_option("--out", out, "checkpoint path")->required();
+    train->add_option("--metrics", metrics_dir, "TensorBoard + CSV directory (default: <out>.metrics)");
+    train->add_option("--steps", steps, "override reward.training.steps");
+
+    auto* report = app.add_subcommand("report", "reward quality on held-out world seeds: ROC-AUC, R@1, plots");
+    std::string model_path;
+    std::string instructions;
+    std::string out_dir;
+    int world_seeds = 5;
+    report->add_option("--model", model_path, "checkpoint")->required();
+    report->add_option("--instructions", instructions, "CSV of task,instruction to evaluate too");
+    report->add_option("--out", out_dir, "output directory (report.md, PNG plots)")->required();
+    report->add_option("--world-seeds", world_seeds, "held-out world seeds per setup");
+
+    auto* init = app.add_subcommand("init", "write a randomly initialized model (tests, benchmarks)");
+    std::string init_out;
+    uint64_t seed = 1;
+    init->add_option("--out", init_out, "checkpoint path")->required();
+    init->add_option("--seed", seed, "initialization seed");
+
+    auto* bench = app.add_subcommand("bench", "scored steps/s: frame-once vs naive re-encoding");
+    std::string bench_model;
+    int segments = 32;
+    int bench_steps = 50;
+    int batch = 16;
+    int reps = 3;
+    bench->add_option("--model", bench_model, "checkpoint (default: random init of the config's architecture)");
+    bench->add_option("--segments", segments, "segments per repetition");
+    bench->add_option("--steps", bench_steps, "steps per segment");
+    bench->add_option("--batch", batch, "segments per batch");
+    bench->add_option("--reps", reps, "repetitions (median reported)");
+
+    LIFT_PARSE_CLI(app, argc, argv);
+    if (flags.help_config) {
+      lift::PrintConfigFields();
+      return lift::kExitOk;
+    }
+    lift::config::RunConfig cfg;
+    lift::LoadRunConfig(flags, &cfg);
+    lift::InitLogging({"vlm", flags.id, flags.log_level, ""});
+    torch::set_num_threads(threads > 0 ? threads : static_cast<int>(cfg.torch_threads()));
+
+    if (*train) {
+      lift::reward::TrainOptions o;
+      o.out_path = out;
+      o.metrics_dir = metrics_dir.empty() ? out + ".metrics" : metrics_dir;
+      o.steps_override = steps;
+      const auto r = lift::reward::TrainVlm(cfg.reward(), o);
+      std::printf("trained %s: %d steps in %.0f s (+%.0f s data), %.0f clips/s, loss %.3f, hash %s\n",
+                  out.c_str(), r.steps, r.seconds, r.data_seconds, r.clips_per_s, r.final_loss,
+                  lift::HashHex(r.content_hash).c_str());
+      return lift::kExitOk;
+    }
+    if (*report) {
+      lift::reward::ReportOptions o;
+      o.model_path = model_path;
+      o.out_dir = out_dir;
+      o.instructions_csv = instructions;
+      o.world_seeds = world_seeds;
+      const auto r = lift::reward::WriteVlmReport(cfg.reward(), o);
+      std::printf("report %s: mean ROC-AUC %.3f, R@1 %.3f, R@1 (held-out paraphrases) %.3f, recommended b %.2f\n",
+                  r.report_path.c_str(), r.mean_auc, r.r1, r.r1_paraphrase, r.recommended_b);
+      return lift::kExitOk;
+    }
+    if (*init) {
+      lift::reward::TinyClip m(cfg.reward().architecture(), static_cast<int>(cfg.reward().window()), seed);
+      lift::reward::SaveTinyClip(m, init_out, "lift-vlm init --seed " + std::to_string(seed));
+      std::printf("wrote %s (random init, hash %s)\n", init_out.c_str(), lift::HashHex(m.content_hash()).c_str());
+      return lift::kExitOk;
+    }
+    std::unique_ptr<lift::reward::VideoTextModel> m;
+    if (bench_model.empty()) {
+      m = std::make_unique<lift::reward::TinyClip>(cfg.reward().architecture(),
+                                                   static_cast<int>(cfg.reward().window()), 1);
+    } else {
+      m = lift::reward::LoadRewardModel(bench_model, cfg.reward());
+    }
+    if (segments < 1 || bench_steps < 1 || batch < 1 || reps < 1) {
+      throw std::invalid_argument("bench: --segments, --steps, --batch, --reps must be >= 1");
+    }
+    return Bench(*m, segments, bench_steps, batch, reps);
+  });
+}
