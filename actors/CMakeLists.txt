@@ -23,4 +23,7 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/learner/policy/CMakeLists.txt)
   lift_add_binary(NAME lift-actor TORCH
     SOURCES main.cc
     DEPS lift::actors CLI11::CLI11)
+  # The shared torch PCH is built for a PIC library; -fPIC after -fPIE
+  # matches it (GCC refuses to mix them: -Winvalid-pch).
+  target_compile_options(lift-actor PRIVATE -fPIC)
 endif()

@@ -26,4 +26,14 @@ if(TARGET lift_ppo AND TARGET lift_reward_stabilization AND TARGET lift_vlm)
   lift_add_binary(NAME lift-learner TORCH
     SOURCES main.cc
     DEPS lift::learner CLI11::CLI11)
+  lift_add_test(NAME lift_learner_tests TORCH
+    SOURCES src/episodes_test.cc
+    DEPS lift::learner lift::actors_core
+    TIMEOUT 120)
+  # The shared torch PCH is built for a PIC library; -fPIC after -fPIE
+  # matches it (GCC refuses to mix them: -Winvalid-pch).
+  target_compile_options(lift-learner PRIVATE -fPIC)
+  if(TARGET lift_learner_tests)
+    target_compile_options(lift_learner_tests PRIVATE -fPIC)
+  endif()
 endif()

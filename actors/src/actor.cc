@@ -338,12 +338,10 @@ void Actor::Impl::WaitFor(const std::string& what, Ready ready,
   while (!ready()) {
     if (g_stop) return;
     if (Seconds(Clock::now() - start) > deadline) {
-      throw std::runtime_error("no " + what + " within dds.startup_deadline_s = " +
-                               std::to_string(deadline) + " s (is the " +
-                               (what.find("mbedding") != std::string::npos || what == "Tasks"
-                                    ? std::string("proposer / reward server")
-                                    : std::string("learner")) +
-                               " of run '" + run_id + "' up?)");
+      const bool from_reward = what.find("Task") != std::string::npos;
+      throw std::runtime_error(fmt::format(
+          "no {} within dds.startup_deadline_s = {:.0f} s (is the {} of run '{}' up?)", what,
+          deadline, from_reward ? "proposer / reward server" : "learner", run_id));
     }
     poll();
     if (Seconds(Clock::now() - last_log) > 10) {

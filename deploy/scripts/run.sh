@@ -70,7 +70,7 @@ vlm="$models/vlm-$vlm_key.pt"
 prior="$models/prior-$prior_key.blob"
 if [ ! -f "$vlm" ]; then
   say "training the video-text reward model (once; cached as $vlm)"
-  "$BIN/lift-vlm" train --config "$config" "${sets[@]}" --out "$vlm.partial" \
+  "$BIN/lift-vlm" --config "$config" "${sets[@]}" train --out "$vlm.partial" \
     2>&1 | tee "$run_dir/logs/vlm-train.log" || die "lift-vlm train failed (log: $run_dir/logs/vlm-train.log)"
   mv "$vlm.partial" "$vlm"
 else
@@ -78,7 +78,7 @@ else
 fi
 if [ ! -f "$prior" ]; then
   say "training the behaviour prior (once; cached as $prior)"
-  "$BIN/lift-prior" train --config "$config" "${sets[@]}" --out "$prior.partial" \
+  "$BIN/lift-prior" --config "$config" "${sets[@]}" train --out "$prior.partial" \
     2>&1 | tee "$run_dir/logs/prior-train.log" || die "lift-prior train failed (log: $run_dir/logs/prior-train.log)"
   mv "$prior.partial" "$prior"
 else
@@ -87,6 +87,29 @@ fi
 sets+=(--set "reward.model_path=$vlm" --set "learner.prior_path=$prior")
 
 # --- launch -----------------------------------------------------------------
+say "run '$run_id': $actors actors, $shards reward servers, logs in $run_dir/logs, metrics in $run_dir/metrics"
+progress_filter='iteration [0-9]+/|checkpoint|resumed|error|critical|segments:'
+
+if [ -x "$ROOT/deploy/scripts/launch.sh" ]; then
+  # The launch engineer's supervisor: starts every process, restarts what
+  # crashes (the learner with --resume), --wait stays until the learner is
+  # done and then stops the rest; Ctrl-C stops everything.
+  : >>"$run_dir/logs/learner-0.log"
+  tail -n 0 -F "$run_dir/logs/learner-0.log" 2>/dev/null | grep --line-buffered -E "$progress_filter" &
+  tail_pid=$!
+  trap 'kill $tail_pid 2>/dev/null || true' EXIT
+  launch_sets=()
+  for ((i = 0; i < ${#sets[@]}; i += 2)); do launch_sets+=(--set "${sets[i+1]}"); done
+  rc=0
+  "$ROOT/deploy/scripts/launch.sh" --config "$config" --actors "$actors" --reward-servers "$shards" \
+    --run-id "$run_id" --wait $resume "${launch_sets[@]}" || rc=$?
+  kill "$tail_pid" 2>/dev/null || true
+  [ "$rc" -eq 0 ] || die "the run ended with code $rc: see $run_dir/logs/" "$rc"
+  say "training finished: metrics $run_dir/metrics/learner.csv (TensorBoard: tensorboard --logdir $run_dir/metrics), checkpoints $run_dir/checkpoints"
+  exit 0
+fi
+
+# No launcher: start the processes here, stop them all on exit or Ctrl-C.
 pids=()
 names=()
 cleanup() {
@@ -115,7 +138,6 @@ start() {  # start NAME BINARY ARGS...
   pids+=($!)
   names+=("$name")
 }
-say "run '$run_id': $actors actors, $shards reward servers, logs in $run_dir/logs, metrics in $run_dir/metrics"
 start proposer "$BIN/lift-proposer" --config "$config" "${sets[@]}"
 for k in $(seq 0 $((shards - 1))); do
   start "reward$k" "$BIN/lift-reward" --config "$config" "${sets[@]}" --id "$k"
@@ -129,7 +151,7 @@ done
 # Progress lines from the learner while it runs; any other process dying
 # stops the run with its log tail.
 tail -n +1 -F --pid="$learner_pid" "$run_dir/logs/learner.log" 2>/dev/null \
-  | grep --line-buffered -E "iteration [0-9]+/|checkpoint|resumed|error|critical|segments:" &
+  | grep --line-buffered -E "$progress_filter" &
 tail_pid=$!
 while kill -0 "$learner_pid" 2>/dev/null; do
   for idx in "${!pids[@]}"; do

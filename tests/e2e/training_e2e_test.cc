@@ -211,10 +211,11 @@ class TrainingE2e : public ::testing::Test {
 };
 
 TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
-  // A tiny video-text model, trained in seconds (the tiny config sizes it).
+  // A tiny randomly initialised video-text model (the tiny config sizes it):
+  // this test checks the plumbing, not learning.
   {
-    Child vlm("vlm", Args("lift-vlm", {"train", "--out", root_ + "/vlm.pt"}), root_ + "/vlm.log");
-    ASSERT_TRUE(WaitUntil("lift-vlm train", std::chrono::seconds(90), [&] { return !vlm.Running(); }, {}));
+    Child vlm("vlm", Args("lift-vlm", {"init", "--out", root_ + "/vlm.pt"}), root_ + "/vlm.log");
+    ASSERT_TRUE(WaitUntil("lift-vlm init", std::chrono::seconds(60), [&] { return !vlm.Running(); }, {}));
     ASSERT_EQ(vlm.ExitCode(), 0);
   }
   const std::string csv = run_dir_ + "/metrics/learner.csv";
