@@ -22,6 +22,7 @@ lift_add_binary(NAME lift-world
 lift_add_test(NAME lift_world_tests
   SOURCES
     src/action_test.cc
+    src/alloc_test.cc
     src/render_test.cc
     src/scripted_agent_test.cc
     src/world_test.cc
