@@ -556,7 +556,7 @@ bool FindSpot(WorldState& s, float x0, float x1, float z0, float z1, float avoid
   return false;
 }
 
-int AddEntity(WorldState& s, Species sp, float x, float y, float z) {
+int SpawnEntity(WorldState& s, Species sp, float x, float y, float z) {
   if (s.entities.size() >= static_cast<size_t>(kMaxEntities)) return -1;
   EntityState e;
   e.species = sp;
@@ -765,7 +765,7 @@ void World::Reset(Setup setup, uint32_t world_seed, uint64_t episode_seed) {
       z = cz + 6;
       y = static_cast<float>(StandY(s, static_cast<int>(x), static_cast<int>(z), kSizeY - 2, nullptr));
     }
-    s.target_entity = AddEntity(s, target, x, y, z);
+    s.target_entity = SpawnEntity(s, target, x, y, z);
     tx = x;
     tz = z;
   }
@@ -790,7 +790,7 @@ void World::Reset(Setup setup, uint32_t world_seed, uint64_t episode_seed) {
       sp = random_passive(target_species);
     }
     float x, y, z;
-    if (FindSpot(s, cx - 4, cx + 4, cz + 5, cz + 8, tx, tz, 2.5f, &x, &y, &z)) AddEntity(s, sp, x, y, z);
+    if (FindSpot(s, cx - 4, cx + 4, cz + 5, cz + 8, tx, tz, 2.5f, &x, &y, &z)) SpawnEntity(s, sp, x, y, z);
   }
   // Ambient mobs further away.
   for (int i = 0; i < 5; ++i) {
@@ -800,7 +800,7 @@ void World::Reset(Setup setup, uint32_t world_seed, uint64_t episode_seed) {
     const float r = s.rng.Range(14.0f, 30.0f);
     const float px = cx + std::sin(ang) * r, pz = cz + std::cos(ang) * r;
     float x, y, z;
-    if (FindSpot(s, px - 2, px + 2, pz - 2, pz + 2, cx, cz, 12.0f, &x, &y, &z)) AddEntity(s, sp, x, y, z);
+    if (FindSpot(s, px - 2, px + 2, pz - 2, pz + 2, cx, cz, 12.0f, &x, &y, &z)) SpawnEntity(s, sp, x, y, z);
   }
 }
 
@@ -871,6 +871,14 @@ bool World::IsNight() const { return SetupIsNight(state_->setup); }
 Biome World::BiomeAt(int x, int z) const {
   if (x < 0 || z < 0 || x >= kSizeX || z >= kSizeZ) return SetupBiome(state_->setup);
   return static_cast<Biome>(state_->biomes[static_cast<size_t>(x) * kSizeZ + z]);
+}
+int World::AddEntity(Species species, float x, float z, float yaw_deg) {
+  WorldState& s = *state_;
+  if (!(x >= 1 && z >= 1 && x <= kSizeX - 1 && z <= kSizeZ - 1)) return -1;
+  const int y = StandY(s, static_cast<int>(std::floor(x)), static_cast<int>(std::floor(z)), kSizeY - 2, nullptr);
+  const int i = SpawnEntity(s, species, x, static_cast<float>(y), z);
+  if (i >= 0) s.entities[i].yaw_deg = WrapDeg(yaw_deg);
+  return i;
 }
 int World::target_entity() const { return state_->target_entity; }
 std::optional<std::array<int, 3>> World::target_tree() const { return state_->target_tree; }

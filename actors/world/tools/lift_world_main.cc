@@ -175,6 +175,37 @@ int CmdSheet(uint32_t seed, uint64_t episode_seed, const std::string& size, cons
   return 0;
 }
 
+// Every species at 4 blocks: rows day side, day front, night side, night
+// front; columns cow, sheep, chicken, pig, horse, spider, zombie.
+int CmdZoo(int scale, const std::string& out) {
+  if (scale < 1 || scale > 16) throw std::invalid_argument("--scale must be in [1, 16]");
+  const int h = 64 * scale, w = 64 * scale, gap = 2;
+  const int cols = kNumSpecies, rows = 4;
+  const int sh = rows * (h + gap), sw = cols * (w + gap);
+  std::vector<uint8_t> sheet(static_cast<size_t>(sh) * sw * 3, 255);
+  for (int night = 0; night < 2; ++night) {
+    for (int sp = 0; sp < kNumSpecies; ++sp) {
+      for (int view = 0; view < 2; ++view) {
+        World world;
+        world.Reset(night ? Setup::kKillZombie : Setup::kKillCow, 171529, 0);
+        const auto& a = world.agent();
+        const int i = world.AddEntity(static_cast<Species>(sp), a.x + 0.5f, a.z + 4.0f, view == 0 ? 90.0f : 180.0f);
+        if (i < 0) throw std::runtime_error("cannot place entity");
+        std::vector<uint8_t> img = world.RenderFrame();
+        img = Upscale(img, 64, 64, scale);
+        const int oy = (night * 2 + view) * (h + gap), ox = sp * (w + gap);
+        for (int y = 0; y < h; ++y) {
+          std::copy(img.begin() + static_cast<size_t>(y) * w * 3, img.begin() + static_cast<size_t>(y + 1) * w * 3,
+                    sheet.begin() + (static_cast<size_t>(oy + y) * sw + ox) * 3);
+        }
+      }
+    }
+  }
+  lift::image::WritePng(out, sheet, sh, sw);
+  std::cout << "wrote " << out << " (columns cow, sheep, chicken, pig, horse, spider, zombie; rows day side, day front, night side, night front)\n";
+  return 0;
+}
+
 int CmdScene(const std::string& setup_name, uint32_t seed, uint64_t episode_seed) {
   const Setup setup = ParseSetup(setup_name);
   World world;
@@ -308,6 +339,10 @@ int main(int argc, char** argv) {
   demo->add_option("--scale", scale, "upscale factor of the strip")->capture_default_str();
   demo->add_option("--out", out, "output GIF")->required();
 
+  auto* zoo = app.add_subcommand("zoo", "every species side and front, day and night, in one PNG");
+  zoo->add_option("--scale", scale, "upscale factor")->capture_default_str();
+  zoo->add_option("--out", out, "output PNG")->required();
+
   auto* scene = app.add_subcommand("scene", "print the lidar scene description");
   scene->add_option("--setup", setup_name, "setup name")->required();
   scene->add_option("--seed", seed, "world seed")->capture_default_str();
@@ -333,6 +368,7 @@ int main(int argc, char** argv) {
                      strip_every, scale);
     }
     if (scene->parsed()) return CmdScene(setup_name, seed, episode_seed);
+    if (zoo->parsed()) return CmdZoo(scale, out);
     if (bench->parsed()) return CmdBench(size, envs, seconds, no_hud);
   } catch (const std::invalid_argument& e) {
     std::cerr << "lift-world: " << e.what() << "\n";

@@ -194,6 +194,11 @@ class World {
   int width() const;
   const WorldOptions& options() const;
 
+  // Spawns an extra living entity standing on the ground at (x, z), facing
+  // yaw_deg (custom scenes, tools, tests). Returns its index, or -1 when the
+  // entity table is full (16) or (x, z) is outside the world.
+  int AddEntity(Species species, float x, float z, float yaw_deg);
+
   // Read access for scripted agents and tests.
   const AgentState& agent() const;
   const std::vector<EntityState>& entities() const;  // alive, dying and removed
