@@ -130,6 +130,13 @@ int main(int argc, char** argv) {
     lift::InitLogging({"proposer", flags.id, flags.log_level, ""});
     const lift::proposer::ProposerSettings settings =
         lift::proposer::SettingsFromConfig(cfg, source);
+    for (const std::string& setup : settings.setups) {
+      try {
+        (void)lift::world::ParseSetup(setup);
+      } catch (const std::invalid_argument& e) {
+        throw lift::ConfigError(source.Where("world.setups"), e.what());
+      }
+    }
     lift::Log()->info("backend {}, cache {}, run '{}'", settings.backend, settings.cache_path,
                       settings.run_id);
     if (precompute->parsed()) return Precompute(settings);

@@ -139,7 +139,7 @@ Resolution Proposer::Resolve(const StartStateScene& r) {
     out.proposal = *current;
     return out;
   }
-  if (current && (!options_.repropose_changed_scenes ||
+  if (current && (!options_.repropose_changed_scenes || !r.may_repropose ||
                   store_->SceneCount(r.start_state) > options_.max_reproposals)) {
     counters_->Add("changed_kept");
     out.outcome = Resolution::Outcome::kUnchanged;

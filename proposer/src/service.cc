@@ -102,7 +102,13 @@ void Service::Enqueue(StartStateScene scene, bool count_scene) {
   const std::string key = scene.start_state;
   auto it = pending_.find(key);
   if (it != pending_.end()) {
-    it->second = std::move(scene);  // the newest scene of a waiting start state wins
+    // The newest scene of a waiting start state wins, unless it would lose
+    // the right to re-propose of a first scene.
+    if (it->second.may_repropose && !scene.may_repropose) {
+      counters_.Add("scenes.repeat_skipped");
+      return;
+    }
+    it->second = std::move(scene);
     if (count_scene) counters_.Add("scenes.superseded");
     return;
   }
@@ -204,6 +210,11 @@ int Service::Run() {
             return;
           }
           counters_.Add("scenes");
+          // Only the first Scene of this start state from an actor
+          // incarnation describes the start state; later ones are episode
+          // starts with other entity placements.
+          job.may_repropose = sources_[job.start_state].emplace(s.actor_id, s.incarnation).second;
+          if (!job.may_repropose) counters_.Add("scenes.repeat");
           Enqueue(std::move(job), true);
         },
         std::chrono::milliseconds(200));

@@ -182,7 +182,8 @@ double Get(const std::map<std::string, double>& v, const std::string& k) {
 
 void PublishScene(dds::Writer<lift_msgs_Scene>* w, const std::string& run, const std::string& setup,
                   uint32_t seed, const std::vector<std::string>& blocks,
-                  const std::vector<std::string>& entities, const std::string& item) {
+                  const std::vector<std::string>& entities, const std::string& item,
+                  uint64_t incarnation = 7) {
   lift_msgs_Scene s{};
   dds::SetString(s.start_state, setup + "/" + std::to_string(seed));
   dds::SetString(s.run_id, run);
@@ -192,6 +193,8 @@ void PublishScene(dds::Writer<lift_msgs_Scene>* w, const std::string& run, const
   dds::BorrowStrings(&s.blocks_seen, blocks, &b);
   dds::BorrowStrings(&s.entities_faced, entities, &e);
   dds::SetString(s.item_in_hand, item);
+  s.actor_id = 0;
+  s.incarnation = incarnation;
   ASSERT_TRUE(w->Write(s).ok());
 }
 
@@ -268,8 +271,18 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
   EXPECT_EQ(Get(status, "requests"), 0) << proposer.Log();
   EXPECT_EQ(llm.requests().size(), llm_requests);
 
-  // A changed scene of a known start state is proposed again (revision 1).
+  // A later scene of the same actor incarnation (an episode start) does not
+  // change the task.
   PublishScene(&scenes, run_, "milk_cow", 171529, {"water"}, {}, "bucket");
+  const auto repeat = WaitStatus(
+      pp, run_, first_incarnation, [](const auto& v) { return Get(v, "changed_kept") >= 1; },
+      std::chrono::seconds(15), &second_incarnation);
+  EXPECT_EQ(Get(repeat, "changed_kept"), 1) << proposer.Log();
+  EXPECT_EQ(Get(repeat, "scenes.repeat"), 1) << proposer.Log();
+  EXPECT_EQ(Get(repeat, "requests"), 0) << proposer.Log();
+  // The first scene of a restarted actor (new incarnation) that differs is
+  // proposed again (revision 1).
+  PublishScene(&scenes, run_, "milk_cow", 171529, {"water"}, {}, "bucket", 8);
   const auto changed = WaitStatus(
       pp, run_, first_incarnation, [](const auto& v) { return Get(v, "successes") >= 1; },
       std::chrono::seconds(15), &second_incarnation);

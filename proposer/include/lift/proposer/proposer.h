@@ -2,8 +2,9 @@
 // parser, with retries, the builtin fallback, and the run's cache.
 //
 //   Resolve(scene):
-//     current proposal has this scene, or repropose is off, or the start
-//       state already has max_reproposals + 1 proposed scenes   -> kUnchanged
+//     current proposal has this scene, or repropose is off, or the
+//       request may not repropose, or the start state already has
+//       max_reproposals + 1 proposed scenes                    -> kUnchanged
 //     the cache has this backend's proposal for this scene   -> kCached (revision + 1)
 //     else Propose(): ask, parse; rejected or failed -> ask again up to
 //       reply_retries times; then the builtin answers (fallback) or kFailed
@@ -39,6 +40,9 @@ struct StartStateScene {
   std::string setup;
   uint32_t world_seed = 0;
   SceneText scene;
+  // false: a changed scene never replaces the current proposal (the
+  // service sets it for an actor's later, episode-start scenes).
+  bool may_repropose = true;
 };
 
 struct Resolution {

@@ -3,7 +3,10 @@
 //   start:  participant, Status ("proposer"), backend (+ health check),
 //           cache -> republish every current cached proposal as a Task;
 //           optionally enqueue the training start states (prepublish).
-//   loop:   Scene (run partition, transient-local) -> work queue keyed by
+//   loop:   Scene (run partition, transient-local); only the first Scene of
+//           a start state from each actor incarnation may re-propose (later
+//           ones are its episode starts, with other entity placements)
+//           -> work queue keyed by
 //           start state (one job per start state at a time, newest scene
 //           wins, bounded) -> N workers: Proposer::Resolve -> Task
 //           (transient-local, key task_id = start_state) when new or changed.
@@ -85,6 +88,8 @@ class Service {
   std::deque<std::string> order_;                  // start states waiting, FIFO
   std::map<std::string, StartStateScene> pending_; // newest scene per waiting start state
   std::set<std::string> in_flight_;
+  // (actor_id, incarnation) that sent a Scene, per start state.
+  std::map<std::string, std::set<std::pair<uint32_t, uint64_t>>> sources_;
   bool closing_ = false;
   std::vector<std::thread> workers_;
 };
