@@ -16,6 +16,7 @@
 #include "bench.h"
 
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -82,10 +83,69 @@ ReaderOptions BenchReaderOptions(size_t size) {
   return o;
 }
 
+std::string g_cyclone_config;  // --cyclone-config ("" = embedded localhost.xml)
+
+// Per-topic adapters: where the payload, the send stamp, the sequence number
+// and the end marker live in each benchmarked type.
+struct BenchStorage {
+  std::vector<uint16_t> actions = std::vector<uint16_t>(1, 0);
+  std::vector<float> zeros = std::vector<float>(1, 0.0f);
+  std::vector<uint8_t> done = std::vector<uint8_t>(1, 0);
+};
+void Prepare(lift_msgs_Trajectory* t, const std::string& run, const std::vector<uint8_t>& payload,
+             BenchStorage* st) {
+  *t = lift_msgs_Trajectory{};
+  SetString(t->run_id, run);
+  t->num_steps = 1;
+  Borrow(&t->frames, payload);
+  Borrow(&t->actions, st->actions);
+  Borrow(&t->log_probs, st->zeros);
+  Borrow(&t->values, st->zeros);
+  Borrow(&t->done, st->done);
+}
+void Stamp(lift_msgs_Trajectory* t, uint64_t seq, int64_t ns) {
+  t->seq = seq;
+  t->episode_id = static_cast<uint64_t>(ns);
+}
+void MarkEnd(lift_msgs_Trajectory* t) {
+  t->last_segment = true;
+  t->frames._length = 0;
+}
+bool IsEnd(const lift_msgs_Trajectory& t) { return t.last_segment; }
+size_t PayloadLength(const lift_msgs_Trajectory& t) { return t.frames._length; }
+int64_t StampOf(const lift_msgs_Trajectory& t) { return static_cast<int64_t>(t.episode_id); }
+std::string PartitionFor(const lift_msgs_Trajectory*, const std::string& run) {
+  return ShardPartition(run, 0);
+}
+
+void Prepare(lift_msgs_Weights* w, const std::string& run, const std::vector<uint8_t>& payload,
+             BenchStorage*) {
+  *w = lift_msgs_Weights{};
+  SetString(w->model_name, "bench");
+  SetString(w->run_id, run);
+  Borrow(&w->blob, payload);
+}
+void Stamp(lift_msgs_Weights* w, uint64_t seq, int64_t ns) {
+  w->version = seq;
+  w->learner_incarnation = static_cast<uint64_t>(ns);
+}
+// Another instance: keep-last 1 per instance never overwrites the marker.
+void MarkEnd(lift_msgs_Weights* w) {
+  SetString(w->model_name, "end");
+  w->blob._length = 0;
+}
+bool IsEnd(const lift_msgs_Weights& w) { return GetString(w.model_name) == "end"; }
+size_t PayloadLength(const lift_msgs_Weights& w) { return w.blob._length; }
+int64_t StampOf(const lift_msgs_Weights& w) { return static_cast<int64_t>(w.learner_incarnation); }
+std::string PartitionFor(const lift_msgs_Weights*, const std::string& run) {
+  return RunPartition(run);
+}
+
 // The reader process: counts samples until the writer's end marker.
+template <typename T>
 int RunReader(uint32_t domain, const std::string& run, size_t size, double max_seconds) {
-  ParticipantPtr pp = MakeParticipant({domain, ""});
-  Reader<lift_msgs_Trajectory> reader(pp, ShardPartition(run, 0), BenchReaderOptions(size));
+  ParticipantPtr pp = MakeParticipant({domain, g_cyclone_config});
+  Reader<T> reader(pp, PartitionFor(static_cast<T*>(nullptr), run), BenchReaderOptions(size));
   std::cout << json{{"event", "ready"}}.dump() << "\n" << std::flush;
   std::vector<double> latency_us;
   uint64_t received = 0;
@@ -96,17 +156,17 @@ int RunReader(uint32_t domain, const std::string& run, size_t size, double max_s
                                            std::chrono::duration<double>(max_seconds));
   while (!done && Clock::now() < deadline) {
     Result<int> n = reader.Take(
-        [&](const lift_msgs_Trajectory& t, const dds_sample_info_t&) {
+        [&](const T& t, const dds_sample_info_t&) {
           const int64_t now = NowNs();
-          if (t.last_segment) {
+          if (IsEnd(t)) {
             done = true;
             return;
           }
-          if (t.frames._length != size) return;
+          if (PayloadLength(t) != size) return;
           if (received == 0) first_ns = now;
           last_ns = now;
           ++received;
-          latency_us.push_back(static_cast<double>(now - static_cast<int64_t>(t.episode_id)) / 1e3);
+          latency_us.push_back(static_cast<double>(now - StampOf(t)) / 1e3);
         },
         std::chrono::milliseconds(200));
     if (!n.ok()) {
@@ -145,34 +205,28 @@ std::string SelfExe() {
 }
 
 // One run of our writer against a reader process. rate_hz 0: back to back.
-Result<json> RunOurs(uint32_t domain, const std::string& run, size_t size, double seconds,
-                     double rate_hz) {
-  Subprocess child({SelfExe(), "--role", "reader", "--domain", std::to_string(domain), "--run", run,
+template <typename T>
+Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::string& run,
+                     size_t size, double seconds, double rate_hz) {
+  Subprocess child({SelfExe(), "--role", "reader", "--topic", topic, "--domain",
+                    std::to_string(domain), "--run", run,
                     "--size", std::to_string(size), "--max-seconds",
                     std::to_string(seconds + 30), "--reader-max-samples",
-                    std::to_string(g_reader_max_samples)});
+                    std::to_string(g_reader_max_samples), "--cyclone-config", g_cyclone_config});
   if (!child.WaitForLine("\"ready\"", std::chrono::seconds(15))) {
     return Status::Unavailable("bench reader did not start");
   }
-  ParticipantPtr pp = MakeParticipant({domain, ""});
+  ParticipantPtr pp = MakeParticipant({domain, g_cyclone_config});
   WriterOptions wo;
   wo.max_blocking = std::chrono::seconds(1);
-  Writer<lift_msgs_Trajectory> writer(pp, ShardPartition(run, 0), wo);
+  Writer<T> writer(pp, PartitionFor(static_cast<T*>(nullptr), run), wo);
   if (Status s = writer.WaitForReaders(1, std::chrono::seconds(15)); !s.ok()) return s;
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   std::vector<uint8_t> frames(size);
   for (size_t i = 0; i < size; ++i) frames[i] = static_cast<uint8_t>(i * 131);
-  std::vector<uint16_t> actions(1, 0);
-  std::vector<float> zeros(1, 0.0f);
-  std::vector<uint8_t> done(1, 0);
-  lift_msgs_Trajectory t{};
-  SetString(t.run_id, run);
-  t.num_steps = 1;
-  Borrow(&t.frames, frames);
-  Borrow(&t.actions, actions);
-  Borrow(&t.log_probs, zeros);
-  Borrow(&t.values, zeros);
-  Borrow(&t.done, done);
+  BenchStorage storage;
+  T t;
+  Prepare(&t, run, frames, &storage);
   const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                       std::chrono::duration<double>(seconds));
   auto next = Clock::now();
@@ -183,9 +237,8 @@ Result<json> RunOurs(uint32_t domain, const std::string& run, size_t size, doubl
   uint64_t timeouts = 0;
   std::vector<double> write_us;
   while (Clock::now() < end) {
-    t.seq = written;
     const int64_t stamp = NowNs();
-    t.episode_id = static_cast<uint64_t>(stamp);
+    Stamp(&t, written, stamp);
     Status s = writer.Write(t);
     write_us.push_back(static_cast<double>(NowNs() - stamp) / 1e3);
     if (s.IsTimeout()) {
@@ -200,16 +253,24 @@ Result<json> RunOurs(uint32_t domain, const std::string& run, size_t size, doubl
     }
   }
   // End marker (small: frames of another size are not counted).
-  t.last_segment = true;
-  Borrow(&t.frames, frames.data(), 0);
+  MarkEnd(&t);
   if (Status s = writer.WriteWithRetry(t, std::chrono::seconds(10)); !s.ok()) return s;
   (void)writer.WaitForAcks(std::chrono::seconds(10));
   std::optional<std::string> line = child.WaitForLine("\"result\"", std::chrono::seconds(30));
   const int rc = child.Wait(std::chrono::seconds(5));
+  rusage self{};
+  rusage children{};
+  getrusage(RUSAGE_SELF, &self);
+  getrusage(RUSAGE_CHILDREN, &children);
+  auto cpu = [](const rusage& r) {
+    return r.ru_utime.tv_sec + r.ru_stime.tv_sec + (r.ru_utime.tv_usec + r.ru_stime.tv_usec) / 1e6;
+  };
   if (!line) return Status::Timeout("bench reader gave no result (exit " + std::to_string(rc) + ")");
   json result = json::parse(*line);
   result["written"] = written;
   result["write_timeouts"] = timeouts;
+  result["cpu_writer_s_cumulative"] = cpu(self);
+  result["cpu_readers_s_cumulative"] = cpu(children);
   result["write_p50_us"] = Percentile(write_us, 0.5);
   result["write_p99_us"] = Percentile(write_us, 0.99);
   return result;
@@ -290,6 +351,25 @@ Result<std::pair<double, double>> DdsperfLatency(const std::string& ddsperf, uin
   return best;
 }
 
+// Kernel UDP receive-buffer overflows (all sockets), to spot dropped packets.
+uint64_t UdpRcvbufErrors() {
+  std::ifstream in("/proc/net/snmp");
+  std::string header;
+  std::string values;
+  while (std::getline(in, header)) {
+    if (header.rfind("Udp:", 0) != 0) continue;
+    if (!std::getline(in, values)) break;
+    std::istringstream h(header);
+    std::istringstream v(values);
+    std::string name;
+    std::string value;
+    while (h >> name && v >> value) {
+      if (name == "RcvbufErrors") return std::stoull(value);
+    }
+  }
+  return 0;
+}
+
 std::string Fmt(double v, const char* format) {
   if (std::isnan(v)) return "-";
   char buffer[64];
@@ -310,11 +390,13 @@ int BenchMain(int argc, char** argv) {
     CLI::App app{"lift-bench-dds: the project's DDS writer/reader vs ddsperf, same config"};
     std::string role = "main";
     std::string sizes_text = "200k,1M,4M,32M";
-    double seconds = 4;
+    double seconds = 2;
     double latency_seconds = 2;
+    int rounds = 3;
     std::string ddsperf = "/usr/bin/ddsperf";
     uint32_t domain = 0;
     std::string run;
+    std::string topic = "trajectory";
     size_t size = 0;
     double max_seconds = 60;
     bool json_lines = false;
@@ -323,10 +405,14 @@ int BenchMain(int argc, char** argv) {
     app.add_option("--sizes", sizes_text, "comma-separated sample sizes (k/M = 1e3/1e6, KiB/MiB)");
     app.add_option("--seconds", seconds, "throughput run per size and side");
     app.add_option("--latency-seconds", latency_seconds, "paced latency run per size and side");
+    app.add_option("--cyclone-config", g_cyclone_config,
+                   "Cyclone XML for both sides (default: the embedded localhost.xml)");
+    app.add_option("--rounds", rounds, "interleaved throughput rounds per size (median)");
     app.add_option("--ddsperf", ddsperf, "ddsperf binary ('' to skip)");
     app.add_option("--domain", domain, "DDS domain (default: 200 + pid % 30)");
     app.add_option("--run", run, "run id / partition prefix (internal)");
     app.add_option("--size", size, "sample size (internal)");
+    app.add_option("--topic", topic, "trajectory | weights (internal)");
     app.add_option("--max-seconds", max_seconds, "reader deadline (internal)");
     app.add_option("--reader-max-samples", g_reader_max_samples,
                    "reader resource limit (default: 64, at most ~256 MB held)");
@@ -334,13 +420,18 @@ int BenchMain(int argc, char** argv) {
     app.add_option("--log-level", log_level, "log level");
     LIFT_PARSE_CLI(app, argc, argv);
     InitLogging({"bench-dds", 0, log_level.empty() ? "warn" : log_level, ""});
-    if (role == "reader") return RunReader(domain, run, size, max_seconds);
+    if (role == "reader") {
+      return topic == "weights" ? RunReader<lift_msgs_Weights>(domain, run, size, max_seconds)
+                                : RunReader<lift_msgs_Trajectory>(domain, run, size, max_seconds);
+    }
     if (domain == 0) domain = 200 + static_cast<uint32_t>(getpid() % 30);
     if (run.empty()) run = "bench" + std::to_string(getpid());
 
     // ddsperf gets the very config our participants use (embedded copy).
-    g_config_file = "/tmp/lift-bench-dds-" + std::to_string(getpid()) + ".xml";
-    {
+    const bool own_config_file = g_cyclone_config.empty();
+    g_config_file = g_cyclone_config;
+    if (own_config_file) {
+      g_config_file = "/tmp/lift-bench-dds-" + std::to_string(getpid()) + ".xml";
       std::ofstream out(g_config_file);
       out << DefaultCycloneConfig();
     }
@@ -353,31 +444,59 @@ int BenchMain(int argc, char** argv) {
     std::stringstream list(sizes_text);
     for (std::string item; std::getline(list, item, ',');) sizes.push_back(ParseSize(item));
 
-    std::printf("lift-bench-dds: domain %u, config = embedded deploy/cyclonedds/localhost.xml, "
-                "%.0f s throughput + %.0f s latency per size and side\n",
-                domain, seconds, latency_seconds);
+    std::printf("lift-bench-dds: domain %u, config = %s, %d x %.0f s throughput (median) + "
+                "%.0f s latency per size and side\n",
+                domain, own_config_file ? "embedded deploy/cyclonedds/localhost.xml" :
+                g_cyclone_config.c_str(), rounds, seconds, latency_seconds);
     std::printf("%-8s | %-30s | %-30s | %s\n", "size", "lift: samples/s  MB/s  p50/p99 ms",
                 "ddsperf: samples/s  MB/s  p50/p99 ms", "ratio");
     int failures = 0;
     for (size_t s : sizes) {
       Measure ours;
       Measure theirs;
-      int idx = 0;
-      Result<json> tp = RunOurs(domain, run + "t" + std::to_string(idx++) + std::to_string(s), s,
-                                seconds, 0);
-      if (tp.ok()) {
-        Log()->info("lift {} B: {}", s, tp->dump());
-        ours.samples_per_s = (*tp)["samples_per_s"].get<double>();
-        ours.mb_per_s = ours.samples_per_s * static_cast<double>(s) / 1e6;
-      } else {
-        ours.note = tp.status().ToString();
-        ++failures;
+      // Interleaved rounds, medians: the machine is shared and noisy, so
+      // both sides must see the same conditions.
+      std::vector<double> ours_rates;
+      std::vector<double> theirs_rates;
+      for (int round = 0; round < rounds; ++round) {
+        const uint64_t before = UdpRcvbufErrors();
+        Result<json> tp = RunOurs<lift_msgs_Trajectory>("trajectory", domain, run + "t" + std::to_string(round) + "_" + std::to_string(s),
+                                  s, seconds, 0);
+        if (tp.ok()) {
+          (*tp)["udp_rcvbuf_errors"] = UdpRcvbufErrors() - before;
+          Log()->info("lift {} B round {}: {}", s, round, tp->dump());
+          ours_rates.push_back((*tp)["samples_per_s"].get<double>());
+        } else {
+          ours.note = tp.status().ToString();
+          ++failures;
+        }
+        if (have_ddsperf) {
+          const uint64_t dbefore = UdpRcvbufErrors();
+          Result<double> dtp = DdsperfThroughput(ddsperf, domain, s, seconds);
+          if (dtp.ok()) {
+            Log()->info("ddsperf {} B round {}: {:.1f} samples/s, udp_rcvbuf_errors {}", s, round,
+                        *dtp, UdpRcvbufErrors() - dbefore);
+            theirs_rates.push_back(*dtp);
+          } else {
+            theirs.note = dtp.status().ToString();
+          }
+        }
       }
-      // Pace at about a tenth of the measured rate, at most 100 Hz.
-      const double rate = std::clamp(std::isnan(ours.samples_per_s) ? 10.0 : ours.samples_per_s / 10,
-                                     2.0, 100.0);
-      Result<json> lat = RunOurs(domain, run + "l" + std::to_string(s), s, latency_seconds, rate);
+      ours.samples_per_s = Percentile(ours_rates, 0.5);
+      ours.mb_per_s = ours.samples_per_s * static_cast<double>(s) / 1e6;
+      theirs.samples_per_s = Percentile(theirs_rates, 0.5);
+      theirs.mb_per_s = theirs.samples_per_s * static_cast<double>(s) / 1e6;
+      // Latency at a low paced rate (~20 MB/s, 2..50 Hz), on the profile the
+      // project uses at that size: Trajectory (keep-all) up to 1 MB, Weights
+      // (keep-last 1, like ddsperf ping) from 4 MB.
+      const double rate = std::clamp(20e6 / static_cast<double>(s), 2.0, 50.0);
+      const bool weights_sized = s >= 4000000;
+      const std::string lat_run = run + "l" + std::to_string(s);
+      Result<json> lat = weights_sized
+          ? RunOurs<lift_msgs_Weights>("weights", domain, lat_run, s, latency_seconds, rate)
+          : RunOurs<lift_msgs_Trajectory>("trajectory", domain, lat_run, s, latency_seconds, rate);
       if (lat.ok()) {
+        Log()->info("lift {} B latency at {:.0f} Hz: {}", s, rate, lat->dump());
         ours.p50_us = (*lat)["p50_us"].get<double>();
         ours.p99_us = (*lat)["p99_us"].get<double>();
       } else {
@@ -385,13 +504,6 @@ int BenchMain(int argc, char** argv) {
         ++failures;
       }
       if (have_ddsperf) {
-        Result<double> dtp = DdsperfThroughput(ddsperf, domain, s, seconds);
-        if (dtp.ok()) {
-          theirs.samples_per_s = *dtp;
-          theirs.mb_per_s = *dtp * static_cast<double>(s) / 1e6;
-        } else {
-          theirs.note = dtp.status().ToString();
-        }
         Result<std::pair<double, double>> dlat = DdsperfLatency(ddsperf, domain, s, latency_seconds);
         if (dlat.ok()) {
           theirs.p50_us = dlat->first;
@@ -422,7 +534,7 @@ int BenchMain(int argc, char** argv) {
                   << std::flush;
       }
     }
-    std::remove(g_config_file.c_str());
+    if (own_config_file) std::remove(g_config_file.c_str());
     std::printf("MB = 1e6 bytes. lift latency: one-way at a paced rate; ddsperf latency: ping "
                 "round trip / 2.\n");
     return failures == 0 ? kExitOk : kExitFailure;
