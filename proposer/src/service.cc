@@ -45,7 +45,6 @@ Service::Service(const ProposerSettings& settings, const ServiceDds& dds,
   status_ = std::make_unique<dds::StatusPublisher>(
       participant_, settings_.run_id, "proposer", dds.id,
       std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(dds.status_period_s)));
-  status_->SetProvider([this](dds::StatusReport* r) { Provide(r); });
   status_->SetState("checking backend " + settings_.backend);
   std::unique_ptr<Backend> backend = MakeBackend(settings_, &counters_, stop_);
   store_ = std::make_unique<ProposalStore>(settings_.cache_path, backend->Key());
@@ -56,6 +55,8 @@ Service::Service(const ProposerSettings& settings, const ServiceDds& dds,
                                          store_.get(), &counters_);
   writer_ = std::make_unique<dds::Writer<lift_msgs_Task>>(participant_,
                                                           dds::RunPartition(settings_.run_id));
+  // Installed last: the provider reads members built above.
+  status_->SetProvider([this](dds::StatusReport* r) { Provide(r); });
 }
 
 Service::~Service() {
@@ -66,6 +67,8 @@ Service::~Service() {
   wake_.notify_all();
   if (proposer_) proposer_->Cancel();
   for (auto& t : workers_) t.join();
+  // Its thread calls Provide(), which reads members destroyed before it.
+  status_.reset();
 }
 
 void Service::Provide(dds::StatusReport* report) {
@@ -76,7 +79,7 @@ void Service::Provide(dds::StatusReport* report) {
     std::lock_guard<std::mutex> lock(mutex_);
     report->values["queue_depth"] = static_cast<double>(order_.size() + in_flight_.size());
   }
-  report->values["tasks"] = static_cast<double>(store_ ? store_->Current().size() : 0);
+  report->values["tasks"] = static_cast<double>(store_->Current().size());
 }
 
 void Service::Publish(const Proposal& p) {
