@@ -50,4 +50,17 @@ void ComputeGae(const std::vector<float>& rewards, const std::vector<float>& val
 void ComputeGae(const Episode& e, double gamma, double lambda, std::vector<float>* advantages,
                 std::vector<float>* returns);
 
+// GAE for a batch: each episode on its own (nothing flows across episode
+// boundaries), with values[i] as episode i's V(s_t) (null: each episode's
+// behaviour values), then, when `normalize`, advantages standardised over
+// all steps of the batch.
+struct BatchGae {
+  std::vector<std::vector<float>> advantages, returns;
+  double mean = 0, stddev = 0;      // of the raw advantages
+  double explained_variance = 0;    // 1 - Var(returns - V) / Var(returns)
+};
+BatchGae ComputeBatchGae(const std::vector<Episode>& episodes,
+                         const std::vector<std::vector<float>>* values, double gamma,
+                         double lambda, bool normalize);
+
 }  // namespace lift::ppo

@@ -21,6 +21,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,9 @@ struct UpdateStats {
 
 // Thrown by Update / Load on bad input (inconsistent episodes, wrong
 // directory contents): std::invalid_argument with the reason.
+// InvalidArgument "field: reason" for a bad PPO section.
+Status ValidatePpoConfig(const lift::config::PpoConfig& cfg);
+
 class PpoTrainer {
  public:
   // Throws std::invalid_argument on a bad config (clip <= 0, minibatch 0, ...).
@@ -70,14 +74,19 @@ class PpoTrainer {
   const lift::config::PpoConfig& config() const { return cfg_; }
   lift::policy::PolicyNet& net() { return net_; }
 
-  // Raw forward+backward of the trainable model over the same minibatch
-  // layout Update uses (no PPO bookkeeping, no optimizer step): samples/s
-  // baseline of the learner benchmark. Returns the samples processed.
-  int64_t RawForwardBackward(const std::vector<Episode>& episodes, int passes);
+  // Baseline of the learner benchmark: forward+backward of the trainable
+  // model over the minibatches Update would build from these episodes
+  // (built beforehand, untimed; no PPO bookkeeping, no optimizer step),
+  // `passes` times. Returns the seconds of forward+backward only; *samples
+  // receives the loss steps processed.
+  double RawForwardBackward(const std::vector<Episode>& episodes, int passes, int64_t* samples);
 
  private:
   struct Prepared;
+  struct Minibatch;
   std::unique_ptr<Prepared> Prepare(const std::vector<Episode>& episodes, UpdateStats* stats);
+  Minibatch Build(const Prepared& p, const std::vector<int>& segments) const;
+  std::vector<std::vector<int>> Schedule(const Prepared& p, std::mt19937_64* rng) const;
 
   lift::policy::PolicyNet net_;
   lift::config::PpoConfig cfg_;
