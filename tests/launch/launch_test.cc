@@ -364,8 +364,8 @@ TEST_F(LaunchTest, RealBinariesRestartAndStopCleanly) {
     if (!Exists(bin_ + "/" + b)) GTEST_SKIP() << bin_ << "/" << b << " is not built";
   }
   const std::string vlm = dir_ + "/vlm.pt";
-  CmdResult train = Shell("cd " + dir_ + " && timeout 120 " + bin_ + "/lift-vlm train --config " +
-                        config_ + " --out " + vlm);
+  CmdResult train = Shell("cd " + dir_ + " && timeout 120 " + bin_ + "/lift-vlm --config " + config_ +
+                        " train --out " + vlm);
   ASSERT_EQ(train.rc, 0) << train.out.substr(train.out.size() > 3000 ? train.out.size() - 3000 : 0);
   const std::string real = "launch --config " + config_ + " --run-id " + run_id_ + " --set reward.model_path=" +
                            vlm + " --actors 2 --stop-timeout 20";

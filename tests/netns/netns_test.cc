@@ -200,8 +200,8 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
   }
   const std::string config = source_ + "/deploy/configs/tiny.textproto";
   const std::string vlm = dir_ + "/vlm.pt";
-  CmdResult train = Shell("cd " + dir_ + " && timeout 150 " + bin_ + "/lift-vlm train --config " + config +
-                          " --out " + vlm);
+  CmdResult train = Shell("cd " + dir_ + " && timeout 150 " + bin_ + "/lift-vlm --config " + config +
+                          " train --out " + vlm);
   ASSERT_EQ(train.rc, 0) << train.out.substr(train.out.size() > 3000 ? train.out.size() - 3000 : 0);
 
   // Each host: its own run directory (no shared files between hosts).
