@@ -39,7 +39,8 @@ STATE_DIR="${LIFT_STATE_DIR:-${XDG_STATE_HOME:-$HOME/.local/state}/lift}"
 
 say() { printf '\033[1mlift launch:\033[0m %s\n' "$*" >&2; }
 die() { printf '\033[1;31mlift launch: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
-now() { date +%s; }
+now() { echo "$EPOCHSECONDS"; }  # bash builtin: no fork in the supervisor loop
+utc() { TZ=UTC printf '%(%Y-%m-%dT%H:%M:%SZ)T' -1; }
 
 # ---------------------------------------------------------------------------
 # Shared with stop.sh and status.sh (they source this file).
@@ -226,7 +227,7 @@ procs_dir="$launch_dir/procs"
 
 log_event() {  # MESSAGE
   local line
-  line="$(date -u +%Y-%m-%dT%H:%M:%SZ) $*"
+  line="$(utc) $*"
   echo "$line" >>"$launch_dir/supervisor.log"
   [ "$wait_mode" -eq 1 ] && printf '\033[1mlift launch:\033[0m %s\n' "$*" >&2
   return 0
@@ -254,12 +255,12 @@ start_proc() {  # INDEX
   if [ "${proc_roles[i]}" = learner ] && [ "${restarts[i]}" -gt 0 ] && [[ "$cmd" != *" --resume "* ]]; then
     cmd+="--resume "
   fi
-  echo "=== lift launch $(date -u +%Y-%m-%dT%H:%M:%SZ): starting ${names[i]} (start $((restarts[i] + 1))): $cmd" >>"$log"
+  echo "=== lift launch $(utc): starting ${names[i]} (start $((restarts[i] + 1))): $cmd" >>"$log"
   # Own session: a terminal's Ctrl-C reaches only the supervisor, which
   # stops the children in order.
   ( eval "exec setsid $cmd" ) >>"$log" 2>&1 </dev/null &
   pid[i]=$!
-  started[i]="$(now)"
+  started[i]=$EPOCHSECONDS
   state[i]=running
   write_state "$i"
   log_event "started ${names[i]} pid ${pid[i]}$([ "${restarts[i]}" -gt 0 ] && echo " (restart ${restarts[i]})")"
@@ -281,7 +282,7 @@ shutdown_all() {  # stop every live child: TERM, wait, KILL
       write_state "$i"
     fi
   done
-  deadline=$(( $(now) + stop_timeout ))
+  deadline=$(( EPOCHSECONDS + stop_timeout ))
   while :; do
     alive=0
     for i in "${!names[@]}"; do
@@ -296,7 +297,7 @@ shutdown_all() {  # stop every live child: TERM, wait, KILL
       fi
     done
     [ "$alive" -eq 0 ] && break
-    if [ "$(now)" -ge "$deadline" ]; then
+    if [ "$EPOCHSECONDS" -ge "$deadline" ]; then
       for i in "${!names[@]}"; do
         if [ "${state[i]}" = stopping ]; then
           log_event "${names[i]} did not stop within ${stop_timeout}s: SIGKILL"
@@ -350,7 +351,7 @@ supervise() {
           wait "${pid[i]}" 2>/dev/null && rc=0 || rc=$?
           [ "$stopping" -eq 0 ] || break  # a signal came in meanwhile
           last_exit[i]=$rc
-          uptime=$(( $(now) - started[i] ))
+          uptime=$(( EPOCHSECONDS - started[i] ))
           if [ "$rc" -eq 0 ]; then
             state[i]=exited
             write_state "$i"
@@ -378,13 +379,13 @@ supervise() {
             delay=$(( 1 << (failures[i] - 1) ))
             [ "$delay" -gt 30 ] && delay=30
             state[i]=backoff
-            next_start[i]=$(( $(now) + delay ))
+            next_start[i]=$(( EPOCHSECONDS + delay ))
             write_state "$i"
             log_event "${names[i]} crashed (exit $rc after ${uptime}s): restarting in ${delay}s$([ "${proc_roles[i]}" = learner ] && echo ' with --resume')"
           fi
           ;;
         backoff)
-          if [ "$(now)" -ge "${next_start[i]}" ]; then
+          if [ "$EPOCHSECONDS" -ge "${next_start[i]}" ]; then
             restarts[i]=$((restarts[i] + 1))
             start_proc "$i"
           fi
