@@ -123,13 +123,22 @@ void ApplyOverride(const std::string& override_text, Message* message) {
       }
       const std::string text = field->name() + ": " + value;
       std::unique_ptr<Message> scratch(target->New());
-      if (!TextFormat::ParseFromString(text, scratch.get())) {
-        throw ConfigError(where, "bad value for " + field->full_name());
+      TextFormat::Parser parser;
+      FirstErrorCollector errors(where);
+      parser.RecordErrorsTo(&errors);
+      if (!parser.ParseFromString(text, scratch.get())) {
+        throw ConfigError(where, "bad value '" + value + "' for " + field->full_name() +
+                                     (errors.has_error() ? ": " + errors.reason() : ""));
       }
       target->MergeFrom(*scratch);
       return;
     }
-    if (!TextFormat::ParseFieldValueFromString(value, field, target)) {
+    // A Parser with a collector: the reason goes into the error, not to
+    // protobuf's own stderr logging.
+    TextFormat::Parser parser;
+    FirstErrorCollector errors(where);
+    parser.RecordErrorsTo(&errors);
+    if (!parser.ParseFieldValueFromString(value, field, target)) {
       throw ConfigError(where, "bad value '" + value + "' for " + field->full_name() + " (" +
                                    field->type_name() + ")");
     }
