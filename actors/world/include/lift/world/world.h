@@ -177,8 +177,10 @@ class World {
   void Reset(Setup setup, uint32_t world_seed, uint64_t episode_seed);
   // InvalidArgument on flat_action >= NumActions() (world unchanged);
   // Closed when the episode is over (terminal or truncated; call Reset).
+  // Allocates nothing unless it reports events.
   Result<StepResult> Step(uint16_t flat_action);
-  // Writes height()*width()*3 bytes, RGB, row-major (top row first).
+  // Writes height()*width()*3 bytes, RGB, row-major (top row first). No
+  // allocation.
   void Render(uint8_t* rgb) const;
   std::vector<uint8_t> RenderFrame() const;  // convenience: allocates
   SceneDescription DescribeScene() const;
