@@ -236,7 +236,11 @@ Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::strin
   uint64_t written = 0;
   uint64_t timeouts = 0;
   std::vector<double> write_us;
-  while (Clock::now() < end) {
+  // At least kMinSamples for a rate, even when one sample takes seconds
+  // (32 MB on a loaded machine), but never past a hard bound.
+  constexpr uint64_t kMinSamples = 6;
+  const auto hard_end = end + std::chrono::seconds(30);
+  while (Clock::now() < end || (written < kMinSamples && Clock::now() < hard_end)) {
     const int64_t stamp = NowNs();
     Stamp(&t, written, stamp);
     Status s = writer.Write(t);
@@ -297,6 +301,8 @@ Result<double> DdsperfThroughput(const std::string& ddsperf, uint32_t domain, si
   pub.Wait(std::chrono::seconds(sub_s + 10));
   sub.Wait(std::chrono::seconds(sub_s + 10));
   static const std::regex kLine(R"(^\[\d+\]\s+([\d.]+)\s+size (\d+) total (\d+) lost (\d+) delta (\d+))");
+  // Lines with data; the first (discovery, warm-up) and last (partial) are
+  // dropped when there are enough.
   std::vector<std::pair<double, double>> points;  // (time, total)
   for (const std::string& line : sub.lines()) {
     std::smatch m;
@@ -304,13 +310,14 @@ Result<double> DdsperfThroughput(const std::string& ddsperf, uint32_t domain, si
       points.emplace_back(std::stod(m[1]), std::stod(m[3]));
     }
   }
-  if (points.size() < 3) {
+  if (points.size() < 2) {
     return Status::Unavailable("ddsperf sub printed " + std::to_string(points.size()) +
                                " rate lines");
   }
-  const auto& a = points[1];
-  const auto& b = points[points.size() - 2];
-  if (b.first <= a.first) return (b.second - points[0].second) / (b.first - points[0].first);
+  const bool trim = points.size() >= 4;
+  const auto& a = trim ? points[1] : points.front();
+  const auto& b = trim ? points[points.size() - 2] : points.back();
+  if (b.first <= a.first) return Status::Unavailable("ddsperf rate lines without progress");
   return (b.second - a.second) / (b.first - a.first);
 }
 
@@ -472,7 +479,9 @@ int BenchMain(int argc, char** argv) {
         }
         if (have_ddsperf) {
           const uint64_t dbefore = UdpRcvbufErrors();
-          Result<double> dtp = DdsperfThroughput(ddsperf, domain, s, seconds);
+          // ddsperf reports once a second: give big samples enough seconds.
+        Result<double> dtp = DdsperfThroughput(ddsperf, domain, s,
+                                               s >= 16000000 ? std::max(seconds, 8.0) : seconds);
           if (dtp.ok()) {
             Log()->info("ddsperf {} B round {}: {:.1f} samples/s, udp_rcvbuf_errors {}", s, round,
                         *dtp, UdpRcvbufErrors() - dbefore);
