@@ -70,13 +70,23 @@ function(lift_add_test)
   if(L_TORCH)
     lift_use_torch(${L_NAME})
   endif()
-  set(props TIMEOUT ${L_TIMEOUT}
-      ENVIRONMENT "LIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR};LIFT_BIN_DIR=${CMAKE_BINARY_DIR}/bin;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
+  set(props TIMEOUT ${L_TIMEOUT})
   if(L_LABELS)
     list(APPEND props LABELS "${L_LABELS}")
   endif()
   if(L_SERIAL)
     list(APPEND props RUN_SERIAL TRUE)
   endif()
-  gtest_discover_tests(${L_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+  gtest_discover_tests(${L_NAME} DISCOVERY_TIMEOUT 60 TEST_LIST ${L_NAME}_TESTS
+                       PROPERTIES ${props})
+  # gtest_discover_tests cannot pass a list-valued ENVIRONMENT through
+  # PROPERTIES (its semicolons split it), so set it from an include file
+  # that ctest reads after the discovered tests.
+  set(env_file ${CMAKE_CURRENT_BINARY_DIR}/${L_NAME}_env.cmake)
+  file(WRITE ${env_file}
+    "if(${L_NAME}_TESTS)\n"
+    "  set_tests_properties(\${${L_NAME}_TESTS} PROPERTIES ENVIRONMENT\n"
+    "    \"LIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR};LIFT_BIN_DIR=${CMAKE_BINARY_DIR}/bin;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1\")\n"
+    "endif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${env_file})
 endfunction()
