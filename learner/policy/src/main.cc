@@ -1,7 +1,9 @@
 // lift-prior: the behaviour prior. `train` clones task-agnostic scripted play
 // into a policy checkpoint, `eval` runs a checkpoint in the world (the
 // "prior only" success table), `bench-act` measures acting cost per env-step.
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <random>
@@ -106,7 +108,7 @@ int BenchAct(const lift::config::RunConfig& cfg, const std::string& model,
   std::printf("acting cost (policy hidden %u, layers %u, context %u, %ux%u, cnn_width %u, %d torch threads)\n",
               pc.hidden(), pc.layers(), pc.context(), pc.height(), pc.width(), pc.cnn_width(),
               torch::get_num_threads());
-  std::printf("%6s %12s %16s\n", "envs", "ms/step", "ms/env-step");
+  std::printf("%6s %12s %16s %20s\n", "envs", "ms/step", "ms/env-step", "cpu ms/env-step");
   for (int k : env_counts) {
     lift::policy::ActingPolicy acting(net, k);
     std::vector<std::vector<uint8_t>> frames(k, std::vector<uint8_t>(size_t(pc.height()) * pc.width() * 3));
@@ -116,14 +118,19 @@ int BenchAct(const lift::config::RunConfig& cfg, const std::string& model,
     auto tau = torch::zeros({k, net->instruction_dim()});
     std::vector<bool> active(k, true);
     for (int i = 0; i < 20; ++i) acting.Act(ptrs, tau, active, true, i);  // warm-up, fills memory
-    std::vector<double> runs;
+    // Wall time and process CPU time (the latter is robust to other
+    // processes sharing the cores), median of 3.
+    std::vector<double> runs, cpu;
     for (int r = 0; r < 3; ++r) {
       const auto t0 = std::chrono::steady_clock::now();
+      const std::clock_t c0 = std::clock();
       for (int i = 0; i < steps; ++i) acting.Act(ptrs, tau, active, true, 1000 + i);
+      cpu.push_back(1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC / steps);
       runs.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / steps);
     }
     std::sort(runs.begin(), runs.end());
-    std::printf("%6d %12.3f %16.3f\n", k, runs[1], runs[1] / k);
+    std::sort(cpu.begin(), cpu.end());
+    std::printf("%6d %12.3f %16.3f %20.3f\n", k, runs[1], runs[1] / k, cpu[1] / k);
   }
   return 0;
 }
