@@ -10,6 +10,7 @@
 #include "lift/actors/segments.h"
 #include "lift/actors/tasks.h"
 #include "lift/common/logging.h"
+#include "lift/common/metrics.h"
 #include "lift/learner/episodes.h"
 #include "lift/learner/learner.h"
 #include "lift/policy/policy.h"
@@ -70,6 +71,8 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
   std::vector<std::vector<uint8_t>> frames(static_cast<size_t>(num_envs),
                                            std::vector<uint8_t>(frame_bytes));
 
+  // Same columns as the learner's CSV, so the two rates are computed alike.
+  MetricsWriter metrics(cfg.run_dir() + "/bench_local", "bench_local");
   BenchLocalResult result;
   const auto start = Clock::now();
   uint64_t episode_id = 0, step_seed = 0;
@@ -200,7 +203,20 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
     ++result.iterations;
     const double elapsed = Seconds(Clock::now() - start);
     double ret = 0;
-    for (const auto& e : episodes) for (float r : e.rewards) ret += r;
+    int64_t steps = 0;
+    for (const auto& e : episodes) {
+      for (float r : e.rewards) ret += r;
+      steps += e.length();
+    }
+    const double it_seconds = Seconds(Clock::now() - it_start);
+    metrics.Write(it + 1, {{"episode/length", double(steps) / std::max<size_t>(1, episodes.size())},
+                           {"episode/count", double(episodes.size())},
+                           {"throughput/iteration_seconds", it_seconds},
+                           {"throughput/env_steps_per_s", steps / it_seconds},
+                           {"throughput/act_seconds", act_s},
+                           {"throughput/reward_seconds", reward_s},
+                           {"throughput/update_seconds", stats.seconds},
+                           {"reward/stabilized_return", ret / std::max<size_t>(1, episodes.size())}});
     Log()->info("bench-local iteration {}: {:.1f}s (act {:.1f}s reward {:.1f}s update {:.1f}s), "
                 "env steps/s {:.1f} (cumulative {:.1f}), stabilized return {:.4f}",
                 it + 1, Seconds(Clock::now() - it_start), act_s, reward_s, stats.seconds,

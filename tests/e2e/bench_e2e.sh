@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# End-to-end throughput benchmark (docs/benchmarks.md "End-to-end training"):
+# env steps/s of the 5-process system (proposer, reward server, learner, 2
+# actors over DDS on loopback) vs the same models in one process with no DDS
+# (`lift-learner bench-local`). Both use the config's model sizes with
+# random weights (lift-vlm init, learner.random_prior): the cost does not
+# depend on the weights. The rate is env steps over wall time of iterations
+# 2..N (iteration 1 includes process start and discovery).
+#
+#   tests/e2e/bench_e2e.sh [CONFIG] [ITERATIONS]     (LIFT_BIN_DIR: binaries)
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+BIN="${LIFT_BIN_DIR:-$ROOT/build/bin}"
+CONFIG="${1:-$ROOT/deploy/configs/default.textproto}"
+ITERS="${2:-4}"
+WORK="$(mktemp -d /tmp/lift_bench_e2e.XXXXXX)"
+RUN="bench$$"
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+sets=(--set "run_id=$RUN" --set "run_dir=$WORK/run" --set "reward.model_path=$WORK/vlm.pt"
+      --set learner.random_prior=true --set "learner.iterations=$ITERS" --set learner.checkpoint_every=0)
+"$BIN/lift-vlm" --config "$CONFIG" "${sets[@]}" init --out "$WORK/vlm.pt" >/dev/null
+
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
+trap cleanup EXIT
+"$BIN/lift-proposer" --config "$CONFIG" "${sets[@]}" >"$WORK/proposer.log" 2>&1 & pids+=($!)
+"$BIN/lift-reward" --config "$CONFIG" "${sets[@]}" --id 0 >"$WORK/reward.log" 2>&1 & pids+=($!)
+"$BIN/lift-actor" --config "$CONFIG" "${sets[@]}" --id 0 >"$WORK/actor0.log" 2>&1 & pids+=($!)
+"$BIN/lift-actor" --config "$CONFIG" "${sets[@]}" --id 1 >"$WORK/actor1.log" 2>&1 & pids+=($!)
+"$BIN/lift-learner" --config "$CONFIG" "${sets[@]}" >"$WORK/learner.log" 2>&1
+cleanup
+pids=()
+
+# env steps/s over iterations 2..N: sum(length * count) / sum(iteration seconds).
+rate() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { if ($i == "episode/length") l = i;
+                       if ($i == "episode/count") c = i; if ($i == "throughput/iteration_seconds") t = i }; next }
+           NR > 2 { steps += $l * $c; secs += $t }
+           END { if (secs > 0) printf "%.1f", steps / secs; else print "nan" }' "$1"
+}
+multi="$(rate "$WORK/run/metrics/learner.csv")"
+"$BIN/lift-learner" --config "$CONFIG" "${sets[@]}" bench-local --reward-model "$WORK/vlm.pt" \
+  >"$WORK/local.log" 2>&1
+local="$(rate "$WORK/run/bench_local/bench_local.csv")"
+echo "config $CONFIG, $ITERS iterations (rate over iterations 2..$ITERS)"
+echo "multi-process env steps/s: $multi"
+echo "single-process (bench-local) env steps/s: $local"
+awk -v m="$multi" -v l="$local" 'BEGIN { if (l > 0) printf "ratio: %.2f\n", m / l }'
+echo "logs: $WORK"
