@@ -121,6 +121,7 @@ TEST(MetricsWriter, CsvColumnsFixedByFirstRow) {
   EXPECT_NE(lines[1].find(",1.5,2"), std::string::npos) << lines[1];
   EXPECT_EQ(lines[2].rfind("11,", 0), 0u);
   EXPECT_EQ(lines[2].substr(lines[2].size() - 3), ",3,") << lines[2];
+  std::filesystem::remove_all(dir);
 }
 
 TEST(MetricsWriter, ReopenedWriterAppendsWithSameColumnsAndNewEventFile) {
