@@ -101,7 +101,7 @@ struct Monitor::StatusRow {
 };
 
 struct WriterStats {
-  std::string label;
+  std::string participant;  // GUID; labelled at print time (roles arrive late)
   uint64_t samples = 0;
   uint64_t bytes = 0;
   Clock::time_point first;
@@ -511,14 +511,21 @@ Monitor::Subscription* Monitor::Subscribe(const std::string& topic, std::ostream
   return sub;
 }
 
-std::string Monitor::WriterLabel(Subscription* sub, dds_instance_handle_t publication) {
+std::string Monitor::WriterParticipant(Subscription* sub, dds_instance_handle_t publication) {
   dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(sub->reader, publication);
-  if (e == nullptr) return "?";
+  if (e == nullptr) return "";
   const std::string pguid = GuidHex(e->participant_key);
-  const std::string wguid = GuidHex(e->key);
   dds_builtintopic_free_endpoint(e);
+  return pguid;
+}
+
+std::string Monitor::WriterLabel(Subscription* sub, dds_instance_handle_t publication) {
+  return ParticipantLabel(WriterParticipant(sub, publication));
+}
+
+std::string Monitor::ParticipantLabel(const std::string& pguid) const {
   auto it = participants_.find(pguid);
-  if (it == participants_.end()) return wguid.substr(0, 24);
+  if (it == participants_.end()) return pguid.empty() ? "?" : pguid.substr(0, 24);
   const ParticipantInfo& p = it->second;
   std::string label = p.role.empty() ? p.process : p.role;
   return label + "@" + p.host + ":" + p.pid;
@@ -549,7 +556,7 @@ int Monitor::Hz(const std::string& topic, std::ostream& out) {
             WriterStats& w = sub->writers[infos[i].publication_handle];
             if (w.samples == 0) {
               w.first = Clock::now();
-              w.label = WriterLabel(sub.get(), infos[i].publication_handle);
+              w.participant = WriterParticipant(sub.get(), infos[i].publication_handle);
             }
             ++w.samples;
             w.bytes += ddsi_serdata_size(data[i]);
@@ -561,6 +568,7 @@ int Monitor::Hz(const std::string& topic, std::ostream& out) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   const auto end = Clock::now();
+  PollDiscovery(std::chrono::milliseconds(0));
   std::vector<std::vector<std::string>> rows = {
       {"TOPIC", "WRITER", "SAMPLES", "SAMPLES/S", "BYTES/S", "MEAN SIZE"}};
   for (const auto& [name, sub] : subscriptions_) {
@@ -569,7 +577,7 @@ int Monitor::Hz(const std::string& topic, std::ostream& out) {
     for (const auto& [handle, w] : sub->writers) {
       total_samples += w.samples;
       total_bytes += w.bytes;
-      rows.push_back({name, w.label, std::to_string(w.samples), Fixed(w.samples / window, 2),
+      rows.push_back({name, ParticipantLabel(w.participant), std::to_string(w.samples), Fixed(w.samples / window, 2),
                       HumanBytes(w.bytes / window) + "/s",
                       HumanBytes(static_cast<double>(w.bytes) / std::max<uint64_t>(1, w.samples))});
     }

@@ -99,6 +99,9 @@ class Monitor {
   // writers; returns nullptr (and says why on `out`) when it cannot.
   Subscription* Subscribe(const std::string& topic, std::ostream& out);
   std::string WriterLabel(Subscription* sub, dds_instance_handle_t publication);
+  std::string WriterParticipant(Subscription* sub, dds_instance_handle_t publication);
+  // "actor.3@host:pid" once the process's Status arrived, else its process name.
+  std::string ParticipantLabel(const std::string& participant_guid) const;
 
   MonitorOptions options_;
   lift::dds::ParticipantPtr participant_;
