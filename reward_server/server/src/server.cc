@@ -151,7 +151,7 @@ struct RewardServer::Impl {
       TakeTasks();
       if (room <= 0) continue;
       std::vector<Segment> got;
-      Result<int> n = trajectories.Take(
+      auto on_sample =
           [&](const lift_msgs_Trajectory& t, const dds_sample_info_t& info) {
             if (t.context_frames != static_cast<uint32_t>(h - 1)) {
               drops.Drop(Status::InvalidArgument(
@@ -181,8 +181,21 @@ struct RewardServer::Impl {
             s.received = Clock::now();
             s.source_time_ns = info.source_timestamp;
             got.push_back(std::move(s));
-          },
-          std::chrono::milliseconds(0), room);
+          };
+      // One sample per take: Cyclone 0.10's reader loan remembers the largest
+      // `max` ever asked for and fills that many slots of the caller's
+      // buffer on later takes, so a take's max must never shrink (see
+      // docs/reward.md). Bounded by `room`, so back-pressure still holds.
+      Result<int> n = 0;
+      for (int i = 0; i < room; ++i) {
+        const uint64_t dropped_before = trajectories.dropped() + drops.total();
+        const size_t before = got.size();
+        n = trajectories.Take(on_sample, std::chrono::milliseconds(0), 1);
+        if (!n.ok()) break;
+        if (got.size() == before && trajectories.dropped() + drops.total() == dropped_before) {
+          break;  // nothing left
+        }
+      }
       if (!n.ok()) {
         Log("reward")->error("taking trajectories: {}", n.status().ToString());
         std::this_thread::sleep_for(std::chrono::milliseconds(50));

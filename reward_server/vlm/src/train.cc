@@ -1,4 +1,5 @@
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -94,6 +95,7 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   const int n_pos = std::max(1, static_cast<int>(std::lround(batch * tc.positive_fraction())));
   const int n_texts = std::max(static_cast<int>(classes.size()), static_cast<int>(tc.texts_per_batch()));
   const auto t1 = Clock::now();
+  const std::clock_t c1 = std::clock();
   double loss_ema = 0;
   for (int step = 0; step < steps; ++step) {
     // Learning rate: 50 warm-up steps, cosine decay to 10%.
@@ -163,6 +165,7 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   }
   result.steps = steps;
   result.seconds = Seconds(t1, Clock::now());
+  result.cpu_seconds = static_cast<double>(std::clock() - c1) / CLOCKS_PER_SEC;
   result.clips_per_s = steps * static_cast<double>(batch) / std::max(result.seconds, 1e-9);
   result.final_loss = loss_ema;
   model.Train(false);
@@ -171,8 +174,9 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   SaveTinyClip(model, options.out_path,
                fmt::format("lift-vlm train: {} steps, batch {}, seed {}, {} episodes, {} clips", steps,
                            batch, tc.seed(), result.episodes, result.clips));
-  log->info("saved {} (hash {}): {} steps in {:.0f} s ({:.0f} clips/s), loss {:.3f}", options.out_path,
-            HashHex(result.content_hash), steps, result.seconds, result.clips_per_s, loss_ema);
+  log->info("saved {} (hash {}): {} steps in {:.0f} s ({:.0f} clips/s; {:.3f} CPU s per step), loss {:.3f}",
+            options.out_path, HashHex(result.content_hash), steps, result.seconds, result.clips_per_s,
+            result.cpu_seconds / std::max(1, steps), loss_ema);
   return result;
 }
 

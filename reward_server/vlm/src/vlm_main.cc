@@ -136,9 +136,9 @@ int main(int argc, char** argv) {
       o.metrics_dir = metrics_dir.empty() ? out + ".metrics" : metrics_dir;
       o.steps_override = steps;
       const auto r = lift::reward::TrainVlm(cfg.reward(), o);
-      std::printf("trained %s: %d steps in %.0f s (+%.0f s data), %.0f clips/s, loss %.3f, hash %s\n",
-                  out.c_str(), r.steps, r.seconds, r.data_seconds, r.clips_per_s, r.final_loss,
-                  lift::HashHex(r.content_hash).c_str());
+      std::printf("trained %s: %d steps in %.0f s (+%.0f s data), %.0f clips/s, %.3f CPU s/step, loss %.3f, hash %s\n",
+                  out.c_str(), r.steps, r.seconds, r.data_seconds, r.clips_per_s,
+                  r.cpu_seconds / std::max(1, r.steps), r.final_loss, lift::HashHex(r.content_hash).c_str());
       return lift::kExitOk;
     }
     if (*report) {

@@ -24,7 +24,7 @@ namespace lift::reward {
 
 struct StabilizationOptions {
   double a = 0.005;
-  double b = 12.0;   // raw-score units (exp(logit_scale) * cos), see reward_config.proto
+  double b = 5.0;    // raw-score units (exp(logit_scale) * cos), see reward_config.proto
   int window = 50;   // W >= 1
   bool enabled = true;
 };

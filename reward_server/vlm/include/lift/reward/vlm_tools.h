@@ -24,6 +24,7 @@ struct TrainOptions {
 struct TrainResult {
   int steps = 0;
   double seconds = 0;
+  double cpu_seconds = 0;   // process CPU time of the optimization loop
   double data_seconds = 0;
   double clips_per_s = 0;
   double final_loss = 0;
