@@ -1,0 +1,58 @@
+// Network policies for lift-eval: a learner checkpoint or the behaviour
+// prior (lift::policy::PolicyNet) acting through lift::policy::ActingPolicy,
+// conditioned on the reward model's text embedding of each task's
+// instruction (what the reward server would publish as TaskEmbedding).
+//
+// Checkpoint paths (LoadPolicyCheckpoint):
+//   - a policy blob file (lift::policy::SavePolicy; lift-prior writes one);
+//   - a learner checkpoint directory <dir>/iter_NNNNNN/ holding policy.blob
+//     and manifest.textproto (msgs/checkpoint.proto): the blob's hash is
+//     checked against the manifest;
+//   - a learner checkpoint root holding `latest` (the directory it names).
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lift/eval/evaluator.h"
+#include "lift/policy/policy.h"
+
+namespace lift::config {
+class RunConfig;
+}
+
+namespace lift::eval {
+
+struct LoadedPolicy {
+  lift::policy::PolicyNet net{nullptr};
+  std::string path;        // the blob file that was loaded
+  uint64_t iteration = 0;  // from the manifest (0 when none)
+  std::map<std::string, std::string> meta;
+};
+// Throws std::runtime_error naming the path on any problem.
+LoadedPolicy LoadPolicyCheckpoint(const std::string& path);
+
+// task name -> instruction embedding (L2-normalized, D floats).
+using InstructionEmbeddings = std::map<std::string, std::vector<float>>;
+
+// Embeds every task's instruction with the reward model's text encoder
+// (reward.model_path, default <run_dir>/../models/vlm.pt). Throws
+// std::runtime_error when the model cannot be loaded.
+InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg,
+                                           const std::vector<TaskSpec>& tasks);
+// Zero vectors of size dim: only for the bare prior (its adapters are 0, so
+// the instruction cannot change its output).
+InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim);
+// The reward model path of a config (reward.model_path or the default).
+std::string RewardModelPath(const lift::config::RunConfig& cfg);
+
+// Each evaluation thread gets its own copy of the network (loaded from
+// `path`) and an ActingPolicy over its environments. sample: the paper's
+// stochastic evaluation; seed makes the sampling reproducible.
+// reset_adapters: the `prior` method (g = 0 in every adapter).
+PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings,
+                               bool sample, uint64_t seed, bool reset_adapters);
+
+}  // namespace lift::eval

@@ -1,0 +1,61 @@
+// Aggregating evaluations as the paper reports them and writing them out.
+//
+// A method is trained with several training seeds; each seed's policy is
+// evaluated at several checkpoints (the paper: after iterations 260, 280,
+// 300). Per seed, the success rate of a task is the mean over its
+// checkpoints; the method's number is the mean over seeds with the standard
+// error (sample standard deviation / sqrt(seeds); 0 with one seed), per task
+// and for the mean over tasks.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "lift/eval/evaluator.h"
+
+namespace lift::eval {
+
+// The checkpoints of one training seed.
+struct SeedRuns {
+  std::string seed_label;        // e.g. "seed1"
+  std::vector<RunResult> runs;   // one per checkpoint, same task list
+};
+
+struct Estimate {
+  double mean = 0;
+  double se = 0;
+  int n = 0;
+};
+
+struct MethodSummary {
+  std::string method;
+  std::vector<std::string> tasks;
+  std::vector<std::string> instructions;
+  std::vector<std::vector<double>> seed_task_rate;  // [seed][task], mean over checkpoints
+  std::vector<double> seed_mean;                    // [seed], mean over tasks
+  std::vector<Estimate> task;                       // over seeds
+  Estimate overall;                                 // over seeds of seed_mean
+  int checkpoints = 0;                              // per seed (the most of any seed)
+  int episodes = 0;                                 // per task and checkpoint
+};
+
+// Mean and standard error of values (se = 0 for fewer than two).
+Estimate MeanSe(const std::vector<double>& values);
+
+// Throws std::invalid_argument when seeds are empty or their task lists differ.
+MethodSummary Summarize(const std::string& method, const std::vector<SeedRuns>& seeds);
+
+// "0.50 ± 0.03" (two decimals; "0.50" alone when n < 2).
+std::string FormatEstimate(const Estimate& e);
+
+// Markdown: a per-task table (tasks as rows, one column per seed, then
+// mean ± SE) and the overall line.
+std::string FormatMarkdown(const MethodSummary& summary);
+
+// CSV files in `dir` (created): episodes.csv (every episode of every
+// checkpoint), per_task.csv (per checkpoint and task), summary.csv (per task
+// and "mean": mean, se, seeds) and summary.md. Files are written atomically.
+void WriteReport(const std::string& dir, const std::vector<SeedRuns>& seeds,
+                 const MethodSummary& summary);
+
+}  // namespace lift::eval

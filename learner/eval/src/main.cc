@@ -1,0 +1,200 @@
+// lift-eval: zero-shot evaluation of a policy on the paper's 8 target tasks.
+//
+//   lift-eval --config FILE --checkpoint PATH [--episodes 20] [--record N] [--out DIR]
+//   lift-eval --config FILE --checkpoints S1_260,S1_280,S1_300 --checkpoints S2_260,... (one
+//             flag per training seed; its checkpoints are averaged, seeds give mean ± SE)
+//   lift-eval --config FILE --policy prior --checkpoint PRIOR.blob
+//   lift-eval --config FILE --policy scripted|noop          (sanity rows)
+//   lift-eval compose --base FILE --method FILE [--set a=b] --out FILE
+// See docs/evaluation.md.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include <torch/torch.h>
+
+#include "lift/common/cli.h"
+#include "lift/common/files.h"
+#include "lift/common/logging.h"
+#include "lift/eval/config.h"
+#include "lift/eval/evaluator.h"
+#include "lift/eval/report.h"
+#include "lift/eval/tasks.h"
+#ifdef LIFT_EVAL_HAS_NET
+#include "lift/eval/net_policy.h"
+#endif
+#ifdef LIFT_EVAL_HAS_APT
+#include "lift/apt/intrinsic_reward.h"
+#endif
+#include "run_config.pb.h"
+
+namespace {
+
+std::vector<std::string> SplitComma(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+int Compose(const std::string& base, const std::string& method, const std::vector<std::string>& sets,
+            const std::string& out) {
+  auto cfg = lift::eval::ComposeConfig(base, method, sets);
+  // Check the parts this component owns before anyone launches with it.
+  auto text = lift::eval::ComposedConfigText(cfg, base, method, sets);
+  lift::config::RunConfig check;
+  auto source = lift::ParseTextConfig(out.empty() ? "<composed>" : out, text, {}, &check);
+  lift::ValidateRunConfigCommon(check, source);
+  lift::eval::ValidateEvalConfig(check, &source);
+#ifdef LIFT_EVAL_HAS_APT
+  lift::apt::ValidateAptConfig(check, &source);
+#endif
+  if (out.empty() || out == "-") {
+    std::cout << text;
+  } else {
+    const auto parent = std::filesystem::path(out).parent_path();
+    if (!parent.empty()) lift::MakeDirs(parent.string());
+    lift::WriteFileAtomic(out, text);
+  }
+  return lift::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return lift::RunMain("eval", [&]() -> int {
+    CLI::App app{"lift-eval: zero-shot evaluation on the 8 target tasks (docs/evaluation.md)"};
+    lift::CommonFlags flags;
+    lift::AddCommonFlags(app, &flags);
+    std::string policy_kind, checkpoint, instructions, out_dir, method, tasks_flag;
+    std::vector<std::string> checkpoint_groups;
+    int episodes = -1, record = -1, envs = -1, threads = -1;
+    bool argmax = false;
+    app.add_option("--policy", policy_kind, "checkpoint (default with --checkpoint[s]) | prior | scripted | noop")
+        ->check(CLI::IsMember({"checkpoint", "prior", "scripted", "noop"}));
+    app.add_option("--checkpoint", checkpoint, "policy blob, learner checkpoint dir (iter_N) or checkpoint root");
+    app.add_option("--checkpoints", checkpoint_groups,
+                   "comma-separated checkpoints of one training seed, averaged (repeat per seed)");
+    app.add_option("--episodes", episodes, "rollouts per task (default eval.episodes = 20)");
+    app.add_option("--instructions", instructions, "CSV task,instruction replacing the human instructions");
+    app.add_option("--record", record, "GIFs of the first N episodes per task");
+    app.add_option("--out", out_dir, "output directory (default eval.out_dir or <run_dir>/eval)");
+    app.add_option("--method", method, "method label in the report (default: run_id)");
+    app.add_option("--tasks", tasks_flag, "comma-separated setup names (default: all 8)");
+    app.add_option("--envs", envs, "environments per batched forward (eval.parallel_envs)");
+    app.add_option("--threads", threads, "evaluation threads (eval.threads)");
+    app.add_flag("--argmax", argmax, "per-head argmax instead of the paper's sampling");
+    std::string c_base, c_method, c_out;
+    std::vector<std::string> c_sets;
+    auto* compose = app.add_subcommand("compose", "overlay a method preset on a base run config");
+    compose->add_option("--base", c_base, "base run config (deploy/configs/*.textproto)");
+    compose->add_option("--method", c_method, "method overlay (deploy/configs/methods/*.textproto)");
+    compose->add_option("--set", c_sets, "override after the overlay (repeatable)");
+    compose->add_option("--out", c_out, "output file (default: stdout)");
+    LIFT_PARSE_CLI(app, argc, argv);
+    lift::InitLogging({"eval", flags.id, flags.log_level, ""});
+    if (compose->parsed()) return Compose(c_base, c_method, c_sets, c_out);
+    if (flags.help_config) {
+      lift::PrintConfigFields();
+      return lift::kExitOk;
+    }
+
+    lift::config::RunConfig cfg;
+    auto source = lift::LoadRunConfig(flags, &cfg);
+    lift::eval::ValidateEvalConfig(cfg, &source);
+    torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
+    const auto& ec = cfg.eval();
+
+    std::vector<std::string> task_names(ec.tasks().begin(), ec.tasks().end());
+    if (!tasks_flag.empty()) task_names = SplitComma(tasks_flag);
+    auto tasks = lift::eval::DefaultTasks(task_names);
+    if (instructions.empty()) instructions = ec.instructions_file();
+    if (!instructions.empty()) lift::eval::ApplyInstructionsFile(instructions, &tasks);
+
+    lift::eval::EvalOptions opt;
+    opt.episodes = episodes > 0 ? episodes : static_cast<int>(ec.episodes());
+    opt.seed = ec.seed();
+    opt.parallel_envs = envs > 0 ? envs : static_cast<int>(ec.parallel_envs());
+    opt.threads = threads > 0 ? threads : static_cast<int>(ec.threads());
+    opt.max_steps = static_cast<int>(ec.max_steps());
+    opt.world.height = static_cast<int>(cfg.world().height());
+    opt.world.width = static_cast<int>(cfg.world().width());
+    opt.world.max_steps = static_cast<int>(cfg.world().max_steps());
+    opt.gif_delay_cs = static_cast<int>(ec.gif_delay_cs());
+    const int record_n = record >= 0 ? record : static_cast<int>(ec.record());
+    if (out_dir.empty()) out_dir = ec.out_dir();
+    if (out_dir.empty()) out_dir = (std::filesystem::path(cfg.run_dir()) / "eval").string();
+    if (method.empty()) method = cfg.run_id();
+    const bool sample = ec.sample() && !argmax;
+
+    if (!checkpoint.empty()) checkpoint_groups.insert(checkpoint_groups.begin(), checkpoint);
+    if (policy_kind.empty()) policy_kind = checkpoint_groups.empty() ? "" : "checkpoint";
+    if (policy_kind.empty()) {
+      throw std::invalid_argument("give --checkpoint/--checkpoints, or --policy prior|scripted|noop");
+    }
+    if ((policy_kind == "checkpoint" || policy_kind == "prior") && checkpoint_groups.empty()) {
+      throw std::invalid_argument("--policy " + policy_kind + " needs --checkpoint PATH");
+    }
+    if (policy_kind == "scripted" || policy_kind == "noop") checkpoint_groups = {policy_kind};
+
+#ifdef LIFT_EVAL_HAS_NET
+    lift::eval::InstructionEmbeddings embeddings;
+    if (policy_kind == "checkpoint") embeddings = lift::eval::EmbedWithRewardModel(cfg, tasks);
+#endif
+    std::vector<lift::eval::SeedRuns> seeds;
+    for (size_t g = 0; g < checkpoint_groups.size(); ++g) {
+      lift::eval::SeedRuns seed{"seed" + std::to_string(g + 1), {}};
+      const auto paths = SplitComma(checkpoint_groups[g]);
+      for (size_t c = 0; c < paths.size(); ++c) {
+        lift::eval::PolicyFactory factory;
+        if (policy_kind == "scripted") {
+          factory = lift::eval::ScriptedDemoFactory();
+        } else if (policy_kind == "noop") {
+          factory = lift::eval::NoopFactory();
+        } else {
+#ifdef LIFT_EVAL_HAS_NET
+          auto emb = embeddings;
+          if (policy_kind == "prior") {
+            // Adapters at g = 0: the instruction cannot change the output.
+            auto probe = lift::eval::LoadPolicyCheckpoint(paths[c]);
+            emb = lift::eval::ZeroEmbeddings(tasks, probe.net->instruction_dim());
+          }
+          factory = lift::eval::NetPolicyFactory(paths[c], emb, sample, opt.seed + g * 7919 + c,
+                                                 /*reset_adapters=*/policy_kind == "prior");
+#else
+          throw std::runtime_error("this lift-eval was built without lift::policy / lift::vlm: "
+                                   "only --policy scripted|noop");
+#endif
+        }
+        lift::eval::EvalOptions o = opt;
+        // GIFs of the first seed's last checkpoint only (the qualitative figure).
+        if (g == 0 && c + 1 == paths.size() && record_n > 0) {
+          o.record = record_n;
+          o.gif_dir = (std::filesystem::path(out_dir) / "gifs").string();
+          o.gif_prefix = method + "_";
+        }
+        lift::Log()->info("evaluating {} ({}) on {} tasks x {} episodes, {} envs x {} threads, {}", paths[c],
+                          seed.seed_label, tasks.size(), o.episodes, o.parallel_envs, o.threads,
+                          sample ? "sampled actions" : "argmax actions");
+        auto run = lift::eval::Evaluate(factory, tasks, o);
+        run.label = paths[c];
+        for (const auto& t : run.tasks) {
+          lift::Log()->info("  {:<14} {:>3}/{:<3} {:.2f}  (mean length {:.0f})", t.task, t.successes, t.episodes,
+                            t.rate(), t.mean_steps);
+        }
+        lift::Log()->info("  mean success {:.3f}; {} env steps in {:.1f} s", run.mean(), run.env_steps, run.seconds);
+        seed.runs.push_back(std::move(run));
+      }
+      seeds.push_back(std::move(seed));
+    }
+    auto summary = lift::eval::Summarize(method, seeds);
+    lift::eval::WriteReport(out_dir, seeds, summary);
+    std::cout << lift::eval::FormatMarkdown(summary) << std::flush;
+    lift::Log()->info("report written to {}/summary.md (+ summary.csv, per_task.csv, episodes.csv)", out_dir);
+    return lift::kExitOk;
+  });
+}

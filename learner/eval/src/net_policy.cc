@@ -1,0 +1,152 @@
+#include "lift/eval/net_policy.h"
+
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include <google/protobuf/text_format.h>
+
+#include "checkpoint.pb.h"
+#include "lift/common/files.h"
+#include "lift/common/hash.h"
+#include "lift/common/logging.h"
+#include "lift/reward/video_text_model.h"
+#include "run_config.pb.h"
+
+namespace lift::eval {
+namespace fs = std::filesystem;
+
+namespace {
+
+class NetPolicy : public EvalPolicy {
+ public:
+  NetPolicy(lift::policy::PolicyNet net, int num_envs, const InstructionEmbeddings& emb, bool sample,
+            uint64_t seed)
+      : acting_(net, num_envs),
+        embeddings_(emb),
+        instructions_(torch::zeros({num_envs, net->instruction_dim()})),
+        sample_(sample),
+        seed_(seed) {}
+  std::string Name() const override { return "policy"; }
+  void Begin(int env, const TaskSpec& task, uint64_t) override {
+    auto it = embeddings_.find(task.name);
+    if (it == embeddings_.end()) throw std::runtime_error("eval: no instruction embedding for " + task.name);
+    if (static_cast<int64_t>(it->second.size()) != instructions_.size(1)) {
+      throw std::runtime_error("eval: instruction embedding of " + task.name + " has " +
+                               std::to_string(it->second.size()) + " values, the policy expects " +
+                               std::to_string(instructions_.size(1)));
+    }
+    instructions_[env].copy_(torch::tensor(it->second));
+    acting_.ResetEnv(env);
+  }
+  void Act(const std::vector<EnvView>& envs, std::vector<uint16_t>* actions) override {
+    torch::NoGradGuard no_grad;
+    std::vector<const uint8_t*> frames(envs.size(), nullptr);
+    std::vector<bool> active(envs.size(), false);
+    for (size_t k = 0; k < envs.size(); ++k) {
+      active[k] = envs[k].active;
+      if (envs[k].active) frames[k] = envs[k].frame;
+    }
+    auto step = acting_.Act(frames, instructions_, active, sample_, lift::Hash64(
+        std::to_string(seed_) + "/" + std::to_string(calls_++)));
+    for (size_t k = 0; k < envs.size(); ++k) (*actions)[k] = envs[k].active ? step.actions[k] : 0;
+  }
+
+ private:
+  lift::policy::ActingPolicy acting_;
+  InstructionEmbeddings embeddings_;
+  torch::Tensor instructions_;
+  bool sample_;
+  uint64_t seed_;
+  uint64_t calls_ = 0;
+};
+
+}  // namespace
+
+LoadedPolicy LoadPolicyCheckpoint(const std::string& path_in) {
+  fs::path path(path_in);
+  if (!fs::exists(path)) throw std::runtime_error("eval: no checkpoint at " + path_in);
+  LoadedPolicy out;
+  if (fs::is_directory(path) && fs::exists(path / "latest") && !fs::exists(path / "policy.blob")) {
+    auto latest = lift::ReadFile((path / "latest").string());
+    if (!latest.ok()) throw std::runtime_error("eval: cannot read " + (path / "latest").string());
+    std::string name = *latest;
+    while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
+    fs::path target(name);
+    path = target.is_absolute() ? target : path / target;
+  }
+  fs::path blob = path;
+  if (fs::is_directory(path)) {
+    blob = path / "policy.blob";
+    const fs::path manifest_path = path / "manifest.textproto";
+    if (!fs::exists(manifest_path)) {
+      throw std::runtime_error("eval: " + path.string() + " has no manifest.textproto (incomplete checkpoint)");
+    }
+    auto text = lift::ReadFile(manifest_path.string());
+    lift::checkpoint::CheckpointManifest manifest;
+    if (!text.ok() || !google::protobuf::TextFormat::ParseFromString(*text, &manifest)) {
+      throw std::runtime_error("eval: cannot parse " + manifest_path.string());
+    }
+    out.iteration = manifest.iteration();
+    for (const auto& f : manifest.files()) {
+      if (f.path() != "policy.blob") continue;
+      auto bytes = lift::ReadFile(blob.string());
+      if (!bytes.ok()) throw std::runtime_error("eval: cannot read " + blob.string());
+      if (f.has_content_hash() && lift::Hash64(*bytes) != f.content_hash()) {
+        throw std::runtime_error("eval: " + blob.string() + " does not match the hash in its manifest");
+      }
+    }
+  }
+  auto net = lift::policy::LoadPolicy(blob.string(), &out.meta);
+  if (!net.ok()) throw std::runtime_error("eval: cannot load policy " + blob.string() + ": " + net.status().ToString());
+  out.net = *net;
+  out.path = blob.string();
+  return out;
+}
+
+std::string RewardModelPath(const lift::config::RunConfig& cfg) {
+  if (!cfg.reward().model_path().empty()) return cfg.reward().model_path();
+  return (fs::path(cfg.run_dir()) / ".." / "models" / "vlm.pt").lexically_normal().string();
+}
+
+InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg,
+                                           const std::vector<TaskSpec>& tasks) {
+  const std::string path = RewardModelPath(cfg);
+  if (!fs::exists(path)) {
+    throw std::runtime_error("eval: no reward model at " + path +
+                             " (the instruction embeddings come from it; train it with lift-vlm)");
+  }
+  auto model = lift::reward::LoadRewardModel(path, cfg.reward());
+  torch::NoGradGuard no_grad;
+  std::vector<std::string> texts;
+  for (const auto& t : tasks) texts.push_back(t.instruction);
+  auto emb = model->EncodeText(texts).to(torch::kFloat32).contiguous();
+  // L2-normalized by contract; renormalize against rounding.
+  emb = emb / emb.norm(2, 1, true).clamp_min(1e-12);
+  InstructionEmbeddings out;
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    auto row = emb[i];
+    out[tasks[i].name] = std::vector<float>(row.data_ptr<float>(), row.data_ptr<float>() + row.numel());
+  }
+  lift::Log("eval")->info("embedded {} instructions with {} ({})", tasks.size(), model->name(), path);
+  return out;
+}
+
+InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim) {
+  InstructionEmbeddings out;
+  for (const auto& t : tasks) out[t.name] = std::vector<float>(dim, 0.0f);
+  return out;
+}
+
+PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings, bool sample,
+                               uint64_t seed, bool reset_adapters) {
+  return [=](int num_envs, int thread) -> std::unique_ptr<EvalPolicy> {
+    LoadedPolicy loaded = LoadPolicyCheckpoint(path);
+    loaded.net->eval();
+    if (reset_adapters) loaded.net->ResetAdapters();
+    return std::make_unique<NetPolicy>(loaded.net, num_envs, embeddings, sample,
+                                       seed * 1000003ULL + static_cast<uint64_t>(thread));
+  };
+}
+
+}  // namespace lift::eval

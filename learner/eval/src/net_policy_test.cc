@@ -1,0 +1,93 @@
+#include "lift/eval/net_policy.h"
+
+#include <filesystem>
+#include <unistd.h>
+
+#include <google/protobuf/text_format.h>
+#include <gtest/gtest.h>
+
+#include "checkpoint.pb.h"
+#include "lift/common/files.h"
+#include "lift/common/hash.h"
+
+namespace lift::eval {
+namespace {
+namespace fs = std::filesystem;
+
+lift::config::PolicyConfig Tiny() {
+  lift::config::PolicyConfig cfg;
+  cfg.set_height(32);
+  cfg.set_width(32);
+  cfg.set_hidden(32);
+  cfg.set_layers(1);
+  cfg.set_heads(2);
+  cfg.set_context(4);
+  cfg.set_instruction_dim(8);
+  cfg.set_cnn_width(4);
+  return cfg;
+}
+
+class NetPolicyTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("lift_eval_net_" + std::to_string(::getpid()));
+    fs::create_directories(dir_ / "iter_000003");
+    lift::policy::PolicyNet net(Tiny());
+    blob_ = (dir_ / "iter_000003" / "policy.blob").string();
+    lift::policy::SavePolicy(net, blob_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  void WriteManifest(uint64_t hash) {
+    lift::checkpoint::CheckpointManifest m;
+    m.set_iteration(3);
+    auto* f = m.add_files();
+    f->set_role("policy");
+    f->set_path("policy.blob");
+    f->set_content_hash(hash);
+    std::string text;
+    google::protobuf::TextFormat::PrintToString(m, &text);
+    lift::WriteFileAtomic((dir_ / "iter_000003" / "manifest.textproto").string(), text);
+    lift::WriteFileAtomic((dir_ / "latest").string(), "iter_000003\n");
+  }
+  fs::path dir_;
+  std::string blob_;
+};
+
+TEST_F(NetPolicyTest, LoadsBlobCheckpointDirAndLatest) {
+  auto bytes = lift::ReadFile(blob_);
+  ASSERT_TRUE(bytes.ok());
+  WriteManifest(lift::Hash64(*bytes));
+  EXPECT_EQ(LoadPolicyCheckpoint(blob_).path, blob_);
+  auto d = LoadPolicyCheckpoint((dir_ / "iter_000003").string());
+  EXPECT_EQ(d.iteration, 3u);
+  EXPECT_EQ(d.path, blob_);
+  EXPECT_EQ(LoadPolicyCheckpoint(dir_.string()).path, blob_);
+  EXPECT_EQ(d.net->instruction_dim(), 8);
+}
+
+TEST_F(NetPolicyTest, RejectsHashMismatchAndMissing) {
+  WriteManifest(12345);
+  EXPECT_THROW(LoadPolicyCheckpoint((dir_ / "iter_000003").string()), std::runtime_error);
+  EXPECT_THROW(LoadPolicyCheckpoint((dir_ / "nothing").string()), std::runtime_error);
+}
+
+TEST_F(NetPolicyTest, EvaluatesANetworkInTheWorld) {
+  auto tasks = DefaultTasks({"milk_cow", "kill_zombie"});
+  EvalOptions o;
+  o.episodes = 3;
+  o.parallel_envs = 2;
+  o.max_steps = 12;
+  o.world.height = 32;
+  o.world.width = 32;
+  o.progress = false;
+  auto r = Evaluate(NetPolicyFactory(blob_, ZeroEmbeddings(tasks, 8), true, 1, true), tasks, o);
+  ASSERT_EQ(r.episodes.size(), 6u);
+  for (const auto& e : r.episodes) EXPECT_LE(e.steps, 12);
+  EXPECT_GT(r.env_steps, 0);
+  // A wrong embedding size is refused, not silently used.
+  EXPECT_THROW(Evaluate(NetPolicyFactory(blob_, ZeroEmbeddings(tasks, 5), true, 1, false), tasks, o),
+               std::runtime_error);
+}
+
+}  // namespace
+}  // namespace lift::eval

@@ -1,0 +1,144 @@
+#include "lift/eval/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+
+#include "lift/common/files.h"
+
+namespace lift::eval {
+namespace {
+
+std::string Fmt(double v, int decimals = 4) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
+  return buf;
+}
+
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+Estimate MeanSe(const std::vector<double>& values) {
+  Estimate e;
+  e.n = static_cast<int>(values.size());
+  if (e.n == 0) return e;
+  double s = 0;
+  for (double v : values) s += v;
+  e.mean = s / e.n;
+  if (e.n >= 2) {
+    double ss = 0;
+    for (double v : values) ss += (v - e.mean) * (v - e.mean);
+    e.se = std::sqrt(ss / (e.n - 1)) / std::sqrt(static_cast<double>(e.n));
+  }
+  return e;
+}
+
+MethodSummary Summarize(const std::string& method, const std::vector<SeedRuns>& seeds) {
+  if (seeds.empty()) throw std::invalid_argument("eval: nothing to summarize");
+  MethodSummary m;
+  m.method = method;
+  for (const auto& seed : seeds) {
+    if (seed.runs.empty()) throw std::invalid_argument("eval: seed " + seed.seed_label + " has no runs");
+    for (const auto& run : seed.runs) {
+      if (m.tasks.empty()) {
+        for (const auto& t : run.tasks) {
+          m.tasks.push_back(t.task);
+          m.instructions.push_back(t.instruction);
+        }
+        m.episodes = run.tasks.empty() ? 0 : run.tasks[0].episodes;
+      }
+      if (run.tasks.size() != m.tasks.size()) throw std::invalid_argument("eval: runs have different task lists");
+      for (size_t i = 0; i < m.tasks.size(); ++i) {
+        if (run.tasks[i].task != m.tasks[i]) throw std::invalid_argument("eval: runs have different task lists");
+      }
+    }
+    std::vector<double> rate(m.tasks.size(), 0.0);
+    for (const auto& run : seed.runs) {
+      for (size_t i = 0; i < rate.size(); ++i) rate[i] += run.tasks[i].rate() / seed.runs.size();
+    }
+    double mean = 0;
+    for (double r : rate) mean += r / rate.size();
+    m.seed_task_rate.push_back(rate);
+    m.seed_mean.push_back(mean);
+    m.checkpoints = std::max<int>(m.checkpoints, static_cast<int>(seed.runs.size()));
+  }
+  for (size_t i = 0; i < m.tasks.size(); ++i) {
+    std::vector<double> v;
+    for (const auto& r : m.seed_task_rate) v.push_back(r[i]);
+    m.task.push_back(MeanSe(v));
+  }
+  m.overall = MeanSe(m.seed_mean);
+  return m;
+}
+
+std::string FormatEstimate(const Estimate& e) {
+  if (e.n < 2) return Fmt(e.mean, 2);
+  return Fmt(e.mean, 2) + " ± " + Fmt(e.se, 2);
+}
+
+std::string FormatMarkdown(const MethodSummary& m) {
+  std::ostringstream o;
+  o << "### " << m.method << "\n\n";
+  o << m.seed_mean.size() << " training seed(s), " << m.checkpoints << " checkpoint(s) per seed, "
+    << m.episodes << " episodes per task and checkpoint.\n\n";
+  o << "| task | instruction |";
+  for (size_t s = 0; s < m.seed_mean.size(); ++s) o << " seed " << s + 1 << " |";
+  o << " mean ± SE |\n|---|---|";
+  for (size_t s = 0; s < m.seed_mean.size(); ++s) o << "---|";
+  o << "---|\n";
+  for (size_t i = 0; i < m.tasks.size(); ++i) {
+    o << "| " << m.tasks[i] << " | " << m.instructions[i] << " |";
+    for (const auto& r : m.seed_task_rate) o << " " << Fmt(r[i], 2) << " |";
+    o << " " << FormatEstimate(m.task[i]) << " |\n";
+  }
+  o << "| **mean** | |";
+  for (double v : m.seed_mean) o << " " << Fmt(v, 2) << " |";
+  o << " **" << FormatEstimate(m.overall) << "** |\n";
+  return o.str();
+}
+
+void WriteReport(const std::string& dir, const std::vector<SeedRuns>& seeds, const MethodSummary& m) {
+  lift::MakeDirs(dir);
+  std::ostringstream ep, per, sum;
+  ep << "method,seed,checkpoint,task,episode,world_seed,success,terminal,steps,gif\n";
+  per << "method,seed,checkpoint,task,instruction,episodes,successes,rate,mean_steps\n";
+  for (const auto& seed : seeds) {
+    for (const auto& run : seed.runs) {
+      for (const auto& e : run.episodes) {
+        ep << CsvField(m.method) << "," << CsvField(seed.seed_label) << "," << CsvField(run.label) << ","
+           << run.tasks[e.task].task << "," << e.episode << "," << e.world_seed << "," << (e.success ? 1 : 0)
+           << "," << (e.terminal ? 1 : 0) << "," << e.steps << "," << CsvField(e.gif) << "\n";
+      }
+      for (const auto& t : run.tasks) {
+        per << CsvField(m.method) << "," << CsvField(seed.seed_label) << "," << CsvField(run.label) << ","
+            << t.task << "," << CsvField(t.instruction) << "," << t.episodes << "," << t.successes << ","
+            << Fmt(t.rate()) << "," << Fmt(t.mean_steps, 1) << "\n";
+      }
+    }
+  }
+  sum << "method,task,mean,se,seeds\n";
+  for (size_t i = 0; i < m.tasks.size(); ++i) {
+    sum << CsvField(m.method) << "," << m.tasks[i] << "," << Fmt(m.task[i].mean) << "," << Fmt(m.task[i].se)
+        << "," << m.task[i].n << "\n";
+  }
+  sum << CsvField(m.method) << ",mean," << Fmt(m.overall.mean) << "," << Fmt(m.overall.se) << ","
+      << m.overall.n << "\n";
+  const std::filesystem::path d(dir);
+  lift::WriteFileAtomic((d / "episodes.csv").string(), ep.str());
+  lift::WriteFileAtomic((d / "per_task.csv").string(), per.str());
+  lift::WriteFileAtomic((d / "summary.csv").string(), sum.str());
+  lift::WriteFileAtomic((d / "summary.md").string(), FormatMarkdown(m));
+}
+
+}  // namespace lift::eval

@@ -1,0 +1,105 @@
+#include "lift/eval/report.h"
+
+#include <cmath>
+#include <filesystem>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "lift/common/files.h"
+#include "lift/eval/tasks.h"
+
+namespace lift::eval {
+namespace {
+
+RunResult MakeRun(const std::string& label, std::vector<int> successes, int episodes) {
+  RunResult r;
+  r.label = label;
+  const char* names[] = {"milk_cow", "shear_sheep"};
+  for (size_t i = 0; i < successes.size(); ++i) {
+    r.tasks.push_back({names[i], "instr " + std::to_string(i), episodes, successes[i], 10.0});
+  }
+  return r;
+}
+
+TEST(ReportTest, MeanSeHandChecked) {
+  auto e = MeanSe({0.2, 0.4, 0.6});
+  EXPECT_NEAR(e.mean, 0.4, 1e-12);
+  EXPECT_NEAR(e.se, 0.2 / std::sqrt(3.0), 1e-12);  // sd 0.2
+  EXPECT_EQ(e.n, 3);
+  EXPECT_EQ(MeanSe({0.5}).se, 0.0);
+}
+
+TEST(ReportTest, AveragesCheckpointsThenSeeds) {
+  // Seed 1: checkpoints (milk 10/20, shear 0/20) and (milk 20/20, shear 4/20)
+  // -> milk 0.75, shear 0.10, mean 0.425. Seed 2: milk 0.5, shear 0.3 -> 0.4.
+  std::vector<SeedRuns> seeds{{"seed1", {MakeRun("a", {10, 0}, 20), MakeRun("b", {20, 4}, 20)}},
+                              {"seed2", {MakeRun("c", {10, 6}, 20)}}};
+  auto m = Summarize("lift", seeds);
+  ASSERT_EQ(m.tasks.size(), 2u);
+  EXPECT_NEAR(m.seed_task_rate[0][0], 0.75, 1e-12);
+  EXPECT_NEAR(m.seed_task_rate[0][1], 0.10, 1e-12);
+  EXPECT_NEAR(m.seed_mean[0], 0.425, 1e-12);
+  EXPECT_NEAR(m.seed_mean[1], 0.4, 1e-12);
+  EXPECT_NEAR(m.overall.mean, 0.4125, 1e-12);
+  EXPECT_NEAR(m.overall.se, std::sqrt(2 * 0.0125 * 0.0125) / std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(m.task[0].mean, 0.625, 1e-12);
+  EXPECT_EQ(m.checkpoints, 2);
+  const std::string md = FormatMarkdown(m);
+  EXPECT_NE(md.find("| milk_cow | instr 0 | 0.75 | 0.50 | 0.62 ± 0.12 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("**0.41 ± 0.01**"), std::string::npos) << md;
+}
+
+TEST(ReportTest, RejectsMismatchedTasks) {
+  std::vector<SeedRuns> seeds{{"s1", {MakeRun("a", {1, 2}, 5)}}, {"s2", {MakeRun("b", {1}, 5)}}};
+  EXPECT_THROW(Summarize("x", seeds), std::invalid_argument);
+  EXPECT_THROW(Summarize("x", {}), std::invalid_argument);
+}
+
+TEST(ReportTest, WritesCsvAndMarkdown) {
+  const auto dir = std::filesystem::temp_directory_path() / ("lift_eval_report_" + std::to_string(::getpid()));
+  std::vector<SeedRuns> seeds{{"seed1", {MakeRun("ck,1", {3, 1}, 4)}}};
+  seeds[0].runs[0].episodes.push_back({0, 0, 123, 9, true, false, 17, ""});
+  auto m = Summarize("apt", seeds);
+  WriteReport(dir.string(), seeds, m);
+  auto summary = lift::ReadFile((dir / "summary.csv").string());
+  ASSERT_TRUE(summary.ok());
+  EXPECT_NE(summary->find("apt,milk_cow,0.7500,0.0000,1"), std::string::npos) << *summary;
+  EXPECT_NE(summary->find("apt,mean,0.5000,0.0000,1"), std::string::npos) << *summary;
+  auto episodes = lift::ReadFile((dir / "episodes.csv").string());
+  ASSERT_TRUE(episodes.ok());
+  EXPECT_NE(episodes->find("apt,seed1,\"ck,1\",milk_cow,0,123,1,0,17,"), std::string::npos) << *episodes;
+  EXPECT_TRUE(std::filesystem::exists(dir / "summary.md"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "per_task.csv"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(TasksTest, DefaultTasksUseThePapersInstructions) {
+  auto t = DefaultTasks();
+  ASSERT_EQ(t.size(), 8u);
+  EXPECT_EQ(t[0].name, "milk_cow");
+  EXPECT_EQ(t[0].instruction, lift::world::HumanInstruction(lift::world::Setup::kMilkCow));
+  EXPECT_THROW(DefaultTasks({"bake_cake"}), std::invalid_argument);
+}
+
+TEST(TasksTest, ParsesInstructionsCsv) {
+  auto m = ParseInstructionsCsv(
+      "# comment\ntask,instruction\nmilk_cow, fill a bucket with milk \n"
+      "shear_sheep,\"get wool, with shears\"\n\n",
+      "f.csv");
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m["milk_cow"], "fill a bucket with milk");
+  EXPECT_EQ(m["shear_sheep"], "get wool, with shears");
+  try {
+    ParseInstructionsCsv("milk_cow,a\nbake_cake,b\n", "f.csv");
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("f.csv:2:"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ParseInstructionsCsv("milk_cow,a\nmilk_cow,b\n", "f"), std::invalid_argument);
+  EXPECT_THROW(ParseInstructionsCsv("milk_cow,\n", "f"), std::invalid_argument);
+  EXPECT_THROW(ParseInstructionsCsv("milk_cow\n", "f"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace lift::eval
