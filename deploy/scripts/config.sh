@@ -74,7 +74,7 @@ if [ -z "$interface" ] && [ -z "$address" ]; then
   for p in "${peer_list[@]}"; do
     ip_addr="$(getent ahostsv4 "$p" 2>/dev/null | awk 'NR==1{print $1}')"
     [ -n "$ip_addr" ] || continue
-    src="$(ip -4 route get "$ip_addr" 2>/dev/null | sed -n 's/.* src \([0-9.]*\).*/\1/p' | head -1)"
+    src="$(ip -4 route get "$ip_addr" 2>/dev/null | sed -n 's/.* src \([0-9.]*\).*/\1/p' | awk 'NR == 1')"
     if [ -n "$src" ] && [ "$src" != "$ip_addr" ] && ! ip -4 addr show | grep -q "inet $ip_addr/"; then
       address="$src"
       break

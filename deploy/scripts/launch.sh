@@ -78,7 +78,7 @@ supervisor_alive() {  # LAUNCH_DIR
 }
 
 kv() {  # FILE KEY
-  sed -n "s/^$2=//p" "$1" 2>/dev/null | head -1
+  sed -n "/^$2=/{s/^$2=//;p;q}" "$1" 2>/dev/null
 }
 
 [[ "${BASH_SOURCE[0]}" != "$0" ]] && return 0
@@ -154,7 +154,7 @@ resolve() {  # FIELD...: one value per line
       [[ "${sets[i+1]}" == "$f="* ]] && v="${sets[i+1]#*=}"
     done
     if [ -z "$v" ]; then
-      v="$(grep -E "^$f:" "$config" | head -1 | sed -E "s/^$f:[[:space:]]*//; s/[[:space:]]*#.*$//; s/^\"(.*)\"$/\1/")"
+      v="$(grep -m1 -E "^$f:" "$config" | sed -E "s/^$f:[[:space:]]*//; s/[[:space:]]*#.*$//; s/^\"(.*)\"$/\1/")"
     fi
     if [ -z "$v" ]; then
       case "$f" in run_id) v=lift ;; run_dir) v=runs/lift ;; num_actors) v=2 ;; reward_shards) v=1 ;; esac
@@ -169,7 +169,9 @@ fi
 { read -r cfg_run_id; read -r cfg_run_dir; read -r cfg_actors; read -r cfg_shards; } <<<"$resolved"
 # A new run id gets its own run directory next to the configured one,
 # unless --set run_dir=... says otherwise.
-if [ -n "$run_id" ] && ! printf '%s\n' "${user_sets[@]}" | grep -q '^run_dir='; then
+user_run_dir=0
+for s in "${user_sets[@]}"; do [[ "$s" == run_dir=* ]] && user_run_dir=1; done
+if [ -n "$run_id" ] && [ "$user_run_dir" -eq 0 ]; then
   cfg_run_dir="$(dirname "$cfg_run_dir")/$run_id"
   sets+=(--set "run_dir=$cfg_run_dir")
 fi
@@ -210,7 +212,8 @@ if want_role actor; then
 fi
 [ ${#names[@]} -gt 0 ] || die "nothing to launch (roles '$roles', --actors ${actors:-?})" 2
 for c in "${cmds[@]}"; do
-  b="$(eval "printf '%s\n' $c" | head -1)"
+  eval "words=($c)"
+  b="${words[0]}"
   [ -x "$b" ] || die "$b is missing (build it: ./deploy/lift setup, or pass --bin-dir)"
 done
 

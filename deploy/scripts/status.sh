@@ -80,7 +80,7 @@ for d in "${dirs[@]}"; do
   csv="$rdir/metrics/learner.csv"
   if [ -f "$csv" ] && [ "$(wc -l <"$csv")" -ge 2 ]; then
     echo "  metrics ($csv, $(( $(wc -l <"$csv") - 1 )) rows), last row:"
-    paste -d= <(head -1 "$csv" | tr ',' '\n') <(tail -1 "$csv" | tr ',' '\n') | head -16 \
+    paste -d= <(head -1 "$csv" | tr ',' '\n') <(tail -1 "$csv" | tr ',' '\n') | awk 'NR <= 16' \
       | paste -sd' ' | fold -s -w 110 | sed 's/^/    /'
   fi
   if [ "$events" -gt 0 ] && [ -f "$d/supervisor.log" ]; then
