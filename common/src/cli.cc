@@ -12,8 +12,10 @@ namespace lift {
 
 void AddCommonFlags(CLI::App& app, CommonFlags* flags) {
   app.add_option("--config", flags->config_path, "run configuration (protobuf text format)");
+  // One value per --set, so positional arguments after it stay positional.
   app.add_option("--set", flags->overrides,
-                 "override a config field, e.g. --set learner.iterations=3 (repeatable)");
+                 "override a config field, e.g. --set learner.iterations=3 (repeatable)")
+      ->allow_extra_args(false);
   app.add_option("--log-level", flags->log_level,
                  "trace|debug|info|warn|error (default: $LIFT_LOG_LEVEL or info)");
   app.add_option("--id", flags->id, "instance id (actor id, reward shard)");

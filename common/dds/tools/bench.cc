@@ -33,6 +33,7 @@
 
 #include "lift/common/cli.h"
 #include "lift/common/logging.h"
+#include "lift/common/version.h"
 #include "lift/dds/endpoint.h"
 #include "lift/dds/participant.h"
 #include "lift/dds/seq.h"
@@ -425,6 +426,7 @@ int BenchMain(int argc, char** argv) {
                    "reader resource limit (default: 64, at most ~256 MB held)");
     app.add_flag("--json", json_lines, "also print one JSON line per size");
     app.add_option("--log-level", log_level, "log level");
+    app.set_version_flag("--version", std::string("lift ") + LIFT_VERSION);
     LIFT_PARSE_CLI(app, argc, argv);
     InitLogging({"bench-dds", 0, log_level.empty() ? "warn" : log_level, ""});
     if (role == "reader") {
