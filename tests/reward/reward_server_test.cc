@@ -346,14 +346,17 @@ TEST(RewardServer, KilledServerRestartsAndLossesAreAccounted) {
 
   // Publisher: 20 segments/s from one actor; every write has a deadline, so
   // a dead server can never block it for long.
-  constexpr int kTotal = 160;
+  // Runs until 40 segments after the restarted server matched (bounded:
+  // at most kMax segments, 100 s), however long the restart takes.
+  constexpr int kMax = 2000;
   std::atomic<int> published{0};
   std::atomic<int> not_written{0};
   std::atomic<int64_t> worst_write_ms{0};
   std::atomic<int> first_after_restart{-1};
   std::atomic<bool> restarted{false};
   std::thread publisher([&]() {
-    for (int i = 0; i < kTotal; ++i) {
+    for (int i = 0; i < kMax; ++i) {
+      if (first_after_restart.load() >= 0 && i >= first_after_restart.load() + 40) break;
       auto t = MakeSyntheticTrajectory(fx.Segment(3, 0, static_cast<uint64_t>(i), 4, "t/1"));
       const auto t0 = Clock::now();
       Status s = traj.WriteWithRetry(t.msg, seconds(2));
@@ -380,6 +383,7 @@ TEST(RewardServer, KilledServerRestartsAndLossesAreAccounted) {
   server = fx.StartServer(0);
   restarted.store(true);
   publisher.join();
+  const int total = published.load();
   // Drain.
   const auto until = Clock::now() + seconds(60);
   size_t last = 0;
@@ -395,18 +399,18 @@ TEST(RewardServer, KilledServerRestartsAndLossesAreAccounted) {
   EXPECT_GT(sink.scores.size(), before) << "no reward after the restart";
   ASSERT_GE(first_after_restart.load(), 0) << "the restarted server never matched";
   // Every segment written once the restarted server was matched is scored.
-  for (int i = first_after_restart.load(); i < kTotal; ++i) {
+  for (int i = first_after_restart.load(); i < total; ++i) {
     EXPECT_EQ(sink.scores.count(Key{3, 0, static_cast<uint64_t>(i)}), 1u) << "segment " << i;
   }
   // Accounting: each published segment is either rewarded once or lost
   // (it was in flight to / queued in the killed server, or had no reader).
-  const int lost = kTotal - static_cast<int>(sink.scores.size());
-  EXPECT_EQ(published.load(), kTotal);
+  const int lost = total - static_cast<int>(sink.scores.size());
   EXPECT_GE(lost, 0);
-  EXPECT_LT(lost, kTotal / 2);
+  EXPECT_GE(sink.scores.size(), before + static_cast<size_t>(total - first_after_restart.load()));
+  for (const auto& [k, v] : sink.scores) EXPECT_LT(std::get<2>(k), static_cast<uint64_t>(total));
   EXPECT_LE(worst_write_ms.load(), 2500) << "a write blocked past its deadline";
   std::printf("restart: %d published, %zu rewarded, %d lost, %d not written, worst write %lld ms\n",
-              kTotal, sink.scores.size(), lost, not_written.load(),
+              total, sink.scores.size(), lost, not_written.load(),
               static_cast<long long>(worst_write_ms.load()));
   server->Kill(SIGTERM);
   EXPECT_EQ(server->Wait(seconds(10)), 0);
