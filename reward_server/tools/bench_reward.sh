@@ -29,7 +29,8 @@ if [[ -z "$MODEL" ]]; then
   "$BIN/lift-vlm" --config "$TMP/run.textproto" init --out "$MODEL" --seed 1 >/dev/null
 fi
 echo "== lift-vlm bench (one process, batches of $BATCH segments)"
-"$BIN/lift-vlm" --config "$TMP/run.textproto" bench --model "$MODEL" --segments 32 --steps 50 --batch "$BATCH" --reps 3
+"$BIN/lift-vlm" --config "$TMP/run.textproto" bench --model "$MODEL" --segments 32 --steps 50 --batch "$BATCH" --reps 3 \
+  ${FRAME_ONCE_ONLY:+--frame-once-only}
 echo "== lift-reward under load: $PUBLISHERS publishers x $SEGMENTS segments x 50 steps"
 "$BIN/lift-reward" --config "$TMP/run.textproto" --id 0 --model "$MODEL" 2> "$TMP/server.log" &
 SERVER=$!

@@ -27,7 +27,8 @@ double Median3(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batch, int reps) {
+int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batch, int reps,
+          bool frame_once_only) {
   torch::NoGradGuard no_grad;
   const int h = model.window();
   const size_t fb = static_cast<size_t>(model.frame_height()) * model.frame_width() * 3;
@@ -54,6 +55,10 @@ int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batc
     return Median3(rates);
   };
   const double frame_once = run([&](const auto& b) { lift::reward::EncodeSegmentWindows(model, b, 512); });
+  std::printf("lift-vlm bench: %d segments x %d steps (H=%d), batches of %d segments, torch threads %d, median of %d\n",
+              segments, steps, h, batch, torch::get_num_threads(), reps);
+  std::printf("  frame-once (batched encoder forward): %9.0f scored steps/s\n", frame_once);
+  if (frame_once_only) return 0;
   const double naive = run([&](const auto& b) { lift::reward::EncodeSegmentWindowsNaive(model, b, 64); });
   double naive_used = 0;
   if (auto* tiny = dynamic_cast<lift::reward::TinyClip*>(&model)) {
@@ -61,9 +66,6 @@ int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batc
       lift::reward::EncodeSegmentWindowsNaive(model, b, 64, tiny->temporal_indices());
     });
   }
-  std::printf("lift-vlm bench: %d segments x %d steps (H=%d), batches of %d segments, torch threads %d, median of %d\n",
-              segments, steps, h, batch, torch::get_num_threads(), reps);
-  std::printf("  frame-once (batched encoder forward): %9.0f scored steps/s\n", frame_once);
   std::printf("  naive, all H frames re-encoded:       %9.0f scored steps/s  (frame-once is %.1fx faster)\n",
               naive, frame_once / naive);
   if (naive_used > 0) {
@@ -119,6 +121,8 @@ int main(int argc, char** argv) {
     bench->add_option("--steps", bench_steps, "steps per segment");
     bench->add_option("--batch", batch, "segments per batch");
     bench->add_option("--reps", reps, "repetitions (median reported)");
+    bool frame_once_only = false;
+    bench->add_flag("--frame-once-only", frame_once_only, "skip the naive baselines");
 
     LIFT_PARSE_CLI(app, argc, argv);
     if (flags.help_config) {
@@ -168,6 +172,6 @@ int main(int argc, char** argv) {
     if (segments < 1 || bench_steps < 1 || batch < 1 || reps < 1) {
       throw std::invalid_argument("bench: --segments, --steps, --batch, --reps must be >= 1");
     }
-    return Bench(*m, segments, bench_steps, batch, reps);
+    return Bench(*m, segments, bench_steps, batch, reps, frame_once_only);
   });
 }
