@@ -525,6 +525,13 @@ ActorStats Actor::Impl::Run() {
               }
             }
           });
+  // Trajectory is volatile: segments written before the learner and this
+  // shard's reward server are matched would be lost (and a SYNC round with
+  // them). Both are needed for any useful work anyway.
+  WaitFor("Trajectory readers (the learner and the reward server of shard " +
+              std::to_string(actor_id % std::max(1u, cfg.reward_shards())) + ")",
+          [&] { return trajectory_writer.MatchedReaders() >= 2; },
+          [&] { std::this_thread::sleep_for(std::chrono::milliseconds(100)); });
   if (g_stop) return {};
   status->SetState("running");
   Log()->info("running: version {}, {} tasks", version, tasks.size());
