@@ -1,5 +1,6 @@
 #include "lift/dds/endpoint.h"
 
+#include <algorithm>
 #include <thread>
 
 namespace lift::dds {
@@ -141,20 +142,26 @@ Result<int> ReaderBase::TakeRaw(
     int max) {
   if (max <= 0) return Status::InvalidArgument("Take: max must be > 0");
   if (timeout.count() > 0) WaitForData(timeout);
-  std::vector<void*> samples(static_cast<size_t>(max), nullptr);
-  std::vector<dds_sample_info_t> infos(static_cast<size_t>(max));
-  const dds_return_t n = dds_take(reader_.get(), samples.data(), infos.data(),
-                                  static_cast<size_t>(max), static_cast<uint32_t>(max));
+  // Cyclone 0.10 caches the reader's loan at the largest `max` ever asked
+  // for and fills that many pointer slots on later takes, even with a
+  // smaller max: the slot arrays must never shrink (else a heap overflow).
+  if (loan_slots_.size() < static_cast<size_t>(max)) {
+    loan_slots_.resize(static_cast<size_t>(max));
+    loan_infos_.resize(static_cast<size_t>(max));
+  }
+  std::fill(loan_slots_.begin(), loan_slots_.end(), nullptr);
+  const dds_return_t n = dds_take(reader_.get(), loan_slots_.data(), loan_infos_.data(),
+                                  loan_slots_.size(), static_cast<uint32_t>(max));
   if (n < 0) {
     return Status::Internal("dds_take on topic '" + topic_name_ + "': " + dds_strretcode(n));
   }
   int delivered = 0;
   for (int i = 0; i < n; ++i) {
-    if (!infos[i].valid_data) continue;
-    fn(samples[i], infos[i]);
+    if (!loan_infos_[i].valid_data) continue;
+    fn(loan_slots_[i], loan_infos_[i]);
     ++delivered;
   }
-  if (n > 0) dds_return_loan(reader_.get(), samples.data(), n);
+  if (n > 0) dds_return_loan(reader_.get(), loan_slots_.data(), n);
   return delivered;
 }
 

@@ -43,6 +43,40 @@ TEST(Endpoint, WriteAndTakeInOneProcess) {
   EXPECT_EQ(got, sent);
 }
 
+// Cyclone 0.10 keeps the reader loan at the largest max ever taken; takes
+// with a smaller max afterwards must neither overflow nor lose samples.
+TEST(Endpoint, TakesWithShrinkingMaxDeliverEverySample) {
+  const std::string run = UniqueRun("shrink");
+  Writer<lift_msgs_Reward> writer(TestParticipant(), RunPartition(run));
+  Reader<lift_msgs_Reward> reader(TestParticipant(), RunPartition(run));
+  ASSERT_TRUE(writer.WaitForReaders(1, std::chrono::seconds(5)).ok());
+  probe::SampleStorage st;
+  lift_msgs_Reward r;
+  int got = 0;
+  const auto take = [&](int max) {
+    Result<int> n = reader.Take([&](const lift_msgs_Reward&, const dds_sample_info_t&) { ++got; },
+                                std::chrono::milliseconds(100), max);
+    EXPECT_TRUE(n.ok());
+    EXPECT_LE(n.ok() ? *n : 0, max);
+  };
+  for (int round = 0; round < 3; ++round) {
+    for (uint64_t i = 0; i < 32; ++i) {
+      probe::SampleSpec spec;
+      spec.run_id = run;
+      spec.index = round * 32 + i;
+      spec.keys = 4;
+      spec.size = 64;
+      probe::Fill(spec, &st, &r);
+      ASSERT_TRUE(writer.Write(r).ok());
+    }
+    const int target = 32 * (round + 1);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    take(64);  // the largest max first, then smaller ones
+    while (got < target && std::chrono::steady_clock::now() < deadline) take(1 + round);
+    EXPECT_EQ(got, target);
+  }
+}
+
 TEST(Endpoint, TakeTimesOutWithoutDataWithinItsDeadline) {
   Reader<lift_msgs_Task> reader(TestParticipant(), RunPartition(UniqueRun("to")));
   const auto start = std::chrono::steady_clock::now();

@@ -100,6 +100,9 @@ class ReaderBase {
   Entity reader_;
   Entity condition_;
   Entity waitset_;
+  // Loan slots, sized for the largest `max` ever taken (see TakeRaw).
+  std::vector<void*> loan_slots_;
+  std::vector<dds_sample_info_t> loan_infos_;
 };
 
 template <typename T>

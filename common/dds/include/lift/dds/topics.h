@@ -46,8 +46,8 @@ LIFT_DDS_TOPIC(lift_msgs_Status, "lift_status", TopicKind::kStatus);
 
 // Partitions. Every topic of a run lives under the run id:
 //   trajectories of actor i: "<run>.shard.<i mod M>"; reward server k reads
-//   "<run>.shard.<k>"; the learner reads "<run>.shard.*"; everything else
-//   is in "<run>".
+//   "<run>.shard.<k>" and writes its Rewards there too; the learner reads
+//   both topics with "<run>.shard.*"; everything else is in "<run>".
 std::string RunPartition(const std::string& run_id);
 std::string ShardPartition(const std::string& run_id, uint32_t shard);
 std::string AllShardsPattern(const std::string& run_id);
