@@ -18,11 +18,11 @@ lift_add_test(NAME lift_learner_core_tests
   TIMEOUT 60)
 
 # The learner process (and the single-process benchmark loop).
-if(TARGET lift_ppo AND TARGET lift_reward_stabilization AND TARGET lift_vlm)
+if(TARGET lift_ppo AND TARGET lift_reward_stabilization AND TARGET lift_vlm AND TARGET lift_apt)
   lift_add_library(NAME lift_learner TORCH
     SOURCES src/learner.cc src/checkpoint.cc src/episodes.cc src/bench_local.cc
     DEPS lift::learner_core lift::ppo lift::policy lift::actors_core lift::dds lift::msgs
-         lift::common_torch lift::reward_stabilization lift::vlm)
+         lift::common_torch lift::reward_stabilization lift::vlm lift::apt)
   lift_add_binary(NAME lift-learner TORCH
     SOURCES main.cc
     DEPS lift::learner CLI11::CLI11)

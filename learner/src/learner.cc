@@ -1,3 +1,4 @@
+#include "lift/apt/intrinsic_reward.h"
 #include "lift/learner/learner.h"
 
 #include <algorithm>
@@ -49,6 +50,7 @@ dds::Duration FromSeconds(double s) {
 }  // namespace
 
 void ValidateLearnerConfig(const config::RunConfig& cfg, const ConfigSource& source) {
+  apt::ValidateAptConfig(cfg, &source);
   const auto& l = cfg.learner();
   if (l.iterations() < 1) throw ConfigError(source.Where("learner.iterations"), "must be >= 1");
   if (l.training_seeds_per_setup() < 1 || l.training_seeds_per_setup() > 5) {
@@ -132,6 +134,8 @@ struct Learner::Impl {
   policy::PolicyNet net{nullptr};
   std::unique_ptr<ppo::PpoTrainer> trainer;
   reward::StabilizationOptions stabilization;
+  // APT baselines replace the VLM reward by an intrinsic one (nullptr: VLM).
+  std::unique_ptr<apt::IntrinsicReward> intrinsic;
   std::vector<std::string> task_ids;
 
   std::shared_ptr<dds::Participant> pp;
@@ -182,6 +186,7 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o)
       incarnation(dds::ProcessIncarnation()) {
   task_ids = actors::TrainingTaskIds(cfg);
   stabilization = StabilizationFromConfig(cfg.reward().stabilization());
+  intrinsic = apt::MakeIntrinsicReward(cfg);
 
   std::optional<LoadedCheckpoint> resumed;
   if (options.resume) {
@@ -236,7 +241,7 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o)
   dds::ReaderOptions ro;
   ro.max_samples = static_cast<int>(cfg.learner().reader_max_samples());
   trajectories = std::make_unique<dds::Reader<lift_msgs_Trajectory>>(pp, dds::AllShardsPattern(run_id), ro);
-  rewards = std::make_unique<dds::Reader<lift_msgs_Reward>>(pp, dds::RunPartition(run_id));
+  rewards = std::make_unique<dds::Reader<lift_msgs_Reward>>(pp, dds::AllShardsPattern(run_id));
   embeddings_reader = std::make_unique<dds::Reader<lift_msgs_TaskEmbedding>>(pp, dds::RunPartition(run_id));
   model_writer = std::make_unique<dds::Writer<lift_msgs_Model>>(pp, dds::RunPartition(run_id));
   weights_writer = std::make_unique<dds::Writer<lift_msgs_Weights>>(pp, dds::RunPartition(run_id));
@@ -514,7 +519,9 @@ LearnerResult Learner::Impl::Run() {
       lag_max = std::max(lag_max, episode_lag);
       const std::string task = e.task_id;
       episodes.push_back(MakePpoEpisode(std::move(e), instr[task], stabilization));
-      const ppo::Episode& p = episodes.back();
+    }
+    if (intrinsic) intrinsic->Relabel(&episodes);
+    for (const ppo::Episode& p : episodes) {
       for (float r : p.raw_rewards) raw_sum += r;
       double ret = 0;
       for (float r : p.rewards) ret += r;
@@ -560,6 +567,14 @@ LearnerResult Learner::Impl::Run() {
     std::map<std::string, double> m = counts;
     m["policy_version"] = static_cast<double>(version.load());
     m["reward/raw_mean"] = raw_sum / n_steps;
+    if (intrinsic) {
+      const apt::RelabelStats& a = intrinsic->last_stats();
+      m["apt/mean_reward"] = a.mean_reward;
+      m["apt/mean_distance"] = a.mean_distance;
+      m["apt/running_mean"] = a.running_mean;
+      m["apt/buffer"] = static_cast<double>(a.buffer);
+      m["apt/seconds"] = a.seconds;
+    }
     m["reward/stabilized_mean"] = stab_sum / n_steps;
     m["reward/stabilized_return"] = return_sum / n_ep;
     m["episode/length"] = length_sum / n_ep;
