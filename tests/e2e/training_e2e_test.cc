@@ -223,7 +223,10 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
 
   auto proposer = Start("proposer", "lift-proposer", {});
   auto reward = Start("reward", "lift-reward", {"--id", "0"});
-  auto learner = Start("learner", "lift-learner", {});
+  // Iterations of the tiny config take well under a second: the first
+  // learner gets more than it can finish before it is killed, the resumed
+  // one exactly two more than its checkpoint.
+  auto learner = Start("learner", "lift-learner", {"--set", "learner.iterations=100000"});
   auto actor0 = Start("actor0", "lift-actor", {"--id", "0"});
   auto actor1 = Start("actor1", "lift-actor", {"--id", "1"});
   std::vector<Child*> all = {proposer.get(), reward.get(), learner.get(), actor0.get(), actor1.get()};
@@ -239,7 +242,9 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   const long resumed_from = LatestCheckpointVersion(checkpoints);
   ASSERT_GE(resumed_from, 2);
   const size_t rows_before = ReadCsv(csv).size();
-  auto learner2 = Start("learner2", "lift-learner", {"--resume"});
+  auto learner2 = Start("learner2", "lift-learner",
+                        {"--resume", "--set",
+                         "learner.iterations=" + std::to_string(resumed_from + 2)});
   all[2] = learner2.get();
   ASSERT_TRUE(WaitUntil("2 iterations after --resume", std::chrono::seconds(100),
                         [&] { return ReadCsv(csv).size() >= rows_before + 2; }, {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
@@ -264,7 +269,7 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   for (size_t i = rows_before + 1; i < rows.size(); ++i) {
     EXPECT_EQ(rows[i].at("policy_version"), rows[i - 1].at("policy_version") + 1);
   }
-  EXPECT_EQ(rows.back().at("policy_version"), 5);  // tiny: learner.iterations = 5
+  EXPECT_EQ(rows.back().at("policy_version"), resumed_from + 2);
   // Accounting: every received segment is used, dropped with a reason, or pending.
   double used = 0;
   for (const auto& row : rows) {

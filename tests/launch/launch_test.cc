@@ -368,7 +368,10 @@ TEST_F(LaunchTest, RealBinariesRestartAndStopCleanly) {
                         " train --out " + vlm);
   ASSERT_EQ(train.rc, 0) << train.out.substr(train.out.size() > 3000 ? train.out.size() - 3000 : 0);
   const std::string real = "launch --config " + config_ + " --run-id " + run_id_ + " --set reward.model_path=" +
-                           vlm + " --actors 2 --stop-timeout 20";
+                           vlm + " --actors 2 --stop-timeout 20" +
+                           // Tiny iterations take a fraction of a second: keep the
+                           // learner running until the test stops the run.
+                           " --set learner.iterations=100000";
   CmdResult launch = Shell(Lift(real));
   ASSERT_EQ(launch.rc, 0) << launch.out;
   const std::vector<std::string> names = {"proposer-0", "reward-0", "learner-0", "actor-0", "actor-1"};

@@ -212,6 +212,9 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
                            host_dir + " && " + source_ + "/deploy/lift launch --config " + config +
                            " --run-id " + run_id_ + " --bin-dir " + bin_ + " --set dds.cyclone_config=" +
                            Config(k) + " --set reward.model_path=" + vlm + " --set num_actors=2 " +
+                           // Tiny iterations take a fraction of a second: keep the
+                           // learner up while the monitor watches.
+                           "--set learner.iterations=100000 " +
                            role_args + "'"));
   };
   CmdResult head = launch(0, "--role learner,proposer,reward");
