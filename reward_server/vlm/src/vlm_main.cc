@@ -80,7 +80,10 @@ int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batc
 int main(int argc, char** argv) {
   return lift::RunMain("vlm", [&]() -> int {
     CLI::App app{"lift-vlm: the video-text reward model (train, report, init, bench)"};
-    app.require_subcommand(1);
+    // At most one subcommand; none is fine for --help-config. Options of
+    // the parent (--config, --set, ...) are accepted after the subcommand.
+    app.require_subcommand(0, 1);
+    app.fallthrough();
     lift::CommonFlags flags;
     lift::AddCommonFlags(app, &flags);
     int threads = 0;
@@ -128,6 +131,11 @@ int main(int argc, char** argv) {
     if (flags.help_config) {
       lift::PrintConfigFields();
       return lift::kExitOk;
+    }
+    if (app.get_subcommands().empty()) {
+      std::fprintf(stderr, "%s\nlift-vlm: a subcommand is required (train, report, init, bench)\n",
+                   app.help().c_str());
+      return lift::kExitUsage;
     }
     lift::config::RunConfig cfg;
     lift::LoadRunConfig(flags, &cfg);
