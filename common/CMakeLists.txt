@@ -13,6 +13,7 @@ lift_add_test(NAME lift_common_tests
   TIMEOUT 60)
 
 add_subdirectory(dds)
+add_subdirectory(testing)
 add_subdirectory(torch)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/image/CMakeLists.txt)
   add_subdirectory(image)

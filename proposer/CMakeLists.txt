@@ -30,7 +30,7 @@ if(TARGET lift::world)
 
   lift_add_test(NAME lift_proposer_service_tests
     SOURCES src/training_scenes_test.cc src/service_test.cc
-    DEPS lift::proposer_service PkgConfig::HTTPLIB
+    DEPS lift::proposer_service lift::testing PkgConfig::HTTPLIB
     TIMEOUT 180 LABELS integration)
   add_dependencies(lift_proposer_service_tests lift-proposer)
 else()

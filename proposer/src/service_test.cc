@@ -23,6 +23,7 @@
 #include "lift/dds/seq.h"
 #include "lift/dds/topics.h"
 #include "lift/proposer/store.h"
+#include "lift/testing/process.h"
 #include "mock_openai_server.h"
 
 namespace lift::proposer {
@@ -60,68 +61,17 @@ int ClosedPort() {
   return ntohs(addr.sin_port);
 }
 
-// A child process with its output in a log file; killed on destruction.
-class Child {
- public:
-  Child(const std::vector<std::string>& argv, const std::string& log) : log_(log) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      FILE* f = std::fopen(log.c_str(), "w");
-      if (f != nullptr) {
-        dup2(fileno(f), 1);
-        dup2(fileno(f), 2);
-      }
-      std::vector<char*> args;
-      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-      args.push_back(nullptr);
-      execv(args[0], args.data());
-      std::perror("execv");
-      _exit(127);
-    }
-  }
-  ~Child() {
-    if (pid_ > 0 && !exited_) {
-      kill(pid_, SIGKILL);
-      int status = 0;
-      waitpid(pid_, &status, 0);
-    }
-  }
-  // Sends sig and waits up to `deadline` for the exit; the exit code or -1.
-  int Stop(int sig, std::chrono::seconds deadline) {
-    kill(pid_, sig);
-    const auto until = Clock::now() + deadline;
-    while (Clock::now() < until) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        exited_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return -1;
-  }
-  std::string Log() const {
-    std::ifstream in(log_);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
+using lift::testing::Child;
 
- private:
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  std::string log_;
-};
+// stdout only: the commands' output is compared exactly.
+lift::testing::ShellResult Stdout(const std::string& command) {
+  return lift::testing::Shell(command, /*with_stderr=*/false);
+}
 
-// Runs a command through the shell; returns (exit code, stdout).
-std::pair<int, std::string> Shell(const std::string& command) {
-  FILE* p = popen(command.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), p)) > 0) out.append(buf, n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+// Sends sig and waits up to `deadline`; the exit code, or -1 when it did not
+// exit (or was killed by a signal).
+int StopAndExitCode(Child& child, int sig, std::chrono::seconds deadline) {
+  return child.Stop(sig, deadline) ? child.ExitCode() : -1;
 }
 
 struct TaskSeen {
@@ -231,9 +181,9 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
   std::map<std::string, TaskSeen> first;
   uint64_t first_incarnation = 0;
   {
-    Child proposer({bin_ + "/lift-proposer", "serve", "--config", config}, dir_ + "/p1.log");
+    Child proposer("proposer", {bin_ + "/lift-proposer", "serve", "--config", config}, dir_ + "/p1.log");
     first = CollectTasks(pp, run_, 3, std::chrono::seconds(30));
-    ASSERT_EQ(first.size(), 3u) << proposer.Log();
+    ASSERT_EQ(first.size(), 3u) << proposer.LogText();
     for (const auto& [id, t] : first) {
       EXPECT_EQ(t.instruction, "milk a cow") << id;  // the mock's reply
       EXPECT_EQ(t.backend, "openai");
@@ -242,9 +192,9 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
     const auto status = WaitStatus(
         pp, run_, 0, [](const auto& v) { return Get(v, "successes") >= 3; },
         std::chrono::seconds(10), &first_incarnation);
-    EXPECT_EQ(Get(status, "requests"), 3) << proposer.Log();
+    EXPECT_EQ(Get(status, "requests"), 3) << proposer.LogText();
     EXPECT_EQ(Get(status, "scenes"), 3);
-    EXPECT_EQ(proposer.Stop(SIGTERM, std::chrono::seconds(10)), 0) << proposer.Log();
+    EXPECT_EQ(StopAndExitCode(proposer, SIGTERM, std::chrono::seconds(10)), 0) << proposer.LogText();
   }
   const size_t llm_requests = llm.requests().size();
   EXPECT_EQ(llm_requests, 3u);
@@ -253,9 +203,9 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
 
   // Restart: the same scenes are still there (transient-local), the tasks
   // come back from the cache, and the LLM is not asked again.
-  Child proposer({bin_ + "/lift-proposer", "--config", config}, dir_ + "/p2.log");
+  Child proposer("proposer", {bin_ + "/lift-proposer", "--config", config}, dir_ + "/p2.log");
   const auto second = CollectTasks(pp, run_, 3, std::chrono::seconds(30));
-  ASSERT_EQ(second.size(), 3u) << proposer.Log();
+  ASSERT_EQ(second.size(), 3u) << proposer.LogText();
   for (const auto& [id, t] : second) {
     EXPECT_EQ(t.instruction, first[id].instruction);
     EXPECT_EQ(t.revision, first[id].revision);
@@ -266,9 +216,9 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
       [](const auto& v) { return Get(v, "republished") >= 3 && Get(v, "unchanged") >= 3; },
       std::chrono::seconds(15), &second_incarnation);
   EXPECT_NE(second_incarnation, first_incarnation);
-  EXPECT_EQ(Get(status, "republished"), 3) << proposer.Log();
-  EXPECT_EQ(Get(status, "unchanged"), 3) << proposer.Log();
-  EXPECT_EQ(Get(status, "requests"), 0) << proposer.Log();
+  EXPECT_EQ(Get(status, "republished"), 3) << proposer.LogText();
+  EXPECT_EQ(Get(status, "unchanged"), 3) << proposer.LogText();
+  EXPECT_EQ(Get(status, "requests"), 0) << proposer.LogText();
   EXPECT_EQ(llm.requests().size(), llm_requests);
 
   // A later scene of the same actor incarnation (an episode start) does not
@@ -277,20 +227,20 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
   const auto repeat = WaitStatus(
       pp, run_, first_incarnation, [](const auto& v) { return Get(v, "changed_kept") >= 1; },
       std::chrono::seconds(15), &second_incarnation);
-  EXPECT_EQ(Get(repeat, "changed_kept"), 1) << proposer.Log();
-  EXPECT_EQ(Get(repeat, "scenes.repeat"), 1) << proposer.Log();
-  EXPECT_EQ(Get(repeat, "requests"), 0) << proposer.Log();
+  EXPECT_EQ(Get(repeat, "changed_kept"), 1) << proposer.LogText();
+  EXPECT_EQ(Get(repeat, "scenes.repeat"), 1) << proposer.LogText();
+  EXPECT_EQ(Get(repeat, "requests"), 0) << proposer.LogText();
   // The first scene of a restarted actor (new incarnation) that differs is
   // proposed again (revision 1).
   PublishScene(&scenes, run_, "milk_cow", 171529, {"water"}, {}, "bucket", 8);
   const auto changed = WaitStatus(
       pp, run_, first_incarnation, [](const auto& v) { return Get(v, "successes") >= 1; },
       std::chrono::seconds(15), &second_incarnation);
-  EXPECT_EQ(Get(changed, "requests"), 1) << proposer.Log();
+  EXPECT_EQ(Get(changed, "requests"), 1) << proposer.LogText();
   const auto third = CollectTasks(pp, run_, 3, std::chrono::seconds(10));
   ASSERT_EQ(third.count("milk_cow/171529"), 1u);
   EXPECT_EQ(third.at("milk_cow/171529").revision, 1u);
-  EXPECT_EQ(proposer.Stop(SIGINT, std::chrono::seconds(10)), 0) << proposer.Log();
+  EXPECT_EQ(StopAndExitCode(proposer, SIGINT, std::chrono::seconds(10)), 0) << proposer.LogText();
 }
 
 TEST_F(ServiceTest, UnreachableLlmFallsBackToBuiltinOrExits) {
@@ -299,92 +249,90 @@ TEST_F(ServiceTest, UnreachableLlmFallsBackToBuiltinOrExits) {
       "openai { base_url: \"http://127.0.0.1:" + std::to_string(ClosedPort()) +
       "/v1\" health_timeout_s: 0.5 connect_timeout_s: 0.2 "
       "on_unreachable: \"exit\" }");
-  Child exits({bin_ + "/lift-proposer", "--config", config}, dir_ + "/exit.log");
-  const auto until = Clock::now() + std::chrono::seconds(15);
-  int rc = -1;
-  while (rc == -1 && Clock::now() < until) rc = exits.Stop(0, std::chrono::seconds(1));
-  EXPECT_EQ(rc, 1) << exits.Log();
-  EXPECT_NE(exits.Log().find("LLM server unreachable"), std::string::npos) << exits.Log();
+  Child exits("exits", {bin_ + "/lift-proposer", "--config", config}, dir_ + "/exit.log");
+  ASSERT_TRUE(exits.WaitExit(std::chrono::seconds(15))) << exits.LogText();
+  EXPECT_EQ(exits.ExitCode(), 1) << exits.LogText();
+  EXPECT_NE(exits.LogText().find("LLM server unreachable"), std::string::npos) << exits.LogText();
 
   // on_unreachable "fallback": the builtin proposer answers for the run.
   auto pp = dds::MakeParticipant({});
   dds::Writer<lift_msgs_Scene> scenes(pp, dds::RunPartition(run_));
   PublishScene(&scenes, run_, "shear_sheep", 171529, {"grass"}, {"sheep"}, "shears");
-  Child falls_back({bin_ + "/lift-proposer", "--config", config, "--set",
+  Child falls_back("falls_back", {bin_ + "/lift-proposer", "--config", config, "--set",
                     "proposer.openai.on_unreachable=fallback"},
                    dir_ + "/fallback.log");
   const auto tasks = CollectTasks(pp, run_, 1, std::chrono::seconds(30));
-  ASSERT_EQ(tasks.size(), 1u) << falls_back.Log();
+  ASSERT_EQ(tasks.size(), 1u) << falls_back.LogText();
   EXPECT_EQ(tasks.begin()->second.backend, "builtin");
-  EXPECT_NE(falls_back.Log().find("using the builtin proposer"), std::string::npos)
-      << falls_back.Log();
-  EXPECT_EQ(falls_back.Stop(SIGTERM, std::chrono::seconds(10)), 0) << falls_back.Log();
+  EXPECT_NE(falls_back.LogText().find("using the builtin proposer"), std::string::npos)
+      << falls_back.LogText();
+  EXPECT_EQ(StopAndExitCode(falls_back, SIGTERM, std::chrono::seconds(10)), 0) << falls_back.LogText();
 }
 
 TEST_F(ServiceTest, PrecomputeFillsTheCacheOnce) {
   const std::string config = WriteConfig("builtin { paraphrase: false }");
-  auto [rc, out] = Shell(bin_ + "/lift-proposer precompute --config " + config + " 2>/dev/null");
+  auto [rc, out] = Stdout(bin_ + "/lift-proposer precompute --config " + config + " 2>/dev/null");
   ASSERT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("40 start states, 40 backend requests"), std::string::npos) << out;
   int bad = 0;
   const auto cached = ReadProposalFile(dir_ + "/run/proposals.jsonl", &bad);
   EXPECT_EQ(cached.size(), 40u);
   EXPECT_EQ(bad, 0);
-  auto [rc2, out2] = Shell(bin_ + "/lift-proposer precompute --config " + config + " 2>/dev/null");
+  auto [rc2, out2] = Stdout(bin_ + "/lift-proposer precompute --config " + config + " 2>/dev/null");
   ASSERT_EQ(rc2, 0) << out2;
   EXPECT_NE(out2.find("40 start states, 0 backend requests"), std::string::npos) << out2;
   EXPECT_NE(out2.find("40 unchanged"), std::string::npos) << out2;
 
   // Serve pre-publishes all 40 from the cache: no backend request.
   auto pp = dds::MakeParticipant({});
-  Child proposer({bin_ + "/lift-proposer", "--config", config}, dir_ + "/serve.log");
+  Child proposer("proposer", {bin_ + "/lift-proposer", "--config", config}, dir_ + "/serve.log");
   const auto tasks = CollectTasks(pp, run_, 40, std::chrono::seconds(30));
-  EXPECT_EQ(tasks.size(), 40u) << proposer.Log();
+  EXPECT_EQ(tasks.size(), 40u) << proposer.LogText();
   uint64_t incarnation = 0;
   const auto status = WaitStatus(
       pp, run_, 0, [](const auto& v) { return Get(v, "unchanged") >= 40; },
       std::chrono::seconds(15), &incarnation);
-  EXPECT_EQ(Get(status, "republished"), 40) << proposer.Log();
-  EXPECT_EQ(Get(status, "unchanged"), 40) << proposer.Log();
-  EXPECT_EQ(Get(status, "requests"), 0) << proposer.Log();
-  EXPECT_EQ(proposer.Stop(SIGTERM, std::chrono::seconds(10)), 0) << proposer.Log();
+  EXPECT_EQ(Get(status, "republished"), 40) << proposer.LogText();
+  EXPECT_EQ(Get(status, "unchanged"), 40) << proposer.LogText();
+  EXPECT_EQ(Get(status, "requests"), 0) << proposer.LogText();
+  EXPECT_EQ(StopAndExitCode(proposer, SIGTERM, std::chrono::seconds(10)), 0) << proposer.LogText();
 }
 
 TEST_F(ServiceTest, PrepublishesTrainingStartStatesWithoutScenes) {
   const std::string config = WriteConfig("");
   auto pp = dds::MakeParticipant({});
-  Child proposer({bin_ + "/lift-proposer", "--config", config}, dir_ + "/serve.log");
+  Child proposer("proposer", {bin_ + "/lift-proposer", "--config", config}, dir_ + "/serve.log");
   const auto tasks = CollectTasks(pp, run_, 40, std::chrono::seconds(30));
-  ASSERT_EQ(tasks.size(), 40u) << proposer.Log();
+  ASSERT_EQ(tasks.size(), 40u) << proposer.LogText();
   for (const auto& [id, t] : tasks) {
     EXPECT_EQ(t.backend, "builtin") << id;
     EXPECT_FALSE(t.instruction.empty()) << id;
   }
   EXPECT_EQ(tasks.count("kill_zombie/148055"), 1u);
-  EXPECT_EQ(proposer.Stop(SIGTERM, std::chrono::seconds(10)), 0) << proposer.Log();
+  EXPECT_EQ(StopAndExitCode(proposer, SIGTERM, std::chrono::seconds(10)), 0) << proposer.LogText();
 }
 
 TEST_F(ServiceTest, ParsePromptAndOracleCommands) {
-  auto [rc, out] = Shell("printf 'Sure!\\nTarget Task: **Milk a cow**.\\nNegative Tasks: dig, "
+  auto [rc, out] = Stdout("printf 'Sure!\\nTarget Task: **Milk a cow**.\\nNegative Tasks: dig, "
                          "explore' | " + bin_ + "/lift-proposer parse");
   EXPECT_EQ(rc, 0);
   EXPECT_EQ(out, "{\"target\":\"milk a cow\",\"negatives\":[\"dig\",\"explore\"]}\n");
-  auto [rc2, out2] = Shell("printf 'Target Task: (nothing)' | " + bin_ +
+  auto [rc2, out2] = Stdout("printf 'Target Task: (nothing)' | " + bin_ +
                            "/lift-proposer parse 2>&1");
   EXPECT_EQ(rc2, 1);
   EXPECT_NE(out2.find("nothing"), std::string::npos) << out2;
-  auto [rc3, out3] = Shell(bin_ + "/lift-proposer prompt --scene "
+  auto [rc3, out3] = Stdout(bin_ + "/lift-proposer prompt --scene "
                            "'objects=grass,wheat;entities=cow;item=bucket'");
   EXPECT_EQ(rc3, 0);
   EXPECT_EQ(out3, BuildPrompt(ParseSceneSpec("objects=grass,wheat;entities=cow;item=bucket")));
-  auto [rc4, out4] = Shell(bin_ + "/lift-proposer oracle");
+  auto [rc4, out4] = Stdout(bin_ + "/lift-proposer oracle");
   EXPECT_EQ(rc4, 0);
   EXPECT_NE(out4.find("task,instruction\nmilk_cow,get milk from a cow\n"), std::string::npos);
   // The oracle CSV is a valid file backend for all 8 tasks.
   std::ofstream(dir_ + "/oracle.csv") << out4;
   FileBackend oracle(dir_ + "/oracle.csv");
   EXPECT_EQ(oracle.size(), 8u);
-  auto [rc5, out5] = Shell(bin_ + "/lift-proposer --set proposer.backend=gpt 2>&1");
+  auto [rc5, out5] = Stdout(bin_ + "/lift-proposer --set proposer.backend=gpt 2>&1");
   EXPECT_EQ(rc5, 2) << out5;
   EXPECT_NE(out5.find("proposer.backend"), std::string::npos) << out5;
 }

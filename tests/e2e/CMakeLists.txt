@@ -3,7 +3,7 @@
 # binary built (ctest runs it after the full build).
 lift_add_test(NAME lift_e2e_tests
   SOURCES training_e2e_test.cc
-  DEPS Threads::Threads
+  DEPS lift::testing
   TIMEOUT 300
   LABELS e2e
   SERIAL)

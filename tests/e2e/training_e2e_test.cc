@@ -24,85 +24,16 @@
 
 #include <gtest/gtest.h>
 
+#include "lift/testing/process.h"
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string Env(const char* name) {
-  const char* v = std::getenv(name);
-  return v ? v : "";
-}
-
-// A child process with its output in a log file; killed on destruction.
-class Child {
- public:
-  Child(const std::string& name, const std::vector<std::string>& argv, const std::string& log)
-      : name_(name), log_(log) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      FILE* f = std::fopen(log.c_str(), "a");
-      if (f) {
-        dup2(fileno(f), 1);
-        dup2(fileno(f), 2);
-      }
-      std::vector<char*> args;
-      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-      args.push_back(nullptr);
-      execv(args[0], args.data());
-      std::perror("execv");
-      _exit(127);
-    }
-  }
-  ~Child() {
-    if (pid_ > 0 && !exited_) {
-      kill(pid_, SIGKILL);
-      int status = 0;
-      waitpid(pid_, &status, 0);
-    }
-  }
-  bool Running() {
-    if (exited_) return false;
-    int status = 0;
-    const pid_t r = waitpid(pid_, &status, WNOHANG);
-    if (r == pid_) {
-      exited_ = true;
-      status_ = status;
-      return false;
-    }
-    return true;
-  }
-  // Sends sig and waits up to `timeout` for exit; true when it exited.
-  bool Stop(int sig, std::chrono::seconds timeout) {
-    if (!Running()) return true;
-    kill(pid_, sig);
-    const auto until = Clock::now() + timeout;
-    while (Clock::now() < until) {
-      if (!Running()) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return false;
-  }
-  // Exit code when it exited normally, -1 otherwise.
-  int ExitCode() const { return exited_ && WIFEXITED(status_) ? WEXITSTATUS(status_) : -1; }
-  bool Signaled() const { return exited_ && WIFSIGNALED(status_); }
-  const std::string& name() const { return name_; }
-  const std::string& log() const { return log_; }
-
- private:
-  std::string name_;
-  std::string log_;
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  int status_ = 0;
-};
-
-std::string Tail(const std::string& path, size_t bytes = 3000) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string s = ss.str();
-  return s.size() > bytes ? s.substr(s.size() - bytes) : s;
-}
+using lift::testing::Child;
+using lift::testing::Env;
+using lift::testing::ReadFile;
+using lift::testing::Tail;
 
 // The learner's metrics CSV as rows of column -> value.
 std::vector<std::map<std::string, double>> ReadCsv(const std::string& path) {
@@ -128,19 +59,12 @@ std::vector<std::map<std::string, double>> ReadCsv(const std::string& path) {
   return rows;
 }
 
-std::string ReadText(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 // policy_version of the latest checkpoint's manifest, -1 when none.
 long LatestCheckpointVersion(const std::string& dir) {
-  std::string latest = ReadText(dir + "/latest");
+  std::string latest = ReadFile(dir + "/latest");
   while (!latest.empty() && (latest.back() == '\n' || latest.back() == ' ')) latest.pop_back();
   if (latest.empty()) return -1;
-  const std::string m = ReadText(dir + "/" + latest + "/manifest.textproto");
+  const std::string m = ReadFile(dir + "/" + latest + "/manifest.textproto");
   const size_t at = m.find("policy_version:");
   if (at == std::string::npos) return -1;
   return std::atol(m.c_str() + at + std::strlen("policy_version:"));
@@ -287,6 +211,17 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   EXPECT_GT(used, 0);
   // Tiny: 4 training tasks (2 setups x 2 seeds), one episode each per iteration.
   EXPECT_EQ(rows.back().at("episode/count"), 4);
+}
+
+TEST_F(TrainingE2e, AnActorStopsCleanlyWhileWaitingForTheLearner) {
+  // Alone, the actor waits for the Model (bounded by dds.startup_deadline_s);
+  // a SIGTERM meanwhile is a clean stop: exit 0, nothing reported as failed.
+  auto actor = Start("actor0", "lift-actor", {"--id", "0"});
+  ASSERT_TRUE(WaitUntil("the actor waiting for the Model", std::chrono::seconds(60),
+                        [&] { return actor->LogText().find("waiting for Model") != std::string::npos; },
+                        {actor.get()}));
+  ASSERT_TRUE(actor->Stop(SIGTERM, std::chrono::seconds(15))) << "the actor ignored SIGTERM";
+  EXPECT_EQ(actor->ExitCode(), 0) << Tail(actor->log());
 }
 
 }  // namespace

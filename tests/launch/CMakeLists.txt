@@ -2,6 +2,6 @@
 # role binaries (same supervisor code path, fast) and with the real ones.
 lift_add_test(NAME lift_launch_tests
   SOURCES launch_test.cc
-  DEPS Threads::Threads
+  DEPS lift::testing
   TIMEOUT 300
   LABELS launch)

@@ -27,27 +27,18 @@
 
 #include <gtest/gtest.h>
 
+#include "lift/testing/process.h"
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-std::string Env(const char* name) {
-  const char* v = std::getenv(name);
-  return v ? v : "";
-}
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-bool Exists(const std::string& path) {
-  struct stat st;
-  return stat(path.c_str(), &st) == 0;
-}
+using lift::testing::Env;
+using lift::testing::Exists;
+using lift::testing::ReadFile;
+using lift::testing::Shell;
+using lift::testing::ShellResult;
 
 // key=value lines of a supervisor state file.
 std::map<std::string, std::string> ReadKv(const std::string& path) {
@@ -59,23 +50,6 @@ std::map<std::string, std::string> ReadKv(const std::string& path) {
     if (eq != std::string::npos) kv[line.substr(0, eq)] = line.substr(eq + 1);
   }
   return kv;
-}
-
-struct CmdResult {
-  int rc = -1;
-  std::string out;
-};
-
-CmdResult Shell(const std::string& cmd) {
-  CmdResult r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
 }
 
 bool Alive(pid_t pid) {
@@ -215,7 +189,7 @@ const std::vector<std::string> kAll = {"proposer-0", "reward-0", "reward-1", "le
                                        "actor-0", "actor-1", "actor-2"};
 
 TEST_F(LaunchTest, LaunchSuperviseStatusStop) {
-  CmdResult launch = Shell(Lift(LaunchArgs("--actors 3 --reward-servers 2")));
+  ShellResult launch = Shell(Lift(LaunchArgs("--actors 3 --reward-servers 2")));
   ASSERT_EQ(launch.rc, 0) << launch.out;
   EXPECT_NE(launch.out.find("logs/<role>-<id>.log"), std::string::npos) << launch.out;
   ASSERT_TRUE(WaitFor(15s, [&] { return AllRunning(kAll); })) << ReadFile(LaunchDir() + "/supervisor.log");
@@ -254,7 +228,7 @@ TEST_F(LaunchTest, LaunchSuperviseStatusStop) {
   seen.insert(Pid("learner-0"));
 
   // status: every process, alive, restarts.
-  CmdResult status = Shell(Lift("status --run-id " + run_id_));
+  ShellResult status = Shell(Lift("status --run-id " + run_id_));
   EXPECT_EQ(status.rc, 0) << status.out;
   std::regex actor_row("actor-1 +[0-9]+ +yes +running +1 ");
   EXPECT_TRUE(std::regex_search(status.out, actor_row)) << status.out;
@@ -266,7 +240,7 @@ TEST_F(LaunchTest, LaunchSuperviseStatusStop) {
 
   // stop: everything ends, nothing is left behind.
   const pid_t supervisor = std::atoi(ReadFile(LaunchDir() + "/supervisor.pid").c_str());
-  CmdResult stop = Shell(Lift("stop --run-id " + run_id_));
+  ShellResult stop = Shell(Lift("stop --run-id " + run_id_));
   EXPECT_EQ(stop.rc, 0) << stop.out;
   EXPECT_FALSE(Alive(supervisor));
   for (pid_t p : seen) EXPECT_FALSE(Alive(p)) << "pid " << p;
@@ -316,12 +290,12 @@ TEST_F(LaunchTest, BadConfigExitIsNotRetriedAndStopsTheRun) {
 }
 
 TEST_F(LaunchTest, StopKillsWhatIgnoresSigterm) {
-  CmdResult launch = Shell(Lift(LaunchArgs("--actors 1 --stop-timeout 2"), "STANDIN_REWARD_IGNORE_TERM=1"));
+  ShellResult launch = Shell(Lift(LaunchArgs("--actors 1 --stop-timeout 2"), "STANDIN_REWARD_IGNORE_TERM=1"));
   ASSERT_EQ(launch.rc, 0) << launch.out;
   ASSERT_TRUE(WaitFor(15s, [&] { return AllRunning({"reward-0", "actor-0"}); }));
   const pid_t reward = Pid("reward-0");
   const auto t0 = Clock::now();
-  CmdResult stop = Shell(Lift("stop --run-id " + run_id_));
+  ShellResult stop = Shell(Lift("stop --run-id " + run_id_));
   EXPECT_EQ(stop.rc, 0) << stop.out;
   EXPECT_LT(Clock::now() - t0, 15s);
   EXPECT_FALSE(Alive(reward));
@@ -332,7 +306,7 @@ TEST_F(LaunchTest, StopKillsWhatIgnoresSigterm) {
 }
 
 TEST_F(LaunchTest, ActorOnlyLaunchOnAnExtraMachine) {
-  CmdResult launch = Shell(Lift(LaunchArgs("--role actor --actors 2 --first-id 4")));
+  ShellResult launch = Shell(Lift(LaunchArgs("--role actor --actors 2 --first-id 4")));
   ASSERT_EQ(launch.rc, 0) << launch.out;
   const std::string dir = dir_ + "/runs/" + run_id_ + "/launch/" + run_id_ + ".actor-4/procs/";
   ASSERT_TRUE(WaitFor(15s, [&] {
@@ -364,7 +338,7 @@ TEST_F(LaunchTest, RealBinariesRestartAndStopCleanly) {
     if (!Exists(bin_ + "/" + b)) GTEST_SKIP() << bin_ << "/" << b << " is not built";
   }
   const std::string vlm = dir_ + "/vlm.pt";
-  CmdResult train = Shell("cd " + dir_ + " && timeout 120 " + bin_ + "/lift-vlm --config " + config_ +
+  ShellResult train = Shell("cd " + dir_ + " && timeout 120 " + bin_ + "/lift-vlm --config " + config_ +
                         " train --out " + vlm);
   ASSERT_EQ(train.rc, 0) << train.out.substr(train.out.size() > 3000 ? train.out.size() - 3000 : 0);
   const std::string real = "launch --config " + config_ + " --run-id " + run_id_ + " --set reward.model_path=" +
@@ -372,7 +346,7 @@ TEST_F(LaunchTest, RealBinariesRestartAndStopCleanly) {
                            // Tiny iterations take a fraction of a second: keep the
                            // learner running until the test stops the run.
                            " --set learner.iterations=100000";
-  CmdResult launch = Shell(Lift(real));
+  ShellResult launch = Shell(Lift(real));
   ASSERT_EQ(launch.rc, 0) << launch.out;
   const std::vector<std::string> names = {"proposer-0", "reward-0", "learner-0", "actor-0", "actor-1"};
   ASSERT_TRUE(WaitFor(20s, [&] { return AllRunning(names); })) << ReadFile(LaunchDir() + "/supervisor.log");
@@ -385,7 +359,7 @@ TEST_F(LaunchTest, RealBinariesRestartAndStopCleanly) {
   })) << ReadFile(LaunchDir() + "/supervisor.log");
   std::this_thread::sleep_for(5s);  // the new incarnation stays up
   EXPECT_TRUE(AllRunning(names)) << ReadFile(LaunchDir() + "/supervisor.log");
-  CmdResult stop = Shell(Lift("stop --run-id " + run_id_ + " --timeout 40"));
+  ShellResult stop = Shell(Lift("stop --run-id " + run_id_ + " --timeout 40"));
   EXPECT_EQ(stop.rc, 0) << stop.out;
   for (const auto& n : names) {
     EXPECT_EQ(Proc(n)["state"], "stopped") << n << "\n" << ReadFile(LaunchDir() + "/supervisor.log");

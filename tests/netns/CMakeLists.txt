@@ -2,7 +2,7 @@
 # peers only (needs root; skips otherwise). Serial: it creates interfaces.
 lift_add_test(NAME lift_netns_tests
   SOURCES netns_test.cc
-  DEPS Threads::Threads
+  DEPS lift::testing
   TIMEOUT 420
   LABELS netns
   SERIAL)

@@ -31,44 +31,18 @@
 
 #include <gtest/gtest.h>
 
+#include "lift/testing/process.h"
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-std::string Env(const char* name) {
-  const char* v = std::getenv(name);
-  return v ? v : "";
-}
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-bool Exists(const std::string& path) {
-  struct stat st;
-  return stat(path.c_str(), &st) == 0;
-}
-
-struct CmdResult {
-  int rc = -1;
-  std::string out;
-};
-
-CmdResult Shell(const std::string& cmd) {
-  CmdResult r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
-}
+using lift::testing::Env;
+using lift::testing::Exists;
+using lift::testing::ReadFile;
+using lift::testing::Shell;
+using lift::testing::ShellResult;
 
 class NetnsTest : public ::testing::Test {
  protected:
@@ -85,7 +59,7 @@ class NetnsTest : public ::testing::Test {
     ns_ = {"lifthead" + tag, "liftA" + tag, "liftB" + tag};
     ASSERT_EQ(Shell("rm -rf " + dir_ + " && mkdir -p " + dir_ + "/state").rc, 0);
     // Probe: creating a namespace can fail in unprivileged containers.
-    CmdResult probe = Shell("ip netns add " + ns_[0]);
+    ShellResult probe = Shell("ip netns add " + ns_[0]);
     if (probe.rc != 0) GTEST_SKIP() << "cannot create a network namespace: " << probe.out;
     created_ = true;
     const std::string br = "br" + tag.substr(0, 8);
@@ -104,18 +78,18 @@ class NetnsTest : public ::testing::Test {
       setup.push_back(In(k, "ip link set " + host_end + " up"));
     }
     for (const std::string& cmd : setup) {
-      CmdResult r = Shell(cmd);
+      ShellResult r = Shell(cmd);
       ASSERT_EQ(r.rc, 0) << cmd << ": " << r.out;
     }
     // The hosts route to each other over their veth, and nowhere else (no
     // default route: traffic never leaves these namespaces).
-    CmdResult route = Shell(In(1, "ip -4 route get 10.213.7.3"));
+    ShellResult route = Shell(In(1, "ip -4 route get 10.213.7.3"));
     ASSERT_EQ(route.rc, 0) << route.out;
     EXPECT_NE(route.out.find("dev e1"), std::string::npos) << route.out;
     EXPECT_NE(Shell(In(1, "ip -4 route get 192.0.2.1")).rc, 0);
     // One Cyclone config per host, written by the deploy tool.
     for (int k = 0; k < 3; ++k) {
-      CmdResult cfg = Shell("cd " + dir_ + " && " + source_ +
+      ShellResult cfg = Shell("cd " + dir_ + " && " + source_ +
                             "/deploy/lift config --peers 10.213.7.1,10.213.7.2,10.213.7.3 --address 10.213.7." +
                             std::to_string(k + 1) + " --max-participants 16 --out " + Config(k));
       ASSERT_EQ(cfg.rc, 0) << cfg.out;
@@ -131,7 +105,7 @@ class NetnsTest : public ::testing::Test {
       Shell("for p in $(ip netns pids " + ns + " 2>/dev/null); do kill -KILL $p; done");
       Shell("ip netns del " + ns);
     }
-    const CmdResult left = Shell("ip netns list | grep -E '" + ns_[0] + "|" + ns_[1] + "|" + ns_[2] + "'");
+    const ShellResult left = Shell("ip netns list | grep -E '" + ns_[0] + "|" + ns_[1] + "|" + ns_[2] + "'");
     EXPECT_NE(left.rc, 0) << "namespaces left behind: " << left.out;
     if (!HasFailure()) Shell("rm -rf " + dir_);
   }
@@ -178,7 +152,7 @@ TEST_F(NetnsTest, DiscoveryAndDataAcrossNamespacesWithUnicastPeers) {
                    run_id_ + " --topic trajectory --period-ms 50 --frames 100000 --duration 25",
             dir_ + "/pub" + std::to_string(k) + ".log");
   }
-  CmdResult hz = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
+  ShellResult hz = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
                                  " --duration 8 hz lift_trajectory"));
   ASSERT_EQ(hz.rc, 0) << hz.out << ReadFile(dir_ + "/pub1.log") << ReadFile(dir_ + "/pub2.log");
   const auto writers = HzWriters(hz.out);
@@ -188,7 +162,7 @@ TEST_F(NetnsTest, DiscoveryAndDataAcrossNamespacesWithUnicastPeers) {
   EXPECT_NE(hz.out.find("100.1 kB"), std::string::npos) << hz.out;
 
   // The head's participant list shows both remote hosts' processes.
-  CmdResult list = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
+  ShellResult list = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
                                    " --duration 2 list"));
   EXPECT_EQ(list.rc, 0) << list.out;
   EXPECT_NE(list.out.find("participants (2)"), std::string::npos) << list.out;
@@ -200,7 +174,7 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
   }
   const std::string config = source_ + "/deploy/configs/tiny.textproto";
   const std::string vlm = dir_ + "/vlm.pt";
-  CmdResult train = Shell("cd " + dir_ + " && timeout 150 " + bin_ + "/lift-vlm --config " + config +
+  ShellResult train = Shell("cd " + dir_ + " && timeout 150 " + bin_ + "/lift-vlm --config " + config +
                           " train --out " + vlm);
   ASSERT_EQ(train.rc, 0) << train.out.substr(train.out.size() > 3000 ? train.out.size() - 3000 : 0);
 
@@ -217,11 +191,11 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
                            "--set learner.iterations=100000 " +
                            role_args + "'"));
   };
-  CmdResult head = launch(0, "--role learner,proposer,reward");
+  ShellResult head = launch(0, "--role learner,proposer,reward");
   ASSERT_EQ(head.rc, 0) << head.out;
-  CmdResult a = launch(1, "--role actor --actors 1 --first-id 0");
+  ShellResult a = launch(1, "--role actor --actors 1 --first-id 0");
   ASSERT_EQ(a.rc, 0) << a.out;
-  CmdResult b = launch(2, "--role actor --actors 1 --first-id 1");
+  ShellResult b = launch(2, "--role actor --actors 1 --first-id 1");
   ASSERT_EQ(b.rc, 0) << b.out;
 
   // Versions advance: the learner logs "iteration I/N vV".
@@ -237,7 +211,7 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
     // Segments from both actor hosts reach the head (the learner's host).
     std::this_thread::sleep_for(2s);
   }
-  CmdResult hz = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
+  ShellResult hz = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
                                  " --duration 10 hz lift_trajectory"));
   EXPECT_GE(version, 2) << ReadFile(learner_log).substr(0, 6000);
   const auto writers = HzWriters(hz.out);
@@ -248,7 +222,7 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
   }
   EXPECT_TRUE(actor0 && actor1) << hz.out;
   // Every process of the three hosts reports Status to the head.
-  CmdResult status = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
+  ShellResult status = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
                                      " --duration 3 status"));
   EXPECT_NE(status.out.find("learner"), std::string::npos) << status.out;
   EXPECT_TRUE(std::regex_search(status.out, std::regex("\nactor +0 "))) << status.out;
