@@ -1,17 +1,11 @@
 // lift-actor --config FILE --id N: K environments, batched policy inference,
 // Trajectory segments over DDS. See docs/training.md.
-#include <csignal>
-
 #include <torch/torch.h>
 
 #include "lift/actors/actor.h"
 #include "lift/common/cli.h"
 #include "lift/common/logging.h"
 #include "run_config.pb.h"
-
-namespace {
-void OnSignal(int) { lift::actors::Actor::RequestStop(); }
-}  // namespace
 
 int main(int argc, char** argv) {
   return lift::RunMain("actor", [&]() -> int {
@@ -28,8 +22,7 @@ int main(int argc, char** argv) {
     lift::actors::ValidateActorConfig(cfg, source);
     lift::InitLogging({"actor", flags.id, flags.log_level, ""});
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
-    std::signal(SIGINT, OnSignal);
-    std::signal(SIGTERM, OnSignal);
+    lift::OnStopSignals(&lift::actors::Actor::RequestStop);
     lift::actors::Actor actor(cfg, static_cast<uint32_t>(flags.id));
     actor.Run();
     return lift::kExitOk;

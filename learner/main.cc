@@ -1,8 +1,6 @@
 // lift-learner --config FILE [--resume]: the PPO learner process.
 // lift-learner bench-local --config FILE: the same models in one process
 // with no DDS (the end-to-end benchmark's reference). See docs/training.md.
-#include <csignal>
-
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
@@ -10,10 +8,6 @@
 #include "lift/learner/bench_local.h"
 #include "lift/learner/learner.h"
 #include "run_config.pb.h"
-
-namespace {
-void OnSignal(int) { lift::learner::Learner::RequestStop(); }
-}  // namespace
 
 int main(int argc, char** argv) {
   return lift::RunMain("learner", [&]() -> int {
@@ -39,8 +33,7 @@ int main(int argc, char** argv) {
     lift::learner::ValidateLearnerConfig(cfg, source);
     lift::InitLogging({"learner", flags.id, flags.log_level, ""});
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
-    std::signal(SIGINT, OnSignal);
-    std::signal(SIGTERM, OnSignal);
+    lift::OnStopSignals(&lift::learner::Learner::RequestStop);
     if (bench->parsed()) {
       const auto r = lift::learner::RunBenchLocal(cfg, bench_options);
       return r.iterations > 0 ? lift::kExitOk : lift::kExitFailure;

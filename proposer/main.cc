@@ -4,8 +4,6 @@
 //   lift-proposer parse [--max-words N]     parse one reply from stdin, print JSON
 //   lift-proposer prompt --scene SPEC       print the exact prompt
 //   lift-proposer oracle                    the paper's human tasks as a file-backend CSV
-#include <csignal>
-
 #include <atomic>
 #include <chrono>
 #include <iostream>
@@ -27,7 +25,7 @@
 namespace {
 
 std::atomic<bool> g_stop{false};
-extern "C" void OnSignal(int) { g_stop = true; }
+void RequestStop() { g_stop = true; }
 
 std::string CsvField(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -141,8 +139,7 @@ int main(int argc, char** argv) {
                       settings.run_id);
     if (precompute->parsed()) return Precompute(settings);
 
-    std::signal(SIGINT, OnSignal);
-    std::signal(SIGTERM, OnSignal);
+    lift::OnStopSignals(&RequestStop);
     lift::proposer::ServiceDds dds;
     dds.domain = cfg.dds().domain();
     dds.cyclone_config = cfg.dds().cyclone_config();

@@ -80,7 +80,9 @@ struct Actor::Impl {
   bool PollWeights(dds::Duration timeout);  // true when new weights arrived (pending)
   void ApplyPendingWeights();
   template <typename Ready>
-  void WaitFor(const std::string& what, Ready ready, const std::function<void()>& poll);
+  // True once ready; false when a stop was requested first (the caller
+  // returns: a signal while waiting is a clean stop, not an error).
+  bool WaitFor(const std::string& what, Ready ready, const std::function<void()>& poll);
 
   void PublishScene(const Env& env, const TaskInfo& task);
   void StartEpisode(int k, int task);
@@ -328,7 +330,7 @@ void Actor::Impl::ApplyPendingWeights() {
 }
 
 template <typename Ready>
-void Actor::Impl::WaitFor(const std::string& what, Ready ready,
+bool Actor::Impl::WaitFor(const std::string& what, Ready ready,
                           const std::function<void()>& poll) {
   const auto start = Clock::now();
   const double deadline = cfg.dds().startup_deadline_s();
@@ -336,7 +338,7 @@ void Actor::Impl::WaitFor(const std::string& what, Ready ready,
   status->SetState("waiting for " + what);
   Log()->info("waiting for {} (deadline {:.0f} s)", what, deadline);
   while (!ready()) {
-    if (g_stop) return;
+    if (g_stop) return false;
     if (Seconds(Clock::now() - start) > deadline) {
       const bool from_reward = what.find("Task") != std::string::npos;
       throw std::runtime_error(fmt::format(
@@ -349,6 +351,7 @@ void Actor::Impl::WaitFor(const std::string& what, Ready ready,
       Log()->info("still waiting for {} ({:.0f} s)", what, Seconds(last_log - start));
     }
   }
+  return true;
 }
 
 void Actor::Impl::PublishScene(const Env& env, const TaskInfo& task) {
@@ -504,8 +507,10 @@ ActorStats Actor::Impl::Run() {
     PublishScene(env, tasks[j]);
   }
   const auto poll_ms = FromSeconds(0.2);
-  WaitFor("Model", [&] { return net.has_value(); }, [&] { PollModel(poll_ms); });
-  WaitFor("Weights", [&] { return pending_weights.has_value(); }, [&] { PollWeights(poll_ms); });
+  if (!WaitFor("Model", [&] { return net.has_value(); }, [&] { PollModel(poll_ms); })) return {};
+  if (!WaitFor("Weights", [&] { return pending_weights.has_value(); }, [&] { PollWeights(poll_ms); })) {
+    return {};
+  }
   ApplyPendingWeights();
   if (!have_weights) throw std::runtime_error("first Weights sample unusable");
   const int dim = (*net)->instruction_dim();
@@ -514,8 +519,8 @@ ActorStats Actor::Impl::Run() {
       return !t.instruction.empty() && static_cast<int>(t.embedding.size()) == dim;
     });
   };
-  WaitFor("Tasks and TaskEmbeddings of " + std::to_string(tasks.size()) + " start states",
-          tasks_ready, [&] {
+  const bool have_tasks = WaitFor(
+      "Tasks and TaskEmbeddings of " + std::to_string(tasks.size()) + " start states", tasks_ready, [&] {
             PollTasks(poll_ms);
             for (const auto& t : tasks) {
               if (!t.embedding.empty() && static_cast<int>(t.embedding.size()) != dim) {
@@ -528,11 +533,13 @@ ActorStats Actor::Impl::Run() {
   // Trajectory is volatile: segments written before the learner and this
   // shard's reward server are matched would be lost (and a SYNC round with
   // them). Both are needed for any useful work anyway.
-  WaitFor("Trajectory readers (the learner and the reward server of shard " +
-              std::to_string(actor_id % std::max(1u, cfg.reward_shards())) + ")",
-          [&] { return trajectory_writer.MatchedReaders() >= 2; },
-          [&] { std::this_thread::sleep_for(std::chrono::milliseconds(100)); });
-  if (g_stop) return {};
+  if (!have_tasks ||
+      !WaitFor("Trajectory readers (the learner and the reward server of shard " +
+                   std::to_string(actor_id % std::max(1u, cfg.reward_shards())) + ")",
+               [&] { return trajectory_writer.MatchedReaders() >= 2; },
+               [&] { std::this_thread::sleep_for(std::chrono::milliseconds(100)); })) {
+    return {};
+  }
   status->SetState("running");
   Log()->info("running: version {}, {} tasks", version, tasks.size());
   round_version = version;
@@ -549,8 +556,10 @@ ActorStats Actor::Impl::Run() {
     PollTasks(dds::Duration(0));
     if (PollModel(dds::Duration(0))) {
       // New prior: wait for weights that fit it.
-      WaitFor("Weights for the new Model", [&] { return pending_weights.has_value(); },
-              [&] { PollWeights(poll_ms); });
+      if (!WaitFor("Weights for the new Model", [&] { return pending_weights.has_value(); },
+                   [&] { PollWeights(poll_ms); })) {
+        break;
+      }
       ApplyPendingWeights();
       scheduler->NewRound();
       round_version = version;

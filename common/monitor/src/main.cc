@@ -1,5 +1,4 @@
 // lift-monitor: watch a running lift system over DDS (see docs/monitoring.md).
-#include <csignal>
 #include <iostream>
 
 #include <google/protobuf/descriptor.h>
@@ -14,7 +13,7 @@
 namespace {
 
 std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
+void RequestStop() { g_stop = true; }
 
 // Prints the value of a dotted field path of the resolved RunConfig (used by
 // deploy/scripts to read run_id, run_dir, ... with defaults and --set applied).
@@ -131,8 +130,7 @@ int main(int argc, char** argv) {
     options.max_samples = max_samples;
     options.format.max_elements = max_elements;
     options.stop = &g_stop;
-    std::signal(SIGINT, OnSignal);
-    std::signal(SIGTERM, OnSignal);
+    lift::OnStopSignals(&RequestStop);
 
     lift::monitor::Monitor monitor(options);
     if (list->parsed()) return monitor.List(std::cout);

@@ -1,5 +1,5 @@
 // lift-reward: the batched reward server of one shard (docs/reward.md).
-#include <csignal>
+#include <atomic>
 #include <filesystem>
 
 #include <torch/torch.h>
@@ -12,7 +12,7 @@
 
 namespace {
 std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop.store(true); }
+void RequestStop() { g_stop.store(true); }
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -49,8 +49,7 @@ int main(int argc, char** argv) {
     auto model = lift::reward::LoadRewardModel(model_path, cfg.reward());
     lift::Log()->info("loaded {} from {} (logit scale {:.2f})", model->name(), model_path,
                       model->LogitScale());
-    std::signal(SIGINT, OnSignal);
-    std::signal(SIGTERM, OnSignal);
+    lift::OnStopSignals(&RequestStop);
     auto participant = lift::dds::MakeParticipant({cfg.dds().domain(), cfg.dds().cyclone_config()});
     lift::reward::RewardServer server(participant, cfg, static_cast<uint32_t>(flags.id),
                                       std::move(model));

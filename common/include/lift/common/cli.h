@@ -54,6 +54,11 @@ void ValidateRunConfigCommon(const config::RunConfig& cfg, const ConfigSource& s
 // Prints every RunConfig field with its default (for --help-config).
 void PrintConfigFields();
 
+// Routes SIGINT and SIGTERM to `on_stop`, which runs in the signal handler
+// and so must be async-signal-safe (set an atomic flag, nothing else): the
+// one way every long-running process learns it should stop cleanly.
+void OnStopSignals(void (*on_stop)());
+
 // Runs body, turning exceptions into exit codes with a clear message on
 // stderr: ConfigError and CLI11 errors -> 2; anything else -> 1.
 int RunMain(const std::string& role, const std::function<int()>& body);
