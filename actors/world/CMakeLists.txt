@@ -5,6 +5,7 @@ lift_add_library(NAME lift_world
     src/action.cc
     src/counters.cc
     src/items.cc
+    src/ray.cc
     src/render.cc
     src/scene.cc
     src/scripted_agent.cc

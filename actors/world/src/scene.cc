@@ -23,69 +23,18 @@ struct RayHit {
   float t = 0;
 };
 
-RayHit CastRay(const WorldState& s, float ox, float oy, float oz, float dx, float dy, float dz) {
+// What one lidar ray sees: the nearer of the first block and the first entity.
+RayHit CastRay(const WorldState& s, const Ray& ray) {
   RayHit hit;
-  float block_t = kLidarRange + 1;
-  int ix = static_cast<int>(std::floor(ox)), iy = static_cast<int>(std::floor(oy)),
-      iz = static_cast<int>(std::floor(oz));
-  const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1, sz = dz > 0 ? 1 : -1;
-  const float inf = 1e30f;
-  const float tdx = dx != 0 ? std::fabs(1.0f / dx) : inf;
-  const float tdy = dy != 0 ? std::fabs(1.0f / dy) : inf;
-  const float tdz = dz != 0 ? std::fabs(1.0f / dz) : inf;
-  float tmx = dx != 0 ? (dx > 0 ? (ix + 1 - ox) : (ox - ix)) * tdx : inf;
-  float tmy = dy != 0 ? (dy > 0 ? (iy + 1 - oy) : (oy - iy)) * tdy : inf;
-  float tmz = dz != 0 ? (dz > 0 ? (iz + 1 - oz) : (oz - iz)) * tdz : inf;
-  float t = 0;
-  while (t <= kLidarRange) {
-    const Block b = s.GetBlock(ix, iy, iz);
-    if (b != Block::kAir && t > 0) {
-      block_t = t;
-      hit.block = b;
-      hit.t = t;
-      break;
-    }
-    if (tmx < tmy && tmx < tmz) {
-      t = tmx;
-      tmx += tdx;
-      ix += sx;
-    } else if (tmy < tmz) {
-      t = tmy;
-      tmy += tdy;
-      iy += sy;
-    } else {
-      t = tmz;
-      tmz += tdz;
-      iz += sz;
-    }
-    if (iy < 0 || iy >= kSizeY || ix < -1 || iz < -1 || ix > kSizeX || iz > kSizeZ) break;
+  const BlockRayHit block = CastBlockRay(s, ray, kLidarRange);
+  const EntityRayHit entity = CastEntityRay(s, ray, block.hit ? block.t : kLidarRange);
+  if (entity.entity >= 0) {
+    hit.entity = entity.entity;
+    hit.t = entity.t;
+  } else if (block.hit) {
+    hit.block = block.block;
+    hit.t = block.t;
   }
-  float best = std::min(block_t, kLidarRange);
-  for (size_t i = 0; i < s.entities.size(); ++i) {
-    const EntityState& e = s.entities[i];
-    if (!e.alive) continue;
-    const float lo[3] = {e.x - e.half_width, e.y, e.z - e.half_width};
-    const float hi[3] = {e.x + e.half_width, e.y + e.box_height, e.z + e.half_width};
-    const float o[3] = {ox, oy, oz}, d[3] = {dx, dy, dz};
-    float t0 = 0, t1 = best;
-    bool miss = false;
-    for (int k = 0; k < 3 && !miss; ++k) {
-      if (std::fabs(d[k]) < 1e-8f) {
-        if (o[k] < lo[k] || o[k] > hi[k]) miss = true;
-        continue;
-      }
-      float ta = (lo[k] - o[k]) / d[k], tb = (hi[k] - o[k]) / d[k];
-      if (ta > tb) std::swap(ta, tb);
-      t0 = std::max(t0, ta);
-      t1 = std::min(t1, tb);
-      if (t0 > t1) miss = true;
-    }
-    if (miss || t0 >= best) continue;
-    best = t0;
-    hit.entity = static_cast<int>(i);
-    hit.t = t0;
-  }
-  if (hit.entity >= 0) hit.block = Block::kAir;
   return hit;
 }
 
@@ -121,7 +70,7 @@ SceneDescription Describe(const WorldState& s) {
                           kDegToRad;
       const float dx = std::sin(yaw) * std::cos(pitch), dy = std::sin(pitch),
                   dz = std::cos(yaw) * std::cos(pitch);
-      const RayHit h = CastRay(s, ox, oy, oz, dx, dy, dz);
+      const RayHit h = CastRay(s, {ox, oy, oz, dx, dy, dz});
       if (h.entity >= 0) {
         const int sp = static_cast<int>(s.entities[h.entity].species);
         species_dist[sp] = std::min(species_dist[sp], h.t);

@@ -608,75 +608,22 @@ CrosshairHit CastCrosshair(const WorldState& s) {
   const float ox = a.x, oy = a.y + kEyeHeight, oz = a.z;
   float dx, dy, dz;
   EyeDirection(a, &dx, &dy, &dz);
-  // Blocks: 3D DDA up to kBlockReach.
-  float block_t = 1e9f;
-  {
-    int ix = static_cast<int>(std::floor(ox)), iy = static_cast<int>(std::floor(oy)),
-        iz = static_cast<int>(std::floor(oz));
-    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1, sz = dz > 0 ? 1 : -1;
-    const float inf = 1e30f;
-    const float tdx = dx != 0 ? std::fabs(1.0f / dx) : inf;
-    const float tdy = dy != 0 ? std::fabs(1.0f / dy) : inf;
-    const float tdz = dz != 0 ? std::fabs(1.0f / dz) : inf;
-    float tmx = dx != 0 ? ((dx > 0 ? (ix + 1 - ox) : (ox - ix)) * tdx) : inf;
-    float tmy = dy != 0 ? ((dy > 0 ? (iy + 1 - oy) : (oy - iy)) * tdy) : inf;
-    float tmz = dz != 0 ? ((dz > 0 ? (iz + 1 - oz) : (oz - iz)) * tdz) : inf;
-    float t = 0;
-    while (t <= kBlockReach) {
-      const Block b = s.GetBlock(ix, iy, iz);
-      if (b != Block::kAir && t > 0) {
-        block_t = t;
-        hit.kind = CrosshairHit::Kind::kBlock;
-        hit.bx = ix;
-        hit.by = iy;
-        hit.bz = iz;
-        hit.block = b;
-        hit.distance = t;
-        break;
-      }
-      if (tmx < tmy && tmx < tmz) {
-        t = tmx;
-        tmx += tdx;
-        ix += sx;
-      } else if (tmy < tmz) {
-        t = tmy;
-        tmy += tdy;
-        iy += sy;
-      } else {
-        t = tmz;
-        tmz += tdz;
-        iz += sz;
-      }
-      if (iy < 0 || iy >= kSizeY) break;
-    }
+  const Ray ray{ox, oy, oz, dx, dy, dz};
+  const BlockRayHit block = CastBlockRay(s, ray, kBlockReach);
+  if (block.hit) {
+    hit.kind = CrosshairHit::Kind::kBlock;
+    hit.bx = block.x;
+    hit.by = block.y;
+    hit.bz = block.z;
+    hit.block = block.block;
+    hit.distance = block.t;
   }
-  // Entities: slab test.
-  float best = std::min(block_t, kEntityReach);
-  for (size_t i = 0; i < s.entities.size(); ++i) {
-    const EntityState& e = s.entities[i];
-    if (!e.alive) continue;
-    const float lo[3] = {e.x - e.half_width, e.y, e.z - e.half_width};
-    const float hi[3] = {e.x + e.half_width, e.y + e.box_height, e.z + e.half_width};
-    const float o[3] = {ox, oy, oz}, d[3] = {dx, dy, dz};
-    float t0 = 0, t1 = best;
-    bool miss = false;
-    for (int k = 0; k < 3 && !miss; ++k) {
-      if (std::fabs(d[k]) < 1e-8f) {
-        if (o[k] < lo[k] || o[k] > hi[k]) miss = true;
-        continue;
-      }
-      float ta = (lo[k] - o[k]) / d[k], tb = (hi[k] - o[k]) / d[k];
-      if (ta > tb) std::swap(ta, tb);
-      t0 = std::max(t0, ta);
-      t1 = std::min(t1, tb);
-      if (t0 > t1) miss = true;
-    }
-    if (miss || t0 >= best) continue;
-    best = t0;
+  const EntityRayHit entity = CastEntityRay(s, ray, block.hit ? std::min(block.t, kEntityReach) : kEntityReach);
+  if (entity.entity >= 0) {
     hit.kind = CrosshairHit::Kind::kEntity;
-    hit.entity = static_cast<int>(i);
+    hit.entity = entity.entity;
     hit.block = Block::kAir;
-    hit.distance = t0;
+    hit.distance = entity.t;
   }
   return hit;
 }

@@ -168,6 +168,25 @@ std::optional<std::array<int, 2>> ProjectWorldPoint(const WorldState& s, float x
 // scene.cc
 SceneDescription Describe(const WorldState& s);
 
+// ray.cc: a ray from (ox, oy, oz) along the unit direction (dx, dy, dz).
+struct Ray {
+  float ox, oy, oz, dx, dy, dz;
+};
+struct BlockRayHit {
+  bool hit = false;
+  int x = 0, y = 0, z = 0;
+  Block block = Block::kAir;
+  float t = 0;
+};
+// The first non-air block after the origin's cell within distance max_t.
+BlockRayHit CastBlockRay(const WorldState& s, const Ray& r, float max_t);
+struct EntityRayHit {
+  int entity = -1;  // index into s.entities, -1: none
+  float t = 0;
+};
+// The nearest live entity box the ray enters before max_t.
+EntityRayHit CastEntityRay(const WorldState& s, const Ray& r, float max_t);
+
 // world.cc: ray from the eye along the view direction.
 CrosshairHit CastCrosshair(const WorldState& s);
 void EyeDirection(const AgentState& a, float* dx, float* dy, float* dz);
