@@ -1,11 +1,14 @@
 #include "lift/common/config.h"
 
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
+
+#include "lift/common/hash.h"
 
 namespace lift {
 namespace {
@@ -185,12 +188,43 @@ ConfigSource LoadTextConfig(const std::string& path, const std::vector<std::stri
   return ParseTextConfig(path.empty() ? "<defaults>" : path, text, overrides, message);
 }
 
+void MaterializeDefaults(Message* message) {
+  const Descriptor* descriptor = message->GetDescriptor();
+  const Reflection* reflection = message->GetReflection();
+  for (int i = 0; i < descriptor->field_count(); ++i) {
+    const FieldDescriptor* f = descriptor->field(i);
+    if (f->is_repeated()) continue;
+    if (f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+      MaterializeDefaults(reflection->MutableMessage(message, f));
+      continue;
+    }
+    if (reflection->HasField(*message, f) || f->containing_oneof() != nullptr) continue;
+    switch (f->cpp_type()) {
+      case FieldDescriptor::CPPTYPE_INT32: reflection->SetInt32(message, f, reflection->GetInt32(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_INT64: reflection->SetInt64(message, f, reflection->GetInt64(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_UINT32: reflection->SetUInt32(message, f, reflection->GetUInt32(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_UINT64: reflection->SetUInt64(message, f, reflection->GetUInt64(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_DOUBLE: reflection->SetDouble(message, f, reflection->GetDouble(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_FLOAT: reflection->SetFloat(message, f, reflection->GetFloat(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_BOOL: reflection->SetBool(message, f, reflection->GetBool(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_ENUM: reflection->SetEnum(message, f, reflection->GetEnum(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_STRING: reflection->SetString(message, f, reflection->GetString(*message, f)); break;
+      default: break;
+    }
+  }
+}
+
 std::string ConfigToText(const Message& message) {
+  std::unique_ptr<Message> full(message.New());
+  full->CopyFrom(message);
+  MaterializeDefaults(full.get());
   TextFormat::Printer printer;
   std::string out;
-  printer.PrintToString(message, &out);
+  printer.PrintToString(*full, &out);
   return out;
 }
+
+std::string ConfigFingerprint(const Message& message) { return HashHex(Hash64(ConfigToText(message))); }
 
 namespace {
 void ListFields(const Descriptor* descriptor, const std::string& prefix, int depth,

@@ -101,5 +101,27 @@ TEST(Config, ListFieldsShowsDefaults) {
   EXPECT_TRUE(found);
 }
 
+TEST(Config, FingerprintIgnoresSpellingButNotValues) {
+  auto fingerprint = [](const std::string& text) {
+    RunConfig cfg;
+    ParseTextConfig("run.textproto", text, {}, &cfg);
+    return ConfigFingerprint(cfg.reward());
+  };
+  const std::string plain = fingerprint("");
+  // The default written out, with a comment, is the same model definition.
+  EXPECT_EQ(fingerprint("# the default H\nreward {\n  window: 16\n}\n"), plain);
+  EXPECT_EQ(fingerprint("reward { training { steps: 600 } }"), plain);
+  EXPECT_NE(fingerprint("reward { window: 8 }"), plain);
+  EXPECT_NE(fingerprint("reward { training { steps: 601 } }"), plain);
+  EXPECT_EQ(plain.size(), 16u);
+}
+
+TEST(Config, ConfigToTextSpellsOutDefaults) {
+  RunConfig cfg;
+  const std::string text = ConfigToText(cfg);
+  EXPECT_NE(text.find("reward_shards: 1"), std::string::npos) << text;
+  EXPECT_NE(text.find("window: 16"), std::string::npos) << text;
+}
+
 }  // namespace
 }  // namespace lift

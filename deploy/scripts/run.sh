@@ -7,6 +7,11 @@
 #
 #   ./deploy/lift run [--preset default|paper|tiny] [--config FILE]
 #                     [--run-id ID] [--actors N] [--reward-servers M] [--resume]
+#                     [--no-eval] [--models-only]
+#
+# At the end it evaluates the last checkpoint and the prior alone zero-shot
+# on the 8 target tasks (lift-eval, eval.episodes each) unless --no-eval.
+# --models-only: prepare (train or find) the embedded models, then exit.
 set -euo pipefail
 
 ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
@@ -22,6 +27,8 @@ run_id=""
 actors=""
 shards=""
 resume=""
+eval_at_end=1
+models_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --preset) preset="$2"; shift 2 ;;
@@ -30,7 +37,9 @@ while [ $# -gt 0 ]; do
     --actors) actors="$2"; shift 2 ;;
     --reward-servers) shards="$2"; shift 2 ;;
     --resume) resume="--resume"; shift ;;
-    -h|--help) sed -n '2,11p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --no-eval) eval_at_end=0; shift ;;
+    --models-only) models_only=1; shift ;;
+    -h|--help) sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" 2 ;;
   esac
 done
@@ -61,11 +70,11 @@ sets=(--set "run_id=$run_id" --set "run_dir=$run_dir" --set "num_actors=$actors"
       --set "reward_shards=$shards")
 
 # --- the embedded models, trained once per model definition --------------
-# The cache key covers exactly the config blocks that define a model.
-block() { sed -n "/^$1 {/,/^}/p" "$config"; }
-sub_block() { block "$1" | sed -n "/^  $2 {/,/^  }/p"; }
-vlm_key="$( { block reward | grep -v -E '^\s*(window|model_path)' ; block reward | grep -E '^\s*window:'; block world | grep -E '^\s*(height|width):'; } | sha256sum | cut -c1-16)"
-prior_key="$( { sub_block learner policy; sub_block learner prior; block world | grep -E '^\s*(height|width):'; } | sha256sum | cut -c1-16)"
+# The cache key covers exactly the config fields that define a model, with
+# defaults spelled out, so every spelling of the same model (a preset, a
+# composed method config) finds the same file.
+vlm_key="$("$BIN/lift-vlm" --config "$config" "${sets[@]}" fingerprint)" || die "cannot read the config" 2
+prior_key="$("$BIN/lift-prior" --config "$config" "${sets[@]}" fingerprint)" || die "cannot read the config" 2
 vlm="$models/vlm-$vlm_key.pt"
 prior="$models/prior-$prior_key.blob"
 if [ ! -f "$vlm" ]; then
@@ -85,6 +94,32 @@ else
   say "behaviour prior: $prior (cached)"
 fi
 sets+=(--set "reward.model_path=$vlm" --set "learner.prior_path=$prior")
+if [ "$models_only" -eq 1 ]; then
+  say "models ready: $vlm $prior"
+  exit 0
+fi
+
+# --- zero-shot evaluation at the end -------------------------------------------
+# The trained policy and the prior alone on the 8 target tasks with the
+# human instructions (eval.episodes each, world seeds never trained on):
+# the "did it learn?" table. Skipped when lift-eval was not built.
+evaluate_run() {
+  [ "$eval_at_end" -eq 1 ] || return 0
+  [ -x "$BIN/lift-eval" ] || { say "lift-eval not built: no evaluation"; return 0; }
+  local latest="$run_dir/checkpoints/latest"
+  [ -f "$latest" ] || { say "no checkpoint in $run_dir/checkpoints: no evaluation"; return 0; }
+  local ckpt
+  ckpt="$run_dir/checkpoints/$(tr -d '[:space:]' < "$latest")"
+  say "evaluating $ckpt and the prior alone zero-shot on the 8 target tasks (log: $run_dir/logs/eval.log)"
+  "$BIN/lift-eval" --config "$config" "${sets[@]}" --policy prior --checkpoint "$prior" \
+    --method prior --out "$run_dir/eval/prior" >"$run_dir/eval-prior.md" 2>>"$run_dir/logs/eval.log" ||
+    die "lift-eval of the prior failed (log: $run_dir/logs/eval.log)"
+  "$BIN/lift-eval" --config "$config" "${sets[@]}" --checkpoint "$ckpt" --method "$run_id" \
+    --out "$run_dir/eval/trained" >"$run_dir/eval-trained.md" 2>>"$run_dir/logs/eval.log" ||
+    die "lift-eval of $ckpt failed (log: $run_dir/logs/eval.log)"
+  cat "$run_dir/eval-prior.md" "$run_dir/eval-trained.md"
+  say "evaluation: $run_dir/eval/{prior,trained}/summary.md (+ CSV)"
+}
 
 # --- launch -----------------------------------------------------------------
 say "run '$run_id': $actors actors, $shards reward servers, logs in $run_dir/logs, metrics in $run_dir/metrics"
@@ -106,6 +141,7 @@ if [ -x "$ROOT/deploy/scripts/launch.sh" ]; then
   kill "$tail_pid" 2>/dev/null || true
   [ "$rc" -eq 0 ] || die "the run ended with code $rc: see $run_dir/logs/" "$rc"
   say "training finished: metrics $run_dir/metrics/learner.csv (TensorBoard: tensorboard --logdir $run_dir/metrics), checkpoints $run_dir/checkpoints"
+  evaluate_run
   exit 0
 fi
 
@@ -170,3 +206,4 @@ wait "$learner_pid" && learner_rc=0 || learner_rc=$?
 kill "$tail_pid" 2>/dev/null || true
 [ "$learner_rc" -eq 0 ] || die "the learner failed (code $learner_rc): see $run_dir/logs/learner.log"
 say "training finished: metrics $run_dir/metrics/learner.csv (TensorBoard: tensorboard --logdir $run_dir/metrics), checkpoints $run_dir/checkpoints"
+evaluate_run

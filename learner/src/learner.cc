@@ -91,6 +91,12 @@ policy::PolicyNet LoadPrior(const config::RunConfig& cfg) {
     Log()->warn("learner.random_prior: the prior is randomly initialised (tests only)");
     return policy::PolicyNet(cfg.learner().policy());
   }
+  if (cfg.learner().policy().no_prior()) {
+    // The ablation: no prior initialisation at all, whatever prior_path says.
+    Log()->info("learner.policy.no_prior: random initialisation (seed {}), every parameter trainable",
+                cfg.learner().policy().init_seed());
+    return policy::PolicyNet(cfg.learner().policy());
+  }
   const std::string path = cfg.learner().prior_path().empty()
                                ? cfg.run_dir() + "/../models/prior.blob"
                                : cfg.learner().prior_path();
@@ -486,7 +492,17 @@ LearnerResult Learner::Impl::Run() {
           partial = true;
           break;
         }
-        if (Seconds(now - last_log) > 30) {
+        if (Seconds(now - last_log) > 30 && batch->size() == 0) {
+          // Nothing to train on yet: the deadline only runs from the first
+          // episode (an iteration of zero episodes is no progress), so say
+          // what is missing instead.
+          last_log = now;
+          Log()->warn("iteration {}: no episode yet after {:.0f} s (pending segments {}, unjoined "
+                      "rewards {}): are the actors and reward servers of run '{}' up? "
+                      "(lift-monitor status)",
+                      iteration.load() + 1, Seconds(now - iter_start), joiner->PendingSegments(),
+                      joiner->unjoined_rewards(), run_id);
+        } else if (Seconds(now - last_log) > 30) {
           last_log = now;
           Log()->info("iteration {}: {}/{} episodes (pending segments {}, unjoined rewards {}), "
                       "waiting (deadline {:.0f} s after the first episode)",

@@ -50,7 +50,11 @@ int Train(const lift::config::RunConfig& cfg, const std::string& out) {
   auto data = lift::policy::GeneratePlayData(pc, WorldFromConfig(cfg), int(cfg.torch_threads()));
   const double gen_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log->info("play data: {} episodes, {} steps in {:.1f} s", data.actions.size(), data.steps(), gen_s);
-  lift::policy::PolicyNet net(cfg.learner().policy());
+  // The prior is the cloned behaviour whatever the run's ablation flag:
+  // no_prior only tells the learner not to start from it.
+  auto prior_cfg = cfg.learner().policy();
+  prior_cfg.clear_no_prior();
+  lift::policy::PolicyNet net(prior_cfg);
   lift::MetricsWriter metrics(cfg.run_dir() + "/prior", "prior");
   auto stats = lift::policy::TrainPrior(net, data, pc, &metrics);
   log->info("behaviour cloning: {} steps in {:.1f} s, loss {:.4f} -> {:.4f}, accuracy {:.3f}{}",
@@ -158,6 +162,8 @@ int main(int argc, char** argv) {
     bench->add_option("--model", model, "policy checkpoint (default: untrained learner.policy)");
     bench->add_option("--envs", env_counts, "env counts to measure");
     bench->add_option("--steps", steps, "steps per measurement");
+    auto* fingerprint = app.add_subcommand(
+        "fingerprint", "print the cache key of the prior the config defines (learner.policy, learner.prior, world size)");
     app.require_subcommand(0, 1);
     LIFT_PARSE_CLI(app, argc, argv);
     if (flags.help_config) {
@@ -176,6 +182,18 @@ int main(int argc, char** argv) {
     lift::policy::ThrowIfInvalid(lift::policy::ValidatePriorConfig(cfg.learner().prior()), source,
                                  "learner.prior");
     CheckSizes(cfg, source);
+    if (*fingerprint) {
+      // Exactly what Train reads (play data from the world, then cloning).
+      lift::config::RunConfig defining;
+      defining.mutable_world()->set_height(cfg.world().height());
+      defining.mutable_world()->set_width(cfg.world().width());
+      defining.mutable_world()->set_max_steps(cfg.world().max_steps());
+      *defining.mutable_learner()->mutable_policy() = cfg.learner().policy();
+      defining.mutable_learner()->mutable_policy()->clear_no_prior();  // not read by Train
+      *defining.mutable_learner()->mutable_prior() = cfg.learner().prior();
+      std::printf("%s\n", lift::ConfigFingerprint(defining).c_str());
+      return lift::kExitOk;
+    }
     torch::set_num_threads(int(cfg.torch_threads()));
     if (*train) return Train(cfg, out);
     if (*eval) {

@@ -4,6 +4,7 @@
 //   lift-vlm report --model PATH [--instructions FILE] --out DIR
 //   lift-vlm init   --out PATH [--seed N]         (random weights, for tests)
 //   lift-vlm bench  [--model PATH] [--segments N] [--steps T]
+//   lift-vlm fingerprint --config FILE   (cache key of the model it defines)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -127,18 +128,31 @@ int main(int argc, char** argv) {
     bool frame_once_only = false;
     bench->add_flag("--frame-once-only", frame_once_only, "skip the naive baselines");
 
+    auto* fingerprint = app.add_subcommand(
+        "fingerprint", "print the cache key of the model the config defines (reward.window, architecture, training)");
+
     LIFT_PARSE_CLI(app, argc, argv);
     if (flags.help_config) {
       lift::PrintConfigFields();
       return lift::kExitOk;
     }
     if (app.get_subcommands().empty()) {
-      std::fprintf(stderr, "%s\nlift-vlm: a subcommand is required (train, report, init, bench)\n",
+      std::fprintf(stderr, "%s\nlift-vlm: a subcommand is required (train, report, init, bench, fingerprint)\n",
                    app.help().c_str());
       return lift::kExitUsage;
     }
     lift::config::RunConfig cfg;
     lift::LoadRunConfig(flags, &cfg);
+    if (*fingerprint) {
+      // Exactly what TrainVlm reads; nothing else (stabilization, score,
+      // server) changes the trained weights.
+      lift::config::RewardConfig defining;
+      defining.set_window(cfg.reward().window());
+      *defining.mutable_architecture() = cfg.reward().architecture();
+      *defining.mutable_training() = cfg.reward().training();
+      std::printf("%s\n", lift::ConfigFingerprint(defining).c_str());
+      return lift::kExitOk;
+    }
     lift::InitLogging({"vlm", flags.id, flags.log_level, ""});
     torch::set_num_threads(threads > 0 ? threads : static_cast<int>(cfg.torch_threads()));
 

@@ -63,9 +63,19 @@ ConfigSource ParseTextConfig(const std::string& name, const std::string& text,
 // Applies one "a.b.c=value" override. Throws ConfigError naming the override.
 void ApplyOverride(const std::string& override_text, google::protobuf::Message* message);
 
+// Sets every unset singular field, in nested messages too, to its default
+// value explicitly, so "absent" and "spelled out as the default" compare and
+// print the same.
+void MaterializeDefaults(google::protobuf::Message* message);
+
 // The message as text format with every field, defaults included (for
 // logging the resolved config and for --help listings).
 std::string ConfigToText(const google::protobuf::Message& message);
+
+// 16 hex digits identifying the message's content with defaults
+// materialized: the same for any spelling of the same values (comments,
+// order, defaults written out or not). Used as a cache key for trained models.
+std::string ConfigFingerprint(const google::protobuf::Message& message);
 
 // One line per field: "learner.ppo.clip (double, default 0.2): <comment>"
 // from the descriptors (comments are not in descriptors; callers may add
