@@ -15,7 +15,7 @@ endif()
 
 lift_add_binary(NAME lift-apt TORCH
   SOURCES src/main.cc
-  DEPS lift::apt)
+  DEPS lift::apt lift::policy)
 
 lift_add_test(NAME lift_apt_tests TORCH
   SOURCES src/pbe_test.cc src/vae_test.cc src/intrinsic_reward_test.cc

@@ -1,6 +1,10 @@
 // lift-apt: tools of the APT baselines.
 //   lift-apt train-vae --config FILE [--out PATH]   trains the `apt` VAE on
-//   task-agnostic rollouts and writes it to apt.vae_path (or --out).
+//   task-agnostic rollouts (apt.vae.rollout_policy: scripted "play", or the
+//   behaviour "prior" at apt.vae.prior_path, as the paper) on the training
+//   worlds and writes it to apt.vae_path (or --out).
+#include <cstring>
+
 #include <torch/torch.h>
 
 #include "lift/apt/intrinsic_reward.h"
@@ -9,9 +13,49 @@
 #include "lift/common/files.h"
 #include "lift/common/logging.h"
 #include "lift/common/progress.h"
+#include "lift/policy/evaluate.h"
 #include "run_config.pb.h"
 
 #include <filesystem>
+
+namespace {
+
+// Frames of the frozen prior acting in the training worlds (adapters at
+// g = 0, zero instruction: the bare prior), every frame_stride-th frame of
+// each environment, rollouts episodes spread over the 8 setups.
+torch::Tensor CollectPriorFrames(const lift::apt::RolloutOptions& ro, const std::string& prior_path,
+                                 int torch_threads) {
+  auto loaded = lift::policy::LoadPolicy(prior_path);
+  if (!loaded.ok()) throw std::runtime_error("apt.vae.prior_path " + prior_path + ": " + loaded.status().ToString());
+  lift::policy::PolicyNet net = loaded.value();
+  net->ResetAdapters();
+  lift::policy::EvalOptions eo;
+  eo.episodes_per_setup = std::max(1, (ro.rollouts + lift::world::kNumSetups - 1) / lift::world::kNumSetups);
+  eo.seed = ro.seed;
+  eo.training_seed = ro.training_seed;
+  eo.world.height = ro.height;
+  eo.world.width = ro.width;
+  eo.world.max_steps = ro.max_steps;
+  const size_t frame_bytes = size_t(ro.height) * ro.width * 3;
+  std::vector<std::vector<uint8_t>> kept;
+  std::vector<int64_t> seen(size_t(eo.num_envs), 0);
+  eo.on_frame = [&](int env, const uint8_t* rgb) {
+    if (seen[size_t(env)]++ % ro.frame_stride == 0) kept.emplace_back(rgb, rgb + frame_bytes);
+  };
+  const int d = net->instruction_dim();
+  const auto result =
+      lift::policy::EvaluateInWorld(net, eo, [d](lift::world::Setup) { return std::vector<float>(size_t(d), 0.0f); });
+  lift::Log()->info("prior rollouts: {} episodes, {} env steps in {:.1f} s ({} torch threads), mean success {:.2f}",
+                    eo.episodes_per_setup * lift::world::kNumSetups, result.env_steps, result.seconds,
+                    torch_threads, result.mean_success);
+  auto out = torch::empty({int64_t(kept.size()), ro.height, ro.width, 3}, torch::kUInt8);
+  for (size_t i = 0; i < kept.size(); ++i) {
+    std::memcpy(out.data_ptr<uint8_t>() + i * frame_bytes, kept[i].data(), frame_bytes);
+  }
+  return out;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   return lift::RunMain("apt", [&]() -> int {
@@ -33,10 +77,6 @@ int main(int argc, char** argv) {
     lift::apt::ValidateAptConfig(cfg, &source);
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
     const auto& v = cfg.apt().vae();
-    if (v.rollout_policy() != "play") {
-      throw lift::ConfigError(source.Where("apt.vae.rollout_policy"),
-                              "only \"play\" rollouts are implemented in this build");
-    }
     if (out.empty()) out = lift::apt::VaePath(cfg);
     lift::apt::RolloutOptions ro;
     ro.rollouts = static_cast<int>(v.rollouts());
@@ -46,9 +86,11 @@ int main(int argc, char** argv) {
     ro.max_steps = static_cast<int>(cfg.world().max_steps());
     ro.training_seed = static_cast<int>(cfg.world().training_seed());
     ro.seed = v.seed();
-    lift::Log()->info("collecting {} play rollouts ({}x{}, every {}th frame)", ro.rollouts, ro.height,
-                      ro.width, ro.frame_stride);
-    auto frames = lift::apt::CollectPlayFrames(ro);
+    lift::Log()->info("collecting {} {} rollouts ({}x{}, every {}th frame)", ro.rollouts, v.rollout_policy(),
+                      ro.height, ro.width, ro.frame_stride);
+    auto frames = v.rollout_policy() == "prior"
+                      ? CollectPriorFrames(ro, v.prior_path(), static_cast<int>(cfg.torch_threads()))
+                      : lift::apt::CollectPlayFrames(ro);
     lift::Log()->info("{} frames; training VAE (base {} latent {}x{}x{}) for {} epochs", frames.size(0),
                       v.base_channels(), v.latent_channels(), v.input_size() / 16, v.input_size() / 16,
                       v.epochs());

@@ -50,11 +50,13 @@ EvalResult EvaluateInWorld(PolicyNet net, const EvalOptions& options,
                                   std::to_string(d));
     }
     embeddings.push_back(std::move(emb));
-    const auto seeds = lift::world::EvaluationWorldSeeds(options.episodes_per_setup,
-                                                         options.seed * 1000003ull + i);
+    const auto seeds = options.training_seed > 0
+                           ? lift::world::TrainingWorldSeeds(options.training_seed, setup)
+                           : lift::world::EvaluationWorldSeeds(options.episodes_per_setup,
+                                                               options.seed * 1000003ull + i);
     for (int e = 0; e < options.episodes_per_setup; ++e) {
       const uint64_t key[3] = {options.seed, uint64_t(i), uint64_t(e)};
-      jobs.push_back({int(i), setup, seeds[e], lift::Hash64(key, sizeof(key))});
+      jobs.push_back({int(i), setup, seeds[size_t(e) % seeds.size()], lift::Hash64(key, sizeof(key))});
     }
   }
   const int k = options.num_envs;
@@ -88,6 +90,7 @@ EvalResult EvaluateInWorld(PolicyNet net, const EvalOptions& options,
       if (!active[env]) continue;
       worlds[env].Render(frames[env].data());
       ptrs[env] = frames[env].data();
+      if (options.on_frame) options.on_frame(env, frames[env].data());
       any = true;
     }
     if (!any) break;

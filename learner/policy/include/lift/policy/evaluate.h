@@ -23,6 +23,13 @@ struct EvalOptions {
   bool sample = true;        // false: per-head argmax
   uint64_t seed = 1;         // world seeds (EvaluationWorldSeeds) and sampling
   lift::world::WorldOptions world;
+  // 0: held-out evaluation worlds (EvaluationWorldSeeds). 1..3: the worlds of
+  // that training seed (TrainingWorldSeeds, cycled), for collecting data on
+  // training start states (the APT VAE's prior rollouts).
+  int training_seed = 0;
+  // Called with every rendered frame (env index, H*W*3 RGB) before the
+  // policy acts on it; may be empty.
+  std::function<void(int env, const uint8_t* rgb)> on_frame;
 };
 
 struct SetupResult {
