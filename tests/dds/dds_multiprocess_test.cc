@@ -103,9 +103,12 @@ TEST_P(ExchangeTest, TwoProcessesExchangeValuesExactly) {
   ASSERT_TRUE(sub.process->WaitForLine("\"ready\"", seconds(20))) << sub.Stderr();
   ProbeProcess pub("pub_" + c.topic, {"pub", "--topic", c.topic, "--run", run, "--count", "3",
                                       "--size", std::to_string(c.size), "--wait-readers", "1",
-                                      "--wait-s", "30"});
+                                      "--wait-s", "30", "--rate-hz", "20"});
   EXPECT_EQ(pub.process->Wait(seconds(60)), 0) << pub.Stderr();
   EXPECT_EQ(sub.process->Wait(seconds(60)), 0) << sub.Stderr();
+  // Paced (20 Hz): Status is best-effort, and a burst of 3 back-to-back
+  // writes under a loaded machine lost two of them once (best-effort gives
+  // no repair); the other topics are reliable and unaffected.
   const std::vector<json> sent = pub.Samples("sent");
   const std::vector<json> got = sub.Samples("sample");
   ASSERT_EQ(sent.size(), 3u);

@@ -182,20 +182,10 @@ struct RewardServer::Impl {
             s.source_time_ns = info.source_timestamp;
             got.push_back(std::move(s));
           };
-      // One sample per take: Cyclone 0.10's reader loan remembers the largest
-      // `max` ever asked for and fills that many slots of the caller's
-      // buffer on later takes, so a take's max must never shrink (see
-      // docs/reward.md). Bounded by `room`, so back-pressure still holds.
-      Result<int> n = 0;
-      for (int i = 0; i < room; ++i) {
-        const uint64_t dropped_before = trajectories.dropped() + drops.total();
-        const size_t before = got.size();
-        n = trajectories.Take(on_sample, std::chrono::milliseconds(0), 1);
-        if (!n.ok()) break;
-        if (got.size() == before && trajectories.dropped() + drops.total() == dropped_before) {
-          break;  // nothing left
-        }
-      }
+      // Up to `room` per take, so back-pressure holds (the reader keeps its
+      // loan slots sized for the largest take: Cyclone 0.10's loan quirk,
+      // see lift/dds/endpoint.h).
+      const Result<int> n = trajectories.Take(on_sample, std::chrono::milliseconds(0), room);
       if (!n.ok()) {
         Log("reward")->error("taking trajectories: {}", n.status().ToString());
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
