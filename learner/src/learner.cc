@@ -605,6 +605,7 @@ LearnerResult Learner::Impl::Run() {
     m["ppo/entropy"] = stats.entropy;
     m["ppo/kl_coefficient"] = stats.kl_coefficient;
     m["ppo/explained_variance"] = stats.explained_variance;
+    m["ppo/no_reward"] = stats.no_reward ? 1.0 : 0.0;
     m["ppo/epochs"] = stats.epochs;
     m["ppo/minibatches"] = stats.minibatches;
     m["ppo/early_stopped"] = stats.early_stopped ? 1 : 0;

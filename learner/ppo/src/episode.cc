@@ -73,8 +73,10 @@ BatchGae ComputeBatchGae(const std::vector<Episode>& episodes,
                          double lambda, bool normalize) {
   BatchGae out;
   double n = 0, sum = 0, sq = 0, ret_sum = 0, ret_sq = 0, res_sum = 0, res_sq = 0;
+  bool any_reward = false;
   for (size_t i = 0; i < episodes.size(); ++i) {
     const Episode& e = episodes[i];
+    for (float r : e.rewards) any_reward |= r != 0.0f;
     const std::vector<float>& v = values ? (*values)[i] : e.values;
     std::vector<float> adv, ret;
     ComputeGae(e.rewards, v, e.truncated, e.bootstrap_value, gamma, lambda, &adv, &ret);
@@ -97,7 +99,10 @@ BatchGae ComputeBatchGae(const std::vector<Episode>& episodes,
   const double ret_var = std::max(0.0, ret_sq / n - (ret_sum / n) * (ret_sum / n));
   const double res_var = std::max(0.0, res_sq / n - (res_sum / n) * (res_sum / n));
   out.explained_variance = ret_var > 1e-12 ? 1.0 - res_var / ret_var : 0.0;
-  if (normalize) {
+  out.no_reward = !any_reward;
+  if (normalize && out.no_reward) {
+    for (auto& a : out.advantages) std::fill(a.begin(), a.end(), 0.0f);
+  } else if (normalize) {
     const double scale = 1.0 / (out.stddev + 1e-8);
     for (auto& a : out.advantages) {
       for (float& x : a) x = float((x - out.mean) * scale);

@@ -89,6 +89,26 @@ TEST(Gae, BatchNormalisationIsOverAllSteps) {
   EXPECT_NEAR(gae.returns[1][1], 14.5, 1e-5);
 }
 
+TEST(Gae, NoRewardAnywhereGivesZeroNormalisedAdvantages) {
+  // Values that differ (a value head's errors) but no reward at all: nothing
+  // to learn, so no policy-gradient direction after normalisation.
+  std::vector<Episode> batch = {Make({0, 0}, {0.3f, -0.2f}, true, false, 0.f),
+                                Make({0, 0, 0}, {0.1f, 0.5f, -0.4f}, false, true, 0.7f)};
+  auto gae = ComputeBatchGae(batch, nullptr, 0.9, 0.8, /*normalize=*/true);
+  EXPECT_TRUE(gae.no_reward);
+  for (auto& a : gae.advantages) {
+    for (float x : a) EXPECT_EQ(x, 0.0f);
+  }
+  // Unnormalised, the raw GAE is kept (for diagnostics), and one non-zero
+  // reward anywhere restores normal standardisation.
+  auto raw = ComputeBatchGae(batch, nullptr, 0.9, 0.8, /*normalize=*/false);
+  EXPECT_NE(raw.advantages[0][0], 0.0f);
+  batch[1].rewards[2] = 0.01f;
+  auto some = ComputeBatchGae(batch, nullptr, 0.9, 0.8, /*normalize=*/true);
+  EXPECT_FALSE(some.no_reward);
+  EXPECT_NE(some.advantages[0][0], 0.0f);
+}
+
 TEST(Gae, ValidateEpisodeCatchesInconsistencies) {
   Episode e = Make({1, 2}, {0, 0}, true, false, 0.f);
   e.instruction = {1.f, 0.f};

@@ -145,6 +145,7 @@ std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Epis
   BatchGae gae = ComputeBatchGae(episodes, &values, cfg_.gamma(), cfg_.gae_lambda(),
                                  cfg_.normalize_advantages());
   stats->explained_variance = gae.explained_variance;
+  stats->no_reward = gae.no_reward;
   for (size_t i = 0; i < episodes.size(); ++i) {
     p->advantage.push_back(torch::tensor(gae.advantages[i]));
     p->target.push_back(torch::tensor(gae.returns[i]));

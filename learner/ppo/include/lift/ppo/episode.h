@@ -53,11 +53,15 @@ void ComputeGae(const Episode& e, double gamma, double lambda, std::vector<float
 // GAE for a batch: each episode on its own (nothing flows across episode
 // boundaries), with values[i] as episode i's V(s_t) (null: each episode's
 // behaviour values), then, when `normalize`, advantages standardised over
-// all steps of the batch.
+// all steps of the batch. A batch whose rewards are all exactly zero (no
+// task signal: e.g. no stabilized reward anywhere) gets zero advantages when
+// `normalize`: standardising would blow the value function's errors up to
+// unit scale and push the policy along noise.
 struct BatchGae {
   std::vector<std::vector<float>> advantages, returns;
   double mean = 0, stddev = 0;      // of the raw advantages
   double explained_variance = 0;    // 1 - Var(returns - V) / Var(returns)
+  bool no_reward = false;           // every reward of the batch was 0
 };
 BatchGae ComputeBatchGae(const std::vector<Episode>& episodes,
                          const std::vector<std::vector<float>>* values, double gamma,

@@ -49,6 +49,7 @@ struct UpdateStats {
   double seconds = 0;        // wall time of Update
   double encode_seconds = 0; // of which: frame features + no-grad prior/old pass
   bool early_stopped = false;
+  bool no_reward = false;    // no reward in the batch: zero advantages (see BatchGae)
 };
 
 // Thrown by Update / Load on bad input (inconsistent episodes, wrong
