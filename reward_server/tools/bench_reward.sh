@@ -7,6 +7,7 @@
 #    segments of 50 steps + 15 context frames at 64x64 as fast as
 #    back-pressure allows; a sink reads every Reward (AllShardsPattern).
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 BUILD=${1:-build}
 MODEL=${2:-}
 BIN=$BUILD/bin

@@ -9,6 +9,7 @@
 #
 #   tests/e2e/bench_e2e.sh [CONFIG] [ITERATIONS]     (LIFT_BIN_DIR: binaries)
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n '2,10p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BIN="${LIFT_BIN_DIR:-$ROOT/build/bin}"
 CONFIG="${1:-$ROOT/deploy/configs/default.textproto}"

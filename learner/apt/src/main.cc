@@ -13,6 +13,7 @@
 #include "lift/common/files.h"
 #include "lift/common/logging.h"
 #include "lift/common/progress.h"
+#include "lift/common/version.h"
 #include "lift/policy/evaluate.h"
 #include "run_config.pb.h"
 
@@ -61,6 +62,7 @@ int main(int argc, char** argv) {
   return lift::RunMain("apt", [&]() -> int {
     CLI::App app{"lift-apt: tools of the APT baselines (see docs/evaluation.md)"};
     app.require_subcommand(1);
+    app.set_version_flag("--version", std::string("lift ") + LIFT_VERSION);
     lift::CommonFlags flags;
     std::string out;
     auto* train = app.add_subcommand("train-vae", "train the apt VAE on task-agnostic rollouts");
