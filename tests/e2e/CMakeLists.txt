@@ -7,7 +7,7 @@ lift_add_test(NAME lift_e2e_tests
   TIMEOUT 300
   LABELS e2e
   SERIAL)
-foreach(dep lift-proposer lift-reward lift-learner lift-actor lift-vlm)
+foreach(dep lift-proposer lift-reward lift-learner lift-actor lift-vlm lift-eval lift-apt)
   if(TARGET ${dep})
     add_dependencies(lift_e2e_tests ${dep})
   endif()

@@ -90,7 +90,7 @@ class TrainingE2e : public ::testing::Test {
   }
   void TearDown() override {
     if (HasFailure()) {
-      for (const char* name : {"vlm", "proposer", "reward", "learner", "learner2", "actor0", "actor1"}) {
+      for (const char* name : {"vlm", "compose", "vae", "proposer", "reward", "learner", "learner2", "actor0", "actor1"}) {
         const std::string log = root_ + "/" + name + ".log";
         if (access(log.c_str(), R_OK) == 0) {
           std::fprintf(stderr, "==== %s ====\n%s\n", log.c_str(), Tail(log).c_str());
@@ -223,5 +223,62 @@ TEST_F(TrainingE2e, AnActorStopsCleanlyWhileWaitingForTheLearner) {
   ASSERT_TRUE(actor->Stop(SIGTERM, std::chrono::seconds(15))) << "the actor ignored SIGTERM";
   EXPECT_EQ(actor->ExitCode(), 0) << Tail(actor->log());
 }
+
+// Every method preset of the paper's tables (deploy/configs/methods/, but
+// `prior`, which trains nothing) composed over the tiny config: the whole
+// system trains one iteration with it, and the APT presets' intrinsic
+// reward is in the metrics.
+class MethodPresetE2e : public TrainingE2e, public ::testing::WithParamInterface<std::string> {};
+
+TEST_P(MethodPresetE2e, TheWholeSystemTrainsOneIteration) {
+  const std::string method = GetParam();
+  const std::string presets = src_ + "/deploy/configs/methods/";
+  {
+    Child vlm("vlm", Args("lift-vlm", {"init", "--out", root_ + "/vlm.pt"}), root_ + "/vlm.log");
+    ASSERT_TRUE(WaitUntil("lift-vlm init", std::chrono::seconds(60), [&] { return !vlm.Running(); }, {}));
+    ASSERT_EQ(vlm.ExitCode(), 0);
+  }
+  const std::string composed = root_ + "/" + method + ".textproto";
+  const std::string vae = root_ + "/vae.blob";
+  {
+    Child compose("compose",
+                  {bin_ + "/lift-eval", "compose", "--base", config_, "--method", presets + method + ".textproto",
+                   "--set", "proposer.file.path=" + presets + "oracle_tasks.csv", "--set", "apt.vae_path=" + vae,
+                   "--set", "apt.vae.input_size=32", "--set", "apt.vae.base_channels=4", "--set",
+                   "apt.vae.latent_channels=4", "--set", "apt.vae.rollouts=2", "--set", "apt.vae.epochs=1",
+                   "--out", composed},
+                  root_ + "/compose.log");
+    ASSERT_TRUE(WaitUntil("lift-eval compose", std::chrono::seconds(30), [&] { return !compose.Running(); }, {}));
+    ASSERT_EQ(compose.ExitCode(), 0) << Tail(compose.log());
+  }
+  config_ = composed;
+  if (method == "apt") {
+    Child train("vae", Args("lift-apt", {"train-vae", "--out", vae}), root_ + "/vae.log");
+    ASSERT_TRUE(WaitUntil("lift-apt train-vae", std::chrono::seconds(120), [&] { return !train.Running(); }, {}));
+    ASSERT_EQ(train.ExitCode(), 0) << Tail(train.log());
+  }
+  const std::string csv = run_dir_ + "/metrics/learner.csv";
+  auto proposer = Start("proposer", "lift-proposer", {});
+  auto reward = Start("reward", "lift-reward", {"--id", "0"});
+  auto learner = Start("learner", "lift-learner", {"--set", "learner.iterations=1"});
+  auto actor0 = Start("actor0", "lift-actor", {"--id", "0"});
+  auto actor1 = Start("actor1", "lift-actor", {"--id", "1"});
+  ASSERT_TRUE(WaitUntil("the learner to finish 1 iteration", std::chrono::seconds(150),
+                        [&] { return !learner->Running(); },
+                        {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
+  EXPECT_EQ(learner->ExitCode(), 0) << Tail(learner->log());
+  const auto rows = ReadCsv(csv);
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].at("episode/count"), 4);  // one episode per tiny training task
+  EXPECT_EQ(rows[0].count("apt/mean_reward"), method.rfind("apt", 0) == 0 ? 1u : 0u);
+  for (Child* c : {actor0.get(), actor1.get(), reward.get(), proposer.get()}) {
+    EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
+    EXPECT_EQ(c->ExitCode(), 0) << c->name();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, MethodPresetE2e,
+                         ::testing::Values("apt", "apt_vlm", "lift", "lift_oracle", "lift_no_stabilization",
+                                           "lift_no_prior", "lift_softmax"));
 
 }  // namespace

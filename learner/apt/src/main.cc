@@ -3,6 +3,7 @@
 //   task-agnostic rollouts (apt.vae.rollout_policy: scripted "play", or the
 //   behaviour "prior" at apt.vae.prior_path, as the paper) on the training
 //   worlds and writes it to apt.vae_path (or --out).
+#include <cstdio>
 #include <cstring>
 
 #include <torch/torch.h>
@@ -13,7 +14,6 @@
 #include "lift/common/files.h"
 #include "lift/common/logging.h"
 #include "lift/common/progress.h"
-#include "lift/common/version.h"
 #include "lift/policy/evaluate.h"
 #include "run_config.pb.h"
 
@@ -61,18 +61,24 @@ torch::Tensor CollectPriorFrames(const lift::apt::RolloutOptions& ro, const std:
 int main(int argc, char** argv) {
   return lift::RunMain("apt", [&]() -> int {
     CLI::App app{"lift-apt: tools of the APT baselines (see docs/evaluation.md)"};
-    app.require_subcommand(1);
-    app.set_version_flag("--version", std::string("lift ") + LIFT_VERSION);
+    // Common flags (--config, --set, ...) before or after the subcommand,
+    // as every other lift tool.
+    app.require_subcommand(0, 1);
     lift::CommonFlags flags;
+    lift::AddCommonFlags(app, &flags);
     std::string out;
     auto* train = app.add_subcommand("train-vae", "train the apt VAE on task-agnostic rollouts");
-    lift::AddCommonFlags(*train, &flags);
+    train->fallthrough();
     train->add_option("--out", out, "output file (default: apt.vae_path or <run_dir>/../models/apt_vae.blob)");
     LIFT_PARSE_CLI(app, argc, argv);
     lift::InitLogging({"apt", flags.id, flags.log_level, ""});
     if (flags.help_config) {
       lift::PrintConfigFields();
       return lift::kExitOk;
+    }
+    if (!*train) {
+      std::fprintf(stderr, "%s\nlift-apt: a subcommand is required (train-vae)\n", app.help().c_str());
+      return lift::kExitUsage;
     }
     lift::config::RunConfig cfg;
     auto source = lift::LoadRunConfig(flags, &cfg);
