@@ -3,6 +3,7 @@
 #include <google/protobuf/text_format.h>
 
 #include "lift/common/check.h"
+#include "lift/common/config.h"
 #include "lift/policy/policy.h"
 
 namespace lift::policy {
@@ -14,34 +15,7 @@ constexpr const char* kKind = "lift.policy";
 std::string PolicyConfigToText(const lift::config::PolicyConfig& cfg) {
   // Every field explicitly (defaults included), so a receiver built from an
   // older schema default cannot silently differ.
-  google::protobuf::TextFormat::Printer printer;
-  printer.SetSingleLineMode(false);
-  lift::config::PolicyConfig full = cfg;
-  const auto* d = full.GetDescriptor();
-  const auto* r = full.GetReflection();
-  for (int i = 0; i < d->field_count(); ++i) {
-    const auto* f = d->field(i);
-    if (f->is_repeated() || r->HasField(full, f)) continue;
-    switch (f->cpp_type()) {
-      case google::protobuf::FieldDescriptor::CPPTYPE_UINT32:
-        r->SetUInt32(&full, f, r->GetUInt32(full, f));
-        break;
-      case google::protobuf::FieldDescriptor::CPPTYPE_UINT64:
-        r->SetUInt64(&full, f, r->GetUInt64(full, f));
-        break;
-      case google::protobuf::FieldDescriptor::CPPTYPE_BOOL:
-        r->SetBool(&full, f, r->GetBool(full, f));
-        break;
-      case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE:
-        r->SetDouble(&full, f, r->GetDouble(full, f));
-        break;
-      default:
-        break;
-    }
-  }
-  std::string text;
-  printer.PrintToString(full, &text);
-  return text;
+  return lift::ConfigToText(cfg);
 }
 
 Result<lift::config::PolicyConfig> PolicyConfigFromText(const std::string& text) {

@@ -65,7 +65,8 @@ void ApplyOverride(const std::string& override_text, google::protobuf::Message* 
 
 // Sets every unset singular field, in nested messages too, to its default
 // value explicitly, so "absent" and "spelled out as the default" compare and
-// print the same.
+// print the same. For non-recursive message types (configs): it descends
+// into every singular message field.
 void MaterializeDefaults(google::protobuf::Message* message);
 
 // The message as text format with every field, defaults included (for
