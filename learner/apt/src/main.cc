@@ -4,7 +4,6 @@
 //   behaviour "prior" at apt.vae.prior_path, as the paper) on the training
 //   worlds and writes it to apt.vae_path (or --out).
 #include <cstdio>
-#include <cstring>
 
 #include <torch/torch.h>
 
@@ -49,11 +48,7 @@ torch::Tensor CollectPriorFrames(const lift::apt::RolloutOptions& ro, const std:
   lift::Log()->info("prior rollouts: {} episodes, {} env steps in {:.1f} s ({} torch threads), mean success {:.2f}",
                     eo.episodes_per_setup * lift::world::kNumSetups, result.env_steps, result.seconds,
                     torch_threads, result.mean_success);
-  auto out = torch::empty({int64_t(kept.size()), ro.height, ro.width, 3}, torch::kUInt8);
-  for (size_t i = 0; i < kept.size(); ++i) {
-    std::memcpy(out.data_ptr<uint8_t>() + i * frame_bytes, kept[i].data(), frame_bytes);
-  }
-  return out;
+  return lift::apt::StackFrames(kept, ro.height, ro.width);
 }
 
 }  // namespace

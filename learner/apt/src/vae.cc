@@ -10,6 +10,7 @@
 
 #include <google/protobuf/text_format.h>
 
+#include "lift/common/check.h"
 #include "lift/common/logging.h"
 #include "lift/common/tensor_blob.h"
 #include "lift/world/scripted_agent.h"
@@ -174,11 +175,15 @@ torch::Tensor CollectPlayFrames(const RolloutOptions& options) {
       kept.push_back(std::move(rec.frames[i]));
     }
   }
-  const int64_t frame_bytes = static_cast<int64_t>(options.height) * options.width * 3;
-  auto out = torch::empty({static_cast<int64_t>(kept.size()), options.height, options.width, 3},
-                          torch::kUInt8);
-  for (size_t i = 0; i < kept.size(); ++i) {
-    std::memcpy(out.data_ptr<uint8_t>() + i * frame_bytes, kept[i].data(), frame_bytes);
+  return StackFrames(kept, options.height, options.width);
+}
+
+torch::Tensor StackFrames(const std::vector<std::vector<uint8_t>>& frames, int height, int width) {
+  const size_t frame_bytes = static_cast<size_t>(height) * width * 3;
+  auto out = torch::empty({static_cast<int64_t>(frames.size()), height, width, 3}, torch::kUInt8);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    LIFT_CHECK(frames[i].size() == frame_bytes);
+    std::memcpy(out.data_ptr<uint8_t>() + i * frame_bytes, frames[i].data(), frame_bytes);
   }
   return out;
 }

@@ -79,6 +79,8 @@ struct RolloutOptions {
   uint64_t seed = 11;
 };
 torch::Tensor CollectPlayFrames(const RolloutOptions& options);
+// The frames (each height*width*3 bytes) as one uint8 tensor [N,H,W,3].
+torch::Tensor StackFrames(const std::vector<std::vector<uint8_t>>& frames, int height, int width);
 
 struct VaeTrainStats {
   std::vector<double> epoch_loss;            // mean total loss per epoch
