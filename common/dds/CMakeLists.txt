@@ -21,6 +21,6 @@ lift_add_binary(NAME lift-bench-dds SOURCES tools/bench/main.cc DEPS lift::dds_p
 
 lift_add_test(NAME lift_dds_tests
   SOURCES src/topics_test.cc src/checks_test.cc src/seq_test.cc src/endpoint_test.cc
-          src/validating_reader_test.cc
+          src/validating_reader_test.cc src/participant_test.cc
   DEPS lift::dds_probe_samples
   TIMEOUT 120)

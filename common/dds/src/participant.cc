@@ -1,6 +1,9 @@
 #include "lift/dds/participant.h"
 
+#include <malloc.h>
+
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <random>
@@ -39,12 +42,27 @@ const std::string& DefaultCycloneConfig() {
   return config;
 }
 
+bool TuneAllocatorForLargeSamples() {
+  static const bool tuned = [] {
+    const char* tunables = std::getenv("GLIBC_TUNABLES");
+    if (tunables != nullptr && std::strstr(tunables, "glibc.malloc.") != nullptr) return false;
+    // Both or neither: a fixed mmap threshold alone, or a trim threshold
+    // alone (which also fixes the mmap threshold at 128 KiB), measured
+    // slower than glibc's dynamic default.
+    const bool ok = mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1 && mallopt(M_TRIM_THRESHOLD, 64 << 20) == 1;
+    if (!ok) Log("dds")->warn("mallopt failed: large samples keep glibc's default allocator settings");
+    return ok;
+  }();
+  return tuned;
+}
+
 namespace {
 std::mutex g_domain_mutex;
 std::set<uint32_t> g_created_domains;  // domains this process configured
 }  // namespace
 
 Participant::Participant(const ParticipantOptions& options) : domain_(options.domain) {
+  TuneAllocatorForLargeSamples();
   std::string config;
   if (!options.cyclone_config.empty()) {
     std::ifstream probe(options.cyclone_config);

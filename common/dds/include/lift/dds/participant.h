@@ -67,6 +67,17 @@ struct ParticipantOptions {
   std::string cyclone_config;
 };
 
+// Sets glibc malloc for a process that moves MB-sized samples: every
+// serialized write, received fragment set and deserialized sample is one
+// large block, and with glibc's defaults each of them is a fresh mmap or heap
+// growth followed by an munmap or trim, i.e. page faults on every byte
+// (measured: 200 KB samples 2.3x, 4 MB 3x the throughput with this; see
+// docs/dds.md). Blocks under 32 MiB come from the heap and up to 64 MiB of
+// free heap is kept. Once per process, called by the first Participant;
+// does nothing when GLIBC_TUNABLES names a malloc tunable (the user's
+// choice wins). Returns whether it changed the settings.
+bool TuneAllocatorForLargeSamples();
+
 // The process's DDS participant. Create one per process (several in one
 // process work too, e.g. in tests).
 class Participant {
