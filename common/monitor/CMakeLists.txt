@@ -11,5 +11,5 @@ lift_add_binary(NAME lift_monitor_testpub SOURCES src/testpub_main.cc
 
 lift_add_test(NAME lift_monitor_tests
   SOURCES src/monitor_test.cc
-  DEPS lift::monitor lift::dds
+  DEPS lift::monitor lift::dds lift::testing
   TIMEOUT 120)

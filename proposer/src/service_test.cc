@@ -31,18 +31,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// LIFT_BIN_DIR, else the directory of this test binary (tests and the lift
-// binaries share build/bin).
-std::string BinDir() {
-  const char* dir = std::getenv("LIFT_BIN_DIR");
-  if (dir != nullptr && *dir != '\0') return dir;
-  char exe[4096];
-  const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
-  if (n <= 0) return "";
-  const std::string path(exe, static_cast<size_t>(n));
-  return path.substr(0, path.rfind('/'));
-}
-
 std::string UniqueRun() {
   static int counter = 0;
   return "tprop" + std::to_string(getpid()) + "_" + std::to_string(counter++);
@@ -61,6 +49,7 @@ int ClosedPort() {
   return ntohs(addr.sin_port);
 }
 
+using lift::testing::BinDir;
 using lift::testing::Child;
 
 // stdout only: the commands' output is compared exactly.

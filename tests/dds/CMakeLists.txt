@@ -1,7 +1,7 @@
 # Multi-process DDS tests: real lift-dds-probe processes exchange samples.
 lift_add_test(NAME lift_dds_multiprocess_tests
   SOURCES dds_multiprocess_test.cc
-  DEPS lift::dds_probe_samples
+  DEPS lift::dds_probe_samples lift::testing
   TIMEOUT 120
   LABELS dds integration)
 if(TARGET lift_dds_multiprocess_tests)

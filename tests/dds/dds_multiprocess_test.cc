@@ -14,23 +14,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lift/testing/process.h"
 #include "subprocess.h"
 
 namespace lift::dds {
 namespace {
 
 using nlohmann::json;
+using lift::testing::BinDir;
 using probe::Subprocess;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
-
-// LIFT_BIN_DIR (set by lift_add_test), else the directory of this test
-// binary (tests and tools both land in build/bin).
-std::string BinDir() {
-  const char* dir = std::getenv("LIFT_BIN_DIR");
-  if (dir != nullptr && *dir != '\0') return dir;
-  return std::filesystem::read_symlink("/proc/self/exe").parent_path().string();
-}
 
 std::string Probe() { return BinDir() + "/lift-dds-probe"; }
 

@@ -1,7 +1,7 @@
 # Multi-process tests of the reward server: real lift-reward processes.
 lift_add_test(NAME lift_reward_multiprocess_tests TORCH
   SOURCES reward_server_test.cc
-  DEPS lift::reward lift::vlm lift::dds_probe_samples
+  DEPS lift::reward lift::vlm lift::dds_probe_samples lift::testing
   TIMEOUT 180
   LABELS reward integration)
 if(TARGET lift_reward_multiprocess_tests)

@@ -21,6 +21,7 @@
 #include "lift/reward/scoring.h"
 #include "lift/reward/synthetic.h"
 #include "lift/reward/video_text_model.h"
+#include "lift/testing/process.h"
 #include "subprocess.h"
 
 namespace lift::reward {
@@ -28,16 +29,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using dds::probe::Subprocess;
+using lift::testing::BinDir;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
 
 constexpr int kWindow = 8;
-
-std::string BinDir() {
-  const char* dir = std::getenv("LIFT_BIN_DIR");
-  if (dir != nullptr && *dir != '\0') return dir;
-  return std::filesystem::read_symlink("/proc/self/exe").parent_path().string();
-}
 
 std::string TempPath(const std::string& name) {
   return (std::filesystem::temp_directory_path() /

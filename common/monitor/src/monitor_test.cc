@@ -16,6 +16,7 @@
 #include "lift/dds/endpoint.h"
 #include "lift/dds/seq.h"
 #include "lift/dds/status_publisher.h"
+#include "lift/testing/process.h"
 
 namespace lift::monitor {
 namespace {
@@ -39,8 +40,7 @@ MonitorOptions Options(const std::string& run, std::chrono::milliseconds duratio
 class Publisher {
  public:
   Publisher(const std::string& run, const std::string& topic, int period_ms, int frames) {
-    const char* dir = std::getenv("LIFT_BIN_DIR");
-    const std::string bin = std::string(dir ? dir : ".") + "/lift_monitor_testpub";
+    const std::string bin = lift::testing::BinDir() + "/lift_monitor_testpub";
     std::vector<std::string> args = {bin, "--run", run, "--topic", topic,
                                      "--period-ms", std::to_string(period_ms),
                                      "--frames", std::to_string(frames), "--duration", "30"};

@@ -18,6 +18,16 @@ std::string Env(const char* name) {
   return v != nullptr ? v : "";
 }
 
+std::string BinDir() {
+  const std::string dir = Env("LIFT_BIN_DIR");
+  if (!dir.empty()) return dir;
+  char exe[4096];
+  const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+  if (n <= 0) return ".";
+  const std::string path(exe, static_cast<size_t>(n));
+  return path.substr(0, path.rfind('/'));
+}
+
 std::string ReadFile(const std::string& path) {
   std::ifstream in(path);
   std::stringstream s;

@@ -21,6 +21,10 @@ namespace lift::testing {
 
 // The environment variable, or "" when unset.
 std::string Env(const char* name);
+// Where the project's binaries are: $LIFT_BIN_DIR (set by lift_add_test),
+// else the directory of the running test executable (tests and binaries
+// both land in build/bin).
+std::string BinDir();
 // The whole file ("" when it cannot be read).
 std::string ReadFile(const std::string& path);
 // The last `bytes` bytes of a file (for failure messages).
