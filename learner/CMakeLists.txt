@@ -9,11 +9,11 @@ endforeach()
 
 # Segment/reward join, episode assembly, per-iteration batches: plain C++.
 lift_add_library(NAME lift_learner_core
-  SOURCES src/joiner.cc
+  SOURCES src/joiner.cc src/learning_summary.cc
   DEPS lift::common)
 
 lift_add_test(NAME lift_learner_core_tests
-  SOURCES src/joiner_test.cc
+  SOURCES src/joiner_test.cc src/learning_summary_test.cc
   DEPS lift::learner_core
   TIMEOUT 60)
 

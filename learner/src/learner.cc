@@ -28,6 +28,7 @@
 #include "lift/learner/checkpoint.h"
 #include "lift/learner/episodes.h"
 #include "lift/learner/joiner.h"
+#include "lift/learner/learning_summary.h"
 #include "lift/policy/policy.h"
 #include "lift/ppo/ppo.h"
 #include "lift/world/action.h"
@@ -469,6 +470,7 @@ LearnerResult Learner::Impl::Run() {
   const uint64_t total = cfg.learner().iterations();
   const uint64_t first_iteration = iteration;
   const auto run_start = Clock::now();
+  LearningSummary learning(first_iteration + 1);
   const double iteration_deadline = cfg.learner().iteration_deadline_s();
   uint64_t last_checkpoint = iteration;
   uint64_t steps_at_last = 0;
@@ -617,6 +619,7 @@ LearnerResult Learner::Impl::Run() {
     m["throughput/iteration_seconds"] = iter_seconds;
     m["env_steps/total"] = static_cast<double>(env_steps_total);
     metrics.Write(static_cast<int64_t>(iteration.load()), m);
+    learning.Add({raw_sum / n_steps, return_sum / n_ep, successes / n_ep});
 
     const double elapsed = Seconds(now - run_start);
     const double per_iter = elapsed / static_cast<double>(iteration - first_iteration);
@@ -658,6 +661,7 @@ LearnerResult Learner::Impl::Run() {
                 WriteCheckpoint(checkpoint_dir, st, net, *trainer,
                                 static_cast<int>(cfg.learner().keep_checkpoints())));
   }
+  Log()->info("{}", learning.ToString());
   // Final accounting line (the end-to-end test reads the metrics CSV).
   {
     std::lock_guard<std::mutex> lock(mu);
