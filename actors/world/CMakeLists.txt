@@ -28,7 +28,7 @@ lift_add_test(NAME lift_world_tests
     src/scripted_agent_test.cc
     src/world_test.cc
     tools/lift_world_tool_test.cc
-  DEPS lift::world lift::image
+  DEPS lift::world lift::image lift::testing
   TIMEOUT 120)
 if(TARGET lift_world_tests)
   add_dependencies(lift_world_tests lift-world)  # the tool tests run the binary

@@ -1,5 +1,6 @@
 // lift-world: render frames, record scripted episodes, print scene
 // descriptions and benchmark the embedded world. See docs/world.md.
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
@@ -268,6 +269,45 @@ double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64
   return steps / elapsed;
 }
 
+// Per-task success of a scripted policy over `seeds` evaluation world seeds
+// (the scripted-demonstrator table of docs/world.md).
+int CmdSuccess(const std::string& policy, int seeds, uint64_t rng_seed) {
+  if (seeds < 1 || seeds > 1000) throw std::invalid_argument("--seeds must be in [1, 1000]");
+  const AgentKind kind = ParseAgentKind(policy);
+  const std::vector<uint32_t> world_seeds = EvaluationWorldSeeds(seeds, rng_seed);
+  std::printf("lift-world success: policy %s, %d evaluation world seeds (rng %llu), 200-step episodes\n",
+              policy.c_str(), seeds, static_cast<unsigned long long>(rng_seed));
+  std::printf("  %-14s %9s %22s\n", "task", "success", "first success (median)");
+  int total = 0;
+  for (Setup task : AllSetups()) {
+    int ok = 0;
+    std::vector<int> first;
+    for (int i = 0; i < seeds; ++i) {
+      EpisodeOptions eo;
+      eo.setup = task;
+      eo.task = task;
+      eo.kind = kind;
+      eo.world_seed = world_seeds[static_cast<size_t>(i)];
+      eo.episode_seed = static_cast<uint64_t>(i);
+      eo.agent_seed = static_cast<uint64_t>(i);
+      eo.record_frames = false;
+      eo.steps_after_success = kind == AgentKind::kDemo ? 0 : -1;
+      const EpisodeRecord r = RunEpisode(eo);
+      ok += r.success;
+      if (r.success) first.push_back(r.first_success_step);
+    }
+    total += ok;
+    std::string median = "-";
+    if (!first.empty()) {
+      std::sort(first.begin(), first.end());
+      median = "step " + std::to_string(first[first.size() / 2]);
+    }
+    std::printf("  %-14s %5d/%-3d %22s\n", SetupName(task).c_str(), ok, seeds, median.c_str());
+  }
+  std::printf("  %-14s %5.3f\n", "mean", static_cast<double>(total) / (seeds * kNumSetups));
+  return 0;
+}
+
 int CmdBench(const std::string& size, int envs, double seconds, bool no_hud) {
   if (envs < 1) throw std::invalid_argument("--envs must be >= 1");
   WorldOptions o = MakeOptions(size, 200);
@@ -293,7 +333,7 @@ int CmdBench(const std::string& size, int envs, double seconds, bool no_hud) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"lift-world: the embedded voxel world (render, demo, scene, bench)"};
+  CLI::App app{"lift-world: the embedded voxel world (render, sheet, demo, zoo, scene, success, bench)"};
   app.set_version_flag("--version", std::string("lift-world ") + LIFT_VERSION);
   app.require_subcommand(1);
   std::string log_level;
@@ -348,6 +388,13 @@ int main(int argc, char** argv) {
   scene->add_option("--seed", seed, "world seed")->capture_default_str();
   scene->add_option("--episode-seed", episode_seed, "episode seed")->capture_default_str();
 
+  int seeds = 20;
+  uint64_t rng_seed = 1234;
+  auto* success = app.add_subcommand("success", "per-task success of a scripted policy over evaluation seeds");
+  success->add_option("--policy", policy, "demo | near-miss | play")->capture_default_str();
+  success->add_option("--seeds", seeds, "evaluation world seeds per task")->capture_default_str();
+  success->add_option("--rng-seed", rng_seed, "seed of the evaluation world-seed draw")->capture_default_str();
+
   auto* bench = app.add_subcommand("bench", "steps/s on one thread, with and without rendering");
   bench->add_option("--size", size, "HxW")->capture_default_str();
   bench->add_option("--envs", envs, "number of world instances stepped round-robin")->capture_default_str();
@@ -369,6 +416,7 @@ int main(int argc, char** argv) {
     }
     if (scene->parsed()) return CmdScene(setup_name, seed, episode_seed);
     if (zoo->parsed()) return CmdZoo(scale, out);
+    if (success->parsed()) return CmdSuccess(policy, seeds, rng_seed);
     if (bench->parsed()) return CmdBench(size, envs, seconds, no_hud);
   } catch (const std::invalid_argument& e) {
     std::cerr << "lift-world: " << e.what() << "\n";

@@ -1,45 +1,31 @@
 // The lift-world tool: exit codes and outputs (runs the built binary).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 
 #include "lift/common/image_io.h"
+#include "lift/testing/process.h"
 
 namespace {
 
-// $LIFT_BIN_DIR/lift-world, else beside this test executable (build/bin).
-std::string Binary() {
-  const char* dir = std::getenv("LIFT_BIN_DIR");
-  if (dir != nullptr && *dir != '\0') return std::string(dir) + "/lift-world";
-  char self[4096];
-  const ssize_t n = readlink("/proc/self/exe", self, sizeof(self) - 1);
-  if (n <= 0) return "./lift-world";
-  std::string path(self, static_cast<size_t>(n));
-  return path.substr(0, path.rfind('/')) + "/lift-world";
-}
+using lift::testing::Shell;
+
+std::string Binary() { return lift::testing::BinDir() + "/lift-world"; }
 
 // Runs a command, returns the exit code; output (stdout+stderr) in *out.
 int RunCommand(const std::string& cmd, std::string* out) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return -1;
-  std::array<char, 512> buf{};
-  out->clear();
-  while (fgets(buf.data(), buf.size(), p) != nullptr) *out += buf.data();
-  const int status = pclose(p);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const lift::testing::ShellResult r = Shell(cmd);
+  *out = r.out;
+  return r.rc;
 }
 
 class Tool : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (access(Binary().c_str(), X_OK) != 0) GTEST_SKIP() << "no " << Binary();
+    ASSERT_TRUE(lift::testing::Exists(Binary())) << "no " << Binary() << " (built with the tests)";
     dir_ = ::testing::TempDir() + "lift_world_tool_" + std::to_string(getpid());
-    ASSERT_EQ(std::system(("mkdir -p " + dir_).c_str()), 0);
+    ASSERT_EQ(Shell("mkdir -p " + dir_).rc, 0);
   }
   std::string dir_;
 };
@@ -55,6 +41,28 @@ TEST_F(Tool, UnknownNamesExit2AndListTheValidOnes) {
   EXPECT_NE(out.find("near-miss"), std::string::npos) << out;
   EXPECT_EQ(RunCommand(Binary() + " render --setup milk_cow --size 64by64 --out " + dir_ + "/x.png", &out), 2);
   EXPECT_NE(RunCommand(Binary() + " frobnicate", &out), 0) << out;  // CLI11 usage error
+  EXPECT_EQ(RunCommand(Binary() + " bench --envs 0", &out), 2) << out;
+  EXPECT_NE(out.find("--envs must be >= 1"), std::string::npos) << out;
+}
+
+TEST_F(Tool, SuccessTableOfTheScriptedPolicies) {
+  std::string out;
+  ASSERT_EQ(RunCommand(Binary() + " success --seeds 2", &out), 0) << out;
+  EXPECT_NE(out.find("milk_cow"), std::string::npos) << out;
+  EXPECT_NE(out.find("kill_zombie"), std::string::npos) << out;
+  EXPECT_NE(out.find("mean"), std::string::npos) << out;
+  ASSERT_EQ(RunCommand(Binary() + " success --policy near-miss --seeds 2", &out), 0) << out;
+  EXPECT_NE(out.find("0/2"), std::string::npos) << out;
+  EXPECT_NE(out.find("mean           0.000"), std::string::npos) << out;
+  EXPECT_EQ(RunCommand(Binary() + " success --seeds 0", &out), 2) << out;
+}
+
+TEST_F(Tool, BenchPrintsBothRates) {
+  std::string out;
+  ASSERT_EQ(RunCommand(Binary() + " bench --seconds 0.05 --envs 2", &out), 0) << out;
+  EXPECT_NE(out.find("2 env(s)"), std::string::npos) << out;
+  EXPECT_NE(out.find("with rendering:"), std::string::npos) << out;
+  EXPECT_NE(out.find("without rendering:"), std::string::npos) << out;
 }
 
 TEST_F(Tool, RenderWritesPngsAtBothSizes) {
