@@ -15,6 +15,7 @@ struct Segment {
   Kind kind = Kind::kNone;
   std::string text;
   bool bulleted = false;  // the line started with a bullet or a number
+  bool after_blank = false;  // an empty line came before this one
 };
 
 bool IsAlpha(char c) { return std::isalpha(static_cast<unsigned char>(c)) != 0; }
@@ -168,20 +169,45 @@ bool QuotedPart(const std::string& s, std::string* inner) {
   return true;
 }
 
-// Candidate tasks in one piece of text: quoted part, explanation cut, then
-// split at ',' and ';'.
-std::vector<std::string> Candidates(const std::string& text, bool prefer_quoted) {
-  std::string s = text;
-  std::string inner;
-  if (prefer_quoted && QuotedPart(s, &inner)) s = inner;
-  s = CutExplanation(s);
+// "1. a 2. b" / "1) a; 2) b" -> {"a", "b"}: an inline enumeration (digits
+// and '.' or ')' at the start or after a space, then a space or the end).
+// Without this the explanation cut would stop at "1." and keep nothing.
+std::vector<std::string> SplitEnumeration(const std::string& s) {
   std::vector<std::string> out;
   size_t start = 0;
-  for (size_t i = 0; i <= s.size(); ++i) {
-    if (i == s.size() || s[i] == ',' || s[i] == ';') {
-      const std::string part = Trim(s.substr(start, i - start));
-      if (!part.empty()) out.push_back(part);
-      start = i + 1;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (!std::isdigit(static_cast<unsigned char>(s[i])) || (i > 0 && s[i - 1] != ' ')) continue;
+    size_t j = i;
+    while (j < s.size() && std::isdigit(static_cast<unsigned char>(s[j]))) ++j;
+    if (j >= s.size() || (s[j] != '.' && s[j] != ')') || (j + 1 < s.size() && s[j + 1] != ' ')) continue;
+    out.push_back(s.substr(start, i - start));
+    start = j + 1;
+    i = j;
+  }
+  out.push_back(s.substr(start));
+  return out;
+}
+
+// Candidate tasks in one piece of text: quoted part, inline enumeration,
+// explanation cut, then split at ',' and ';' (a leading "and"/"or" of the
+// last item dropped).
+std::vector<std::string> Candidates(const std::string& text, bool prefer_quoted) {
+  std::string whole = text;
+  std::string inner;
+  if (prefer_quoted && QuotedPart(whole, &inner)) whole = inner;
+  std::vector<std::string> out;
+  for (const std::string& item : SplitEnumeration(whole)) {
+    const std::string s = CutExplanation(item);
+    size_t start = 0;
+    for (size_t i = 0; i <= s.size(); ++i) {
+      if (i == s.size() || s[i] == ',' || s[i] == ';') {
+        std::string part = Trim(s.substr(start, i - start));
+        for (const char* conjunction : {"and ", "or "}) {
+          if (Lower(part).rfind(conjunction, 0) == 0) part = Trim(part.substr(std::string(conjunction).size()));
+        }
+        if (!part.empty()) out.push_back(part);
+        start = i + 1;
+      }
     }
   }
   return out;
@@ -323,6 +349,7 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
     // Lines -> labelled segments.
     std::vector<Segment> segments;
     size_t start = 0;
+    bool blank = false;  // since the last non-empty line
     while (start <= text.size()) {
       size_t end = text.find('\n', start);
       if (end == std::string::npos) end = text.size();
@@ -333,8 +360,14 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
         continue;
       }
       const bool bulleted = StripBullet(&line);
-      if (Trim(line).empty()) continue;
-      for (Segment& s : SplitLabels(line, bulleted)) segments.push_back(std::move(s));
+      if (Trim(line).empty()) {
+        blank = true;
+        continue;
+      }
+      std::vector<Segment> line_segments = SplitLabels(line, bulleted);
+      line_segments.front().after_blank = blank;
+      blank = false;
+      for (Segment& s : line_segments) segments.push_back(std::move(s));
     }
     const bool has_target_label =
         std::any_of(segments.begin(), segments.end(),
@@ -342,6 +375,8 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
     Kind mode = Kind::kNone;
     bool unlabeled_taken = false;
     bool target_label_open = false;  // "Target Task:" with the answer on the next line
+    bool negatives_label_had_text = false;  // "Negative Tasks: a, b" (not a list below it)
+    int negatives_in_block = 0;
     for (const Segment& seg : segments) {
       if (seg.kind == Kind::kInput) {
         // What follows "Input:" or a separator is an echoed prompt; stop once
@@ -357,6 +392,10 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
         mode = seg.kind;
       }
       const std::string body = Trim(seg.text);
+      if (seg.kind == Kind::kNegatives) {
+        negatives_label_had_text = !body.empty();
+        negatives_in_block = 0;
+      }
       if (body.empty()) {
         target_label_open = seg.kind == Kind::kTarget;
         continue;
@@ -369,7 +408,18 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
         }
         target_label_open = false;
       } else if (mode == Kind::kNegatives) {
-        for (const auto& c : Candidates(body, false)) negative_texts.push_back(c);
+        // Unbulleted text below the list (after a blank line, or below a
+        // label that had its list on the same line) is an explanation.
+        const bool continuation = seg.kind == Kind::kNone;
+        if (continuation && !seg.bulleted &&
+            (negatives_label_had_text || (seg.after_blank && negatives_in_block > 0))) {
+          mode = Kind::kNone;
+          continue;
+        }
+        for (const auto& c : Candidates(body, false)) {
+          negative_texts.push_back(c);
+          ++negatives_in_block;
+        }
       } else if (mode == Kind::kNone && !has_target_label) {
         // Unlabelled reply: a completion of "Target Task:" or free text.
         std::string line = body;

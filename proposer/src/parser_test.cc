@@ -136,6 +136,23 @@ TEST(ParserTest, MessyReplies) {
       {"<think>\nThe agent holds a bucket. Target Task: maybe kill a cow? No.\n</think>\n\n"
        "Target Task: milk a cow.",
        "milk a cow", {}},
+      // Negatives as real models write them.
+      {"Target Task: milk the cow\nNegative Tasks: 1) chop a tree; 2) kill the sheep", "milk the cow",
+       {"chop a tree", "kill the sheep"}},
+      {"**Target Task:** \"Milk the cow.\"\nNegative Tasks: 1. chop a tree 2. kill the sheep", "milk the cow",
+       {"chop a tree", "kill the sheep"}},
+      {"Target Task: milk the cow\nNegative Tasks: chop a tree, kill the sheep, and shear the sheep.",
+       "milk the cow", {"chop a tree", "kill the sheep", "shear the sheep"}},
+      {"Target Task: milk the cow\nNegative Tasks:\n1. chop a tree\n2. kill the sheep\n\n"
+       "These are wrong because the agent holds a bucket.",
+       "milk the cow", {"chop a tree", "kill the sheep"}},
+      {"Target Task: milk the cow\nNegative Tasks: chop a tree, kill the sheep\nBoth ignore the bucket.",
+       "milk the cow", {"chop a tree", "kill the sheep"}},
+      {"Target Task: milk the cow\nNegative Tasks:\nchop a tree\nkill the sheep", "milk the cow",
+       {"chop a tree", "kill the sheep"}},
+      {"Target Task: milk the cow\nNegative Tasks:\n\n- chop a tree\n- kill the sheep", "milk the cow",
+       {"chop a tree", "kill the sheep"}},
+      {"Target Task: 1. milk the cow 2. kill the cow", "milk the cow", {}},
       // Rejections.
       {"", "", {}, "empty"},
       {"   \n\n  ", "", {}, "empty"},
