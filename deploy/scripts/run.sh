@@ -77,22 +77,43 @@ vlm_key="$("$BIN/lift-vlm" --config "$config" "${sets[@]}" fingerprint)" || die 
 prior_key="$("$BIN/lift-prior" --config "$config" "${sets[@]}" fingerprint)" || die "cannot read the config" 2
 vlm="$models/vlm-$vlm_key.pt"
 prior="$models/prior-$prior_key.blob"
-if [ ! -f "$vlm" ]; then
-  say "training the video-text reward model (once; cached as $vlm)"
-  "$BIN/lift-vlm" --config "$config" "${sets[@]}" train --out "$vlm.partial" \
-    2>&1 | tee "$run_dir/logs/vlm-train.log" || die "lift-vlm train failed (log: $run_dir/logs/vlm-train.log)"
-  mv "$vlm.partial" "$vlm"
-else
-  say "video-text model: $vlm (cached)"
+# The two trainings are independent; each uses torch_threads cores, so they
+# run side by side when the machine has the cores for both (on 2 cores with
+# torch_threads 1 that halves the first run's model time), else in turn.
+threads="$(field torch_threads 1)"
+cores="$(nproc 2>/dev/null || echo 1)"
+todo=()
+[ -f "$vlm" ] && say "video-text model: $vlm (cached)" || todo+=(vlm)
+[ -f "$prior" ] && say "behaviour prior: $prior (cached)" || todo+=(prior)
+declare -A model_out=([vlm]="$vlm" [prior]="$prior")
+declare -A model_what=([vlm]="the video-text reward model" [prior]="the behaviour prior")
+parallel=0
+if [ ${#todo[@]} -eq 2 ] && [ $((2 * threads)) -le "$cores" ]; then parallel=1; fi
+training_pids=()
+start_training() {  # start_training NAME: lift-NAME train in the background, its log followed
+  local m="$1" log="$run_dir/logs/$1-train.log"
+  say "training ${model_what[$m]} (once; cached as ${model_out[$m]}; log $log)"
+  "$BIN/lift-$m" --config "$config" "${sets[@]}" train --out "${model_out[$m]}.partial" >"$log" 2>&1 &
+  training_pids+=($!)
+  # Its lines on the terminal, prefixed; tail ends by itself with the training.
+  tail -n +1 -F --pid="$!" "$log" 2>/dev/null | sed -u "s/^/[$m] /" >&2 &
+}
+finish_training() {  # finish_training INDEX: waits for todo[INDEX], then moves its model in place
+  local m="${todo[$1]}"
+  wait "${training_pids[$1]}" || die "lift-$m train failed (log: $run_dir/logs/$m-train.log)"
+  mv "${model_out[$m]}.partial" "${model_out[$m]}"
+}
+# Background jobs of a script ignore Ctrl-C: stop the trainings explicitly.
+trap 'kill "${training_pids[@]}" 2>/dev/null; say "interrupted"; exit 130' INT TERM
+for idx in "${!todo[@]}"; do
+  start_training "${todo[$idx]}"
+  [ "$parallel" -eq 1 ] || finish_training "$idx"
+done
+if [ "$parallel" -eq 1 ]; then
+  for idx in "${!todo[@]}"; do finish_training "$idx"; done
 fi
-if [ ! -f "$prior" ]; then
-  say "training the behaviour prior (once; cached as $prior)"
-  "$BIN/lift-prior" --config "$config" "${sets[@]}" train --out "$prior.partial" \
-    2>&1 | tee "$run_dir/logs/prior-train.log" || die "lift-prior train failed (log: $run_dir/logs/prior-train.log)"
-  mv "$prior.partial" "$prior"
-else
-  say "behaviour prior: $prior (cached)"
-fi
+wait  # the log followers
+trap - INT TERM
 sets+=(--set "reward.model_path=$vlm" --set "learner.prior_path=$prior")
 if [ "$models_only" -eq 1 ]; then
   say "models ready: $vlm $prior"
@@ -123,7 +144,7 @@ evaluate_run() {
 
 # --- launch -----------------------------------------------------------------
 say "run '$run_id': $actors actors, $shards reward servers, logs in $run_dir/logs, metrics in $run_dir/metrics"
-progress_filter='iteration [0-9]+/|checkpoint|resumed|error|critical|segments:'
+progress_filter='iteration [0-9]+/|checkpoint|resumed|error|critical|segments:|learning:'
 
 if [ -x "$ROOT/deploy/scripts/launch.sh" ]; then
   # The launch engineer's supervisor: starts every process, restarts what
