@@ -82,13 +82,13 @@ prior="$models/prior-$prior_key.blob"
 # torch_threads 1 that halves the first run's model time), else in turn.
 threads="$(field torch_threads 1)"
 cores="$(nproc 2>/dev/null || echo 1)"
-todo=()
-[ -f "$vlm" ] && say "video-text model: $vlm (cached)" || todo+=(vlm)
-[ -f "$prior" ] && say "behaviour prior: $prior (cached)" || todo+=(prior)
+missing=()
+[ -f "$vlm" ] && say "video-text model: $vlm (cached)" || missing+=(vlm)
+[ -f "$prior" ] && say "behaviour prior: $prior (cached)" || missing+=(prior)
 declare -A model_out=([vlm]="$vlm" [prior]="$prior")
 declare -A model_what=([vlm]="the video-text reward model" [prior]="the behaviour prior")
 parallel=0
-if [ ${#todo[@]} -eq 2 ] && [ $((2 * threads)) -le "$cores" ]; then parallel=1; fi
+if [ ${#missing[@]} -eq 2 ] && [ $((2 * threads)) -le "$cores" ]; then parallel=1; fi
 training_pids=()
 start_training() {  # start_training NAME: lift-NAME train in the background, its log followed
   local m="$1" log="$run_dir/logs/$1-train.log"
@@ -98,19 +98,19 @@ start_training() {  # start_training NAME: lift-NAME train in the background, it
   # Its lines on the terminal, prefixed; tail ends by itself with the training.
   tail -n +1 -F --pid="$!" "$log" 2>/dev/null | sed -u "s/^/[$m] /" >&2 &
 }
-finish_training() {  # finish_training INDEX: waits for todo[INDEX], then moves its model in place
-  local m="${todo[$1]}"
+finish_training() {  # finish_training INDEX: waits for missing[INDEX], then moves its model in place
+  local m="${missing[$1]}"
   wait "${training_pids[$1]}" || die "lift-$m train failed (log: $run_dir/logs/$m-train.log)"
   mv "${model_out[$m]}.partial" "${model_out[$m]}"
 }
 # Background jobs of a script ignore Ctrl-C: stop the trainings explicitly.
 trap 'kill "${training_pids[@]}" 2>/dev/null; say "interrupted"; exit 130' INT TERM
-for idx in "${!todo[@]}"; do
-  start_training "${todo[$idx]}"
+for idx in "${!missing[@]}"; do
+  start_training "${missing[$idx]}"
   [ "$parallel" -eq 1 ] || finish_training "$idx"
 done
 if [ "$parallel" -eq 1 ]; then
-  for idx in "${!todo[@]}"; do finish_training "$idx"; done
+  for idx in "${!missing[@]}"; do finish_training "$idx"; done
 fi
 wait  # the log followers
 trap - INT TERM
