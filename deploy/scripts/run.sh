@@ -100,7 +100,10 @@ start_training() {  # start_training NAME: lift-NAME train in the background, it
 }
 finish_training() {  # finish_training INDEX: waits for missing[INDEX], then moves its model in place
   local m="${missing[$1]}"
-  wait "${training_pids[$1]}" || die "lift-$m train failed (log: $run_dir/logs/$m-train.log)"
+  wait "${training_pids[$1]}" || {
+    kill "${training_pids[@]}" 2>/dev/null  # the other one, when side by side
+    die "lift-$m train failed (log: $run_dir/logs/$m-train.log)"
+  }
   mv "${model_out[$m]}.partial" "${model_out[$m]}"
 }
 # Background jobs of a script ignore Ctrl-C: stop the trainings explicitly.
