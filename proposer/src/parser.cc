@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstring>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -38,6 +39,156 @@ void ReplaceAll(std::string* s, const std::string& from, const std::string& to) 
     s->replace(pos, from.size(), to);
     pos += to.size();
   }
+}
+
+// What a chat-template or end-of-sequence token means for the reply around it.
+enum class TokenEffect {
+  kSeparator,      // <s>, <|begin_of_text|>, <|end_header_id|>: a space
+  kEndOfTurn,      // </s>, <|eot_id|>, <|im_end|>: the answer ends here
+  kAnswerTurn,     // [/INST], <|assistant|>, <|im_start|>assistant: the answer follows
+  kPromptTurn,     // [INST], <|user|>, <|im_start|>system: prompt text follows
+  kRoleFollows,    // <|im_start|>, <start_of_turn>: the role is the next word
+};
+
+struct BareToken {
+  const char* text;
+  TokenEffect effect;
+};
+// Tokens without "<|...|>" pipes, as llama.cpp prints them (Llama 2,
+// Mistral, Gemma, SentencePiece models).
+const BareToken kBareTokens[] = {
+    {"</s>", TokenEffect::kEndOfTurn},        {"<eos>", TokenEffect::kEndOfTurn},
+    {"<eot>", TokenEffect::kEndOfTurn},       {"<end_of_turn>", TokenEffect::kEndOfTurn},
+    {"<s>", TokenEffect::kSeparator},         {"<bos>", TokenEffect::kSeparator},
+    {"<pad>", TokenEffect::kSeparator},       {"<unk>", TokenEffect::kSeparator},
+    {"<start_of_turn>", TokenEffect::kRoleFollows}, {"[INST]", TokenEffect::kPromptTurn},
+    {"[/INST]", TokenEffect::kAnswerTurn},    {"<<SYS>>", TokenEffect::kPromptTurn},
+    {"<</SYS>>", TokenEffect::kPromptTurn},
+};
+
+const std::string kFullWidthBar = "\xef\xbd\x9c";  // DeepSeek writes <｜end▁of▁sentence｜>
+
+// The effect of a "<|name|>" token by its name (lower case, '▁' as '_').
+TokenEffect PipedTokenEffect(const std::string& name) {
+  static const std::set<std::string> kEnd = {"eot_id", "im_end", "end", "endoftext", "end_of_text",
+                                             "eos", "eot", "eom_id", "return", "end_of_sentence",
+                                             "end_of_turn", "endofturn"};
+  static const std::set<std::string> kRole = {"im_start", "start_header_id", "start"};
+  static const std::set<std::string> kPrompt = {"user", "system", "human", "tool", "developer"};
+  if (kEnd.count(name)) return TokenEffect::kEndOfTurn;
+  if (kRole.count(name)) return TokenEffect::kRoleFollows;
+  if (name == "assistant") return TokenEffect::kAnswerTurn;
+  if (kPrompt.count(name)) return TokenEffect::kPromptTurn;
+  return TokenEffect::kSeparator;
+}
+
+// A chat token starting at s[pos]: its length and effect (a role word after
+// <|im_start|> and the like is part of the token).
+bool MatchChatToken(const std::string& s, size_t pos, size_t* length, TokenEffect* effect) {
+  size_t end = std::string::npos;
+  for (const BareToken& t : kBareTokens) {
+    if (s.compare(pos, std::strlen(t.text), t.text) == 0) {
+      end = pos + std::strlen(t.text);
+      *effect = t.effect;
+      break;
+    }
+  }
+  if (end == std::string::npos) {
+    std::string bar;
+    if (s.compare(pos, 2, "<|") == 0) bar = "|";
+    if (s.compare(pos, 1 + kFullWidthBar.size(), "<" + kFullWidthBar) == 0) bar = kFullWidthBar;
+    if (bar.empty()) return false;
+    const size_t name_start = pos + 1 + bar.size();
+    const size_t close = s.find(bar + ">", name_start);
+    constexpr size_t kMaxNameBytes = 48;
+    if (close == std::string::npos || close - name_start > kMaxNameBytes) return false;
+    std::string name = Lower(s.substr(name_start, close - name_start));
+    if (name.empty() || std::any_of(name.begin(), name.end(), [](char c) {
+          return std::isspace(static_cast<unsigned char>(c)) || c == '<' || c == '>';
+        })) {
+      return false;
+    }
+    ReplaceAll(&name, "\xe2\x96\x81", "_");  // SentencePiece's '▁'
+    end = close + bar.size() + 1;
+    *effect = PipedTokenEffect(name);
+  }
+  if (*effect == TokenEffect::kRoleFollows) {
+    size_t role_end = end;
+    while (role_end < s.size() && IsAlpha(s[role_end])) ++role_end;
+    const std::string role = Lower(s.substr(end, role_end - end));
+    if (role.empty()) {
+      *effect = TokenEffect::kSeparator;
+    } else {
+      const bool answer = role == "assistant" || role == "model" || role == "bot" || role == "gpt";
+      *effect = answer ? TokenEffect::kAnswerTurn : TokenEffect::kPromptTurn;
+    }
+    end = role_end;
+  }
+  *length = end - pos;
+  return true;
+}
+
+// Start of a token cut off at the end of the reply ("milk a cow</s",
+// "<|eot_id", "[/INST"): a stop string or max_tokens ended the reply inside
+// it. npos when the reply does not end in one.
+size_t TruncatedTokenStart(const std::string& s) {
+  size_t end = s.size();
+  while (end > 0 && std::isspace(static_cast<unsigned char>(s[end - 1]))) --end;
+  const size_t start = s.find_last_of("<[", end == 0 ? 0 : end - 1);
+  constexpr size_t kMaxTokenBytes = 48;
+  if (start == std::string::npos || end - start > kMaxTokenBytes) return std::string::npos;
+  const std::string fragment = s.substr(start, end - start);
+  if (fragment.find_first_of(">] \t\n") != std::string::npos) return std::string::npos;
+  if (fragment.compare(0, 2, "<|") == 0 || fragment.compare(0, 4, "<" + kFullWidthBar) == 0) {
+    return start;
+  }
+  for (const BareToken& t : kBareTokens) {
+    if (std::string(t.text).compare(0, fragment.size(), fragment) == 0) return start;
+  }
+  return std::string::npos;
+}
+
+// The answer without chat-template and end-of-sequence tokens: a server
+// that prints special tokens (llama.cpp, raw completions) may send the
+// template around the answer, an echoed prompt turn before it, or a new
+// turn after it. Prompt turns are dropped; the answer ends at the first
+// end-of-turn token or new prompt turn after it; an answer-turn opener is a
+// line break, other tokens are spaces.
+std::string StripChatTokens(const std::string& reply) {
+  std::string text = reply;
+  if (const size_t cut = TruncatedTokenStart(text); cut != std::string::npos) text.erase(cut);
+  std::string answer;
+  bool in_answer = true;  // a reply without a template is all answer
+  for (size_t i = 0; i < text.size();) {
+    size_t length = 0;
+    TokenEffect effect = TokenEffect::kSeparator;
+    if (!MatchChatToken(text, i, &length, &effect)) {
+      if (in_answer) answer += text[i];
+      ++i;
+      continue;
+    }
+    i += length;
+    const bool answered = !Trim(answer).empty();
+    switch (effect) {
+      case TokenEffect::kEndOfTurn:
+        if (answered) return answer;
+        in_answer = true;  // a prompt turn ended; the reply comes next
+        break;
+      case TokenEffect::kPromptTurn:
+        if (answered) return answer;
+        in_answer = false;
+        break;
+      case TokenEffect::kAnswerTurn:
+        in_answer = true;
+        answer += '\n';
+        break;
+      case TokenEffect::kSeparator:
+      case TokenEffect::kRoleFollows:
+        if (in_answer) answer += ' ';
+        break;
+    }
+  }
+  return answer;
 }
 
 // Typographic quotes and dashes to ASCII; markdown emphasis removed.
@@ -95,11 +246,61 @@ const Label kLabels[] = {
     {"negatives", Kind::kNegatives},      {"target tasks", Kind::kTarget},
     {"target task", Kind::kTarget},       {"target skills", Kind::kTarget},
     {"target skill", Kind::kTarget},      {"proposed task", Kind::kTarget},
-    {"interesting task", Kind::kTarget},  {"target", Kind::kTarget},
+    {"interesting task", Kind::kTarget},  {"assistant", Kind::kResponse},
+    {"target", Kind::kTarget},            {"option", Kind::kTarget},
     {"task", Kind::kTarget},              {"skill", Kind::kTarget},
     {"answer", Kind::kTarget},            {"response", Kind::kResponse},
     {"input", Kind::kInput},
 };
+
+// Where the text after a label starts, npos when no separator follows it:
+//   ':' anywhere in a line ("Target Task: x", "Task 2: x");
+//   '-', '=', '->', '=>' (also em dashes) when the label leads the line
+//     ("Target task - shear a sheep"): mid-line, " - " starts explanations;
+//   nothing, for a two-word label alone on its line (a heading);
+//   "is"/"are"/"be" within six words, then ':' or '-' ("The target task for
+//     this scene is: x"), or "to x" ("the best task would be to x"); a bare
+//     "is" only after two-word labels ("Target task is milk a cow"), so that
+//     "the task is simple" stays prose.
+size_t TextAfterLabel(const std::string& low, size_t j, const Label& label, bool leads) {
+  auto skip_spaces_and_quotes = [&](size_t k) {
+    while (k < low.size() && (low[k] == ' ' || low[k] == '"' || low[k] == '\'')) ++k;
+    return k;
+  };
+  j = skip_spaces_and_quotes(j);
+  size_t digits = j < low.size() && low[j] == '#' ? j + 1 : j;  // "Option #2:", "Task 1:"
+  const size_t digits_start = digits;
+  while (digits < low.size() && std::isdigit(static_cast<unsigned char>(low[digits]))) ++digits;
+  if (digits > digits_start) j = skip_spaces_and_quotes(digits);
+  const bool two_words = std::strchr(label.text, ' ') != nullptr;
+  if (j >= low.size()) {
+    // A heading ("**Target Task**" alone on its line): the answer is below.
+    const bool heading = leads && two_words && label.kind != Kind::kResponse;
+    return heading ? low.size() : std::string::npos;
+  }
+  if (low[j] == ':') return j + 1;
+  if (leads) {
+    if (low.compare(j, 2, "->") == 0 || low.compare(j, 2, "=>") == 0) return j + 2;
+    if (low[j] == '-' || low[j] == '=') return j + 1;
+  }
+  if (label.kind != Kind::kTarget && label.kind != Kind::kNegatives) return std::string::npos;
+  size_t w = j;
+  for (int words = 0; words <= 6 && w < low.size(); ++words) {
+    size_t end = w;
+    while (end < low.size() && (IsAlpha(low[end]) || low[end] == '\'')) ++end;
+    if (end == w) return std::string::npos;  // punctuation: another shape
+    const std::string word = low.substr(w, end - w);
+    const size_t next = skip_spaces_and_quotes(end);
+    if (word == "is" || word == "are" || word == "be") {  // "... would be to x"
+      if (next < low.size() && (low[next] == ':' || low[next] == '-')) return next + 1;
+      if (low.compare(next, 3, "to ") == 0 || two_words) return next;
+      return std::string::npos;
+    }
+    if (next == end) return std::string::npos;  // "task." or "task,": no separator
+    w = next;
+  }
+  return std::string::npos;
+}
 
 // Splits one line at its labels ("Target Task: x. Negative Tasks: y").
 std::vector<Segment> SplitLabels(const std::string& line, bool bulleted) {
@@ -113,15 +314,16 @@ std::vector<Segment> SplitLabels(const std::string& line, bool bulleted) {
     for (const Label& label : kLabels) {
       const std::string l = label.text;
       if (low.compare(i, l.size(), l) != 0) continue;
-      size_t j = i + l.size();
+      const size_t j = i + l.size();
       if (j < low.size() && IsAlpha(low[j])) continue;  // "tasks" vs "task"
-      while (j < low.size() && (low[j] == ' ' || low[j] == '"' || low[j] == '\'')) ++j;
-      if (j >= low.size() || low[j] != ':') continue;
+      const bool leads = Trim(line.substr(text_start, i - text_start)).empty();
+      const size_t text = TextAfterLabel(low, j, label, leads);
+      if (text == std::string::npos) continue;
       current.text = line.substr(text_start, i - text_start);
       out.push_back(current);
       current = Segment{label.kind, "", bulleted};
-      text_start = j + 1;
-      i = j;
+      text_start = text;
+      i = text - 1;
       break;
     }
   }
@@ -333,6 +535,147 @@ Status CheckTask(const std::string& task, const ParseOptions& options) {
   return Status::Ok();
 }
 
+namespace {
+
+// Words of a text: lower-case runs of letters, digits and apostrophes.
+std::vector<std::string> Words(const std::string& text) {
+  std::vector<std::string> out;
+  std::string word;
+  for (char c : Lower(Asciify(text)) + " ") {
+    if (IsAlpha(c) || std::isdigit(static_cast<unsigned char>(c)) || c == '\'') {
+      word += c;
+    } else if (!word.empty()) {
+      out.push_back(word);
+      word.clear();
+    }
+  }
+  return out;
+}
+
+// True when the words contain the phrase (space-separated words) in a row.
+bool HasPhrase(const std::vector<std::string>& words, const std::string& phrase) {
+  const std::vector<std::string> p = Words(phrase);
+  if (p.empty() || p.size() > words.size()) return false;
+  for (size_t i = 0; i + p.size() <= words.size(); ++i) {
+    if (std::equal(p.begin(), p.end(), words.begin() + static_cast<std::ptrdiff_t>(i))) return true;
+  }
+  return false;
+}
+
+// What models say when they decline ("I'm sorry, I cannot help with that.",
+// "As an AI language model, ...").
+const char* const kRefusalPhrases[] = {
+    "sorry", "apologize", "apologise", "apologies", "i cannot", "i can't", "i cant", "i can not",
+    "i'm unable", "i am unable", "unable to", "i'm not able", "i am not able", "as an ai",
+    "language model", "cannot help", "can't help", "cannot assist", "can't assist",
+    "cannot comply", "can't comply", "i won't", "i will not", "i'm afraid", "i don't know",
+    "i do not know", "i'm not sure", "i am not sure", "not enough information",
+    "insufficient information", "cannot determine", "can't determine", "cannot provide",
+    "can't provide", "i refuse"};
+
+// Asking back instead of answering.
+const char* const kQuestionPhrases[] = {
+    "clarify", "clarification", "more details", "more detail", "more information",
+    "more info", "more context", "please specify", "please provide", "please explain",
+    "let me know", "elaborate", "could you", "can you", "would you", "do you", "did you",
+    "should i", "shall i", "may i", "is there", "are there"};
+const std::set<std::string> kInterrogatives = {"what", "which", "how", "why", "where",
+                                               "when", "who", "whom", "whose"};
+
+// First words that cannot start an instruction: articles, pronouns,
+// auxiliaries, conjunctions, prepositions, interjections, sentence adverbs.
+// An instruction starts with its action ("milk a cow", "watering plants").
+const std::set<std::string> kNotAnAction = {
+    "a", "an", "the", "this", "that", "these", "those", "my", "your", "our", "their", "his",
+    "her", "its", "some", "any", "every", "each", "all", "no", "another", "such",
+    "i", "i'm", "i'd", "i'll", "i've", "me", "you", "you're", "you'll", "we", "we're", "they",
+    "he", "she", "it", "it's", "there", "there's", "here", "here's", "that's", "what's",
+    "is", "are", "am", "was", "were", "be", "been", "can", "could", "would", "will", "should",
+    "shall", "may", "might", "must", "does", "did", "cannot", "can't", "won't", "don't",
+    "doesn't", "isn't", "aren't", "as", "at", "in", "on", "of", "for", "with", "without", "by",
+    "from", "into", "about", "but", "and", "or", "so", "because", "if", "then", "than", "while",
+    "although", "though", "however", "therefore", "not", "yes", "ok", "okay", "sure", "hello",
+    "hi", "hey", "thanks", "thank", "unfortunately", "probably", "maybe", "perhaps",
+    "actually", "basically", "honestly", "well", "hmm", "um", "uh", "oh", "certainly",
+    "absolutely", "indeed", "also", "very", "really"};
+
+// Actions that are a task without an object (the paper's table has
+// "explore" and "observe"); any other single word is no instruction.
+const std::set<std::string> kStandaloneActions = {
+    "explore", "observe", "swim", "jump", "run", "walk", "wander", "sleep", "hide", "fish",
+    "mine", "farm", "build", "craft", "fight", "hunt", "survive", "dig", "sprint", "sneak",
+    "climb", "rest", "eat", "drink", "wait", "gather", "harvest", "attack", "defend", "escape",
+    "flee", "patrol", "scout", "forage", "exploring", "observing", "swimming", "fishing",
+    "mining", "farming", "building", "crafting", "fighting", "hunting", "digging", "gathering",
+    "harvesting"};
+
+// A copula right after the subject makes a statement ("milking cows is
+// fun", "cows are animals"); later it is a clause of an instruction ("milk
+// the cow you are facing").
+const std::set<std::string> kCopulas = {"is", "are", "am", "was", "were"};
+constexpr size_t kMaxSubjectWords = 2;
+
+Status Rejected(const std::string& reason, const std::string& why, const std::string& task) {
+  return Status::InvalidArgument(reason + ": " + why + ": '" + task + "'");
+}
+
+// The reason of a reply without an acceptable target. A refusal or a
+// question anywhere in the reply explains the rest ("I'm sorry." then a
+// fragment), so it wins over the first candidate's reason.
+Status WhyNoTarget(const std::string& text, const std::vector<Status>& rejections) {
+  auto with_reason = [&](const std::string& key) -> const Status* {
+    for (const Status& s : rejections) {
+      if (RejectReason(s) == key) return &s;
+    }
+    return nullptr;
+  };
+  size_t cut = std::min<size_t>(text.size(), 80);
+  while (cut < text.size() && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+  const std::string excerpt = NormalizeTask(text.substr(0, cut)) + (cut < text.size() ? " ..." : "");
+  if (const Status* s = with_reason("refusal")) return *s;
+  const std::vector<std::string> words = Words(text);
+  for (const char* phrase : kRefusalPhrases) {
+    if (HasPhrase(words, phrase)) return Rejected("refusal", "the reply declines to propose", excerpt);
+  }
+  if (const Status* s = with_reason("question")) return *s;
+  if (Trim(text).back() == '?') {
+    return Rejected("question", "the reply asks back instead of proposing", excerpt);
+  }
+  if (!rejections.empty()) return rejections.front();
+  return Status::InvalidArgument("no_target: no target task found in the reply");
+}
+
+}  // namespace
+
+Status CheckTaskShape(const std::string& task) {
+  const std::vector<std::string> words = Words(task);
+  if (words.empty()) return Status::InvalidArgument("empty: no task text");
+  for (const char* phrase : kRefusalPhrases) {
+    if (HasPhrase(words, phrase)) return Rejected("refusal", "the reply declines to propose", task);
+  }
+  if (kInterrogatives.count(words.front())) {
+    return Rejected("question", "the reply asks back instead of proposing", task);
+  }
+  for (const char* phrase : kQuestionPhrases) {
+    if (HasPhrase(words, phrase)) {
+      return Rejected("question", "the reply asks back instead of proposing", task);
+    }
+  }
+  const std::string& first = words.front();
+  if (kNotAnAction.count(first) || std::none_of(first.begin(), first.end(), IsAlpha)) {
+    return Rejected("no_action", "'" + first + "' does not start an action", task);
+  }
+  if (words.size() == 1 && !kStandaloneActions.count(first)) {
+    return Rejected("no_action", "a single word that is not an action", task);
+  }
+  for (size_t i = 1; i < words.size() && i <= kMaxSubjectWords; ++i) {
+    if (kCopulas.count(words[i])) {
+      return Rejected("no_action", "a statement ('" + words[i] + "'), not an instruction", task);
+    }
+  }
+  return Status::Ok();
+}
+
 Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& options) {
   std::string text = reply;
   text.erase(std::remove(text.begin(), text.end(), '\r'), text.end());
@@ -341,6 +684,7 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
     const size_t close = text.find("</think>", open);
     text.erase(open, close == std::string::npos ? std::string::npos : close + 8 - open);
   }
+  text = StripChatTokens(text);
   if (Trim(text).empty()) return Status::InvalidArgument("empty: the reply is empty");
 
   std::vector<std::string> target_texts;  // raw candidate targets, in order
@@ -437,25 +781,27 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
   }
 
   ParsedReply out;
-  Status first_rejection;
+  std::vector<Status> rejections;
   for (const std::string& raw : target_texts) {
     const std::string task = NormalizeTask(raw);
     out.candidates.push_back(task);
-    const Status s = CheckTask(task, options);
-    if (s.ok()) {
-      if (out.target.empty()) out.target = task;
-    } else if (first_rejection.ok()) {
-      first_rejection = s;
+    Status s = CheckTask(task, options);
+    // Prose is usually long too; "not an instruction" says more than its length.
+    if (s.ok() || RejectReason(s) == "too_long") {
+      const Status shape = CheckTaskShape(task);
+      if (!shape.ok()) s = shape;
+    }
+    if (!s.ok()) {
+      rejections.push_back(s);
+    } else if (out.target.empty()) {
+      out.target = task;
     }
   }
-  if (out.target.empty()) {
-    if (!first_rejection.ok()) return first_rejection;
-    return Status::InvalidArgument("no_target: no target task found in the reply");
-  }
+  if (out.target.empty()) return WhyNoTarget(text, rejections);
   for (const std::string& raw : negative_texts) {
     if (static_cast<int>(out.negatives.size()) >= options.max_negatives) break;
     const std::string task = NormalizeTask(raw);
-    if (task == out.target || !CheckTask(task, options).ok()) continue;
+    if (task == out.target || !CheckTask(task, options).ok() || !CheckTaskShape(task).ok()) continue;
     AddUnique(&out.negatives, task);
   }
   return out;
@@ -465,7 +811,8 @@ std::string RejectReason(const Status& status) {
   const std::string& m = status.message();
   const size_t colon = m.find(':');
   const std::string key = colon == std::string::npos ? m : m.substr(0, colon);
-  for (const char* k : {"empty", "nothing", "too_long", "no_target"}) {
+  for (const char* k : {"empty", "nothing", "too_long", "refusal", "question", "no_action",
+                        "no_target"}) {
     if (key == k) return key;
   }
   return "other";

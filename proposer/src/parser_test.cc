@@ -2,9 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <fstream>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 namespace lift::proposer {
 namespace {
@@ -179,6 +184,106 @@ TEST(ParserTest, MessyReplies) {
   }
 }
 
+// testdata/replies.jsonl: replies of the kinds local servers return, one
+// JSON object a line: {"kind", "reply", then "target" (and optionally
+// "negatives") when accepted, or "reason" (the RejectReason key)}.
+std::string CorpusPath() {
+  // ctest sets LIFT_SOURCE_DIR; a binary run by hand finds the file next to this source.
+  if (const char* root = std::getenv("LIFT_SOURCE_DIR")) {
+    return std::string(root) + "/proposer/src/testdata/replies.jsonl";
+  }
+  const std::string here = __FILE__;
+  return here.substr(0, here.rfind('/')) + "/testdata/replies.jsonl";
+}
+
+TEST(ParserTest, ReplyCorpus) {
+  std::ifstream in(CorpusPath());
+  ASSERT_TRUE(in) << "cannot open " << CorpusPath();
+  std::set<std::string> kinds;
+  int replies = 0;
+  int line_number = 0;
+  std::string line;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty()) continue;
+    const nlohmann::json c = nlohmann::json::parse(line, nullptr, false);
+    ASSERT_FALSE(c.is_discarded()) << "replies.jsonl:" << line_number << ": not JSON";
+    ASSERT_NE(c.contains("target"), c.contains("reason")) << "replies.jsonl:" << line_number;
+    ++replies;
+    kinds.insert(c.at("kind").get<std::string>());
+    const std::string reply = c.at("reply").get<std::string>();
+    const std::string where = "replies.jsonl:" + std::to_string(line_number) + " (" +
+                              c.at("kind").get<std::string>() + "): " + reply;
+    const Result<ParsedReply> r = ParseReply(reply);
+    if (c.contains("reason")) {
+      if (r.ok()) {
+        ADD_FAILURE() << where << "\n  accepted as '" << r->target << "'";
+        continue;
+      }
+      EXPECT_EQ(RejectReason(r.status()), c["reason"].get<std::string>())
+          << where << "\n  " << r.status().message();
+      continue;
+    }
+    if (!r.ok()) {
+      ADD_FAILURE() << where << "\n  rejected: " << r.status().message();
+      continue;
+    }
+    EXPECT_EQ(r->target, c["target"].get<std::string>()) << where;
+    if (c.contains("negatives")) {
+      EXPECT_EQ(r->negatives, c["negatives"].get<std::vector<std::string>>()) << where;
+    }
+  }
+  EXPECT_GE(replies, 40);
+  for (const char* kind : {"plain", "eos_token", "chat_template", "separator", "list", "quotes",
+                           "explanation", "several", "intro", "json", "refusal", "question",
+                           "empty", "over_long", "no_action", "no_target"}) {
+    EXPECT_EQ(kinds.count(kind), 1u) << "no reply of kind " << kind;
+  }
+}
+
+TEST(ParserTest, ChatTokensAreNotPartOfTheTask) {
+  // Every way a token can end the paper's completion form.
+  for (const char* token : {"</s>", "</s", "</", "<", "<|eot_id|>", "<|eot_id", "<|im_end|>",
+                            "<|im_end", "<|end|>", "<|endoftext|>", "<end_of_turn>",
+                            "<end_of_turn", "<eos>", "[/INST", "<|end_of_text|>"}) {
+    Result<ParsedReply> r = ParseReply(std::string(" milk a cow") + token);
+    ASSERT_TRUE(r.ok()) << token << ": " << r.status().ToString();
+    EXPECT_EQ(r->target, "milk a cow") << token;
+  }
+  // A stray token between words separates them.
+  Result<ParsedReply> r = ParseReply("Target Task: milk<s>a cow");
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->target, "milk a cow");
+  // Text that only looks like a token stays.
+  r = ParseReply("Target Task: walk to the <left> side");
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->target, "walk to the <left> side");
+}
+
+TEST(ParserTest, TaskShape) {
+  for (const char* task : {"milk a cow", "explore", "observe", "watering plants",
+                           "water the cow/sheep", "walk towards nearest object", "fish",
+                           "find a mob to fight", "escape from the spider"}) {
+    EXPECT_TRUE(CheckTaskShape(task).ok()) << task << ": " << CheckTaskShape(task).ToString();
+  }
+  const std::vector<std::pair<const char*, const char*>> rejected = {
+      {"i'm sorry", "refusal"},         {"as an ai language model", "refusal"},
+      {"i cannot help with that", "refusal"}, {"could you clarify the scene", "question"},
+      {"how many cows are there", "question"}, {"cow", "no_action"},
+      {"a cow", "no_action"},           {"it depends", "no_action"},
+      {"milking is fun", "no_action"},  {"42 cows", "no_action"},
+  };
+  for (const auto& [task, reason] : rejected) {
+    EXPECT_EQ(RejectReason(CheckTaskShape(task)), reason) << task;
+  }
+  // Every proposal of the paper's table but "(nothing)" is a task shape.
+  for (const auto& [answer, expected] : PaperAnswers()) {
+    if (!expected.empty()) {
+      EXPECT_TRUE(CheckTaskShape(expected).ok()) << expected;
+    }
+  }
+}
+
 TEST(ParserTest, WordBoundIsConfigurable) {
   ParseOptions strict;
   strict.max_words = 4;
@@ -192,9 +297,11 @@ TEST(ParserTest, WordBoundIsConfigurable) {
 TEST(ParserTest, NegativesAreBounded) {
   ParseOptions o;
   o.max_negatives = 2;
-  Result<ParsedReply> r = ParseReply("Target Task: explore\nNegative Tasks: a b, c d, e f, g h", o);
+  // Negatives must read as tasks too (placeholders like "a b" start with an article).
+  Result<ParsedReply> r =
+      ParseReply("Target Task: explore\nNegative Tasks: dig b, chop d, cut f, pick h", o);
   ASSERT_TRUE(r.ok());
-  EXPECT_EQ(r->negatives, (std::vector<std::string>{"a b", "c d"}));
+  EXPECT_EQ(r->negatives, (std::vector<std::string>{"dig b", "chop d"}));
 }
 
 TEST(ParserTest, JsonOutput) {
