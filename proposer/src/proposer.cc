@@ -30,6 +30,28 @@ std::string ErrorReason(const Status& s) {
 
 }  // namespace
 
+std::string ReplyExcerpt(const std::string& reply, size_t max_bytes) {
+  std::string out;
+  size_t i = 0;
+  for (; i < reply.size() && out.size() < max_bytes; ++i) {
+    const char c = reply[i];
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r' || c == '\t') {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  // Never end inside a UTF-8 sequence: the log stays valid text.
+  while (i < reply.size() && !out.empty() && (static_cast<unsigned char>(reply[i]) & 0xC0) == 0x80) {
+    out.pop_back();
+    --i;
+  }
+  if (i < reply.size()) out += "... (" + std::to_string(reply.size()) + " bytes)";
+  return out;
+}
+
 const char* OutcomeName(Resolution::Outcome outcome) {
   switch (outcome) {
     case Resolution::Outcome::kUnchanged: return "unchanged";
@@ -98,7 +120,8 @@ Result<Proposal> Proposer::Propose(const StartStateScene& r) {
       last = parsed.status();
       counters_->Add("rejected." + RejectReason(last));
       Log()->warn("{}: rejected {} reply (attempt {}): {} | reply: '{}'", r.start_state,
-                  backend_->Name(), attempt + 1, last.message(), reply->text.substr(0, 200));
+                  backend_->Name(), attempt + 1, last.message(),
+                  ReplyExcerpt(reply->text, kLoggedReplyBytes));
       continue;
     }
     counters_->Add("successes");

@@ -5,8 +5,11 @@
 
 #include <deque>
 #include <fstream>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
 
 #include "lift/proposer/openai_client.h"
 #include "mock_openai_server.h"
@@ -176,6 +179,83 @@ TEST(ProposerTest, RejectedRepliesAreRetriedThenFallBackToBuiltin) {
   EXPECT_EQ(counters.Get("retries"), 2u);
   EXPECT_EQ(counters.Get("fallbacks"), 1u);
   EXPECT_EQ(counters.Get("successes"), 0u);
+}
+
+// Captures the process log while alive.
+class LogCapture {
+ public:
+  LogCapture() : previous_(spdlog::default_logger()) {
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(text_);
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>("capture", sink));
+  }
+  ~LogCapture() { spdlog::set_default_logger(previous_); }
+  std::string text() const { return text_.str(); }
+
+ private:
+  std::shared_ptr<spdlog::logger> previous_;
+  std::ostringstream text_;
+};
+
+TEST(ProposerTest, RepliesThatAreNoTaskAreLoggedCountedAndFallBack) {
+  int asks = 0;
+  Counters counters;
+  ProposalStore store(TempPath(), "scripted");
+  const std::string refusal = "I'm sorry, I cannot help with that.</s>";
+  const std::string question = "Could you clarify what objects\nare nearby?<|eot_id|>";
+  const std::string rambling = "the cow " + std::string(400, 'o') + "\xc3\xa9";
+  ProposerOptions o;
+  o.reply_retries = 2;
+  Proposer p(std::make_unique<ScriptedBackend>(
+                 std::deque<Result<std::string>>{refusal, question, rambling}, &asks),
+             Canonical(), o, &store, &counters);
+  LogCapture log;
+  Resolution r = p.Resolve(Cow());
+  ASSERT_EQ(r.outcome, Resolution::Outcome::kProposed);
+  EXPECT_EQ(asks, 3);
+  EXPECT_TRUE(r.proposal.fallback);
+  EXPECT_EQ(r.proposal.instruction, "milk a cow");
+  EXPECT_EQ(counters.Get("rejected.refusal"), 1u);
+  EXPECT_EQ(counters.Get("rejected.question"), 1u);
+  EXPECT_EQ(counters.Get("rejected.no_action"), 1u);
+  EXPECT_EQ(counters.Get("fallbacks"), 1u);
+  const std::string text = log.text();
+  // Each rejection names its reason and shows the raw reply on one line.
+  EXPECT_NE(text.find("refusal: "), std::string::npos) << text;
+  EXPECT_NE(text.find("reply: '" + refusal + "'"), std::string::npos) << text;
+  EXPECT_NE(text.find("reply: 'Could you clarify what objects\\nare nearby?<|eot_id|>'"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("... (" + std::to_string(rambling.size()) + " bytes)"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("falling back to the builtin proposer"), std::string::npos) << text;
+}
+
+TEST(ProposerTest, ARealServerReplyIsAcceptedOnRetry) {
+  int asks = 0;
+  Counters counters;
+  ProposalStore store(TempPath(), "scripted");
+  Proposer p(std::make_unique<ScriptedBackend>(
+                 std::deque<Result<std::string>>{std::string("As an AI language model, I "
+                                                             "cannot see your game.<|im_end|>"),
+                                                 std::string("<|im_start|>assistant\nTarget "
+                                                             "task - milk the cow<|im_end")},
+                 &asks),
+             Canonical(), {}, &store, &counters);
+  Resolution r = p.Resolve(Cow());
+  ASSERT_EQ(r.outcome, Resolution::Outcome::kProposed);
+  EXPECT_FALSE(r.proposal.fallback);
+  EXPECT_EQ(r.proposal.backend, "openai");
+  EXPECT_EQ(r.proposal.instruction, "milk the cow");
+  EXPECT_EQ(r.proposal.attempts, 2);
+  EXPECT_EQ(counters.Get("rejected.refusal"), 1u);
+  EXPECT_EQ(counters.Get("successes"), 1u);
+}
+
+TEST(ProposerTest, ReplyExcerptIsOneLineAndBounded) {
+  EXPECT_EQ(ReplyExcerpt("a\nb", 10), "a\\nb");
+  EXPECT_EQ(ReplyExcerpt("abcdef", 3), "abc... (6 bytes)");
+  // "\xc3\xa9" is one character: it is cut whole.
+  EXPECT_EQ(ReplyExcerpt("ab\xc3\xa9" "cd", 3), "ab... (6 bytes)");
 }
 
 TEST(ProposerTest, WithoutFallbackTheStartStateFails) {

@@ -7,11 +7,14 @@
 //       max_reproposals + 1 proposed scenes                    -> kUnchanged
 //     the cache has this backend's proposal for this scene   -> kCached (revision + 1)
 //     else Propose(): ask, parse; rejected or failed -> ask again up to
-//       reply_retries times; then the builtin answers (fallback) or kFailed
+//       reply_retries times; then the builtin answers (fallback) or kFailed.
+//       A rejected reply is logged (warn) with its reason and the raw reply
+//       (ReplyExcerpt, kLoggedReplyBytes) and counted rejected.<reason>.
 //     a new or re-used proposal is appended to the cache before it is returned.
 //
 // Counters (Status values): requests, successes, retries,
-// rejected.<empty|nothing|too_long|no_target>, backend_error.<reason>,
+// rejected.<empty|nothing|too_long|refusal|question|no_action|no_target>
+// (RejectReason, parser.h), backend_error.<reason>,
 // fallbacks, failed, cache_hits, unchanged, changed_kept (a changed scene
 // not re-proposed because of the bound). Thread-safe; callers must not
 // resolve the same start state on two threads at once (the service queue
@@ -78,5 +81,12 @@ class Proposer {
 
 // "milk_cow/171529".
 std::string StartStateKey(const std::string& setup, uint32_t world_seed);
+
+// How much of a rejected reply the log shows.
+constexpr size_t kLoggedReplyBytes = 300;
+
+// A reply for one log line: newlines as "\n", cut after max_bytes (at a
+// UTF-8 boundary) with the full size noted.
+std::string ReplyExcerpt(const std::string& reply, size_t max_bytes);
 
 }  // namespace lift::proposer
