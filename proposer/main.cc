@@ -2,6 +2,7 @@
 //   lift-proposer [serve] --config FILE     Scene -> Task over DDS (default)
 //   lift-proposer precompute --config FILE  fill the cache for the training start states
 //   lift-proposer parse [--max-words N]     parse one reply from stdin, print JSON
+//                                           (or the rejection reason, exit 1)
 //   lift-proposer prompt --scene SPEC       print the exact prompt
 //   lift-proposer oracle                    the paper's human tasks as a file-backend CSV
 #include <atomic>
@@ -104,7 +105,11 @@ int main(int argc, char** argv) {
       options.max_words = max_words;
       lift::Result<lift::proposer::ParsedReply> r = lift::proposer::ParseReply(reply, options);
       if (!r.ok()) {
-        std::cerr << "lift-proposer parse: rejected: " << r.status().message() << "\n";
+        // "rejected: refusal (the reply declines to propose: 'i'm sorry')"
+        const std::string reason = lift::proposer::RejectReason(r.status());
+        std::string detail = r.status().message();
+        if (detail.rfind(reason + ": ", 0) == 0) detail = detail.substr(reason.size() + 2);
+        std::cerr << "lift-proposer parse: rejected: " << reason << " (" << detail << ")\n";
         return lift::kExitFailure;
       }
       std::cout << lift::proposer::ToJson(*r) << "\n";

@@ -310,6 +310,14 @@ TEST_F(ServiceTest, ParsePromptAndOracleCommands) {
                            "/lift-proposer parse 2>&1");
   EXPECT_EQ(rc2, 1);
   EXPECT_NE(out2.find("nothing"), std::string::npos) << out2;
+  auto [rc_refusal, out_refusal] = Stdout("printf 'Sorry, I cannot help with that.</s>' | " +
+                                          bin_ + "/lift-proposer parse 2>&1");
+  EXPECT_EQ(rc_refusal, 1);
+  EXPECT_NE(out_refusal.find("rejected: refusal ("), std::string::npos) << out_refusal;
+  auto [rc_token, out_token] =
+      Stdout("printf 'Target task - milk a cow</s' | " + bin_ + "/lift-proposer parse");
+  EXPECT_EQ(rc_token, 0);
+  EXPECT_EQ(out_token, "{\"target\":\"milk a cow\",\"negatives\":[]}\n");
   auto [rc3, out3] = Stdout(bin_ + "/lift-proposer prompt --scene "
                            "'objects=grass,wheat;entities=cow;item=bucket'");
   EXPECT_EQ(rc3, 0);
