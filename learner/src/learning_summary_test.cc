@@ -20,6 +20,30 @@ TEST(LearningSummary, ComparesTheFirstAndLastQuarterUpToTenIterations) {
   EXPECT_NE(line.find("success (train) 0.000 -> 0.500"), std::string::npos) << line;
 }
 
+TEST(LearningSummary, RewardRecallAndPrecisionSumTheWindowsCounts) {
+  LearningSummary s(1);
+  // First window: 1 of 4 successes rewarded, 1 of 2 rewarded episodes a
+  // success; last window: 3 of 4 and 3 of 3.
+  IterationOutcome early{0, 0, 0.1, 1, 2, 1};
+  IterationOutcome early2{0, 0, 0.1, 0, 2, 1};
+  IterationOutcome late{0, 0, 0.4, 2, 2, 2};
+  IterationOutcome late2{0, 0, 0.4, 1, 2, 1};
+  s.Add(early);
+  s.Add(early2);
+  for (int i = 0; i < 4; ++i) s.Add({});
+  s.Add(late);
+  s.Add(late2);
+  EXPECT_EQ(s.Window(), 2u);
+  EXPECT_EQ(s.First().successes, 4);
+  EXPECT_EQ(s.Last().rewarded_successes, 3);
+  const std::string line = s.ToString();
+  EXPECT_NE(line.find("reward recall 0.25 -> 0.75 precision 0.50 -> 1.00"), std::string::npos) << line;
+  LearningSummary none(1);
+  none.Add({});
+  EXPECT_NE(none.ToString().find("reward recall n/a -> n/a precision n/a -> n/a"), std::string::npos)
+      << none.ToString();
+}
+
 TEST(LearningSummary, ShortAndResumedRuns) {
   LearningSummary s(31);  // resumed after iteration 30
   s.Add({1, 2, 0.25});

@@ -5,7 +5,8 @@
 //   LearningSummary s;
 //   s.Add({raw, stabilized_return, success});     // once per iteration
 //   Log()->info("{}", s.ToString());
-//   // "learning: iterations 1-10 vs 51-60 | reward raw -3.64 -> -3.22 | ..."
+//   // "learning: iterations 1-10 vs 51-60 | reward raw -3.64 -> -3.22 | ...
+//   //  | reward recall 0.42 -> 0.81 precision 0.50 -> 0.77"
 #pragma once
 
 #include <cstdint>
@@ -18,6 +19,12 @@ struct IterationOutcome {
   double raw_reward = 0;         // mean raw VLM score per step
   double stabilized_return = 0;  // mean stabilized return per episode
   double success = 0;            // fraction of episodes whose simulator check fired
+  // Does "earned stabilized reward" agree with "succeeded"? Episode counts
+  // (summed, not averaged, over a window): recall = rewarded_successes /
+  // successes, precision = rewarded_successes / rewarded.
+  int rewarded_successes = 0;
+  int successes = 0;
+  int rewarded = 0;
 };
 
 class LearningSummary {
