@@ -20,6 +20,10 @@ Status ValidatePriorConfig(const lift::config::PriorConfig& c) {
   if (c.sequence() < 1 || c.sequence() > 4096) return Status::InvalidArgument("sequence: must be in 1..4096");
   if (c.time_budget_s() < 0) return Status::InvalidArgument("time_budget_s: must be >= 0");
   if (c.eval_episodes() < 1) return Status::InvalidArgument("eval_episodes: must be >= 1");
+  if (c.world_seeds_per_setup() < 1 || c.world_seeds_per_setup() > 100000)
+    return Status::InvalidArgument("world_seeds_per_setup: must be in 1..100000");
+  if (!(c.final_lr_fraction() >= 0 && c.final_lr_fraction() <= 1))
+    return Status::InvalidArgument("final_lr_fraction: must be in [0, 1]");
   return Status::Ok();
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <filesystem>
 #include <cstdio>
 #include <iostream>
 #include <random>
@@ -18,6 +19,7 @@
 #include "lift/policy/evaluate.h"
 #include "lift/policy/policy.h"
 #include "lift/policy/prior.h"
+#include "lift/world/action.h"
 #include "run_config.pb.h"
 
 namespace {
@@ -41,6 +43,19 @@ void CheckSizes(const lift::config::RunConfig& cfg, const lift::ConfigSource& so
   }
 }
 
+// The cache key of the prior: exactly what Train reads (play data from the
+// world, then cloning).
+std::string PriorFingerprint(const lift::config::RunConfig& cfg) {
+  lift::config::RunConfig defining;
+  defining.mutable_world()->set_height(cfg.world().height());
+  defining.mutable_world()->set_width(cfg.world().width());
+  defining.mutable_world()->set_max_steps(cfg.world().max_steps());
+  *defining.mutable_learner()->mutable_policy() = cfg.learner().policy();
+  defining.mutable_learner()->mutable_policy()->clear_no_prior();  // not read by Train
+  *defining.mutable_learner()->mutable_prior() = cfg.learner().prior();
+  return lift::ConfigFingerprint(defining);
+}
+
 int Train(const lift::config::RunConfig& cfg, const std::string& out) {
   auto log = lift::Log();
   const auto& pc = cfg.learner().prior();
@@ -56,9 +71,22 @@ int Train(const lift::config::RunConfig& cfg, const std::string& out) {
   prior_cfg.clear_no_prior();
   lift::policy::PolicyNet net(prior_cfg);
   lift::MetricsWriter metrics(cfg.run_dir() + "/prior", "prior");
-  auto stats = lift::policy::TrainPrior(net, data, pc, &metrics);
-  log->info("behaviour cloning: {} steps in {:.1f} s, loss {:.4f} -> {:.4f}, accuracy {:.3f}{}",
-            stats.steps, stats.seconds, stats.first_loss, stats.last_loss, stats.last_accuracy,
+  const auto entropy = lift::policy::MarginalActionEntropy(data);
+  double mean_entropy = 0;
+  std::string per_head;
+  for (size_t h = 0; h < entropy.size(); ++h) {
+    mean_entropy += entropy[h] / double(entropy.size());
+    per_head += fmt::format("{}{} {:.3f}", h ? ", " : "", lift::world::ActionHeadNames()[h], entropy[h]);
+  }
+  log->info("marginal action entropy (the loss of a prior blind to its frames): mean {:.4f} ({})",
+            mean_entropy, per_head);
+  const std::string state_dir = out + ".train";
+  auto stats = lift::policy::TrainPrior(net, data, pc, &metrics, state_dir, PriorFingerprint(cfg));
+  log->info("behaviour cloning: {} steps{} in {:.1f} s, loss {:.4f} -> {:.4f} ({:.2f}x the marginal "
+            "entropy {:.4f}), accuracy {:.3f}{}",
+            stats.steps, stats.resumed_at ? fmt::format(" (resumed at {})", stats.resumed_at) : "",
+            stats.seconds, stats.first_loss, stats.last_loss,
+            stats.last_loss / std::max(mean_entropy, 1e-9), mean_entropy, stats.last_accuracy,
             stats.budget_stopped ? " (time budget)" : "");
   char buf[64];
   std::map<std::string, std::string> meta;
@@ -68,8 +96,11 @@ int Train(const lift::config::RunConfig& cfg, const std::string& out) {
   meta["bc_steps"] = std::to_string(stats.steps);
   std::snprintf(buf, sizeof(buf), "%.6f", stats.last_loss);
   meta["bc_final_loss"] = buf;
+  std::snprintf(buf, sizeof(buf), "%.6f", mean_entropy);
+  meta["bc_marginal_entropy"] = buf;
   auto blob = lift::policy::EncodePolicy(net, meta);
   lift::WriteBlobFile(out, blob);
+  std::filesystem::remove_all(state_dir);  // done: nothing left to resume
   log->info("wrote prior {} ({} bytes, content hash {}); total {:.1f} s", out, blob.bytes.size(),
             lift::HashHex(blob.content_hash),
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
@@ -183,15 +214,7 @@ int main(int argc, char** argv) {
                                  "learner.prior");
     CheckSizes(cfg, source);
     if (*fingerprint) {
-      // Exactly what Train reads (play data from the world, then cloning).
-      lift::config::RunConfig defining;
-      defining.mutable_world()->set_height(cfg.world().height());
-      defining.mutable_world()->set_width(cfg.world().width());
-      defining.mutable_world()->set_max_steps(cfg.world().max_steps());
-      *defining.mutable_learner()->mutable_policy() = cfg.learner().policy();
-      defining.mutable_learner()->mutable_policy()->clear_no_prior();  // not read by Train
-      *defining.mutable_learner()->mutable_prior() = cfg.learner().prior();
-      std::printf("%s\n", lift::ConfigFingerprint(defining).c_str());
+      std::printf("%s\n", PriorFingerprint(cfg).c_str());
       return lift::kExitOk;
     }
     torch::set_num_threads(int(cfg.torch_threads()));

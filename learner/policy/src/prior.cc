@@ -3,14 +3,19 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <thread>
 
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/progress.h"
+#include "lift/world/action.h"
 #include "lift/world/scripted_agent.h"
+#include "lift/world/setup.h"
 
 namespace lift::policy {
 
@@ -18,6 +23,25 @@ int64_t PlayData::steps() const {
   int64_t n = 0;
   for (const auto& a : actions) n += int64_t(a.size());
   return n;
+}
+
+std::vector<uint32_t> PlayWorldSeeds(lift::world::Setup setup, int count, uint64_t seed) {
+  std::vector<uint32_t> seeds = lift::world::TrainingWorldSeeds(1, setup);
+  if (count <= int(seeds.size())) {
+    seeds.resize(size_t(std::max(count, 1)));
+    return seeds;
+  }
+  // Never a seed `lift-eval` evaluates on by default (eval.seed 20240).
+  const auto eval = lift::world::EvaluationWorldSeeds(200, 20240);
+  for (uint64_t i = 0; int(seeds.size()) < count; ++i) {
+    const uint64_t key[3] = {seed, uint64_t(setup), i};
+    const uint32_t s = uint32_t(lift::Hash64(key, sizeof(key)) % 1000000007ull);
+    if (lift::world::IsTrainingWorldSeed(s)) continue;
+    if (std::find(eval.begin(), eval.end(), s) != eval.end()) continue;
+    if (std::find(seeds.begin(), seeds.end(), s) != seeds.end()) continue;
+    seeds.push_back(s);
+  }
+  return seeds;
 }
 
 PlayData GeneratePlayData(const lift::config::PriorConfig& cfg,
@@ -30,13 +54,17 @@ PlayData GeneratePlayData(const lift::config::PriorConfig& cfg,
   data.frames.resize(n);
   data.actions.resize(n);
   const auto& setups = lift::world::AllSetups();
+  std::vector<std::vector<uint32_t>> world_seeds;
+  for (auto setup : setups) {
+    world_seeds.push_back(PlayWorldSeeds(setup, int(cfg.world_seeds_per_setup()), cfg.seed()));
+  }
   auto run = [&](int first, int stride) {
     for (int e = first; e < n; e += stride) {
       lift::world::EpisodeOptions o;
       o.setup = setups[e % setups.size()];
       o.task = o.setup;
       o.kind = lift::world::AgentKind::kPlay;
-      const auto& seeds = lift::world::TrainingWorldSeeds(1, o.setup);
+      const auto& seeds = world_seeds[e % setups.size()];
       o.world_seed = seeds[(e / setups.size()) % seeds.size()];
       const uint64_t key[2] = {cfg.seed(), uint64_t(e)};
       o.episode_seed = lift::Hash64(key, sizeof(key));
@@ -85,8 +113,82 @@ torch::Tensor BcLoss(PolicyNet& net, const torch::Tensor& frames, const torch::T
   return loss / double(out.logits.size());
 }
 
+std::vector<double> MarginalActionEntropy(const PlayData& data) {
+  const auto& sizes = lift::world::ActionHeadSizes();
+  std::vector<std::vector<double>> counts(sizes.size());
+  for (size_t h = 0; h < sizes.size(); ++h) counts[h].assign(size_t(sizes[h]), 0.0);
+  double n = 0;
+  for (const auto& episode : data.actions) {
+    for (uint16_t flat : episode) {
+      auto a = lift::world::DecodeAction(flat);
+      if (!a.ok()) continue;
+      const int parts[] = {a->move, a->jump, a->yaw, a->pitch, a->functional};
+      for (size_t h = 0; h < sizes.size(); ++h) counts[h][size_t(parts[h])] += 1;
+      n += 1;
+    }
+  }
+  std::vector<double> entropy(sizes.size(), 0.0);
+  if (n == 0) return entropy;
+  for (size_t h = 0; h < sizes.size(); ++h) {
+    for (double c : counts[h]) {
+      if (c > 0) entropy[h] -= (c / n) * std::log(c / n);
+    }
+  }
+  return entropy;
+}
+
+namespace {
+
+// The resumable state of a cloning run: the network, Adam's moments and the
+// number of steps done, tagged with the fingerprint of what defines the run.
+struct TrainState {
+  std::string dir;
+  std::string tag;
+  std::string policy_path() const { return dir + "/policy.blob"; }
+  std::string optimizer_path() const { return dir + "/optimizer.pt"; }
+  std::string state_path() const { return dir + "/state.txt"; }
+
+  // Steps done when dir holds a state with the same tag, else 0 (and the
+  // network and optimizer are untouched).
+  uint32_t Load(PolicyNet& net, torch::optim::Adam& optimizer) const {
+    std::ifstream in(state_path());
+    std::string tag_read;
+    uint32_t steps = 0;
+    if (!(in >> tag_read >> steps) || tag_read != tag) return 0;
+    auto loaded = LoadPolicy(policy_path());
+    if (!loaded.ok()) {
+      lift::Log("prior")->warn("ignoring the cloning state in {}: {}", dir, loaded.status().ToString());
+      return 0;
+    }
+    torch::NoGradGuard no_grad;
+    auto src = (*loaded)->named_parameters();
+    for (auto& p : net->named_parameters()) p.value().copy_(src[p.key()]);
+    torch::load(optimizer, optimizer_path());
+    return steps;
+  }
+
+  void Save(PolicyNet& net, torch::optim::Adam& optimizer, uint32_t steps) const {
+    std::filesystem::create_directories(dir);
+    SavePolicy(net, policy_path() + ".tmp", {{"kind_detail", "prior cloning state"}});
+    std::filesystem::rename(policy_path() + ".tmp", policy_path());
+    torch::save(optimizer, optimizer_path() + ".tmp");
+    std::filesystem::rename(optimizer_path() + ".tmp", optimizer_path());
+    {
+      std::ofstream out(state_path() + ".tmp", std::ios::trunc);
+      out << tag << " " << steps << "\n";
+      out.flush();
+      if (!out) throw std::runtime_error("cannot write " + state_path() + ".tmp");
+    }
+    // Written last: a kill before this line resumes from the previous state.
+    std::filesystem::rename(state_path() + ".tmp", state_path());
+  }
+};
+
+}  // namespace
+
 BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::PriorConfig& cfg,
-                   lift::MetricsWriter* metrics) {
+                   lift::MetricsWriter* metrics, const std::string& state_dir,
+                   const std::string& state_tag) {
   if (cfg.steps() == 0 || cfg.batch() == 0 || cfg.sequence() == 0) {
     throw std::invalid_argument("prior.steps, prior.batch and prior.sequence must be > 0");
   }
@@ -108,15 +210,34 @@ BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::Pri
   net->SetPriorRequiresGrad(true);
   torch::optim::Adam optimizer(net->PriorParameters(),
                                torch::optim::AdamOptions(cfg.learning_rate()));
-  std::mt19937_64 rng(cfg.seed());
+  const TrainState state{state_dir, state_tag};
+  const bool resumable = !state_dir.empty() && cfg.checkpoint_every() > 0;
+  const uint32_t first_step = resumable ? state.Load(net, optimizer) : 0;
+  if (first_step > 0) {
+    lift::Log("prior")->info("resuming behaviour cloning at step {} of {} from {}", first_step,
+                             cfg.steps(), state_dir);
+  }
   BcStats stats;
+  stats.resumed_at = int(first_step);
+  stats.marginal_entropy = MarginalActionEntropy(data);
   const int window = std::max(1, int(cfg.steps()) / 20);
   std::vector<double> losses, accs;
   lift::Progress progress("train prior", cfg.steps(), "step");
   const auto start = std::chrono::steady_clock::now();
   auto frames = torch::empty({batch, seq, data.height, data.width, 3}, torch::kUInt8);
   auto actions = torch::empty({batch, seq}, torch::kInt64);
-  for (uint32_t step = 0; step < cfg.steps(); ++step) {
+  for (uint32_t step = first_step; step < cfg.steps(); ++step) {
+    // One generator per step: a resumed run draws the batches an unbroken
+    // run would have drawn.
+    const uint64_t key[2] = {cfg.seed(), uint64_t(step)};
+    std::mt19937_64 rng(lift::Hash64(key, sizeof(key)));
+    const double progress_fraction = double(step) / double(cfg.steps());
+    const double lr_scale =
+        cfg.final_lr_fraction() +
+        (1.0 - cfg.final_lr_fraction()) * 0.5 * (1.0 + std::cos(M_PI * progress_fraction));
+    for (auto& group : optimizer.param_groups()) {
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(cfg.learning_rate() * lr_scale);
+    }
     uint8_t* fdst = frames.data_ptr<uint8_t>();
     int64_t* adst = actions.data_ptr<int64_t>();
     for (int64_t i = 0; i < batch; ++i) {
@@ -149,12 +270,17 @@ BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::Pri
       }
       metrics->Write(step + 1, {{"prior/loss", ml / n},
                                 {"prior/accuracy", ma / n},
-                                {"prior/steps_per_s", (step + 1) / std::max(elapsed, 1e-9)}});
+                                {"prior/steps_per_s", stats.steps / std::max(elapsed, 1e-9)},
+                                {"prior/learning_rate", cfg.learning_rate() * lr_scale}});
+    }
+    if (resumable && (step + 1) % cfg.checkpoint_every() == 0 && step + 1 < cfg.steps()) {
+      state.Save(net, optimizer, step + 1);
     }
     if (cfg.time_budget_s() > 0 && elapsed > cfg.time_budget_s() && step + 1 < cfg.steps()) {
       lift::Log("prior")->warn("time budget {:.0f} s spent after {} of {} steps: stopping early",
                                cfg.time_budget_s(), step + 1, cfg.steps());
       stats.budget_stopped = true;
+      if (resumable) state.Save(net, optimizer, step + 1);
       break;
     }
   }

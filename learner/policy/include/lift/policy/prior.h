@@ -27,14 +27,24 @@ struct PlayData {
   int64_t steps() const;
 };
 
+// The world seeds play visits in a setup: the seed table's training seed 1
+// row first, then seeds derived from `seed` that are neither in the seed
+// table nor among lift-eval's default evaluation seeds; `count` in all.
+std::vector<uint32_t> PlayWorldSeeds(lift::world::Setup setup, int count, uint64_t seed);
+
 // cfg.episodes play episodes, round-robin over the 8 setups and their
-// training world seeds (seed 1 of the seed table), deterministic given
-// cfg.seed (whatever `threads`, the number of generator threads).
+// PlayWorldSeeds(setup, cfg.world_seeds_per_setup, cfg.seed), deterministic
+// given cfg.seed (whatever `threads`, the number of generator threads).
 PlayData GeneratePlayData(const lift::config::PriorConfig& cfg,
                           const lift::world::WorldOptions& world, int threads = 1);
 
 struct BcStats {
-  int steps = 0;
+  int steps = 0;           // steps run by this call (a resumed run: after resumed_at)
+  int resumed_at = 0;      // steps done before this call (0: a fresh start)
+  // Entropy (nats) of each head's marginal action distribution in the play
+  // data: the loss of a prior that ignores what it sees. The mean over heads
+  // is the loss to compare bc losses with.
+  std::vector<double> marginal_entropy;
   double first_loss = 0;   // mean of the first 5% of the steps
   double last_loss = 0;    // mean of the last 5% of the steps
   double last_accuracy = 0;// per-head argmax accuracy, last 5% of the steps
@@ -48,11 +58,22 @@ struct BcStats {
 torch::Tensor BcLoss(PolicyNet& net, const torch::Tensor& frames, const torch::Tensor& actions,
                      double* accuracy = nullptr);
 
+// Per head (ActionHeadSizes order), the entropy in nats of the marginal
+// distribution of the play data's actions.
+std::vector<double> MarginalActionEntropy(const PlayData& data);
+
 // Trains the prior in place: cfg.steps Adam steps on batches of cfg.batch
-// random windows of cfg.sequence steps. Progress lines every few seconds;
-// metrics (loss, accuracy, steps/s) every 50 steps when `metrics` is set.
-// Throws std::invalid_argument on empty data or a bad config.
+// random windows of cfg.sequence steps (batch of step s drawn from a
+// generator seeded by (cfg.seed, s)), learning rate on a cosine to
+// cfg.final_lr_fraction. Progress lines every few seconds; metrics (loss,
+// accuracy, steps/s, learning rate) every 50 steps when `metrics` is set.
+// With a state_dir and cfg.checkpoint_every > 0 the network, Adam state and
+// step count are written there every checkpoint_every steps (each file temp +
+// rename, the step file last), and a call that finds a state with the same
+// state_tag continues from it: the result equals an unbroken run's up to
+// float rounding. Throws std::invalid_argument on empty data or a bad config.
 BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::PriorConfig& cfg,
-                   lift::MetricsWriter* metrics);
+                   lift::MetricsWriter* metrics, const std::string& state_dir = "",
+                   const std::string& state_tag = "");
 
 }  // namespace lift::policy
