@@ -719,23 +719,32 @@ void World::Reset(Setup setup, uint32_t world_seed, uint64_t episode_seed) {
   const bool night = SetupIsNight(setup);
   const Species day_pool[] = {Species::kCow, Species::kSheep, Species::kChicken, Species::kPig,
                               Species::kHorse};
-  auto random_passive = [&](Species avoid) {
+  auto random_passive_from = [&](Rng& rng, Species avoid) {
     for (;;) {
-      const Species sp = day_pool[s.rng.Int(5)];
+      const Species sp = day_pool[rng.Int(5)];
       if (sp != avoid) return sp;
     }
   };
+  auto random_passive = [&](Species avoid) { return random_passive_from(s.rng, avoid); };
   const Species target_species =
       setup == Setup::kCollectLogs ? Species::kZombie /* none */ : SetupTarget(setup);
-  // One more candidate in the spawn region (not necessarily the target).
+  // One more candidate in the spawn region (not necessarily the target). Its
+  // species is a property of the start state (world seed and setup), not of
+  // the episode: the scene a task was proposed from holds in every episode
+  // of that start state. The episode generator still draws as before, so the
+  // rest of the episode's randomness is unchanged.
   {
-    Species sp;
-    if (night) {
-      sp = s.rng.Chance(0.5f) ? (target_species == Species::kSpider ? Species::kZombie : Species::kSpider)
-                              : random_passive(target_species);
-    } else {
-      sp = random_passive(target_species);
-    }
+    auto pick = [&](Rng& rng) {
+      if (night) {
+        return rng.Chance(0.5f) ? (target_species == Species::kSpider ? Species::kZombie : Species::kSpider)
+                                : random_passive_from(rng, target_species);
+      }
+      return random_passive_from(rng, target_species);
+    };
+    pick(s.rng);
+    Rng start_state_rng(0xC0FFEE123ULL ^ (static_cast<uint64_t>(world_seed) << 8) ^
+                        static_cast<uint64_t>(setup));
+    const Species sp = pick(start_state_rng);
     float x, y, z;
     if (FindSpot(s, cx - 4, cx + 4, cz + 5, cz + 8, tx, tz, 2.5f, &x, &y, &z)) SpawnEntity(s, sp, x, y, z);
   }

@@ -78,6 +78,26 @@ TEST(World, ResetReproducesAndEpisodeSeedMovesEntitiesOnly) {
   EXPECT_GT(differ, 50);
 }
 
+// The entities the scene of a start state names (what a task is proposed
+// from) are there in every episode of that start state.
+TEST(World, TheSecondCandidatesSpeciesIsAPropertyOfTheStartState) {
+  for (world::Setup setup : AllSetups()) {
+    for (uint32_t world_seed : TrainingWorldSeeds(1, setup)) {
+      World w;
+      w.Reset(setup, world_seed, 0);
+      ASSERT_GE(w.entities().size(), setup == Setup::kCollectLogs ? 1u : 2u);
+      const size_t second = setup == Setup::kCollectLogs ? 0 : 1;
+      const Species first_episode = w.entities()[second].species;
+      for (uint64_t episode_seed = 1; episode_seed < 12; ++episode_seed) {
+        w.Reset(setup, world_seed, episode_seed);
+        ASSERT_GT(w.entities().size(), second);
+        EXPECT_EQ(w.entities()[second].species, first_episode)
+            << SetupName(setup) << " world seed " << world_seed << " episode seed " << episode_seed;
+      }
+    }
+  }
+}
+
 TEST(World, CopyIsIndependent) {
   World a;
   a.Reset(Setup::kShearSheep, 148055, 3);
