@@ -11,8 +11,8 @@ set(eval_deps lift::common lift::proto lift::world lift::image)
 # Network policies need the policy library and the reward model (for the
 # instruction embeddings).
 if(TARGET lift_policy AND TARGET lift_vlm)
-  list(APPEND eval_sources src/net_policy.cc)
-  list(APPEND eval_deps lift::policy lift::vlm lift::common_torch)
+  list(APPEND eval_sources src/net_policy.cc src/calibrate.cc)
+  list(APPEND eval_deps lift::policy lift::vlm lift::common_torch lift::reward_stabilization)
   set(LIFT_EVAL_NET ON)
 else()
   message(STATUS "learner/eval: lift::policy or lift::vlm missing: lift-eval without network policies")

@@ -6,6 +6,8 @@
 //   lift-eval --config FILE --policy prior --checkpoint PRIOR.blob
 //   lift-eval --config FILE --policy scripted|noop          (sanity rows)
 //   lift-eval compose --base FILE --method FILE [--set a=b] --out FILE
+//   lift-eval compare --baseline DIR --candidate DIR   (trained vs prior, with SEs)
+//   lift-eval --config FILE calibrate --prior PRIOR.blob [--out DIR]   (reward W, b, a)
 // See docs/evaluation.md.
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +24,7 @@
 #include "lift/eval/report.h"
 #include "lift/eval/tasks.h"
 #ifdef LIFT_EVAL_HAS_NET
+#include "lift/eval/calibrate.h"
 #include "lift/eval/net_policy.h"
 #endif
 #ifdef LIFT_EVAL_HAS_APT
@@ -95,9 +98,41 @@ int main(int argc, char** argv) {
     compose->add_option("--method", c_method, "method overlay (deploy/configs/methods/*.textproto)");
     compose->add_option("--set", c_sets, "override after the overlay (repeatable)");
     compose->add_option("--out", c_out, "output file (default: stdout)");
+#ifdef LIFT_EVAL_HAS_NET
+    lift::eval::CalibrationRunOptions cal;
+    auto* calibrate = app.add_subcommand(
+        "calibrate",
+        "pick the stabilization W, b, a from whole scored episodes (prior rollouts, demos, near-misses, "
+        "play) and report reward recall/precision per task");
+    calibrate->add_option("--prior", cal.prior_path, "behaviour prior blob (lift-prior train)")->required();
+    calibrate->add_option("--prior-episodes", cal.prior_episodes_per_setup, "prior rollouts per setup")
+        ->capture_default_str();
+    calibrate->add_option("--scripted-episodes", cal.scripted_episodes_per_setup,
+                          "demo, near-miss and play episodes per setup (each)")
+        ->capture_default_str();
+    calibrate->add_option("--calibration-seed", cal.seed, "seed of the episodes")->capture_default_str();
+    calibrate->add_option("--out", cal.out_dir, "output directory (default <run_dir>/calibration)");
+#endif
+    std::string cmp_baseline, cmp_candidate, cmp_baseline_name = "prior", cmp_candidate_name = "trained";
+    double cmp_min_rate = 0.35, cmp_min_ratio = 2.0;
+    auto* compare = app.add_subcommand(
+        "compare", "did the candidate beat the baseline? (two lift-eval output directories)");
+    compare->add_option("--baseline", cmp_baseline, "lift-eval --out directory of the baseline")->required();
+    compare->add_option("--candidate", cmp_candidate, "lift-eval --out directory of the candidate")->required();
+    compare->add_option("--baseline-name", cmp_baseline_name)->capture_default_str();
+    compare->add_option("--candidate-name", cmp_candidate_name)->capture_default_str();
+    compare->add_option("--min-rate", cmp_min_rate, "success the candidate must reach")->capture_default_str();
+    compare->add_option("--min-ratio", cmp_min_ratio, "multiple of the baseline it must reach")
+        ->capture_default_str();
     LIFT_PARSE_CLI(app, argc, argv);
     lift::InitLogging({"eval", flags.id, flags.log_level, ""});
     if (compose->parsed()) return Compose(c_base, c_method, c_sets, c_out);
+    if (compare->parsed()) {
+      const auto c = lift::eval::CompareEvaluations(cmp_baseline, cmp_candidate);
+      std::cout << lift::eval::FormatComparison(c, cmp_baseline_name, cmp_candidate_name, cmp_min_rate,
+                                                cmp_min_ratio);
+      return lift::kExitOk;
+    }
     if (flags.help_config) {
       lift::PrintConfigFields();
       return lift::kExitOk;
@@ -108,6 +143,15 @@ int main(int argc, char** argv) {
     lift::eval::ValidateEvalConfig(cfg, &source);
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
     const auto& ec = cfg.eval();
+#ifdef LIFT_EVAL_HAS_NET
+    if (calibrate->parsed()) {
+      if (cal.out_dir.empty()) cal.out_dir = (std::filesystem::path(cfg.run_dir()) / "calibration").string();
+      cal.parallel_envs = envs > 0 ? envs : static_cast<int>(ec.parallel_envs());
+      const auto run = lift::eval::RunCalibration(cfg, cal);
+      if (auto report = lift::ReadFile(run.report_path); report.ok()) std::cout << *report << std::flush;
+      return lift::kExitOk;
+    }
+#endif
 
     std::vector<std::string> task_names(ec.tasks().begin(), ec.tasks().end());
     if (!tasks_flag.empty()) task_names = SplitComma(tasks_flag);

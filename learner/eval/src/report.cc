@@ -1,8 +1,11 @@
 #include "lift/eval/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -139,6 +142,110 @@ void WriteReport(const std::string& dir, const std::vector<SeedRuns>& seeds, con
   lift::WriteFileAtomic((d / "per_task.csv").string(), per.str());
   lift::WriteFileAtomic((d / "summary.csv").string(), sum.str());
   lift::WriteFileAtomic((d / "summary.md").string(), FormatMarkdown(m));
+}
+
+namespace {
+
+struct EpisodeCounts {
+  std::vector<std::string> tasks;               // first-seen order
+  std::map<std::string, std::pair<int, int>> per_task;  // successes, episodes
+  int successes = 0, episodes = 0;
+};
+
+EpisodeCounts ReadEpisodeCounts(const std::string& dir) {
+  const std::string path = (std::filesystem::path(dir) / "episodes.csv").string();
+  auto text = lift::ReadFile(path);
+  if (!text.ok()) throw std::runtime_error("compare: cannot read " + path + ": " + text.status().ToString());
+  std::istringstream in(*text);
+  std::string line;
+  EpisodeCounts c;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (n == 1 || line.empty()) continue;  // header
+    // method,seed,checkpoint,task,episode,world_seed,success,... (fields
+    // before `task` may be quoted; count commas outside quotes).
+    std::vector<std::string> fields;
+    std::string cur;
+    bool quoted = false;
+    for (char ch : line) {
+      if (ch == '"') quoted = !quoted;
+      else if (ch == ',' && !quoted) {
+        fields.push_back(cur);
+        cur.clear();
+      } else {
+        cur += ch;
+      }
+    }
+    fields.push_back(cur);
+    if (fields.size() < 7 || (fields[6] != "0" && fields[6] != "1")) {
+      throw std::runtime_error("compare: " + path + ":" + std::to_string(n) + ": malformed episode row");
+    }
+    const std::string& task = fields[3];
+    if (!c.per_task.count(task)) c.tasks.push_back(task);
+    auto& t = c.per_task[task];
+    const int success = fields[6] == "1";
+    t.first += success;
+    t.second += 1;
+    c.successes += success;
+    c.episodes += 1;
+  }
+  if (c.episodes == 0) throw std::runtime_error("compare: no episodes in " + path);
+  return c;
+}
+
+double BinomialSe(double p, int n) { return n > 0 ? std::sqrt(std::max(0.0, p * (1 - p)) / n) : 0.0; }
+
+}  // namespace
+
+double Comparison::ratio() const {
+  return baseline > 0 ? candidate / baseline : std::numeric_limits<double>::infinity();
+}
+
+Comparison CompareEvaluations(const std::string& baseline_dir, const std::string& candidate_dir) {
+  const EpisodeCounts b = ReadEpisodeCounts(baseline_dir);
+  const EpisodeCounts c = ReadEpisodeCounts(candidate_dir);
+  Comparison out;
+  out.tasks = b.tasks;
+  for (const auto& t : b.tasks) {
+    auto it = c.per_task.find(t);
+    if (it == c.per_task.end()) throw std::runtime_error("compare: task " + t + " missing in " + candidate_dir);
+    const auto& bt = b.per_task.at(t);
+    out.baseline_task.push_back(double(bt.first) / bt.second);
+    out.candidate_task.push_back(double(it->second.first) / it->second.second);
+  }
+  out.baseline_episodes = b.episodes;
+  out.candidate_episodes = c.episodes;
+  out.baseline = double(b.successes) / b.episodes;
+  out.candidate = double(c.successes) / c.episodes;
+  out.baseline_se = BinomialSe(out.baseline, b.episodes);
+  out.candidate_se = BinomialSe(out.candidate, c.episodes);
+  out.difference_se = std::sqrt(out.baseline_se * out.baseline_se + out.candidate_se * out.candidate_se);
+  return out;
+}
+
+std::string FormatComparison(const Comparison& c, const std::string& baseline_name,
+                             const std::string& candidate_name, double min_rate, double min_ratio,
+                             double sigmas) {
+  std::ostringstream o;
+  o << "| task | " << baseline_name << " | " << candidate_name << " |\n|---|---|---|\n";
+  for (size_t i = 0; i < c.tasks.size(); ++i) {
+    o << "| " << c.tasks[i] << " | " << Fmt(c.baseline_task[i], 2) << " | " << Fmt(c.candidate_task[i], 2)
+      << " |\n";
+  }
+  o << "| **mean** | **" << Fmt(c.baseline, 3) << " ± " << Fmt(c.baseline_se, 3) << "** | **"
+    << Fmt(c.candidate, 3) << " ± " << Fmt(c.candidate_se, 3) << "** |\n\n";
+  auto yes = [](bool v) { return v ? "yes" : "NO"; };
+  const double z = c.difference_se > 0 ? c.difference() / c.difference_se : 0.0;
+  o << "- " << candidate_name << " " << Fmt(c.candidate, 3) << " vs " << baseline_name << " " << Fmt(c.baseline, 3)
+    << " (" << c.candidate_episodes << " and " << c.baseline_episodes << " episodes; ± binomial SE)\n"
+    << "- at least " << Fmt(min_rate, 2) << ": " << yes(c.candidate >= min_rate) << "\n"
+    << "- at least " << Fmt(min_ratio, 1) << "x the " << baseline_name << " (ratio "
+    << (std::isinf(c.ratio()) ? std::string("inf") : Fmt(c.ratio(), 2)) << "): " << yes(c.ratio() >= min_ratio)
+    << "\n"
+    << "- difference " << Fmt(c.difference(), 3) << " = " << Fmt(z, 1) << " standard errors (SE "
+    << Fmt(c.difference_se, 3) << "), more than " << Fmt(sigmas, 0) << ": " << yes(z > sigmas) << "\n";
+  return o.str();
 }
 
 }  // namespace lift::eval

@@ -74,6 +74,48 @@ TEST(ReportTest, WritesCsvAndMarkdown) {
   std::filesystem::remove_all(dir);
 }
 
+// Writes an evaluation with `successes[t]` of `episodes` successes per task.
+std::string WriteEvaluation(const std::string& name, std::vector<int> successes, int episodes) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("lift_eval_compare_" + name + "_" + std::to_string(::getpid()));
+  RunResult run = MakeRun("ck,1", successes, episodes);
+  for (size_t t = 0; t < successes.size(); ++t) {
+    for (int e = 0; e < episodes; ++e) {
+      run.episodes.push_back({int(t), e, 100u + uint32_t(e), 7, e < successes[t], false, 50, ""});
+    }
+  }
+  std::vector<SeedRuns> seeds{{"seed1", {run}}};
+  WriteReport(dir.string(), seeds, Summarize(name, seeds));
+  return dir.string();
+}
+
+TEST(ReportTest, ComparisonGivesRatesBinomialErrorsAndAPlainVerdict) {
+  // Prior 4/40 (0.10), trained 18/40 (0.45): ratio 4.5, difference 0.35
+  // with SE sqrt(0.1*0.9/40 + 0.45*0.55/40) = 0.0919 -> 3.8 SE.
+  const std::string prior = WriteEvaluation("prior", {2, 2}, 20);
+  const std::string trained = WriteEvaluation("trained", {14, 4}, 20);
+  const Comparison c = CompareEvaluations(prior, trained);
+  ASSERT_EQ(c.tasks.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.baseline, 0.10);
+  EXPECT_DOUBLE_EQ(c.candidate, 0.45);
+  EXPECT_DOUBLE_EQ(c.candidate_task[0], 0.70);
+  EXPECT_EQ(c.candidate_episodes, 40);
+  EXPECT_NEAR(c.difference_se, std::sqrt(0.1 * 0.9 / 40 + 0.45 * 0.55 / 40), 1e-12);
+  EXPECT_NEAR(c.ratio(), 4.5, 1e-12);
+  const std::string text = FormatComparison(c, "prior", "trained");
+  EXPECT_NE(text.find("at least 0.35: yes"), std::string::npos) << text;
+  EXPECT_NE(text.find("(ratio 4.50): yes"), std::string::npos) << text;
+  EXPECT_NE(text.find("= 3.8 standard errors"), std::string::npos) << text;
+  EXPECT_NE(text.find("more than 3: yes"), std::string::npos) << text;
+  // The same policy against itself passes nothing.
+  const std::string same = FormatComparison(CompareEvaluations(prior, prior), "prior", "prior");
+  EXPECT_NE(same.find("at least 0.35: NO"), std::string::npos) << same;
+  EXPECT_NE(same.find("more than 3: NO"), std::string::npos) << same;
+  EXPECT_THROW(CompareEvaluations(prior, prior + "_missing"), std::runtime_error);
+  std::filesystem::remove_all(prior);
+  std::filesystem::remove_all(trained);
+}
+
 TEST(TasksTest, DefaultTasksUseThePapersInstructions) {
   auto t = DefaultTasks();
   ASSERT_EQ(t.size(), 8u);

@@ -58,4 +58,27 @@ std::string FormatMarkdown(const MethodSummary& summary);
 void WriteReport(const std::string& dir, const std::vector<SeedRuns>& seeds,
                  const MethodSummary& summary);
 
+// "Did training beat the prior?": two evaluations (directories written by
+// WriteReport) compared episode by episode. Rates are over all episodes of
+// a directory (tasks x episodes x checkpoints); the standard errors are
+// binomial, sqrt(p (1 - p) / n), and the difference's is the two combined
+// (independent episodes).
+struct Comparison {
+  std::vector<std::string> tasks;
+  std::vector<double> baseline_task, candidate_task;  // per task
+  double baseline = 0, candidate = 0;                 // over all episodes
+  int baseline_episodes = 0, candidate_episodes = 0;
+  double baseline_se = 0, candidate_se = 0, difference_se = 0;
+  double difference() const { return candidate - baseline; }
+  double ratio() const;                                // candidate / baseline (inf when 0)
+};
+// Throws std::runtime_error on a missing or malformed episodes.csv.
+Comparison CompareEvaluations(const std::string& baseline_dir, const std::string& candidate_dir);
+// Markdown table per task plus verdict lines: candidate >= min_rate, >=
+// min_ratio x baseline, difference > sigmas standard errors (each "yes" or
+// "NO").
+std::string FormatComparison(const Comparison& c, const std::string& baseline_name,
+                             const std::string& candidate_name, double min_rate = 0.35,
+                             double min_ratio = 2.0, double sigmas = 3.0);
+
 }  // namespace lift::eval

@@ -1,0 +1,316 @@
+#include "lift/eval/calibrate.h"
+
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <torch/torch.h>
+
+#include "lift/common/files.h"
+#include "lift/common/hash.h"
+#include "lift/common/logging.h"
+#include "lift/eval/net_policy.h"
+#include "lift/policy/policy.h"
+#include "lift/reward/scoring.h"
+#include "lift/reward/video_text_model.h"
+#include "lift/world/scripted_agent.h"
+#include "lift/world/setup.h"
+#include "run_config.pb.h"
+
+namespace lift::eval {
+namespace {
+
+namespace w = lift::world;
+using lift::reward::Agreement;
+using lift::reward::ScoredEpisode;
+
+// One whole episode: frames[0] after Reset, frames[t+1] after action t.
+struct RecordedEpisode {
+  w::Setup setup = w::Setup::kMilkCow;
+  std::string source;
+  bool success = false;
+  int num_frames = 0;
+  std::vector<uint8_t> frames;
+};
+
+struct Job {
+  w::Setup setup;
+  uint32_t world_seed;
+  uint64_t episode_seed;
+};
+
+uint64_t EpisodeSeed(uint64_t seed, int setup, int i, const char* kind) {
+  return lift::Hash64(fmt::format("calibrate/{}/{}/{}/{}", seed, setup, i, kind));
+}
+
+// The prior (adapters off, no instruction) in K worlds at once, each episode
+// to the time limit or death, every frame kept.
+std::vector<RecordedEpisode> RecordPriorRollouts(const std::string& prior_path,
+                                                 const std::vector<Job>& jobs,
+                                                 const w::WorldOptions& world, int num_envs,
+                                                 uint64_t seed) {
+  LoadedPolicy loaded = LoadPolicyCheckpoint(prior_path);
+  lift::policy::PolicyNet net = loaded.net;
+  net->eval();
+  const int k_envs = std::max(1, std::min<int>(num_envs, int(jobs.size())));
+  lift::policy::ActingPolicy acting(net, k_envs);
+  const torch::Tensor no_instruction = torch::zeros({k_envs, net->instruction_dim()});
+  const size_t bytes = size_t(world.height) * world.width * 3;
+  const w::World blank(world);
+  std::vector<w::World> worlds(static_cast<size_t>(k_envs), blank);
+  std::vector<int> slot_job(size_t(k_envs), -1);
+  std::vector<RecordedEpisode> out(jobs.size());
+  size_t next = 0, done = 0;
+  auto start = [&](int k) {
+    if (next >= jobs.size()) {
+      slot_job[size_t(k)] = -1;
+      return;
+    }
+    const Job& j = jobs[next];
+    slot_job[size_t(k)] = int(next);
+    RecordedEpisode& e = out[next++];
+    e.setup = j.setup;
+    e.source = "prior";
+    worlds[size_t(k)].Reset(j.setup, j.world_seed, j.episode_seed);
+    e.frames = worlds[size_t(k)].RenderFrame();
+    e.num_frames = 1;
+    acting.ResetEnv(k);
+  };
+  for (int k = 0; k < k_envs; ++k) start(k);
+  torch::NoGradGuard no_grad;
+  uint64_t call = 0;
+  while (done < jobs.size()) {
+    std::vector<const uint8_t*> frames(size_t(k_envs), nullptr);
+    std::vector<bool> active(size_t(k_envs), false);
+    for (int k = 0; k < k_envs; ++k) {
+      const int j = slot_job[size_t(k)];
+      if (j < 0) continue;
+      active[size_t(k)] = true;
+      const RecordedEpisode& e = out[size_t(j)];
+      frames[size_t(k)] = e.frames.data() + size_t(e.num_frames - 1) * bytes;
+    }
+    auto step = acting.Act(frames, no_instruction, active, /*sample=*/true,
+                           lift::Hash64(fmt::format("calibrate-act/{}/{}", seed, call++)));
+    for (int k = 0; k < k_envs; ++k) {
+      const int j = slot_job[size_t(k)];
+      if (j < 0) continue;
+      RecordedEpisode& e = out[size_t(j)];
+      w::World& wd = worlds[size_t(k)];
+      auto r = wd.Step(step.actions[size_t(k)]);
+      if (!r.ok()) throw std::runtime_error("calibrate: world step failed: " + r.status().ToString());
+      const auto frame = wd.RenderFrame();
+      e.frames.insert(e.frames.end(), frame.begin(), frame.end());
+      ++e.num_frames;
+      e.success = e.success || wd.Success(e.setup);
+      if (wd.done()) {
+        ++done;
+        start(k);
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<RecordedEpisode> RecordScripted(const std::vector<Job>& jobs, w::AgentKind kind,
+                                            const w::WorldOptions& world) {
+  std::vector<RecordedEpisode> out;
+  for (const Job& j : jobs) {
+    w::EpisodeOptions o;
+    o.setup = j.setup;
+    o.task = j.setup;
+    o.kind = kind;
+    o.world_seed = j.world_seed;
+    o.episode_seed = j.episode_seed;
+    o.agent_seed = j.episode_seed ^ 0x9e3779b97f4a7c15ull;
+    o.record_frames = true;
+    o.steps_after_success = -1;  // keep acting after success, as a policy does
+    o.world = world;
+    w::EpisodeRecord rec = w::RunEpisode(o);
+    RecordedEpisode e;
+    e.setup = j.setup;
+    e.source = w::AgentKindName(kind);
+    e.success = rec.first_success_step >= 0 || rec.success;
+    e.num_frames = int(rec.frames.size());
+    for (const auto& f : rec.frames) e.frames.insert(e.frames.end(), f.begin(), f.end());
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+// Raw score of every step (window ending at s_{t+1}), as the reward server.
+std::vector<float> ScoreEpisode(lift::reward::VideoTextModel& model, const RecordedEpisode& e,
+                                const w::WorldOptions& world, const torch::Tensor& candidates,
+                                lift::config::RewardScore kind) {
+  const int h = model.window();
+  const size_t bytes = size_t(world.height) * world.width * 3;
+  std::vector<uint8_t> padded;
+  padded.reserve(size_t(e.num_frames + h - 1) * bytes);
+  for (int i = 0; i < h - 1; ++i) padded.insert(padded.end(), e.frames.begin(), e.frames.begin() + long(bytes));
+  padded.insert(padded.end(), e.frames.begin(), e.frames.end());
+  const torch::Tensor video = lift::reward::EncodeSegmentWindows(
+      model, {{padded.data(), e.num_frames, world.height, world.width}});
+  const torch::Tensor scores =
+      kind == lift::config::SCORE_LOGIT
+          ? lift::reward::LogitScores(video, candidates[0], model.LogitScale())
+          : lift::reward::SoftmaxScores(video, candidates, model.LogitScale());
+  const torch::Tensor s = scores.to(torch::kFloat32).contiguous();
+  std::vector<float> raw(size_t(e.num_frames - 1));
+  for (int t = 0; t + 1 < e.num_frames; ++t) raw[size_t(t)] = s[t + 1].item<float>();
+  return raw;
+}
+
+std::string F(double v, int digits = 2) {
+  return std::isnan(v) ? std::string("n/a") : fmt::format("{:.{}f}", v, digits);
+}
+
+std::string AgreementRow(const std::string& name, const Agreement& a) {
+  return fmt::format("| {} | {} | {} | {} | {} | {} |\n", name, a.episodes(), a.successes(), a.rewarded(),
+                     F(a.recall()), F(a.precision()));
+}
+
+}  // namespace
+
+std::vector<Agreement> PriorAgreement(const std::vector<ScoredEpisode>& episodes,
+                                      const lift::reward::StabilizationOptions& options) {
+  std::vector<ScoredEpisode> prior;
+  for (const auto& e : episodes) {
+    if (e.source == "prior") prior.push_back(e);
+  }
+  return lift::reward::MeasureAgreement(prior, options, w::kNumSetups);
+}
+
+CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const CalibrationRunOptions& o) {
+  if (o.prior_path.empty()) throw std::invalid_argument("calibrate: --prior PATH is required");
+  if (o.prior_episodes_per_setup < 1) throw std::invalid_argument("calibrate: --prior-episodes must be >= 1");
+  auto log = lift::Log("eval");
+  w::WorldOptions world;
+  world.height = int(cfg.world().height());
+  world.width = int(cfg.world().width());
+  world.max_steps = int(cfg.world().max_steps());
+  const int training_seed = int(cfg.world().training_seed());
+
+  std::vector<Job> prior_jobs, scripted_jobs;
+  for (w::Setup s : w::AllSetups()) {
+    const auto& seeds = w::TrainingWorldSeeds(training_seed, s);
+    for (int i = 0; i < o.prior_episodes_per_setup; ++i) {
+      prior_jobs.push_back({s, seeds[size_t(i) % seeds.size()], EpisodeSeed(o.seed, int(s), i, "prior")});
+    }
+    for (int i = 0; i < o.scripted_episodes_per_setup; ++i) {
+      scripted_jobs.push_back({s, seeds[size_t(i) % seeds.size()], EpisodeSeed(o.seed, int(s), i, "scripted")});
+    }
+  }
+  log->info("calibrate: {} prior rollouts and {} x 3 scripted episodes ({} steps each at most)",
+            prior_jobs.size(), scripted_jobs.size(), world.max_steps);
+  std::vector<RecordedEpisode> recorded =
+      RecordPriorRollouts(o.prior_path, prior_jobs, world, o.parallel_envs, o.seed);
+  for (w::AgentKind kind : {w::AgentKind::kDemo, w::AgentKind::kNearMiss, w::AgentKind::kPlay}) {
+    auto more = RecordScripted(scripted_jobs, kind, world);
+    for (auto& e : more) recorded.push_back(std::move(e));
+  }
+
+  const std::string model_path = RewardModelPath(cfg);
+  auto model = lift::reward::LoadRewardModel(model_path, cfg.reward());
+  torch::NoGradGuard no_grad;
+  std::vector<std::string> texts;
+  for (w::Setup s : w::AllSetups()) texts.push_back(w::HumanInstruction(s));
+  torch::Tensor text = model->EncodeText(texts).to(torch::kFloat32);
+  text = text / text.norm(2, 1, true).clamp_min(1e-12);
+  const auto kind = cfg.reward().score();
+
+  CalibrationRun run;
+  for (const RecordedEpisode& e : recorded) {
+    // Row 0 the setup's instruction, then the other setups' (softmax negatives).
+    std::vector<int64_t> order = {int64_t(e.setup)};
+    for (int c = 0; c < w::kNumSetups; ++c) {
+      if (c != int(e.setup)) order.push_back(c);
+    }
+    const torch::Tensor candidates = text.index_select(0, torch::tensor(order));
+    ScoredEpisode s;
+    s.task = int(e.setup);
+    s.success = e.success;
+    s.source = e.source;
+    s.raw = ScoreEpisode(*model, e, world, candidates, kind);
+    run.episodes.push_back(std::move(s));
+  }
+  recorded.clear();
+
+  lift::reward::CalibrationOptions co;
+  run.result = lift::reward::CalibrateStabilization(run.episodes, co);
+  run.prior = PriorAgreement(run.episodes, run.result.options);
+
+  // The configured values, for comparison.
+  lift::reward::StabilizationOptions configured;
+  configured.a = cfg.reward().stabilization().a();
+  configured.b = cfg.reward().stabilization().b();
+  configured.window = int(cfg.reward().stabilization().window());
+  configured.enabled = true;
+  const auto prior_configured = PriorAgreement(run.episodes, configured);
+
+  const auto& r = run.result;
+  std::ostringstream md;
+  md << "# Reward calibration (`lift-eval calibrate`)\n\n"
+     << "- reward model: `" << model_path << "` (" << model->name() << "), score "
+     << lift::config::RewardScore_Name(kind) << "\n"
+     << "- prior: `" << o.prior_path << "`\n"
+     << "- episodes: " << run.episodes.size() << " on the training world seeds (training seed " << training_seed
+     << "), " << world.max_steps << " steps each at most, success does not end them: " << prior_jobs.size()
+     << " prior rollouts, " << scripted_jobs.size() << " each of demo (keeps acting after success), "
+     << "near-miss and play; instruction = the setup's human instruction\n\n"
+     << "## Chosen values\n\n"
+     << fmt::format("**W = {}, b = {:.4g}, a = {:.4g}**: {} of 8 tasks meet recall >= {} and precision >= {} "
+                    "on all episodes (mean F1 {:.3f}).\n\n",
+                    r.options.window, r.options.b, r.options.a, r.chosen.tasks_meeting_targets,
+                    co.target_recall, co.target_precision, r.chosen.mean_f1)
+     << "```\nreward { stabilization { window: " << r.options.window << " b: " << fmt::format("{:.6g}", r.options.b)
+     << " a: " << fmt::format("{:.6g}", r.options.a) << " } }\n```\n\n"
+     << "Best offset per window:\n\n| W | b | tasks meeting targets | mean F1 | mean recall | mean precision |\n"
+     << "|---|---|---|---|---|---|\n";
+  for (const auto& c : r.best_per_window) {
+    md << fmt::format("| {} | {:.4g} | {} | {:.3f} | {:.2f} | {:.2f} |\n", c.window, c.b, c.tasks_meeting_targets,
+                      c.mean_f1, c.mean_recall, c.mean_precision);
+  }
+  md << "\n## Per task: rollouts of the prior (the target)\n\n"
+     << "| task | episodes | successes | rewarded | recall | precision |\n|---|---|---|---|---|---|\n";
+  Agreement prior_all, configured_all;
+  for (int t = 0; t < w::kNumSetups; ++t) {
+    md << AgreementRow(w::SetupNames()[size_t(t)], run.prior[size_t(t)]);
+    prior_all.Merge(run.prior[size_t(t)]);
+    configured_all.Merge(prior_configured[size_t(t)]);
+  }
+  md << AgreementRow("**all**", prior_all) << "\n"
+     << fmt::format("With the configured values (W = {}, b = {:.4g}) the prior's rollouts give recall {} and "
+                    "precision {}.\n\n",
+                    configured.window, configured.b, F(configured_all.recall()), F(configured_all.precision()))
+     << "## Per task: every episode (prior, demo, near-miss, play)\n\n"
+     << "| task | episodes | successes | rewarded | recall | precision |\n|---|---|---|---|---|---|\n";
+  for (int t = 0; t < w::kNumSetups; ++t) md << AgreementRow(w::SetupNames()[size_t(t)], r.per_task[size_t(t)]);
+  md << AgreementRow("**all**", r.all) << "\n"
+     << "The simulator's success only judges the calibration; it is never a reward.\n";
+
+  std::ostringstream csv;
+  csv << "task,source,success,max_trailing_mean,stabilized_return\n";
+  for (const auto& e : run.episodes) {
+    double ret = 0;
+    for (float x : lift::reward::StabilizeEpisode(e.raw, r.options)) ret += x;
+    csv << w::SetupNames()[size_t(e.task)] << "," << e.source << "," << (e.success ? 1 : 0) << ","
+        << lift::reward::MaxTrailingMean(e.raw, r.options.window) << "," << ret << "\n";
+  }
+  lift::MakeDirs(o.out_dir);
+  run.report_path = o.out_dir + "/report.md";
+  run.snippet_path = o.out_dir + "/calibration.textproto";
+  lift::WriteFileAtomic(run.report_path, md.str());
+  lift::WriteFileAtomic(o.out_dir + "/episodes.csv", csv.str());
+  lift::WriteFileAtomic(run.snippet_path,
+                        fmt::format("# lift-eval calibrate ({}), {} episodes\nreward {{ stabilization {{ "
+                                    "window: {} b: {:.6g} a: {:.6g} }} }}\n",
+                                    model_path, run.episodes.size(), r.options.window, r.options.b,
+                                    r.options.a));
+  log->info("calibrate: W {} b {:.4g} a {:.4g}; prior rollouts recall {} precision {} ({} successes); -> {}",
+            r.options.window, r.options.b, r.options.a, F(prior_all.recall()), F(prior_all.precision()),
+            prior_all.successes(), run.report_path);
+  return run;
+}
+
+}  // namespace lift::eval
