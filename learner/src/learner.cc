@@ -31,6 +31,7 @@
 #include "lift/learner/learning_summary.h"
 #include "lift/policy/policy.h"
 #include "lift/ppo/ppo.h"
+#include "lift/reward/calibration.h"
 #include "lift/world/action.h"
 
 namespace lift::learner {
@@ -107,10 +108,22 @@ policy::PolicyNet LoadPrior(const config::RunConfig& cfg) {
                              " (train it with `lift-prior train`, or set learner.prior_path)");
   }
   policy::PolicyNet net = loaded.value();
-  // A fresh run starts at the prior: adapters at g = 0.
+  // A fresh run starts at the prior: adapters at g = 0, values 0.
   net->ResetAdapters();
+  net->ResetValueHead();
   Log()->info("prior {} loaded", path);
   return net;
+}
+
+// Threads of the PPO update: learner.update_threads, or with 0 every core in
+// SYNC mode (the actors are idle while they wait for the new weights) and
+// torch_threads in ASYNC mode (the actors keep acting beside the update).
+int UpdateThreads(const config::RunConfig& cfg) {
+  if (cfg.learner().update_threads() > 0) return static_cast<int>(cfg.learner().update_threads());
+  if (cfg.learner().mode() == config::SYNC) {
+    return std::max<int>(1, static_cast<int>(std::thread::hardware_concurrency()));
+  }
+  return std::max<int>(1, static_cast<int>(cfg.torch_threads()));
 }
 
 bool StopRequested() { return g_stop; }
@@ -472,6 +485,9 @@ LearnerResult Learner::Impl::Run() {
   const auto run_start = Clock::now();
   LearningSummary learning(first_iteration + 1);
   const double iteration_deadline = cfg.learner().iteration_deadline_s();
+  const int update_threads = UpdateThreads(cfg);
+  Log()->info("PPO update threads: {} (learner.update_threads {}, mode {})", update_threads,
+              cfg.learner().update_threads(), sync ? "SYNC" : "ASYNC");
   uint64_t last_checkpoint = iteration;
   uint64_t steps_at_last = 0;
   {
@@ -518,6 +534,7 @@ LearnerResult Learner::Impl::Run() {
       batch_started.reset();
       for (const auto& e : joined) instr[e.task_id] = embeddings[e.task_id];
     }
+    const auto joined_at = Clock::now();
     if (partial) {
       counters.Add("iterations.partial");
       Log()->warn("iteration {}: deadline passed with {}/{} episodes; training on those",
@@ -539,6 +556,14 @@ LearnerResult Learner::Impl::Run() {
       episodes.push_back(MakePpoEpisode(std::move(e), instr[task], stabilization));
     }
     if (intrinsic) intrinsic->Relabel(&episodes);
+    // Does "earned stabilized reward" agree with "the simulator says
+    // success"? Per setup; a diagnostic of the reward, never a reward.
+    std::vector<reward::Agreement> agreement(world::kNumSetups);
+    for (const ppo::Episode& p : episodes) {
+      if (auto setup = SetupOfTask(p.task_id); setup.ok()) {
+        agreement[static_cast<size_t>(*setup)].Add(reward::EarnsReward(p.rewards), p.success);
+      }
+    }
     for (const ppo::Episode& p : episodes) {
       for (float r : p.raw_rewards) raw_sum += r;
       double ret = 0;
@@ -553,9 +578,14 @@ LearnerResult Learner::Impl::Run() {
     const double n_steps = std::max<int64_t>(1, steps);
 
     // 3. PPO.
+    const auto batch_built_at = Clock::now();
     status->SetState("training iteration " + std::to_string(iteration.load() + 1));
+    const int base_threads = torch::get_num_threads();
+    torch::set_num_threads(update_threads);
     const ppo::UpdateStats stats = trainer->Update(episodes);
+    torch::set_num_threads(base_threads);
     status->SetState("running");
+    const auto updated_at = Clock::now();
 
     // 4. New version.
     std::map<std::string, double> counts;
@@ -574,6 +604,7 @@ LearnerResult Learner::Impl::Run() {
 
     const auto now = Clock::now();
     const double iter_seconds = Seconds(now - iter_start);
+    const auto iter_start_for_shares = iter_start;
     iter_start = now;
     const double env_rate = static_cast<double>(steps_received - steps_at_last) / std::max(1e-9, iter_seconds);
     steps_at_last = steps_received;
@@ -599,6 +630,19 @@ LearnerResult Learner::Impl::Run() {
     m["episode/count"] = static_cast<double>(episodes.size());
     m["episode/partial_batch"] = partial ? 1 : 0;
     m["success/train"] = successes / n_ep;
+    reward::Agreement agreement_all;
+    for (int sidx = 0; sidx < world::kNumSetups; ++sidx) {
+      const reward::Agreement& a = agreement[static_cast<size_t>(sidx)];
+      agreement_all.Merge(a);
+      const std::string prefix = "reward_agreement/" + world::SetupNames()[static_cast<size_t>(sidx)];
+      m[prefix + "/recall"] = a.recall();
+      m[prefix + "/precision"] = a.precision();
+    }
+    m["reward_agreement/recall"] = agreement_all.recall();
+    m["reward_agreement/precision"] = agreement_all.precision();
+    m["reward_agreement/rewarded_successes"] = agreement_all.rewarded_successes;
+    m["reward_agreement/successes"] = agreement_all.successes();
+    m["reward_agreement/rewarded"] = agreement_all.rewarded();
     m["ppo/policy_loss"] = stats.policy_loss;
     m["ppo/value_loss"] = stats.value_loss;
     m["ppo/kl_old"] = stats.kl_old;
@@ -617,16 +661,42 @@ LearnerResult Learner::Impl::Run() {
     m["throughput/learner_samples_per_s"] = samples_rate;
     m["throughput/update_seconds"] = stats.seconds;
     m["throughput/iteration_seconds"] = iter_seconds;
+    // Where the iteration's wall time went (shares of iteration_seconds):
+    // waiting for the episodes (the actors acting and the reward servers
+    // scoring; in SYNC mode the learner idles), building the batch
+    // (stabilization), the PPO preparation (frame features, prior pass), the
+    // PPO epochs, and the rest (new version, weights queued for the publish
+    // thread, metrics of the previous checkpoint).
+    const double wait_s = Seconds(joined_at - iter_start_for_shares);
+    const double batch_s = Seconds(batch_built_at - joined_at);
+    const double prepare_s = stats.encode_seconds;
+    const double epochs_s = std::max(0.0, Seconds(updated_at - batch_built_at) - prepare_s);
+    const double other_s = std::max(0.0, iter_seconds - wait_s - batch_s - prepare_s - epochs_s);
+    const double total_s = std::max(iter_seconds, 1e-9);
+    m["time/wait_episodes_s"] = wait_s;
+    m["time/batch_s"] = batch_s;
+    m["time/ppo_prepare_s"] = prepare_s;
+    m["time/ppo_epochs_s"] = epochs_s;
+    m["time/other_s"] = other_s;
+    m["time_share/wait_episodes"] = wait_s / total_s;
+    m["time_share/batch"] = batch_s / total_s;
+    m["time_share/ppo_prepare"] = prepare_s / total_s;
+    m["time_share/ppo_epochs"] = epochs_s / total_s;
+    m["time_share/other"] = other_s / total_s;
     m["env_steps/total"] = static_cast<double>(env_steps_total);
     metrics.Write(static_cast<int64_t>(iteration.load()), m);
-    learning.Add({raw_sum / n_steps, return_sum / n_ep, successes / n_ep});
+    learning.Add({raw_sum / n_steps, return_sum / n_ep, successes / n_ep,
+                  agreement_all.rewarded_successes, agreement_all.successes(), agreement_all.rewarded()});
 
     const double elapsed = Seconds(now - run_start);
     const double per_iter = elapsed / static_cast<double>(iteration - first_iteration);
     Log()->info("iteration {}/{} v{} | env steps/s {:.1f} | reward raw {:.3f} stabilized return {:.4f} | "
-                "success (train) {:.2f} | kl prior {:.4f} old {:.4f} | {} eps {:.1f}s | ETA {}",
+                "success (train) {:.2f} | rewarded {}/{} successes, {} failures | kl prior {:.4f} old {:.4f} | "
+                "{} eps {:.1f}s (wait {:.0f}% prep {:.0f}% epochs {:.0f}%) | ETA {}",
                 iteration.load(), total, version.load(), env_rate, raw_sum / n_steps, return_sum / n_ep,
-                successes / n_ep, stats.kl_prior, stats.kl_old, episodes.size(), iter_seconds,
+                successes / n_ep, agreement_all.rewarded_successes, agreement_all.successes(),
+                agreement_all.rewarded_failures, stats.kl_prior, stats.kl_old, episodes.size(), iter_seconds,
+                100 * wait_s / total_s, 100 * prepare_s / total_s, 100 * epochs_s / total_s,
                 FormatDuration(per_iter * static_cast<double>(total - iteration)));
 
     // 6. Checkpoint.

@@ -152,6 +152,12 @@ void PolicyNetImpl::ResetAdapters() {
   }
 }
 
+void PolicyNetImpl::ResetValueHead() {
+  torch::NoGradGuard no_grad;
+  value_head_->weight.zero_();
+  value_head_->bias.zero_();
+}
+
 torch::Tensor PolicyNetImpl::EncodeFrames(const torch::Tensor& frames_u8) {
   LIFT_CHECK_MSG(frames_u8.dim() == 4 && frames_u8.size(1) == cfg_.height() &&
                      frames_u8.size(2) == cfg_.width() && frames_u8.size(3) == 3,

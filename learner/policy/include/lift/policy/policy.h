@@ -88,6 +88,10 @@ class PolicyNetImpl : public torch::nn::Module {
   Status LoadFrozen(const lift::NamedTensors& tensors);
   // Sets g = 0 in every adapter (adapted policy == prior again).
   void ResetAdapters();
+  // V = 0 everywhere: the value head is not trained by cloning, so a run
+  // that starts from the prior would otherwise start from random values
+  // whose noise swamps returns of O(1) per success.
+  void ResetValueHead();
   // The prior's parameters (encoder, trunk, action heads) and a switch for
   // their requires_grad: on only while behaviour cloning trains them.
   std::vector<torch::Tensor> PriorParameters();
