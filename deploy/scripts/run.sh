@@ -82,6 +82,25 @@ prior="$models/prior-$prior_key.blob"
 # torch_threads 1 that halves the first run's model time), else in turn.
 threads="$(field torch_threads 1)"
 cores="$(nproc 2>/dev/null || echo 1)"
+# A model the repository ships (deploy/models/, docs/models.md) is used when
+# its manifest verifies against this config's fingerprint: the run then
+# spends its time on reinforcement learning, not on training models.
+use_shipped() {  # use_shipped NAME KEY TARGET
+  local manifest="$ROOT/deploy/models/$1-$2.manifest" file
+  [ -f "$manifest" ] || return 1
+  [ -f "$3" ] && return 0
+  if file="$("$BIN/lift-models" verify --manifest "$manifest" --fingerprint "$2" 2>&1)"; then
+    cp "$file" "$3.partial" && mv "$3.partial" "$3"
+    say "$1: the shipped $file (manifest $manifest)"
+  else
+    say "warning: the shipped $1 does not verify ($file): training one"
+    return 1
+  fi
+}
+if [ -x "$BIN/lift-models" ]; then
+  use_shipped vlm "$vlm_key" "$vlm" || true
+  use_shipped prior "$prior_key" "$prior" || true
+fi
 missing=()
 [ -f "$vlm" ] && say "video-text model: $vlm (cached)" || missing+=(vlm)
 [ -f "$prior" ] && say "behaviour prior: $prior (cached)" || missing+=(prior)
@@ -142,7 +161,12 @@ evaluate_run() {
     --out "$run_dir/eval/trained" >"$run_dir/eval-trained.md" 2>>"$run_dir/logs/eval.log" ||
     die "lift-eval of $ckpt failed (log: $run_dir/logs/eval.log)"
   cat "$run_dir/eval-prior.md" "$run_dir/eval-trained.md"
-  say "evaluation: $run_dir/eval/{prior,trained}/summary.md (+ CSV)"
+  # The verdict, plainly: the trained policy against the prior on the same
+  # evaluation seeds, with binomial standard errors.
+  "$BIN/lift-eval" compare --baseline "$run_dir/eval/prior" --candidate "$run_dir/eval/trained" \
+    >"$run_dir/eval-compare.md" 2>>"$run_dir/logs/eval.log" && cat "$run_dir/eval-compare.md"
+  grep -h "learning:" "$run_dir/logs/learner-0.log" 2>/dev/null | tail -1 | sed -E 's/^.*(learning:)/\1/' || true
+  say "evaluation: $run_dir/eval/{prior,trained}/summary.md (+ CSV), verdict $run_dir/eval-compare.md"
 }
 
 # --- launch -----------------------------------------------------------------

@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# What `./deploy/lift models` executes after the build: rebuilds every model
+# file the repository ships (deploy/models/) from scratch for a preset's
+# config, measures each one's quality, and writes its manifest (fingerprint,
+# exact command, commit, data, training time, quality). See docs/models.md.
+#
+#   ./deploy/lift models [--preset default] [--config FILE] [--only vlm|prior]
+#
+# The prior takes about half an hour on 2 cores, the video-text model about
+# ten minutes; both run side by side, one torch thread each.
+set -euo pipefail
+
+ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
+BUILD="${LIFT_BUILD:-$ROOT/build}"
+BIN="$BUILD/bin"
+say() { printf '\033[1mlift models:\033[0m %s\n' "$*" >&2; }
+die() { printf '\033[1;31mlift models: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+
+preset=default
+config=""
+only=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --preset) preset="$2"; shift 2 ;;
+    --config) config="$2"; shift 2 ;;
+    --only) only="$2"; shift 2 ;;
+    -h|--help) sed -n '2,11p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) die "unknown option '$1' (see --help)" 2 ;;
+  esac
+done
+[ -n "$config" ] || config="deploy/configs/$preset.textproto"
+cd "$ROOT"
+[ -f "$config" ] || die "config '$config' not found" 2
+for b in lift-vlm lift-prior lift-models; do
+  [ -x "$BIN/$b" ] || die "$BIN/$b is missing: the build did not produce it"
+done
+out="deploy/models"
+work="runs/models-build"
+mkdir -p "$out" "$work"
+commit="$(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+[ -z "$(git status --porcelain -- common actors learner reward_server msgs 2>/dev/null)" ] ||
+  commit="$commit+uncommitted"
+
+vlm_key="$("$BIN/lift-vlm" --config "$config" fingerprint)"
+prior_key="$("$BIN/lift-prior" --config "$config" fingerprint)"
+vlm_file="$out/vlm-$vlm_key.pt"
+prior_file="$out/prior-$prior_key.blob"
+sets=(--set torch_threads=1 --set "run_dir=$work")
+vlm_cmd=("$BIN/lift-vlm" --config "$config" "${sets[@]}" train --out "$vlm_file.partial")
+prior_cmd=("$BIN/lift-prior" --config "$config" "${sets[@]}" train --out "$prior_file.partial")
+
+pids=()
+start() {  # start NAME CMD...: in the background, timed, log under $work
+  local name="$1"
+  shift
+  say "training $name: $* (log $work/$name.log)"
+  ( start_s=$(date +%s); "$@" >"$work/$name.log" 2>&1; rc=$?
+    echo "$(( $(date +%s) - start_s ))" >"$work/$name.seconds"; exit $rc ) &
+  pids+=($!)
+}
+trap 'kill "${pids[@]}" 2>/dev/null; say "interrupted (the prior resumes from $prior_file.partial.train)"; exit 130' INT TERM
+[ "$only" = "prior" ] || start vlm "${vlm_cmd[@]}"
+[ "$only" = "vlm" ] || start prior "${prior_cmd[@]}"
+for p in "${pids[@]}"; do wait "$p" || die "a training failed (logs in $work)"; done
+
+if [ "$only" != "prior" ]; then
+  mv "$vlm_file.partial" "$vlm_file"
+  "$BIN/lift-vlm" --config "$config" --set torch_threads=2 report --model "$vlm_file" --out "$work/vlm-report" \
+    >"$work/vlm-report.log" 2>&1 || die "lift-vlm report failed ($work/vlm-report.log)"
+  quality="$(grep -E 'mean per-task ROC-AUC|R@1 among' "$work/vlm-report/report.md" | sed -E 's/\| *([^|]*) *\| *([^|]*) *\|.*/\1 \2/' | tr '\n' ';')"
+  "$BIN/lift-models" write --kind vlm --file "$vlm_file" --fingerprint "$vlm_key" \
+    --command "${vlm_cmd[*]%.partial}" --commit "$commit" \
+    --data "captioned clips of the scripted agents (reward.training)" \
+    --training-seconds "$(cat "$work/vlm.seconds")" --quality "$quality" --out "$out/vlm-$vlm_key.manifest" >/dev/null
+  say "shipped $vlm_file ($quality)"
+fi
+if [ "$only" != "vlm" ]; then
+  mv "$prior_file.partial" "$prior_file"
+  "$BIN/lift-prior" --config "$config" --set torch_threads=2 eval --model "$prior_file" \
+    >"$work/prior-eval.md" 2>"$work/prior-eval.log" || die "lift-prior eval failed ($work/prior-eval.log)"
+  mean="$(grep -E '^\| \*\*mean' "$work/prior-eval.md" | head -1 | sed -E 's/.*\*\*([0-9.]+)\*\*.*/\1/')"
+  bc="$(grep -E 'behaviour cloning:' "$work/prior.log" | tail -1 | sed -E 's/.*behaviour cloning: //')"
+  "$BIN/lift-models" write --kind prior --file "$prior_file" --fingerprint "$prior_key" \
+    --command "${prior_cmd[*]%.partial}" --commit "$commit" \
+    --data "$(grep -E 'play data:' "$work/prior.log" | tail -1 | sed -E 's/.*play data: //')" \
+    --training-seconds "$(cat "$work/prior.seconds")" \
+    --quality "zero-shot success (lift-prior eval, 20 episodes x 8 setups, evaluation seeds) $mean; cloning $bc" \
+    --out "$out/prior-$prior_key.manifest" >/dev/null
+  say "shipped $prior_file (zero-shot $mean)"
+fi
+say "done; commit deploy/models/ (git add deploy/models) to ship them"
