@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <filesystem>
+#include <unistd.h>
+
 #include "lift/policy/evaluate.h"
 #include "lift/world/action.h"
 #include "test_util.h"
@@ -57,6 +61,55 @@ TEST(Prior, BehaviourCloningReducesLossAndLeavesAdaptersAlone) {
   auto after = net->TrainableNamed();
   for (size_t i = 0; i < after.size(); ++i) EXPECT_TRUE(torch::equal(after[i].second, copies[i])) << after[i].first;
   for (auto& p : net->PriorParameters()) EXPECT_FALSE(p.requires_grad());
+}
+
+TEST(Prior, AnInterruptedCloningResumesWhereAnUnbrokenOneWouldBe) {
+  auto data = SyntheticData(4, 40, 2);
+  lift::config::PriorConfig cfg;
+  cfg.set_steps(12);
+  cfg.set_batch(4);
+  cfg.set_sequence(8);
+  cfg.set_learning_rate(3e-3);
+  cfg.set_final_lr_fraction(0.1);
+  cfg.set_checkpoint_every(5);
+  cfg.set_time_budget_s(0);
+  const std::string dir = ::testing::TempDir() + "/lift_prior_resume_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  PolicyNet unbroken(testing::TinyConfig());
+  PolicyNet resumed(testing::TinyConfig());  // the same initialisation (init_seed)
+  {
+    auto a = unbroken->named_parameters();
+    for (auto& p : resumed->named_parameters()) ASSERT_TRUE(torch::equal(p.value(), a[p.key()]));
+  }
+  TrainPrior(unbroken, data, cfg, nullptr);
+  // The first call is stopped by its budget after one step (the state is
+  // saved there); the second continues from it.
+  auto stopped = cfg;
+  stopped.set_time_budget_s(1e-9);
+  const BcStats first = TrainPrior(resumed, data, stopped, nullptr, dir, "tag");
+  EXPECT_TRUE(first.budget_stopped);
+  const BcStats second = TrainPrior(resumed, data, cfg, nullptr, dir, "tag");
+  EXPECT_EQ(second.resumed_at, first.steps);
+  EXPECT_EQ(first.steps + second.steps, 12);
+  auto a = unbroken->named_parameters();
+  for (auto& p : resumed->named_parameters()) {
+    EXPECT_TRUE(torch::allclose(p.value(), a[p.key()], 1e-5, 1e-6)) << p.key();
+  }
+  // Another tag (another recipe) never resumes that state.
+  PolicyNet fresh(testing::TinyConfig());
+  EXPECT_EQ(TrainPrior(fresh, data, cfg, nullptr, dir, "other").resumed_at, 0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Prior, MarginalActionEntropyIsPerHead) {
+  // Moves 1..3 equally often, functional 1 a third of the time, the other
+  // heads constant.
+  auto data = SyntheticData(8, 300, 4);
+  const auto h = MarginalActionEntropy(data);
+  ASSERT_EQ(h.size(), 5u);
+  EXPECT_NEAR(h[0], std::log(3.0), 0.02);
+  EXPECT_NEAR(h[4], -(1.0 / 3) * std::log(1.0 / 3) - (2.0 / 3) * std::log(2.0 / 3), 0.02);
+  EXPECT_DOUBLE_EQ(h[1], 0.0);
 }
 
 TEST(Prior, PlayDataIsDeterministicAndShaped) {
