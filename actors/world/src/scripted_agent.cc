@@ -12,6 +12,12 @@
 namespace lift::world {
 namespace {
 
+// Play prefers to approach an entity within this yaw of the view direction
+// (the frame's horizontal field of view is 90 degrees).
+constexpr float kApproachViewDeg = 45.0f;
+// Play's chance per step of one uniformly random action.
+constexpr float kPlayNoise = 0.04f;
+
 float Wrap180(float d) {
   d = std::fmod(d + 180.0f, 360.0f);
   if (d < 0) d += 360.0f;
@@ -165,21 +171,8 @@ struct ScriptedAgent::Impl {
   }
 
   // Nearest dropped item of the given type, -1 if none.
-  static int FindItem(const World& w, Item item) {
-    int best = -1;
-    float best_d = 1e9f;
-    for (size_t i = 0; i < w.items().size(); ++i) {
-      const ItemEntity& it = w.items()[i];
-      if (it.item != item) continue;
-      const float dx = it.x - w.agent().x, dz = it.z - w.agent().z;
-      const float d = dx * dx + dz * dz;
-      if (d < best_d) {
-        best_d = d;
-        best = static_cast<int>(i);
-      }
-    }
-    return best;
-  }
+  static int FindItem(const World& w, Item item) { return NearestItem(w, 1e4f, item); }
+
 
   // Goes to a dropped item. Within the pickup magnet radius the item flies
   // to the agent: just wait, camera level.
@@ -321,28 +314,47 @@ struct ScriptedAgent::Impl {
     }
   }
 
+  // The living entity play approaches: the one closest to the view
+  // direction among those within 16 blocks and kApproachViewDeg of it (what
+  // a frame shows), else the nearest within 16 blocks (play turns to it);
+  // -1 when none.
+  static int PlayFocus(const World& w) {
+    int in_view = -1, nearest = -1;
+    float best_yaw = 1e9f, best_d = 1e9f;
+    for (size_t i = 0; i < w.entities().size(); ++i) {
+      const EntityState& e = w.entities()[i];
+      const float dx = e.x - w.agent().x, dz = e.z - w.agent().z;
+      const float d = dx * dx + dz * dz;
+      if (!e.alive || d >= 256.0f) continue;
+      const float yaw = std::fabs(AimAt(w, e.x, e.y + e.box_height * 0.5f, e.z).yaw_err);
+      if (yaw < kApproachViewDeg && yaw < best_yaw) {
+        best_yaw = yaw;
+        in_view = static_cast<int>(i);
+      }
+      if (d < best_d) {
+        best_d = d;
+        nearest = static_cast<int>(i);
+      }
+    }
+    return in_view >= 0 ? in_view : nearest;
+  }
+
+  // Task-agnostic play: explore, approach an entity and interact with it
+  // (attack or use, chosen per approach), collect what it dropped, look
+  // around, dig, idle. Interaction is steady while the crosshair is on the
+  // entity, so what play does follows from what the frame shows.
   void Play(const World& w, Action* a) {
     if (mode_left <= 0) {
       const float r = rng.Uniform();
-      if (r < 0.35f) mode = Mode::kExplore;
-      else if (r < 0.65f) mode = Mode::kApproach;
-      else if (r < 0.8f) mode = Mode::kLook;
-      else if (r < 0.9f) mode = Mode::kDig;
+      if (r < 0.25f) mode = Mode::kExplore;
+      else if (r < 0.75f) mode = Mode::kApproach;
+      else if (r < 0.85f) mode = Mode::kLook;
+      else if (r < 0.95f) mode = Mode::kDig;
       else mode = Mode::kIdle;
-      mode_left = 15 + rng.Int(40);
-      focus = -1;
+      mode_left = 20 + rng.Int(40);
       interact_attack = rng.Chance(0.5f);
-      if (mode == Mode::kApproach) {
-        // A random living entity within 16 blocks.
-        std::vector<int> near;
-        for (size_t i = 0; i < w.entities().size(); ++i) {
-          const EntityState& e = w.entities()[i];
-          const float dx = e.x - w.agent().x, dz = e.z - w.agent().z;
-          if (e.alive && dx * dx + dz * dz < 256.0f) near.push_back(static_cast<int>(i));
-        }
-        if (near.empty()) mode = Mode::kExplore;
-        else focus = near[rng.Int(static_cast<int>(near.size()))];
-      }
+      focus = mode == Mode::kApproach ? PlayFocus(w) : -1;
+      if (mode == Mode::kApproach && focus < 0) mode = Mode::kExplore;
     }
     --mode_left;
     const AgentState& ag = w.agent();
@@ -369,7 +381,16 @@ struct ScriptedAgent::Impl {
       }
       case Mode::kApproach: {
         if (focus < 0 || !w.entities()[focus].alive) {
-          mode_left = 0;
+          // Gone (killed, or out of reach): collect a drop nearby, if any.
+          const int item = NearestItem(w, 6.0f);
+          if (item >= 0) {
+            const ItemEntity& it = w.items()[item];
+            const Aim aim = AimAt(w, it.x, it.y, it.z);
+            Steer(aim, a);
+            Approach(w, aim, 0.0f, a);
+          } else {
+            mode_left = 0;
+          }
           break;
         }
         const EntityState& e = w.entities()[focus];
@@ -377,7 +398,7 @@ struct ScriptedAgent::Impl {
         Steer(aim, a);
         Approach(w, aim, 2.2f, a);
         const CrosshairHit hit = w.Crosshair();
-        if (hit.kind == CrosshairHit::Kind::kEntity && rng.Chance(0.5f)) {
+        if (hit.kind == CrosshairHit::Kind::kEntity && rng.Chance(0.8f)) {
           a->functional = interact_attack ? kFunctionalAttack : kFunctionalUse;
         }
         break;
@@ -410,10 +431,28 @@ struct ScriptedAgent::Impl {
         break;
     }
     // Exploration noise: a random action now and then.
-    if (rng.Chance(0.08f)) {
+    if (rng.Chance(kPlayNoise)) {
       Result<Action> r = DecodeAction(static_cast<uint16_t>(rng.Int(NumActions())));
       if (r.ok()) *a = *r;
     }
+  }
+
+  // Nearest dropped item within `radius` blocks (of type `only` unless
+  // kNone), -1 if none.
+  static int NearestItem(const World& w, float radius, Item only = Item::kNone) {
+    int best = -1;
+    float best_d = radius * radius;
+    for (size_t i = 0; i < w.items().size(); ++i) {
+      const ItemEntity& it = w.items()[i];
+      if (only != Item::kNone && it.item != only) continue;
+      const float dx = it.x - w.agent().x, dz = it.z - w.agent().z;
+      const float d = dx * dx + dz * dz;
+      if (d < best_d) {
+        best_d = d;
+        best = static_cast<int>(i);
+      }
+    }
+    return best;
   }
 
   uint16_t Act(const World& w) {
