@@ -115,11 +115,11 @@ policy::PolicyNet LoadPrior(const config::RunConfig& cfg) {
   return net;
 }
 
-// Threads of the PPO update: learner.update_threads, or with 0 every core in
-// SYNC mode (the actors are idle while they wait for the new weights) and
-// torch_threads in ASYNC mode (the actors keep acting beside the update).
-int UpdateThreads(const config::RunConfig& cfg) {
-  if (cfg.learner().update_threads() > 0) return static_cast<int>(cfg.learner().update_threads());
+// Threads of the PPO preparation: learner.prepare_threads, or with 0 every
+// core in SYNC mode (the actors are idle while they wait for the new
+// weights) and torch_threads in ASYNC mode (the actors keep acting).
+int PrepareThreads(const config::RunConfig& cfg) {
+  if (cfg.learner().prepare_threads() > 0) return static_cast<int>(cfg.learner().prepare_threads());
   if (cfg.learner().mode() == config::SYNC) {
     return std::max<int>(1, static_cast<int>(std::thread::hardware_concurrency()));
   }
@@ -485,9 +485,10 @@ LearnerResult Learner::Impl::Run() {
   const auto run_start = Clock::now();
   LearningSummary learning(first_iteration + 1);
   const double iteration_deadline = cfg.learner().iteration_deadline_s();
-  const int update_threads = UpdateThreads(cfg);
-  Log()->info("PPO update threads: {} (learner.update_threads {}, mode {})", update_threads,
-              cfg.learner().update_threads(), sync ? "SYNC" : "ASYNC");
+  const int prepare_threads = PrepareThreads(cfg);
+  trainer->SetPhaseThreads(prepare_threads, static_cast<int>(cfg.torch_threads()));
+  Log()->info("PPO threads: preparation {} (learner.prepare_threads {}, mode {}), epochs {} (torch_threads)",
+              prepare_threads, cfg.learner().prepare_threads(), sync ? "SYNC" : "ASYNC", cfg.torch_threads());
   uint64_t last_checkpoint = iteration;
   uint64_t steps_at_last = 0;
   {
@@ -580,10 +581,7 @@ LearnerResult Learner::Impl::Run() {
     // 3. PPO.
     const auto batch_built_at = Clock::now();
     status->SetState("training iteration " + std::to_string(iteration.load() + 1));
-    const int base_threads = torch::get_num_threads();
-    torch::set_num_threads(update_threads);
     const ppo::UpdateStats stats = trainer->Update(episodes);
-    torch::set_num_threads(base_threads);
     status->SetState("running");
     const auto updated_at = Clock::now();
 

@@ -226,12 +226,24 @@ PpoTrainer::Minibatch PpoTrainer::Build(const Prepared& p, const std::vector<int
   return mb;
 }
 
+void PpoTrainer::SetPhaseThreads(int prepare_threads, int epoch_threads) {
+  prepare_threads_ = std::max(0, prepare_threads);
+  epoch_threads_ = std::max(0, epoch_threads);
+}
+
 UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
   const auto start = Clock::now();
   UpdateStats stats;
   stats.kl_coefficient = net_->no_prior() ? 0.0 : kl_coefficient_;
   net_->train();
+  // Threads per phase; the process's own count comes back on every exit.
+  struct ThreadsRestore {
+    int saved = torch::get_num_threads();
+    ~ThreadsRestore() { torch::set_num_threads(saved); }
+  } restore;
+  if (prepare_threads_ > 0) torch::set_num_threads(prepare_threads_);
   auto prepared = Prepare(episodes, &stats);
+  if (epoch_threads_ > 0) torch::set_num_threads(epoch_threads_);
   stats.encode_seconds = Since(start);
   stats.steps = prepared->steps;
   const auto& pr = *prepared;

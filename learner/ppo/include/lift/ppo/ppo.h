@@ -65,6 +65,13 @@ class PpoTrainer {
 
   UpdateStats Update(const std::vector<Episode>& episodes);
 
+  // Torch threads of each phase of Update (0: leave the process's setting):
+  // the preparation (frame features and the prior pass over the whole batch,
+  // large matmuls) and the epochs (80-step minibatches, where more threads
+  // than one measured 3.6x slower on a 2-vCPU machine, docs/benchmarks.md).
+  // The process's thread count is restored after Update.
+  void SetPhaseThreads(int prepare_threads, int epoch_threads);
+
   // Writes <dir>/ppo_optimizer.pt and <dir>/ppo_state.blob (temp + rename).
   void Save(const std::string& dir) const;
   // Throws std::runtime_error when the files are missing or corrupt.
@@ -94,6 +101,8 @@ class PpoTrainer {
   std::unique_ptr<torch::optim::Adam> optimizer_;
   double kl_coefficient_;
   int64_t iteration_ = 0;
+  int prepare_threads_ = 0;
+  int epoch_threads_ = 0;
 };
 
 }  // namespace lift::ppo
