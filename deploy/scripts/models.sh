@@ -78,7 +78,7 @@ if [ "$only" != "vlm" ]; then
   mv "$prior_file.partial" "$prior_file"
   "$BIN/lift-prior" --config "$config" --set torch_threads=2 eval --model "$prior_file" \
     >"$work/prior-eval.md" 2>"$work/prior-eval.log" || die "lift-prior eval failed ($work/prior-eval.log)"
-  mean="$(grep -E '^\| \*\*mean' "$work/prior-eval.md" | head -1 | sed -E 's/.*\*\*([0-9.]+)\*\*.*/\1/')"
+  mean="$(grep -E '^mean ' "$work/prior-eval.md" | head -1 | awk '{print $2}')"
   bc="$(grep -E 'behaviour cloning:' "$work/prior.log" | tail -1 | sed -E 's/.*behaviour cloning: //')"
   "$BIN/lift-models" write --kind prior --file "$prior_file" --fingerprint "$prior_key" \
     --command "${prior_cmd[*]%.partial}" --commit "$commit" \
