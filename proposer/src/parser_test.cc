@@ -297,7 +297,7 @@ TEST(ParserTest, WordBoundIsConfigurable) {
 TEST(ParserTest, NegativesAreBounded) {
   ParseOptions o;
   o.max_negatives = 2;
-  // Negatives must read as tasks too (placeholders like "a b" start with an article).
+  // Negatives must read as tasks too: "a b" starts with an article and is dropped.
   Result<ParsedReply> r =
       ParseReply("Target Task: explore\nNegative Tasks: dig b, chop d, cut f, pick h", o);
   ASSERT_TRUE(r.ok());
