@@ -5,6 +5,7 @@
 #include "lift/actors/actor.h"
 #include "lift/common/cli.h"
 #include "lift/common/logging.h"
+#include "lift/common/stop.h"
 #include "run_config.pb.h"
 
 int main(int argc, char** argv) {
@@ -22,7 +23,7 @@ int main(int argc, char** argv) {
     lift::actors::ValidateActorConfig(cfg, source);
     lift::InitLogging({"actor", flags.id, flags.log_level, ""});
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
-    lift::OnStopSignals(&lift::actors::Actor::RequestStop);
+    lift::InstallStopSignals();
     lift::actors::Actor actor(cfg, static_cast<uint32_t>(flags.id));
     actor.Run();
     return lift::kExitOk;

@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
     lift::learner::ValidateLearnerConfig(cfg, source);
     lift::InitLogging({"learner", flags.id, flags.log_level, ""});
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
-    lift::OnStopSignals(&lift::learner::Learner::RequestStop);
+    lift::InstallStopSignals();
     if (bench->parsed()) {
       const auto r = lift::learner::RunBenchLocal(cfg, bench_options);
       return r.iterations > 0 ? lift::kExitOk : lift::kExitFailure;

@@ -15,6 +15,7 @@
 
 #include "lift/common/cli.h"
 #include "lift/common/logging.h"
+#include "lift/common/workers.h"
 #include "lift/proposer/options.h"
 #include "lift/proposer/parser.h"
 #include "lift/proposer/prompt.h"
@@ -24,9 +25,6 @@
 #include "run_config.pb.h"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-void RequestStop() { g_stop = true; }
 
 std::string CsvField(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -44,13 +42,15 @@ int Precompute(const lift::proposer::ProposerSettings& settings) {
   const std::vector<StartStateScene> scenes = TrainingScenes(settings);
   std::vector<Resolution> results(scenes.size());
   std::atomic<size_t> next{0};
-  std::vector<std::thread> threads;
+  lift::WorkerThreads threads(lift::ProcessStop());
   for (int w = 0; w < settings.workers; ++w) {
-    threads.emplace_back([&] {
-      for (size_t i = next++; i < scenes.size(); i = next++) results[i] = proposer.Resolve(scenes[i]);
+    threads.Spawn("precompute " + std::to_string(w), [&] {
+      for (size_t i = next++; i < scenes.size() && !lift::ProcessStop().requested(); i = next++) {
+        results[i] = proposer.Resolve(scenes[i]);
+      }
     });
   }
-  for (auto& t : threads) t.join();
+  threads.Join();
   int failed = 0;
   for (size_t i = 0; i < scenes.size(); ++i) {
     const Resolution& r = results[i];
@@ -142,9 +142,9 @@ int main(int argc, char** argv) {
     }
     lift::Log()->info("backend {}, cache {}, run '{}'", settings.backend, settings.cache_path,
                       settings.run_id);
+    lift::InstallStopSignals();
     if (precompute->parsed()) return Precompute(settings);
 
-    lift::OnStopSignals(&RequestStop);
     lift::proposer::ServiceDds dds;
     dds.domain = cfg.dds().domain();
     dds.cyclone_config = cfg.dds().cyclone_config();
@@ -152,9 +152,9 @@ int main(int argc, char** argv) {
     dds.id = static_cast<uint32_t>(flags.id);
     std::unique_ptr<lift::proposer::Service> service;
     try {
-      service = std::make_unique<lift::proposer::Service>(settings, dds, &g_stop);
+      service = std::make_unique<lift::proposer::Service>(settings, dds, lift::ProcessStop());
     } catch (const std::exception& e) {
-      if (!g_stop) throw;
+      if (!lift::ProcessStop().requested()) throw;
       lift::Log()->info("stopped during start-up ({})", e.what());
       return lift::kExitOk;
     }

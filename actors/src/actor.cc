@@ -14,7 +14,7 @@
 #include <torch/torch.h>
 
 #include "lift/actors/segments.h"
-#include "lift/actors/tasks.h"
+#include "lift/actors/task_scheduler.h"
 #include "lift/common/config.h"
 #include "lift/common/counters.h"
 #include "lift/common/logging.h"
@@ -23,14 +23,14 @@
 #include "lift/dds/endpoint.h"
 #include "lift/dds/seq.h"
 #include "lift/dds/status_publisher.h"
+#include "lift/dds/wire.h"
 #include "lift/policy/policy.h"
+#include "lift/tasks/tasks.h"
 #include "lift/world/world.h"
 
 namespace lift::actors {
 
 namespace {
-
-std::atomic<bool> g_stop{false};
 
 using Clock = std::chrono::steady_clock;
 using std::chrono::duration;
@@ -71,7 +71,7 @@ struct Env {
 }  // namespace
 
 struct Actor::Impl {
-  Impl(const config::RunConfig& c, uint32_t id);
+  Impl(const config::RunConfig& c, uint32_t id, StopToken& stop_token);
   ActorStats Run();
 
   // DDS polling (never blocks longer than `timeout`).
@@ -86,12 +86,13 @@ struct Actor::Impl {
 
   void PublishScene(const Env& env, const TaskInfo& task);
   void StartEpisode(int k, int task);
-  void Publish(const SegmentData& s, const world::Counters& counters);
+  void Publish(SegmentData s, const world::Counters& counters);
   void StepAll();
   void FinishEpisodes(const std::vector<int>& ended);
   bool AllIdle() const;
   void RebuildPolicy();
 
+  StopToken& stop;
   config::RunConfig cfg;
   uint32_t actor_id;
   std::string run_id;
@@ -142,8 +143,9 @@ struct Actor::Impl {
   std::atomic<double> steps_per_s{0};
 };
 
-Actor::Impl::Impl(const config::RunConfig& c, uint32_t id)
-    : cfg(c),
+Actor::Impl::Impl(const config::RunConfig& c, uint32_t id, StopToken& stop_token)
+    : stop(stop_token),
+      cfg(c),
       actor_id(id),
       run_id(c.run_id()),
       sync(c.learner().mode() == config::SYNC),
@@ -161,11 +163,11 @@ Actor::Impl::Impl(const config::RunConfig& c, uint32_t id)
     throw std::invalid_argument("--id " + std::to_string(id) + " must be below num_actors " +
                                 std::to_string(c.num_actors()));
   }
-  const auto starts = TrainingStartStates(c);
+  const auto starts = tasks::TrainingStartStates(c);
   for (size_t j : ActorShare(starts.size(), id, c.num_actors())) {
     TaskInfo t;
     t.start = starts[j];
-    t.task_id = TaskId(starts[j]);
+    t.task_id = tasks::TaskId(starts[j]);
     task_index[t.task_id] = static_cast<int>(tasks.size());
     tasks.push_back(std::move(t));
   }
@@ -207,31 +209,31 @@ Actor::Impl::Impl(const config::RunConfig& c, uint32_t id)
 }
 
 void Actor::Impl::PollTasks(dds::Duration timeout) {
-  auto on_task = [&](const lift_msgs_Task& t, const dds_sample_info_t&) {
-    if (dds::GetString(t.run_id) != run_id) return counters.Add("dropped.wrong_run");
-    auto it = task_index.find(dds::GetString(t.task_id));
+  auto on_task = [&](const lift_msgs_Task& sample, const dds_sample_info_t&) {
+    const wire::Task t = wire::FromSample(sample);
+    if (t.run_id != run_id) return counters.Add("dropped.wrong_run");
+    auto it = task_index.find(t.task_id);
     if (it == task_index.end()) return;  // another actor's task
     TaskInfo& info = tasks[static_cast<size_t>(it->second)];
-    const std::string instruction = dds::GetString(t.instruction);
-    if (instruction != info.instruction) {
-      Log()->info("task {}: \"{}\" (revision {}, {})", info.task_id, instruction, t.revision,
-                  dds::GetString(t.backend));
-      info.instruction = instruction;
+    if (t.instruction != info.instruction) {
+      Log()->info("task {}: \"{}\" (revision {}, {})", info.task_id, t.instruction, t.revision, t.backend);
+      info.instruction = t.instruction;
     }
   };
   if (auto r = task_reader.Take(on_task, timeout, 64); !r.ok()) {
     Log()->warn("{}", r.status().ToString());
   }
-  auto on_embedding = [&](const lift_msgs_TaskEmbedding& e, const dds_sample_info_t&) {
-    if (Status s = dds::CheckTaskEmbedding(e, run_id); !s.ok()) {
+  auto on_embedding = [&](const lift_msgs_TaskEmbedding& sample, const dds_sample_info_t&) {
+    if (Status s = dds::CheckTaskEmbedding(sample, run_id); !s.ok()) {
       counters.Add("dropped." + dds::DropReason(s));
       return;
     }
-    auto it = task_index.find(dds::GetString(e.task_id));
+    wire::TaskEmbedding e = wire::FromSample(sample);
+    auto it = task_index.find(e.task_id);
     if (it == task_index.end()) return;
     TaskInfo& info = tasks[static_cast<size_t>(it->second)];
-    info.embedding = dds::SeqToVector(e.embedding);
-    info.embedded_instruction = dds::GetString(e.instruction);
+    info.embedding = std::move(e.embedding);
+    info.embedded_instruction = std::move(e.instruction);
   };
   if (auto r = embedding_reader.Take(on_embedding, timeout, 64); !r.ok()) {
     Log()->warn("{}", r.status().ToString());
@@ -240,10 +242,11 @@ void Actor::Impl::PollTasks(dds::Duration timeout) {
 
 bool Actor::Impl::PollModel(dds::Duration timeout) {
   bool changed = false;
-  auto on_model = [&](const lift_msgs_Model& m, const dds_sample_info_t&) {
-    if (dds::GetString(m.run_id) != run_id) return counters.Add("dropped.wrong_run");
-    if (m.content_hash == model_hash && net) return;
-    auto frozen = DecodeTensors(m.blob._buffer, m.blob._length);
+  auto on_model = [&](const lift_msgs_Model& sample, const dds_sample_info_t&) {
+    if (dds::GetString(sample.run_id) != run_id) return counters.Add("dropped.wrong_run");
+    if (sample.content_hash == model_hash && net) return;  // before copying the blob
+    const wire::Model m = wire::FromSample(sample);
+    auto frozen = DecodeTensors(m.blob.data(), m.blob.size());
     if (!frozen.ok()) {
       Log()->error("Model sample rejected: {}", frozen.status().ToString());
       counters.Add("dropped.bad_model");
@@ -284,15 +287,17 @@ void Actor::Impl::RebuildPolicy() {
 
 bool Actor::Impl::PollWeights(dds::Duration timeout) {
   bool got = false;
-  auto on_weights = [&](const lift_msgs_Weights& w, const dds_sample_info_t&) {
-    if (dds::GetString(w.run_id) != run_id) return counters.Add("dropped.wrong_run");
-    const bool new_learner = w.learner_incarnation != learner_incarnation;
-    if (!new_learner && have_weights && w.version <= version) return;
-    if (pending_weights && w.learner_incarnation == pending_incarnation &&
-        w.version <= pending_version) {
+  auto on_weights = [&](const lift_msgs_Weights& sample, const dds_sample_info_t&) {
+    if (dds::GetString(sample.run_id) != run_id) return counters.Add("dropped.wrong_run");
+    // Header fields first: only a newer version is worth copying the blob.
+    const bool new_learner = sample.learner_incarnation != learner_incarnation;
+    if (!new_learner && have_weights && sample.version <= version) return;
+    if (pending_weights && sample.learner_incarnation == pending_incarnation &&
+        sample.version <= pending_version) {
       return;
     }
-    auto tensors = DecodeTensors(w.blob._buffer, w.blob._length);
+    const wire::Weights w = wire::FromSample(sample);
+    auto tensors = DecodeTensors(w.blob.data(), w.blob.size());
     if (!tensors.ok()) {
       Log()->error("Weights v{} rejected: {}", w.version, tensors.status().ToString());
       counters.Add("dropped.bad_weights");
@@ -338,7 +343,7 @@ bool Actor::Impl::WaitFor(const std::string& what, Ready ready,
   status->SetState("waiting for " + what);
   Log()->info("waiting for {} (deadline {:.0f} s)", what, deadline);
   while (!ready()) {
-    if (g_stop) return false;
+    if (stop.requested()) return false;
     if (Seconds(Clock::now() - start) > deadline) {
       const bool from_reward = what.find("Task") != std::string::npos;
       throw std::runtime_error(fmt::format(
@@ -356,26 +361,17 @@ bool Actor::Impl::WaitFor(const std::string& what, Ready ready,
 
 void Actor::Impl::PublishScene(const Env& env, const TaskInfo& task) {
   const world::SceneDescription d = env.world.DescribeScene();
-  lift_msgs_Scene s{};
-  dds::SetString(s.start_state, task.task_id);
-  dds::SetString(s.run_id, run_id);
-  dds::SetString(s.setup, world::SetupName(task.start.setup));
+  wire::Scene s;
+  s.start_state = task.task_id;
+  s.run_id = run_id;
+  s.setup = world::SetupName(task.start.setup);
   s.world_seed = task.start.world_seed;
-  std::vector<std::array<char, 33>> blocks, entities;
-  dds::BorrowStrings(&s.blocks_seen,
-                     std::vector<std::string>(d.blocks_seen.begin(),
-                                              d.blocks_seen.begin() +
-                                                  std::min<size_t>(64, d.blocks_seen.size())),
-                     &blocks);
-  dds::BorrowStrings(&s.entities_faced,
-                     std::vector<std::string>(d.entities_faced.begin(),
-                                              d.entities_faced.begin() +
-                                                  std::min<size_t>(64, d.entities_faced.size())),
-                     &entities);
-  dds::SetString(s.item_in_hand, d.item_in_hand);
+  s.blocks_seen.assign(d.blocks_seen.begin(), d.blocks_seen.end());  // the first 64 travel
+  s.entities_faced.assign(d.entities_faced.begin(), d.entities_faced.end());
+  s.item_in_hand = d.item_in_hand;
   s.actor_id = actor_id;
   s.incarnation = incarnation;
-  if (Status st = scene_writer.Write(s); !st.ok()) {
+  if (Status st = scene_writer.Write(wire::ToSample(s).sample); !st.ok()) {
     Log()->warn("Scene {}: {}", task.task_id, st.ToString());
     counters.Add("dropped.scene_write");
   }
@@ -398,33 +394,13 @@ void Actor::Impl::StartEpisode(int k, int task) {
   PublishScene(env, info);
 }
 
-void Actor::Impl::Publish(const SegmentData& s, const world::Counters& world_counters) {
-  lift_msgs_Trajectory t{};
-  t.actor_id = actor_id;
-  t.env_id = s.env_id;
-  dds::SetString(t.run_id, run_id);
-  t.incarnation = incarnation;
-  t.seq = s.seq;
-  dds::SetString(t.task_id, s.task_id);
-  t.episode_id = s.episode_id;
-  t.segment_index = s.segment_index;
-  t.last_segment = s.last_segment;
-  t.first_step = s.first_step;
-  t.num_steps = s.num_steps;
-  t.context_frames = s.context_frames;
-  t.height = static_cast<uint16_t>(s.height);
-  t.width = static_cast<uint16_t>(s.width);
-  dds::Borrow(&t.frames, s.frames);
-  dds::Borrow(&t.actions, s.actions);
-  dds::Borrow(&t.log_probs, s.log_probs);
-  dds::Borrow(&t.values, s.values);
-  dds::Borrow(&t.done, s.done);
-  t.bootstrap_value = s.bootstrap_value;
-  t.policy_version = s.policy_version;
-  const std::vector<int32_t> flat = world_counters.Flatten();
-  dds::Borrow(&t.success_counters, flat);
-  const Status st =
-      trajectory_writer.WriteWithRetry(t, FromSeconds(cfg.actor().write_deadline_s()));
+void Actor::Impl::Publish(SegmentData s, const world::Counters& world_counters) {
+  s.actor_id = actor_id;
+  s.run_id = run_id;
+  s.incarnation = incarnation;
+  s.success_counters = world_counters.Flatten();
+  const Status st = trajectory_writer.WriteWithRetry(wire::ToSample(s).sample,
+                                                     FromSeconds(cfg.actor().write_deadline_s()));
   if (st.ok()) {
     ++written;
     return;
@@ -464,7 +440,7 @@ void Actor::Impl::StepAll() {
     const uint8_t done = result->terminal ? 1 : result->truncated ? 2 : 0;
     auto segments = env.builder->Step(step.actions[k], step.log_probs[k], step.values[k], version,
                                       done, env.frame.data());
-    for (const auto& s : segments) Publish(s, env.world.counters());
+    for (auto& s : segments) Publish(std::move(s), env.world.counters());
     ++env_steps;
     env.last_done = done;
     if (done) ended.push_back(k);
@@ -491,8 +467,7 @@ void Actor::Impl::FinishEpisodes(const std::vector<int>& ended) {
   }
   for (int k : ended) {
     Env& env = envs[k];
-    const SegmentData last = env.builder->EndEpisode(active[k] ? values[k] : 0.0f);
-    Publish(last, env.world.counters());
+    Publish(env.builder->EndEpisode(active[k] ? values[k] : 0.0f), env.world.counters());
     env.in_episode = false;
     env.task = -1;
     ++episodes;
@@ -551,7 +526,7 @@ ActorStats Actor::Impl::Run() {
   auto last_rate = start;
   const uint32_t max_episodes = cfg.actor().max_episodes();
   const bool per_step = cfg.actor().weights_refresh() == config::PER_STEP;
-  while (!g_stop) {
+  while (!stop.requested()) {
     if (max_episodes > 0 && episodes >= max_episodes && AllIdle()) break;
     PollTasks(dds::Duration(0));
     if (PollModel(dds::Duration(0))) {
@@ -599,7 +574,7 @@ ActorStats Actor::Impl::Run() {
       status->SetState("waiting for weights after v" + std::to_string(version));
       const auto wait_start = Clock::now();
       auto wait_log = wait_start;
-      while (!g_stop && !pending_weights) {
+      while (!stop.requested() && !pending_weights) {
         PollWeights(poll_ms);
         PollTasks(dds::Duration(0));
         const double waited = Seconds(Clock::now() - wait_start);
@@ -670,11 +645,9 @@ void ValidateActorConfig(const config::RunConfig& cfg, const ConfigSource& sourc
   if (cfg.num_actors() < 1) throw ConfigError(source.Where("num_actors"), "must be >= 1");
 }
 
-Actor::Actor(const config::RunConfig& cfg, uint32_t actor_id)
-    : impl_(std::make_unique<Impl>(cfg, actor_id)) {}
+Actor::Actor(const config::RunConfig& cfg, uint32_t actor_id, StopToken& stop)
+    : impl_(std::make_unique<Impl>(cfg, actor_id, stop)) {}
 Actor::~Actor() = default;
 ActorStats Actor::Run() { return impl_->Run(); }
-void Actor::RequestStop() { g_stop = true; }
-bool Actor::StopRequested() { return g_stop; }
 
 }  // namespace lift::actors

@@ -54,8 +54,8 @@ SegmentData SegmentBuilder::Cut(bool last, float bootstrap_value) {
   s.first_step = static_cast<uint32_t>(segment_first_);
   s.num_steps = static_cast<uint32_t>(actions_.size());
   s.context_frames = static_cast<uint32_t>(window_ - 1);
-  s.height = height_;
-  s.width = width_;
+  s.height = static_cast<uint16_t>(height_);
+  s.width = static_cast<uint16_t>(width_);
   s.bootstrap_value = bootstrap_value;
   s.policy_version = segment_version_;
   const int64_t first_frame = static_cast<int64_t>(segment_first_) + 1 - (window_ - 1);

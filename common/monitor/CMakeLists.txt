@@ -1,9 +1,7 @@
-# lift_monitor: generic DDS observer (type discovery) and the lift-monitor binary.
+# lift_monitor: generic DDS observer (type discovery); lift-monitor is in tools/.
 lift_add_library(NAME lift_monitor
   SOURCES src/dynamic_type.cc src/monitor.cc
   DEPS lift::dds lift::common CycloneDDS::ddsc)
-
-lift_add_binary(NAME lift-monitor SOURCES src/main.cc DEPS lift::monitor lift::common lift::proto)
 
 # Test publisher in its own process (type info only travels over SEDP).
 lift_add_binary(NAME lift_monitor_testpub SOURCES src/testpub_main.cc
@@ -12,4 +10,5 @@ lift_add_binary(NAME lift_monitor_testpub SOURCES src/testpub_main.cc
 lift_add_test(NAME lift_monitor_tests
   SOURCES src/monitor_test.cc
   DEPS lift::monitor lift::dds lift::testing
+  NEEDS lift_monitor_testpub
   TIMEOUT 120)

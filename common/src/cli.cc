@@ -10,23 +10,7 @@
 #include "lift/common/version.h"
 #include "run_config.pb.h"
 
-namespace {
-std::atomic<void (*)()> g_on_stop{nullptr};
-extern "C" void ForwardStopSignal(int) {
-  if (auto* f = g_on_stop.load()) f();
-}
-}  // namespace
-
 namespace lift {
-
-void OnStopSignals(void (*on_stop)()) {
-  g_on_stop.store(on_stop);
-  struct sigaction action {};
-  action.sa_handler = ForwardStopSignal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
 
 void AddCommonFlags(CLI::App& app, CommonFlags* flags) {
   app.add_option("--config", flags->config_path, "run configuration (protobuf text format)");

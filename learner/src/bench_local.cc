@@ -8,7 +8,7 @@
 #include <torch/torch.h>
 
 #include "lift/actors/segments.h"
-#include "lift/actors/tasks.h"
+#include "lift/tasks/tasks.h"
 #include "lift/common/logging.h"
 #include "lift/common/metrics.h"
 #include "lift/learner/episodes.h"
@@ -26,8 +26,9 @@ using Clock = std::chrono::steady_clock;
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 }  // namespace
 
-BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOptions& options) {
-  const auto starts = actors::TrainingStartStates(cfg);
+BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOptions& options,
+                               const StopToken& stop) {
+  const auto starts = tasks::TrainingStartStates(cfg);
   const int num_envs = options.num_envs > 0
                            ? options.num_envs
                            : static_cast<int>(cfg.num_actors() * cfg.actor().envs_per_actor());
@@ -78,7 +79,7 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
   uint64_t episode_id = 0, step_seed = 0;
   Log()->info("bench-local: {} envs, {} tasks, {} iterations, reward model {}", num_envs,
               starts.size(), cfg.learner().iterations(), vlm_path);
-  for (uint32_t it = 0; it < cfg.learner().iterations() && !StopRequested(); ++it) {
+  for (uint32_t it = 0; it < cfg.learner().iterations() && !stop.requested(); ++it) {
     const auto it_start = Clock::now();
     policy::ActingPolicy acting(net, num_envs);
     torch::Tensor instructions = torch::zeros({num_envs, net->instruction_dim()});
@@ -90,7 +91,7 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
       const size_t j = next_task++;
       worlds[k].Reset(starts[j].setup, starts[j].world_seed, cfg.seed() * 7919 + episode_id);
       worlds[k].Render(frames[k].data());
-      builders[k].BeginEpisode(episode_id++, actors::TaskId(starts[j]), frames[k].data());
+      builders[k].BeginEpisode(episode_id++, tasks::TaskId(starts[j]), frames[k].data());
       acting.ResetEnv(k);
       instructions[k].copy_(text[j]);
       task[k] = static_cast<int>(j);

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "lift/dds/seq.h"
+#include "lift/tasks/tasks.h"
 #include "lift/world/setup.h"
 
 namespace lift::learner {
@@ -42,16 +43,6 @@ Result<world::Counters> CountersFromFlat(const std::vector<int32_t>& flat) {
   return c;
 }
 
-Result<world::Setup> SetupOfTask(const std::string& task_id) {
-  const size_t slash = task_id.find('/');
-  if (slash == std::string::npos) return Status::NotFound("task id '" + task_id + "' has no setup");
-  try {
-    return world::ParseSetup(task_id.substr(0, slash));
-  } catch (const std::invalid_argument& e) {
-    return Status::NotFound(e.what());
-  }
-}
-
 ppo::Episode MakePpoEpisode(JoinedEpisode&& e, const std::vector<float>& instruction,
                             const reward::StabilizationOptions& stabilization) {
   ppo::Episode p;
@@ -69,16 +60,16 @@ ppo::Episode MakePpoEpisode(JoinedEpisode&& e, const std::vector<float>& instruc
   p.truncated = e.truncated;
   p.bootstrap_value = e.bootstrap_value;
   p.policy_version = e.policy_version;
-  auto setup = SetupOfTask(p.task_id);
+  auto start = tasks::ParseTaskId(p.task_id);
   auto counters = CountersFromFlat(e.success_counters);
-  p.success = setup.ok() && counters.ok() && world::TaskSuccess(*setup, *counters);
+  p.success = start.ok() && counters.ok() && world::TaskSuccess(start->setup, *counters);
   return p;
 }
 
-Segment SegmentFromSample(const lift_msgs_Trajectory& t) {
+Segment SegmentFromWire(wire::Trajectory&& t) {
   Segment s;
   s.key = {t.actor_id, t.env_id, t.incarnation, t.seq};
-  s.task_id = dds::GetString(t.task_id);
+  s.task_id = std::move(t.task_id);
   s.episode_id = t.episode_id;
   s.segment_index = t.segment_index;
   s.last_segment = t.last_segment;
@@ -89,25 +80,26 @@ Segment SegmentFromSample(const lift_msgs_Trajectory& t) {
   const size_t frame = static_cast<size_t>(t.height) * t.width * 3;
   // The observation of step first+i is frame (H-2)+i = context-1+i.
   const size_t offset = (t.context_frames - 1) * frame;
-  s.observations.assign(t.frames._buffer + offset, t.frames._buffer + offset + t.num_steps * frame);
-  s.actions = dds::SeqToVector(t.actions);
-  s.log_probs = dds::SeqToVector(t.log_probs);
-  s.values = dds::SeqToVector(t.values);
-  s.done = dds::SeqToVector(t.done);
+  s.observations.assign(t.frames.begin() + static_cast<std::ptrdiff_t>(offset),
+                        t.frames.begin() + static_cast<std::ptrdiff_t>(offset + t.num_steps * frame));
+  s.actions = std::move(t.actions);
+  s.log_probs = std::move(t.log_probs);
+  s.values = std::move(t.values);
+  s.done = std::move(t.done);
   s.bootstrap_value = t.bootstrap_value;
   s.policy_version = t.policy_version;
-  s.success_counters = dds::SeqToVector(t.success_counters);
+  s.success_counters = std::move(t.success_counters);
   return s;
 }
 
-SegmentReward RewardFromSample(const lift_msgs_Reward& r) {
+SegmentReward RewardFromWire(wire::Reward&& r) {
   SegmentReward out;
   out.key = {r.actor_id, r.env_id, r.incarnation, r.seq};
   out.episode_id = r.episode_id;
   out.segment_index = r.segment_index;
   out.reward_server_id = r.reward_server_id;
   out.reward_model_hash = r.reward_model_hash;
-  out.scores = dds::SeqToVector(r.scores);
+  out.scores = std::move(r.scores);
   return out;
 }
 

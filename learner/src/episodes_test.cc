@@ -27,15 +27,9 @@ TEST(Episodes, CountersRoundTripThroughTheFlatForm) {
   EXPECT_FALSE(CountersFromFlat({1, 2, 3}).ok());
 }
 
-TEST(Episodes, SetupOfTask) {
-  EXPECT_EQ(*SetupOfTask("kill_zombie/123"), world::Setup::kKillZombie);
-  EXPECT_FALSE(SetupOfTask("nonsense").ok());
-  EXPECT_FALSE(SetupOfTask("no_such/1").ok());
-}
-
-// A segment from the actors' builder, through the DDS struct, back to the
+// A segment from the actors' builder, through the DDS sample, to the
 // learner's Segment: the observations are s_first .. s_{first+T-1}.
-TEST(Episodes, SegmentFromSampleTakesThePolicyObservations) {
+TEST(Episodes, SegmentFromWireTakesThePolicyObservations) {
   constexpr int kH = 2, kW = 2, kWindow = 4;
   const size_t frame = kH * kW * 3;
   actors::SegmentBuilder b(1, kH, kW, kWindow, 3);
@@ -51,24 +45,11 @@ TEST(Episodes, SegmentFromSampleTakesThePolicyObservations) {
   out.push_back(b.EndEpisode(0));
   ASSERT_EQ(out.size(), 2u);
   for (const auto& s : out) {
-    lift_msgs_Trajectory t{};
-    t.actor_id = 3;
-    t.env_id = s.env_id;
-    t.seq = s.seq;
-    t.first_step = s.first_step;
-    t.num_steps = s.num_steps;
-    t.context_frames = s.context_frames;
-    t.height = kH;
-    t.width = kW;
-    dds::Borrow(&t.frames, s.frames);
-    dds::Borrow(&t.actions, s.actions);
-    dds::Borrow(&t.log_probs, s.log_probs);
-    dds::Borrow(&t.values, s.values);
-    dds::Borrow(&t.done, s.done);
-    Segment seg = SegmentFromSample(t);
-    ASSERT_EQ(seg.observations.size(), s.num_steps * frame);
-    for (uint32_t i = 0; i < s.num_steps; ++i) {
-      EXPECT_EQ(seg.observations[i * frame], s.first_step + i) << "step " << s.first_step + i;
+    const uint32_t steps = s.num_steps, first = s.first_step;
+    Segment seg = SegmentFromWire(wire::FromSample(wire::ToSample(s).sample));  // the real hop
+    ASSERT_EQ(seg.observations.size(), steps * frame);
+    for (uint32_t i = 0; i < steps; ++i) {
+      EXPECT_EQ(seg.observations[i * frame], first + i) << "step " << first + i;
     }
   }
 }

@@ -13,7 +13,6 @@
 
 #include <torch/torch.h>
 
-#include "lift/actors/tasks.h"
 #include "lift/common/config.h"
 #include "lift/common/counters.h"
 #include "lift/common/files.h"
@@ -21,10 +20,12 @@
 #include "lift/common/metrics.h"
 #include "lift/common/progress.h"
 #include "lift/common/tensor_blob.h"
+#include "lift/common/workers.h"
 #include "lift/dds/checks.h"
 #include "lift/dds/endpoint.h"
 #include "lift/dds/seq.h"
 #include "lift/dds/status_publisher.h"
+#include "lift/dds/wire.h"
 #include "lift/learner/checkpoint.h"
 #include "lift/learner/episodes.h"
 #include "lift/learner/joiner.h"
@@ -32,13 +33,13 @@
 #include "lift/policy/policy.h"
 #include "lift/ppo/ppo.h"
 #include "lift/reward/calibration.h"
+#include "lift/tasks/tasks.h"
 #include "lift/world/action.h"
 
 namespace lift::learner {
 
 namespace {
 
-std::atomic<bool> g_stop{false};
 
 using std::chrono::duration;
 using std::chrono::duration_cast;
@@ -82,7 +83,7 @@ void ValidateLearnerConfig(const config::RunConfig& cfg, const ConfigSource& sou
     throw ConfigError(source.Where("reward.stabilization"), why);
   }
   try {
-    (void)actors::TrainingStartStates(cfg);
+    (void)tasks::TrainingStartStates(cfg);
   } catch (const std::invalid_argument& e) {
     throw ConfigError(source.Where("world.setups"), e.what());
   }
@@ -126,15 +127,16 @@ int PrepareThreads(const config::RunConfig& cfg) {
   return std::max<int>(1, static_cast<int>(cfg.torch_threads()));
 }
 
-bool StopRequested() { return g_stop; }
-
 struct Learner::Impl {
-  Impl(const config::RunConfig& c, const LearnerOptions& o);
+  Impl(const config::RunConfig& c, const LearnerOptions& o, StopToken& stop_token);
+  // The caller asked to stop, or a worker thread failed.
+  bool Stopping() const { return stop.requested() || halt.requested(); }
   ~Impl();
   LearnerResult Run();
 
   void ReceiveLoop();
   void PublishLoop();
+  void StopWorkers();  // asks the receive and publish threads to end
   void QueueWeights();
   void OnTrajectory(const lift_msgs_Trajectory& t);
   void OnReward(const lift_msgs_Reward& r);
@@ -142,6 +144,7 @@ struct Learner::Impl {
   void OfferCompleted(Clock::time_point now);  // REQUIRES mu
   std::map<std::string, double> CounterMetrics();  // REQUIRES mu
 
+  StopToken& stop;  // the caller's (SIGINT/SIGTERM in lift-learner)
   config::RunConfig cfg;
   LearnerOptions options;
   std::string run_id;
@@ -183,18 +186,19 @@ struct Learner::Impl {
   bool pub_stop = false;
   bool pub_busy = false;  // a write is in progress
 
-  std::atomic<bool> stop{false};
+  StopToken halt;  // the worker threads' stop: set at exit, or by a failing worker
   std::atomic<uint64_t> version{0};
   std::atomic<uint64_t> iteration{0};
   std::atomic<double> last_env_steps_per_s{0};
   std::atomic<double> last_samples_per_s{0};
   uint64_t env_steps_total = 0;
-  std::thread receive_thread;
-  std::thread publish_thread;
+  // Last: destroyed first, so the threads end before what they use.
+  WorkerThreads workers{halt};
 };
 
-Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o)
-    : cfg(c),
+Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopToken& stop_token)
+    : stop(stop_token),
+      cfg(c),
       options(o),
       run_id(c.run_id()),
       sync(c.learner().mode() == config::SYNC),
@@ -204,7 +208,7 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o)
       metrics_dir(c.learner().metrics_dir().empty() ? c.run_dir() + "/metrics"
                                                     : c.learner().metrics_dir()),
       incarnation(dds::ProcessIncarnation()) {
-  task_ids = actors::TrainingTaskIds(cfg);
+  task_ids = tasks::TrainingTaskIds(cfg);
   stabilization = StabilizationFromConfig(cfg.reward().stabilization());
   intrinsic = apt::MakeIntrinsicReward(cfg);
 
@@ -285,15 +289,15 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o)
               cfg.learner().iterations(), incarnation);
 }
 
-Learner::Impl::~Impl() {
-  stop = true;
+Learner::Impl::~Impl() { StopWorkers(); }  // `workers` then joins them
+
+void Learner::Impl::StopWorkers() {
+  halt.Request();
   {
     std::lock_guard<std::mutex> lock(pub_mu);
     pub_stop = true;
   }
   pub_cv.notify_all();
-  if (receive_thread.joinable()) receive_thread.join();
-  if (publish_thread.joinable()) publish_thread.join();
 }
 
 void Learner::Impl::OnTrajectory(const lift_msgs_Trajectory& t) {
@@ -309,7 +313,7 @@ void Learner::Impl::OnTrajectory(const lift_msgs_Trajectory& t) {
     return;
   }
   counters.Add("env_steps.received", t.num_steps);
-  joiner->AddSegment(SegmentFromSample(t), Clock::now());
+  joiner->AddSegment(SegmentFromWire(wire::FromSample(t)), Clock::now());
 }
 
 void Learner::Impl::OnReward(const lift_msgs_Reward& r) {
@@ -317,7 +321,7 @@ void Learner::Impl::OnReward(const lift_msgs_Reward& r) {
     counters.Add("ignored.bad_reward");
     return;
   }
-  joiner->AddReward(RewardFromSample(r), Clock::now());
+  joiner->AddReward(RewardFromWire(wire::FromSample(r)), Clock::now());
 }
 
 void Learner::Impl::OnEmbedding(const lift_msgs_TaskEmbedding& e) {
@@ -325,13 +329,14 @@ void Learner::Impl::OnEmbedding(const lift_msgs_TaskEmbedding& e) {
     counters.Add("ignored.bad_embedding");
     return;
   }
-  if (static_cast<int>(e.embedding._length) != net->instruction_dim()) {
+  wire::TaskEmbedding v = wire::FromSample(e);
+  if (static_cast<int>(v.embedding.size()) != net->instruction_dim()) {
     counters.Add("ignored.bad_embedding");
-    Log()->error("TaskEmbedding {} has {} dims, the policy expects {}", dds::GetString(e.task_id),
-                 e.embedding._length, net->instruction_dim());
+    Log()->error("TaskEmbedding {} has {} dims, the policy expects {}", v.task_id, v.embedding.size(),
+                 net->instruction_dim());
     return;
   }
-  embeddings[dds::GetString(e.task_id)] = dds::SeqToVector(e.embedding);
+  embeddings[v.task_id] = std::move(v.embedding);
 }
 
 void Learner::Impl::OfferCompleted(Clock::time_point now) {
@@ -351,7 +356,7 @@ void Learner::Impl::ReceiveLoop() {
   ws.Attach(*trajectories);
   ws.Attach(*rewards);
   ws.Attach(*embeddings_reader);
-  while (!stop) {
+  while (!halt.requested()) {
     ws.Wait(std::chrono::milliseconds(100));
     std::lock_guard<std::mutex> lock(mu);
     const auto take_all = [&](auto& reader, auto fn) {
@@ -390,17 +395,14 @@ void Learner::Impl::PublishLoop() {
       pub_busy = true;
     }
     if (model) {
-      lift_msgs_Model m{};
-      dds::SetString(m.model_name, "policy");
-      dds::SetString(m.run_id, run_id);
-      const std::string arch = policy::PolicyConfigToText(net->config());
-      if (!dds::SetString(m.architecture, arch)) {
-        Log()->critical("policy architecture text exceeds 4096 bytes");
-      }
-      m.content_hash = model->content_hash;
-      dds::Borrow(&m.blob, reinterpret_cast<const uint8_t*>(model->bytes.data()), model->bytes.size());
+      // One copy of the blob into the message value (a few MB, once per
+      // incarnation for the Model, per version for Weights).
+      const wire::Model m{"policy", run_id, policy::PolicyConfigToText(net->config()), model->content_hash,
+                          std::vector<uint8_t>(model->bytes.begin(), model->bytes.end())};
+      const auto sample = wire::ToSample(m);
+      if (!sample.truncated.empty()) Log()->critical("Model field {} exceeds its IDL bound", sample.truncated);
       const auto t0 = Clock::now();
-      if (Status s = model_writer->Write(m); !s.ok()) {
+      if (Status s = model_writer->Write(sample.sample); !s.ok()) {
         Log()->error("Model write failed: {}", s.ToString());
       } else {
         Log()->info("Model published ({:.1f} MB, hash {:016x}, {:.0f} ms)", model->bytes.size() / 1e6,
@@ -408,15 +410,9 @@ void Learner::Impl::PublishLoop() {
       }
     }
     if (weights) {
-      lift_msgs_Weights w{};
-      dds::SetString(w.model_name, "policy");
-      dds::SetString(w.run_id, run_id);
-      w.version = weights->first;
-      w.learner_incarnation = incarnation;
-      w.content_hash = weights->second.content_hash;
-      dds::Borrow(&w.blob, reinterpret_cast<const uint8_t*>(weights->second.bytes.data()),
-                  weights->second.bytes.size());
-      if (Status s = weights_writer->Write(w); !s.ok()) {
+      const wire::Weights w{"policy", run_id, weights->first, incarnation, weights->second.content_hash,
+                            std::vector<uint8_t>(weights->second.bytes.begin(), weights->second.bytes.end())};
+      if (Status s = weights_writer->Write(wire::ToSample(w).sample); !s.ok()) {
         Log()->error("Weights v{} write failed: {}", w.version, s.ToString());
         counters.Add("weights_write_errors");
       } else {
@@ -471,13 +467,13 @@ LearnerResult Learner::Impl::Run() {
     std::lock_guard<std::mutex> lock(pub_mu);
     pending_model = EncodeTensors(net->FrozenNamed(), {{"kind", "lift.policy.prior"}});
   }
-  publish_thread = std::thread([this] { PublishLoop(); });
+  workers.Spawn("publish", [this] { PublishLoop(); });
   if (Status s = weights_writer->WaitForReaders(1, FromSeconds(cfg.learner().weights_match_wait_s()));
       !s.ok()) {
     Log()->info("no actor matched yet; Model and Weights wait for them (transient-local)");
   }
   QueueWeights();
-  receive_thread = std::thread([this] { ReceiveLoop(); });
+  workers.Spawn("receive", [this] { ReceiveLoop(); });
   status->SetState("running");
 
   const uint64_t total = cfg.learner().iterations();
@@ -496,7 +492,7 @@ LearnerResult Learner::Impl::Run() {
     steps_at_last = counters.Get("env_steps.received");
   }
   auto iter_start = Clock::now();
-  while (iteration < total && !g_stop) {
+  while (iteration < total && !Stopping()) {
     // 1. Wait for one episode per training task (or the deadline).
     std::vector<JoinedEpisode> joined;
     std::map<std::string, std::vector<float>> instr;
@@ -504,7 +500,7 @@ LearnerResult Learner::Impl::Run() {
     {
       std::unique_lock<std::mutex> lock(mu);
       auto last_log = Clock::now();
-      while (!g_stop) {
+      while (!Stopping()) {
         if (batch->Complete()) break;
         const auto now = Clock::now();
         if (batch_started && Seconds(now - *batch_started) > iteration_deadline) {
@@ -530,7 +526,7 @@ LearnerResult Learner::Impl::Run() {
         }
         batch_cv.wait_for(lock, std::chrono::milliseconds(200));
       }
-      if (g_stop) break;
+      if (Stopping()) break;
       joined = batch->TakeAndMarkUsed();
       batch_started.reset();
       for (const auto& e : joined) instr[e.task_id] = embeddings[e.task_id];
@@ -554,15 +550,27 @@ LearnerResult Learner::Impl::Run() {
       lag_sum += episode_lag;
       lag_max = std::max(lag_max, episode_lag);
       const std::string task = e.task_id;
-      episodes.push_back(MakePpoEpisode(std::move(e), instr[task], stabilization));
+      ppo::Episode p = MakePpoEpisode(std::move(e), instr[task], stabilization);
+      // The arrival checks saw each segment; this sees the whole episode
+      // (lengths, instruction width, finite values). One bad episode is
+      // dropped and counted, never the end of the run.
+      if (Status s = ppo::ValidateEpisode(p, net->instruction_dim(), static_cast<int>(net->config().height()),
+                                          static_cast<int>(net->config().width()));
+          !s.ok()) {
+        counters.Add("ppo.invalid_episodes");
+        Log()->warn("iteration {}: an episode of task {} dropped before PPO: {}", iteration.load() + 1,
+                    p.task_id, s.message());
+        continue;
+      }
+      episodes.push_back(std::move(p));
     }
     if (intrinsic) intrinsic->Relabel(&episodes);
     // Does "earned stabilized reward" agree with "the simulator says
     // success"? Per setup; a diagnostic of the reward, never a reward.
     std::vector<reward::Agreement> agreement(world::kNumSetups);
     for (const ppo::Episode& p : episodes) {
-      if (auto setup = SetupOfTask(p.task_id); setup.ok()) {
-        agreement[static_cast<size_t>(*setup)].Add(reward::EarnsReward(p.rewards), p.success);
+      if (auto start = tasks::ParseTaskId(p.task_id); start.ok()) {
+        agreement[static_cast<size_t>(start->setup)].Add(reward::EarnsReward(p.rewards), p.success);
       }
     }
     for (const ppo::Episode& p : episodes) {
@@ -581,7 +589,15 @@ LearnerResult Learner::Impl::Run() {
     // 3. PPO.
     const auto batch_built_at = Clock::now();
     status->SetState("training iteration " + std::to_string(iteration.load() + 1));
-    const ppo::UpdateStats stats = trainer->Update(episodes);
+    ppo::UpdateStats stats;
+    if (!episodes.empty()) {
+      stats = trainer->Update(episodes);
+    } else {
+      // Nothing valid to learn from: publish the same parameters as the
+      // next version so SYNC actors start the next round.
+      counters.Add("iterations.skipped_update");
+      Log()->warn("iteration {}: no valid episode; update skipped", iteration.load() + 1);
+    }
     status->SetState("running");
     const auto updated_at = Clock::now();
 
@@ -751,14 +767,14 @@ LearnerResult Learner::Impl::Run() {
   }
   status->SetState("stopped");
   status->PublishNow();
-  stop = true;
+  StopWorkers();
+  workers.Join();  // rethrows a worker's failure: the exit code says it
   return {iteration.load(), version.load()};
 }
 
-Learner::Learner(const config::RunConfig& cfg, const LearnerOptions& options)
-    : impl_(std::make_unique<Impl>(cfg, options)) {}
+Learner::Learner(const config::RunConfig& cfg, const LearnerOptions& options, StopToken& stop)
+    : impl_(std::make_unique<Impl>(cfg, options, stop)) {}
 Learner::~Learner() = default;
 LearnerResult Learner::Run() { return impl_->Run(); }
-void Learner::RequestStop() { g_stop = true; }
 
 }  // namespace lift::learner

@@ -196,7 +196,7 @@ bool OpenAiClient::SleepFor(double seconds) {
   return !cancelled_;
 }
 
-Status OpenAiClient::CheckHealth(const std::atomic<bool>* stop) {
+Status OpenAiClient::CheckHealth(const StopToken* stop) {
   if (options_.health_path.empty() && !model_.empty()) return Status::Ok();
   // Without a model name the list of models is needed anyway.
   const std::string path = options_.health_path.empty() ? "models" : options_.health_path;
@@ -205,7 +205,7 @@ Status OpenAiClient::CheckHealth(const std::atomic<bool>* stop) {
                                         std::chrono::duration<double>(options_.health_timeout_s));
   std::string last;
   int polls = 0;
-  auto stopped = [&] { return cancelled_.load() || (stop != nullptr && stop->load()); };
+  auto stopped = [&] { return cancelled_.load() || (stop != nullptr && stop->requested()); };
   while (!stopped()) {
     ++polls;
     const HttpResult r = Http("GET", url, "", std::max(0.5, options_.connect_timeout_s));

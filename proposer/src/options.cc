@@ -113,7 +113,7 @@ ProposerSettings SettingsFromConfig(const config::RunConfig& cfg, const ConfigSo
 }
 
 std::unique_ptr<Backend> MakeBackend(const ProposerSettings& s, Counters* counters,
-                                     const std::atomic<bool>* stop) {
+                                     const StopToken* stop) {
   if (s.backend == "file") {
     auto backend = std::make_unique<FileBackend>(s.file_path);
     Log()->info("file backend: {} proposals from {}", backend->size(), s.file_path);

@@ -62,10 +62,6 @@ const char* OutcomeName(Resolution::Outcome outcome) {
   return "?";
 }
 
-std::string StartStateKey(const std::string& setup, uint32_t world_seed) {
-  return setup + "/" + std::to_string(world_seed);
-}
-
 Proposer::Proposer(std::unique_ptr<Backend> backend, const BuiltinOptions& fallback,
                    const ProposerOptions& options, ProposalStore* store, Counters* counters)
     : backend_(std::move(backend)),

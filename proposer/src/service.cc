@@ -7,6 +7,7 @@
 #include "lift/dds/topics.h"
 #include "lift/dds/validating_reader.h"
 #include "lift/proposer/training_scenes.h"
+#include "lift/tasks/tasks.h"
 
 namespace lift::proposer {
 namespace {
@@ -17,36 +18,19 @@ double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 
 }  // namespace
 
-bool FillTask(const Proposal& p, const std::string& run_id, lift_msgs_Task* task,
-              TaskStorage* storage) {
-  *task = lift_msgs_Task{};
-  bool complete = dds::SetString(task->task_id, p.start_state);
-  complete &= dds::SetString(task->run_id, run_id);
-  complete &= dds::SetString(task->setup, p.setup);
-  task->world_seed = p.world_seed;
-  complete &= dds::SetString(task->instruction, p.instruction);
-  std::vector<std::string> negatives = p.negatives;
-  if (negatives.size() > 16) {
-    negatives.resize(16);
-    complete = false;
-  }
-  for (const auto& n : negatives) complete &= n.size() <= 256;
-  dds::BorrowStrings(&task->negatives, negatives, &storage->negatives);
-  complete &= dds::SetString(task->backend, p.backend);
-  task->prompt_hash = p.prompt_hash;
-  task->revision = p.revision;
-  return complete;
+wire::Task TaskFromProposal(const Proposal& p, const std::string& run_id) {
+  return wire::Task{p.start_state, run_id,   p.setup,       p.world_seed, p.instruction,
+                    p.negatives,   p.backend, p.prompt_hash, p.revision};
 }
 
-Service::Service(const ProposerSettings& settings, const ServiceDds& dds,
-                 const std::atomic<bool>* stop)
+Service::Service(const ProposerSettings& settings, const ServiceDds& dds, const StopToken& stop)
     : settings_(settings), stop_(stop) {
   participant_ = dds::MakeParticipant({dds.domain, dds.cyclone_config});
   status_ = std::make_unique<dds::StatusPublisher>(
       participant_, settings_.run_id, "proposer", dds.id,
       std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(dds.status_period_s)));
   status_->SetState("checking backend " + settings_.backend);
-  std::unique_ptr<Backend> backend = MakeBackend(settings_, &counters_, stop_);
+  std::unique_ptr<Backend> backend = MakeBackend(settings_, &counters_, &stop_);
   store_ = std::make_unique<ProposalStore>(settings_.cache_path, backend->Key());
   Log()->info("backend {} ({}); cache {}: {} current proposals, {} lines of other backends",
               backend->Name(), backend->Key(), settings_.cache_path, store_->Current().size(),
@@ -66,7 +50,7 @@ Service::~Service() {
   }
   wake_.notify_all();
   if (proposer_) proposer_->Cancel();
-  for (auto& t : workers_) t.join();
+  halt_.Request();
   // Its thread calls Provide(), which reads members destroyed before it.
   status_.reset();
 }
@@ -83,13 +67,12 @@ void Service::Provide(dds::StatusReport* report) {
 }
 
 void Service::Publish(const Proposal& p) {
-  lift_msgs_Task task;
-  TaskStorage storage;
-  if (!FillTask(p, settings_.run_id, &task, &storage)) {
+  const auto task = wire::ToSample(TaskFromProposal(p, settings_.run_id));
+  if (!task.truncated.empty()) {
     counters_.Add("truncated");
-    Log()->warn("{}: task fields truncated to the IDL bounds", p.start_state);
+    Log()->warn("{}: task field {} truncated to its IDL bound", p.start_state, task.truncated);
   }
-  const Status s = writer_->WriteWithRetry(task, std::chrono::seconds(2));
+  const Status s = writer_->WriteWithRetry(task.sample, std::chrono::seconds(2));
   if (!s.ok()) {
     counters_.Add("publish_errors");
     Log()->error("{}: publishing the task failed: {}", p.start_state, s.ToString());
@@ -182,7 +165,7 @@ int Service::Run() {
   ro.counters = &counters_;
   dds::ValidatingReader<lift_msgs_Scene> scenes(participant_, dds::RunPartition(settings_.run_id),
                                                 ro);
-  for (int i = 0; i < settings_.workers; ++i) workers_.emplace_back([this] { Worker(); });
+  for (int i = 0; i < settings_.workers; ++i) workers_.Spawn("worker " + std::to_string(i), [this] { Worker(); });
 
   if (settings_.prepublish) {
     status_->SetState("prepublishing training start states");
@@ -194,18 +177,19 @@ int Service::Run() {
   }
   status_->SetState("running");
   Log()->info("serving scenes of run '{}' with {} worker(s)", settings_.run_id, settings_.workers);
-  while (!stop_->load()) {
+  while (!stop_.requested() && !halt_.requested()) {
     Result<int> n = scenes.Take(
-        [&](const lift_msgs_Scene& s, const dds_sample_info_t&) {
+        [&](const lift_msgs_Scene& sample, const dds_sample_info_t&) {
+          wire::Scene s = wire::FromSample(sample);
           StartStateScene job;
-          job.start_state = dds::GetString(s.start_state);
-          job.setup = dds::GetString(s.setup);
+          job.start_state = std::move(s.start_state);
+          job.setup = std::move(s.setup);
           job.world_seed = s.world_seed;
-          job.scene.objects = dds::StringsToVector(s.blocks_seen);
-          job.scene.entities = dds::StringsToVector(s.entities_faced);
-          job.scene.item = dds::GetString(s.item_in_hand);
+          job.scene.objects = std::move(s.blocks_seen);
+          job.scene.entities = std::move(s.entities_faced);
+          job.scene.item = std::move(s.item_in_hand);
           if (job.start_state.empty() ||
-              job.start_state != StartStateKey(job.setup, job.world_seed)) {
+              job.start_state != tasks::TaskId(job.setup, job.world_seed)) {
             counters_.Add("dropped.bad_key");
             Log()->warn("scene with start_state '{}' for setup '{}' seed {} dropped (expected "
                         "'<setup>/<world_seed>')",
@@ -238,9 +222,8 @@ int Service::Run() {
   }
   wake_.notify_all();
   proposer_->Cancel();
-  for (auto& t : workers_) t.join();
-  workers_.clear();
   status_->PublishNow();
+  workers_.Join();  // rethrows the first worker's failure
   return 0;
 }
 

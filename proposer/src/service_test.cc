@@ -334,7 +334,7 @@ TEST_F(ServiceTest, ParsePromptAndOracleCommands) {
   EXPECT_NE(out5.find("proposer.backend"), std::string::npos) << out5;
 }
 
-TEST(FillTaskTest, FieldsAndBounds) {
+TEST(TaskFromProposalTest, FieldsAndBounds) {
   Proposal p;
   p.start_state = "milk_cow/1";
   p.setup = "milk_cow";
@@ -344,17 +344,22 @@ TEST(FillTaskTest, FieldsAndBounds) {
   p.backend = "builtin";
   p.prompt_hash = 77;
   p.revision = 4;
-  lift_msgs_Task t;
-  TaskStorage storage;
-  EXPECT_TRUE(FillTask(p, "r", &t, &storage));
+  auto e = wire::ToSample(TaskFromProposal(p, "r"));
+  EXPECT_EQ(e.truncated, "");
+  const lift_msgs_Task& t = e.sample;
   EXPECT_EQ(dds::GetString(t.task_id), "milk_cow/1");
   EXPECT_EQ(dds::GetString(t.run_id), "r");
+  EXPECT_EQ(dds::GetString(t.setup), "milk_cow");
+  EXPECT_EQ(t.world_seed, 1u);
+  EXPECT_EQ(dds::GetString(t.instruction), "milk a cow");
   EXPECT_EQ(dds::StringsToVector(t.negatives), p.negatives);
+  EXPECT_EQ(dds::GetString(t.backend), "builtin");
   EXPECT_EQ(t.prompt_hash, 77u);
   EXPECT_EQ(t.revision, 4u);
   p.negatives.assign(20, "x");
-  EXPECT_FALSE(FillTask(p, "r", &t, &storage));
-  EXPECT_EQ(t.negatives._length, 16u);
+  auto cut = wire::ToSample(TaskFromProposal(p, "r"));
+  EXPECT_EQ(cut.truncated, "negatives");
+  EXPECT_EQ(cut.sample.negatives._length, 16u);
 }
 
 }  // namespace

@@ -1,5 +1,8 @@
 #include "lift/proposer/training_scenes.h"
 
+#include <limits>
+
+#include "lift/tasks/tasks.h"
 #include "lift/world/setup.h"
 
 namespace lift::proposer {
@@ -9,28 +12,22 @@ SceneText SceneFromWorld(const lift::world::SceneDescription& d) {
 }
 
 std::vector<StartStateScene> TrainingScenes(const ProposerSettings& s) {
-  std::vector<lift::world::Setup> setups;
-  if (s.setups.empty()) {
-    setups = lift::world::AllSetups();
-  } else {
-    for (const auto& name : s.setups) setups.push_back(lift::world::ParseSetup(name));
-  }
   lift::world::WorldOptions options;
   options.height = s.world_height;
   options.width = s.world_width;
   options.max_steps = s.world_max_steps;
   lift::world::World world(options);
   std::vector<StartStateScene> out;
-  for (lift::world::Setup setup : setups) {
-    for (uint32_t seed : lift::world::TrainingWorldSeeds(s.training_seed, setup)) {
-      world.Reset(setup, seed, s.precompute_episode_seed);
-      StartStateScene scene;
-      scene.setup = lift::world::SetupName(setup);
-      scene.world_seed = seed;
-      scene.start_state = StartStateKey(scene.setup, seed);
-      scene.scene = SceneFromWorld(world.DescribeScene());
-      out.push_back(std::move(scene));
-    }
+  // Every seed of the table: the learner may train on any prefix of it.
+  for (const lift::world::StartState& start :
+       tasks::StartStates(s.setups, s.training_seed, std::numeric_limits<size_t>::max())) {
+    world.Reset(start.setup, start.world_seed, s.precompute_episode_seed);
+    StartStateScene scene;
+    scene.setup = lift::world::SetupName(start.setup);
+    scene.world_seed = start.world_seed;
+    scene.start_state = tasks::TaskId(start);
+    scene.scene = SceneFromWorld(world.DescribeScene());
+    out.push_back(std::move(scene));
   }
   return out;
 }

@@ -7,6 +7,7 @@
 
 #include "lift/proposer/builtin.h"
 #include "lift/proposer/parser.h"
+#include "lift/tasks/tasks.h"
 #include "lift/world/items.h"
 #include "lift/world/setup.h"
 
@@ -24,7 +25,7 @@ TEST(TrainingScenesTest, FortyDeterministicStartStates) {
   std::set<std::string> keys;
   for (const auto& x : a) {
     keys.insert(x.start_state);
-    EXPECT_EQ(x.start_state, StartStateKey(x.setup, x.world_seed));
+    EXPECT_EQ(x.start_state, tasks::TaskId(x.setup, x.world_seed));
   }
   EXPECT_EQ(keys.size(), 40u);
   const auto b = TrainingScenes(s);

@@ -1,7 +1,7 @@
 # lift_vlm: the video-text model interface, TinyClip, checkpoints, frame-once
 # segment scoring. lift_vlm_train: captioned-clip data from the world's
-# scripted agents, contrastive training, the quality report. lift-vlm: the
-# offline tool (train, report, init, bench).
+# scripted agents, contrastive training, the quality report (the lift-vlm
+# tool in tools/: train, report, init, bench).
 lift_add_library(NAME lift_vlm TORCH
   SOURCES src/video_text_model.cc src/scoring.cc
   DEPS lift::common lift::common_torch lift::proto)
@@ -9,10 +9,6 @@ lift_add_library(NAME lift_vlm TORCH
 lift_add_library(NAME lift_vlm_train TORCH
   SOURCES src/captions.cc src/clip_data.cc src/train.cc src/report.cc
   DEPS lift::vlm lift::world lift::reward_stabilization lift::common)
-
-lift_add_binary(NAME lift-vlm TORCH
-  SOURCES src/vlm_main.cc
-  DEPS lift::vlm_train)
 
 lift_add_test(NAME lift_vlm_tests TORCH
   SOURCES src/video_text_model_test.cc src/clip_data_test.cc

@@ -2,8 +2,6 @@
 lift_add_test(NAME lift_dds_multiprocess_tests
   SOURCES dds_multiprocess_test.cc
   DEPS lift::dds_probe_samples lift::testing
+  NEEDS lift-dds-probe
   TIMEOUT 120
   LABELS dds integration)
-if(TARGET lift_dds_multiprocess_tests)
-  add_dependencies(lift_dds_multiprocess_tests lift-dds-probe)
-endif()

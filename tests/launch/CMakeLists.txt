@@ -3,5 +3,6 @@
 lift_add_test(NAME lift_launch_tests
   SOURCES launch_test.cc
   DEPS lift::testing
+  NEEDS lift-actor lift-learner lift-proposer lift-reward lift-vlm lift-monitor
   TIMEOUT 300
   LABELS launch)

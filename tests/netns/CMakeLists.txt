@@ -3,6 +3,7 @@
 lift_add_test(NAME lift_netns_tests
   SOURCES netns_test.cc
   DEPS lift::testing
+  NEEDS lift-actor lift-learner lift-proposer lift-reward lift-vlm lift-monitor
   TIMEOUT 420
   LABELS netns
   SERIAL)

@@ -2,8 +2,6 @@
 lift_add_test(NAME lift_reward_multiprocess_tests TORCH
   SOURCES reward_server_test.cc
   DEPS lift::reward lift::vlm lift::dds_probe_samples lift::testing
+  NEEDS lift-reward
   TIMEOUT 180
   LABELS reward integration)
-if(TARGET lift_reward_multiprocess_tests)
-  add_dependencies(lift_reward_multiprocess_tests lift-reward)
-endif()

@@ -54,9 +54,18 @@ void StatusPublisher::PublishNow() {
 
 void StatusPublisher::Run() {
   std::unique_lock<std::mutex> lock(mutex_);
+  uint64_t failures = 0;
   while (!stop_) {
     lock.unlock();
-    Publish();
+    // A heartbeat is a diagnostic: its failure (a provider that throws, a
+    // write error) is logged and counted, never the end of the process.
+    try {
+      Publish();
+    } catch (const std::exception& e) {
+      if (failures++ % 100 == 0) {
+        Log()->warn("status heartbeat of {}.{} failed ({} so far): {}", role_, id_, failures, e.what());
+      }
+    }
     lock.lock();
     wake_.wait_for(lock, period_, [this] { return stop_ || publish_now_; });
     publish_now_ = false;

@@ -76,9 +76,9 @@ std::string HumanBytes(double bytes) {
   return Fixed(bytes, u == 0 ? 0 : 1) + " " + units[u];
 }
 
-bool Stopped(const MonitorOptions& o) { return o.stop != nullptr && o.stop->load(); }
+bool Stopped(const MonitorOptions& o) { return o.stop != nullptr && o.stop->requested(); }
 
-// Runs until the duration passed (or *stop when duration is 0).
+// Runs until the duration passed (or until *stop is requested when duration is 0).
 class Deadline {
  public:
   explicit Deadline(const MonitorOptions& o) : o_(o), end_(Clock::now() + o.duration) {}

@@ -10,9 +10,7 @@
 #include "lift/apt/vae.h"
 #include "lift/common/logging.h"
 #include "run_config.pb.h"
-#ifdef LIFT_APT_HAS_VLM
 #include "lift/reward/video_text_model.h"
-#endif
 
 namespace lift::apt {
 namespace {
@@ -40,7 +38,6 @@ class VaeRepresentation : public Representation {
   int chunk_;
 };
 
-#ifdef LIFT_APT_HAS_VLM
 // The video-text model's per-frame image features (`apt_vlm`).
 class VlmRepresentation : public Representation {
  public:
@@ -63,7 +60,6 @@ class VlmRepresentation : public Representation {
   std::unique_ptr<lift::reward::VideoTextModel> model_;
   int chunk_;
 };
-#endif
 
 }  // namespace
 
@@ -237,7 +233,6 @@ std::unique_ptr<IntrinsicReward> MakeIntrinsicReward(const lift::config::RunConf
     }
     rep = MakeVaeRepresentation(path, static_cast<int>(cfg.apt().encode_chunk()));
   } else {
-#ifdef LIFT_APT_HAS_VLM
     const std::string path =
         !cfg.reward().model_path().empty()
             ? cfg.reward().model_path()
@@ -247,11 +242,6 @@ std::unique_ptr<IntrinsicReward> MakeIntrinsicReward(const lift::config::RunConf
     }
     rep = std::make_unique<VlmRepresentation>(lift::reward::LoadRewardModel(path, cfg.reward()),
                                               static_cast<int>(cfg.apt().encode_chunk()));
-#else
-    throw std::runtime_error(
-        "apt: representation \"vlm\" needs the video-text model library (lift::vlm), which this "
-        "build of lift_apt does not link");
-#endif
   }
   Log("apt")->info("intrinsic reward: APT in {} space (dim {}), k={} particles={} buffer={} scale={}",
                    rep->name(), rep->dim(), cfg.apt().k(), cfg.apt().particles(),

@@ -10,9 +10,7 @@
 #include "lift/common/files.h"
 #include "lift/eval/tasks.h"
 #include "run_config.pb.h"
-#ifdef LIFT_EVAL_HAS_APT
 #include "lift/apt/intrinsic_reward.h"
-#endif
 
 namespace lift::eval {
 namespace {
@@ -88,9 +86,7 @@ TEST(MethodPresetsTest, EveryPresetParsesAndComposes) {
       lift::config::RunConfig cfg;
       ASSERT_NO_THROW(cfg = ComposeConfig(base, path.string(), {}));
       EXPECT_NO_THROW(ValidateEvalConfig(cfg));
-#ifdef LIFT_EVAL_HAS_APT
       EXPECT_NO_THROW(lift::apt::ValidateAptConfig(cfg));
-#endif
       const bool apt = m == "apt" || m == "apt_vlm";
       EXPECT_EQ(cfg.apt().enabled(), apt);
       if (m == "apt") {

@@ -13,9 +13,11 @@
 
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
+#include "lift/common/workers.h"
 #include "lift/dds/endpoint.h"
 #include "lift/dds/seq.h"
 #include "lift/dds/status_publisher.h"
+#include "lift/dds/wire.h"
 #include "lift/dds/validating_reader.h"
 #include "lift/reward/scoring.h"
 
@@ -57,9 +59,9 @@ struct TaskEntry {
 
 // The caller's stop flag or the server's own (the other thread failed).
 struct StopFlag {
-  const std::atomic<bool>* caller;
-  const std::atomic<bool>* own;
-  bool load() const { return caller->load() || own->load(); }
+  const StopToken* caller;
+  const StopToken* own;
+  bool load() const { return caller->requested() || own->requested(); }
 };
 
 double Percentile(std::vector<double> v, double q) {
@@ -166,18 +168,19 @@ struct RewardServer::Impl {
                   std::to_string(model->frame_width())));
               return;
             }
+            wire::Trajectory w = wire::FromSample(t);
             Segment s;
-            s.actor_id = t.actor_id;
-            s.env_id = t.env_id;
-            s.incarnation = t.incarnation;
-            s.seq = t.seq;
-            s.episode_id = t.episode_id;
-            s.segment_index = t.segment_index;
-            s.task_id = dds::GetString(t.task_id);
-            s.num_steps = static_cast<int>(t.num_steps);
-            s.height = t.height;
-            s.width = t.width;
-            s.frames.assign(t.frames._buffer, t.frames._buffer + t.frames._length);
+            s.actor_id = w.actor_id;
+            s.env_id = w.env_id;
+            s.incarnation = w.incarnation;
+            s.seq = w.seq;
+            s.episode_id = w.episode_id;
+            s.segment_index = w.segment_index;
+            s.task_id = std::move(w.task_id);
+            s.num_steps = static_cast<int>(w.num_steps);
+            s.height = w.height;
+            s.width = w.width;
+            s.frames = std::move(w.frames);
             s.received = Clock::now();
             s.source_time_ns = info.source_timestamp;
             got.push_back(std::move(s));
@@ -204,13 +207,14 @@ struct RewardServer::Impl {
   void TakeTasks() {
     std::vector<std::pair<std::string, TaskInfo>> got;
     Result<int> n = tasks.Take(
-        [&](const lift_msgs_Task& t, const dds_sample_info_t&) {
-          if (dds::GetString(t.run_id) != run_id) return;
+        [&](const lift_msgs_Task& sample, const dds_sample_info_t&) {
+          wire::Task t = wire::FromSample(sample);
+          if (t.run_id != run_id) return;
           TaskInfo info;
-          info.instruction = dds::GetString(t.instruction);
-          info.negatives = dds::StringsToVector(t.negatives);
+          info.instruction = std::move(t.instruction);
+          info.negatives = std::move(t.negatives);
           info.revision = t.revision;
-          got.emplace_back(dds::GetString(t.task_id), std::move(info));
+          got.emplace_back(std::move(t.task_id), std::move(info));
         },
         std::chrono::milliseconds(0), 256);
     if (!n.ok()) {
@@ -258,15 +262,13 @@ struct RewardServer::Impl {
   }
 
   void PublishEmbedding(const std::string& task_id, const TaskEntry& e) {
-    lift_msgs_TaskEmbedding m{};
-    dds::SetString(m.task_id, task_id);
-    dds::SetString(m.run_id, run_id);
-    dds::SetString(m.instruction, e.info.instruction);
+    wire::TaskEmbedding m;
+    m.task_id = task_id;
+    m.run_id = run_id;
+    m.instruction = e.info.instruction;
     m.reward_model_hash = model_hash;
-    std::vector<float> v(e.embedding.data_ptr<float>(),
-                         e.embedding.data_ptr<float>() + e.embedding.numel());
-    dds::Borrow(&m.embedding, v);
-    Status s = embeddings.WriteWithRetry(m, std::chrono::seconds(5));
+    m.embedding.assign(e.embedding.data_ptr<float>(), e.embedding.data_ptr<float>() + e.embedding.numel());
+    Status s = embeddings.WriteWithRetry(wire::ToSample(m).sample, std::chrono::seconds(5));
     if (!s.ok()) {
       counters.Add("embedding_write_failed");
       Log("reward")->error("TaskEmbedding '{}': {}", task_id, s.ToString());
@@ -329,19 +331,20 @@ struct RewardServer::Impl {
                                            std::to_string(s.seq) + " is not finite"));
         continue;
       }
-      lift_msgs_Reward r{};
+      wire::Reward r;
       r.actor_id = s.actor_id;
       r.env_id = s.env_id;
-      dds::SetString(r.run_id, run_id);
+      r.run_id = run_id;
       r.incarnation = s.incarnation;
       r.seq = s.seq;
       r.episode_id = s.episode_id;
       r.segment_index = s.segment_index;
       r.reward_server_id = shard;
       r.reward_model_hash = model_hash;
-      dds::Borrow(&r.scores, out);
+      r.scores = std::move(out);
       Status w = rewards.WriteWithRetry(
-          r, std::chrono::milliseconds(static_cast<int64_t>(scfg.write_deadline_s() * 1000)));
+          wire::ToSample(r).sample,
+          std::chrono::milliseconds(static_cast<int64_t>(scfg.write_deadline_s() * 1000)));
       if (!w.ok()) {
         drops.Drop(Status::Unavailable("write_failed: " + w.ToString()));
         continue;
@@ -486,7 +489,7 @@ RewardServer::~RewardServer() = default;
 uint64_t RewardServer::model_hash() const { return impl_->model_hash; }
 ServerStats RewardServer::Stats() const { return impl_->Snapshot(); }
 
-void RewardServer::Run(const std::atomic<bool>& stop) {
+void RewardServer::Run(const StopToken& stop) {
   Impl& m = *impl_;
   const auto period = std::chrono::duration<double>(m.cfg.dds().status_period_s());
   dds::StatusPublisher status(m.participant, m.run_id, "reward", m.shard,
@@ -521,20 +524,22 @@ void RewardServer::Run(const std::atomic<bool>& stop) {
   Log("reward")->info("serving shard {} of run '{}' (model {} hash {}, H={}, max batch {}, max wait {} ms, queue {})",
                       m.shard, m.run_id, m.model->name(), HashHex(m.model_hash), m.model->window(),
                       m.scfg.max_batch_segments(), m.scfg.max_wait_ms(), m.scfg.queue_segments());
-  std::atomic<bool> halt{false};
-  StopFlag flag{&stop, &halt};
-  std::thread intake([&m, &flag]() { m.IntakeLoop(flag); });
-  try {
-    m.ScorerLoop(flag);
-  } catch (...) {
-    halt.store(true);
+  StopToken halt;  // the scorer's or the intake's failure, or the end of Run
+  const StopFlag flag{&stop, &halt};
+  {
+    WorkerThreads workers(halt);
+    workers.Spawn("intake", [&m, &flag]() { m.IntakeLoop(flag); });
+    try {
+      m.ScorerLoop(flag);
+    } catch (...) {
+      halt.Request();
+      m.space.notify_all();
+      throw;  // `workers` joins the intake on the way out
+    }
+    halt.Request();
     m.space.notify_all();
-    intake.join();
-    throw;
+    workers.Join();  // rethrows the intake's failure, if it had one
   }
-  halt.store(true);
-  m.space.notify_all();
-  intake.join();
   status.SetState("stopped");
   status.PublishNow();
   const ServerStats s = m.Snapshot();

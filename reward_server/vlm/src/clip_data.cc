@@ -1,3 +1,4 @@
+#include "lift/common/workers.h"
 #include "lift/reward/clip_data.h"
 
 #include <algorithm>
@@ -127,9 +128,7 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
       e.first_success_step = rec.first_success_step;
     }
   };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < std::max(1, o.threads); ++t) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
+  RunOnThreads(o.threads, [&](int) { worker(); });
   for (size_t i = 0; i < data.episodes.size(); ++i) {
     LabelEpisode(data.episodes[i], static_cast<int>(i), o.window, &data.clips);
   }

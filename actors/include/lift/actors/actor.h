@@ -13,7 +13,8 @@
 // never waits. A new learner incarnation (restart, --resume) is followed
 // whatever its version.
 //
-// Run() owns its thread; RequestStop() (signal-safe) ends it cleanly.
+// Run() owns its thread; requesting the StopToken (SIGINT/SIGTERM in
+// lift-actor) ends it cleanly.
 #pragma once
 
 #include <atomic>
@@ -21,6 +22,7 @@
 #include <memory>
 
 #include "lift/common/config.h"
+#include "lift/common/stop.h"
 #include "run_config.pb.h"
 
 namespace lift::actors {
@@ -41,15 +43,11 @@ class Actor {
  public:
   // Throws ConfigError / std::invalid_argument on a bad config, DdsError
   // when DDS entities cannot be created.
-  Actor(const config::RunConfig& cfg, uint32_t actor_id);
+  Actor(const config::RunConfig& cfg, uint32_t actor_id, StopToken& stop = ProcessStop());
   ~Actor();
-  // Runs until RequestStop, actor.max_episodes, or a fatal error (throws
-  // std::runtime_error, e.g. a startup deadline passed). Returns stats.
+  // Runs until stop is requested, actor.max_episodes, or a fatal error
+  // (throws std::runtime_error, e.g. a startup deadline passed).
   ActorStats Run();
-
-  // Async-signal-safe.
-  static void RequestStop();
-  static bool StopRequested();
 
  private:
   struct Impl;

@@ -15,28 +15,14 @@
 #include <string>
 #include <vector>
 
+#include "lift/dds/wire.h"
+
 namespace lift::actors {
 
-struct SegmentData {
-  uint32_t env_id = 0;
-  uint64_t seq = 0;  // per builder (env, process), from 0
-  std::string task_id;
-  uint64_t episode_id = 0;
-  uint32_t segment_index = 0;
-  bool last_segment = false;
-  uint32_t first_step = 0;
-  uint32_t num_steps = 0;       // T
-  uint32_t context_frames = 0;  // H - 1
-  int height = 0;
-  int width = 0;
-  std::vector<uint8_t> frames;  // (T + H - 1) * height * width * 3
-  std::vector<uint16_t> actions;
-  std::vector<float> log_probs;
-  std::vector<float> values;
-  std::vector<uint8_t> done;
-  float bootstrap_value = 0;
-  uint64_t policy_version = 0;
-};
+// A segment is the Trajectory message itself (lift/dds/wire.h): the builder
+// fills the segment fields; the actor adds actor_id, run_id, incarnation and
+// the success counters before it writes.
+using SegmentData = wire::Trajectory;
 
 class SegmentBuilder {
  public:

@@ -54,10 +54,9 @@ void ValidateRunConfigCommon(const config::RunConfig& cfg, const ConfigSource& s
 // Prints every RunConfig field with its default (for --help-config).
 void PrintConfigFields();
 
-// Routes SIGINT and SIGTERM to `on_stop`, which runs in the signal handler
-// and so must be async-signal-safe (set an atomic flag, nothing else): the
-// one way every long-running process learns it should stop cleanly.
-void OnStopSignals(void (*on_stop)());
+// Stopping on SIGINT / SIGTERM: InstallStopSignals() and ProcessStop() in
+// lift/common/stop.h, the one way every long-running process learns it
+// should stop cleanly.
 
 // Runs body, turning exceptions into exit codes with a clear message on
 // stderr: ConfigError and CLI11 errors -> 2; anything else -> 1.

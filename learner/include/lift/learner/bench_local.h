@@ -12,6 +12,8 @@
 #include <cstdint>
 #include <string>
 
+#include "lift/common/stop.h"
+
 #include "run_config.pb.h"
 
 namespace lift::learner {
@@ -29,7 +31,8 @@ struct BenchLocalResult {
   double act_seconds = 0, reward_seconds = 0, update_seconds = 0;
 };
 
-// Runs cfg.learner().iterations iterations (stops early on StopRequested).
-BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOptions& options);
+// Runs cfg.learner().iterations iterations (stops early when `stop` is requested).
+BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOptions& options,
+                               const StopToken& stop = ProcessStop());
 
 }  // namespace lift::learner

@@ -10,6 +10,7 @@
 
 #include "lift.h"
 #include "lift/common/status.h"
+#include "lift/dds/wire.h"
 #include "lift/learner/joiner.h"
 #include "lift/ppo/episode.h"
 #include "lift/reward/stabilization.h"
@@ -24,16 +25,14 @@ reward::StabilizationOptions StabilizationFromConfig(const config::Stabilization
 // InvalidArgument on a wrong length.
 Result<world::Counters> CountersFromFlat(const std::vector<int32_t>& flat);
 
-// The setup of a task id "<setup>/<seed>"; NotFound for another format.
-Result<world::Setup> SetupOfTask(const std::string& task_id);
-
 // Moves the episode's data into a ppo::Episode with stabilized rewards.
 ppo::Episode MakePpoEpisode(JoinedEpisode&& e, const std::vector<float>& instruction,
                             const reward::StabilizationOptions& stabilization);
 
-// A checked Trajectory sample as a Segment (the T policy observations, not
-// the reward context). REQUIRES: dds::CheckTrajectory passed, context >= 1.
-Segment SegmentFromSample(const lift_msgs_Trajectory& t);
-SegmentReward RewardFromSample(const lift_msgs_Reward& r);
+// A checked Trajectory (wire::FromSample) as a Segment: the T policy
+// observations, not the reward context. REQUIRES: dds::CheckTrajectory
+// passed on its sample, context >= 1.
+Segment SegmentFromWire(wire::Trajectory&& t);
+SegmentReward RewardFromWire(wire::Reward&& r);
 
 }  // namespace lift::learner

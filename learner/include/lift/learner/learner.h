@@ -18,6 +18,7 @@
 #include <memory>
 
 #include "lift/common/config.h"
+#include "lift/common/stop.h"
 #include "lift/policy/policy.h"
 #include "run_config.pb.h"
 
@@ -27,9 +28,6 @@ namespace lift::learner {
 // <run_dir>/../models/prior.blob) with adapters reset, or a random network
 // with learner.random_prior. Throws std::runtime_error when missing.
 policy::PolicyNet LoadPrior(const config::RunConfig& cfg);
-
-// True after Learner::RequestStop (SIGINT/SIGTERM in lift-learner).
-bool StopRequested();
 
 // Throws ConfigError with file:line for a bad learner section.
 void ValidateLearnerConfig(const config::RunConfig& cfg, const ConfigSource& source);
@@ -47,10 +45,12 @@ class Learner {
  public:
   // Loads the prior (or the checkpoint with resume), creates DDS entities.
   // Throws on a bad config, a missing prior or a DDS failure.
-  Learner(const config::RunConfig& cfg, const LearnerOptions& options);
+  Learner(const config::RunConfig& cfg, const LearnerOptions& options, StopToken& stop = ProcessStop());
   ~Learner();
+  // Until learner.iterations, learner.stop_after or `stop` (then a final
+  // checkpoint). A failure of its receive or publish thread stops the loop
+  // and is rethrown here.
   LearnerResult Run();
-  static void RequestStop();  // async-signal-safe
 
  private:
   struct Impl;

@@ -27,6 +27,7 @@
 
 #include "lift/common/counters.h"
 #include "lift/common/status.h"
+#include "lift/common/stop.h"
 #include "lift/proposer/backend.h"
 
 namespace lift::proposer {
@@ -71,8 +72,8 @@ class OpenAiClient {
   // (a 503 "loading model" or a refused connection are polled again). When
   // the model is unset, takes the first id listed by <base_url>/models.
   // Unavailable with a message that names the URL and the last error;
-  // Closed when *stop (may be null) becomes true or Cancel() is called.
-  Status CheckHealth(const std::atomic<bool>* stop = nullptr);
+  // Closed when *stop (may be null) is requested or Cancel() is called.
+  Status CheckHealth(const StopToken* stop = nullptr);
   // The text of choices[0] for the prompt; attempt > 0 uses
   // retry_temperature and seed + attempt.
   Result<std::string> Complete(const std::string& prompt, int attempt);

@@ -9,6 +9,7 @@
 
 #include "lift/common/config.h"
 #include "lift/common/counters.h"
+#include "lift/common/stop.h"
 #include "lift/proposer/backend.h"
 #include "lift/proposer/openai_client.h"
 #include "lift/proposer/proposer.h"
@@ -50,8 +51,8 @@ ProposerSettings SettingsFromConfig(const config::RunConfig& cfg, const ConfigSo
 // server is unreachable, logs an error and returns the builtin backend
 // (on_unreachable "fallback"; counted "health_check_failed") or throws
 // std::runtime_error ("exit"). file: throws when the file is unusable.
-// *stop (may be null) interrupts the health check: throws std::runtime_error.
+// A requested *stop (may be null) interrupts the health check: throws std::runtime_error.
 std::unique_ptr<Backend> MakeBackend(const ProposerSettings& settings, Counters* counters,
-                                     const std::atomic<bool>* stop = nullptr);
+                                     const StopToken* stop = nullptr);
 
 }  // namespace lift::proposer

@@ -79,9 +79,6 @@ class Proposer {
   Counters* counters_;
 };
 
-// "milk_cow/171529".
-std::string StartStateKey(const std::string& setup, uint32_t world_seed);
-
 // How much of a rejected reply the log shows.
 constexpr size_t kLoggedReplyBytes = 300;
 

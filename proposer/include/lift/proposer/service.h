@@ -30,7 +30,9 @@
 #include <vector>
 
 #include "lift/common/counters.h"
+#include "lift/common/workers.h"
 #include "lift/dds/endpoint.h"
+#include "lift/dds/wire.h"
 #include "lift/dds/participant.h"
 #include "lift/dds/status_publisher.h"
 #include "lift/proposer/options.h"
@@ -45,25 +47,22 @@ struct ServiceDds {
   uint32_t id = 0;  // Status id (--id)
 };
 
-// Fills a Task sample from a proposal; strings borrow `storage`, which must
-// outlive the sample. False when something had to be truncated.
-struct TaskStorage {
-  std::vector<std::array<char, 257>> negatives;
-};
-bool FillTask(const Proposal& p, const std::string& run_id, lift_msgs_Task* task,
-              TaskStorage* storage);
+// The Task message of a proposal (written with wire::ToSample, which names
+// a field that had to be cut to its IDL bound).
+wire::Task TaskFromProposal(const Proposal& p, const std::string& run_id);
 
 class Service {
  public:
   // Throws on setup failures (DDS, unreadable cache, bad file backend,
-  // unreachable LLM with on_unreachable=exit, *stop set during the health
-  // check). stop must outlive the Service.
-  Service(const ProposerSettings& settings, const ServiceDds& dds, const std::atomic<bool>* stop);
+  // unreachable LLM with on_unreachable=exit, stop requested during the
+  // health check). stop must outlive the Service.
+  Service(const ProposerSettings& settings, const ServiceDds& dds, const StopToken& stop);
   ~Service();
   Service(const Service&) = delete;
   Service& operator=(const Service&) = delete;
 
-  // Serves until *stop becomes true (checked every 200 ms). Returns 0.
+  // Serves until stop is requested (checked every 200 ms). Returns 0;
+  // rethrows a worker thread's failure after stopping the others.
   int Run();
 
   const Counters& counters() const { return counters_; }
@@ -75,7 +74,8 @@ class Service {
   void Provide(dds::StatusReport* report);
 
   ProposerSettings settings_;
-  const std::atomic<bool>* stop_;
+  const StopToken& stop_;
+  StopToken halt_;  // a worker failed
   Counters counters_;
   dds::ParticipantPtr participant_;
   std::unique_ptr<dds::StatusPublisher> status_;
@@ -91,7 +91,7 @@ class Service {
   // (actor_id, incarnation) that sent a Scene, per start state.
   std::map<std::string, std::set<std::pair<uint32_t, uint64_t>>> sources_;
   bool closing_ = false;
-  std::vector<std::thread> workers_;
+  WorkerThreads workers_{halt_};  // last: joined before the members they use go
 };
 
 }  // namespace lift::proposer

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "lift/common/stop.h"
 #include "lift/dds/endpoint.h"
 #include "lift/monitor/dynamic_type.h"
 
@@ -36,12 +37,12 @@ struct MonitorOptions {
   uint32_t domain = 0;
   std::string cyclone_config;  // empty: $CYCLONEDDS_URI, else the embedded localhost config
   std::string run_id;          // empty: every run (partition "*")
-  // How long a command observes; 0 = until *stop is set.
+  // How long a command observes; 0 = until *stop is requested.
   std::chrono::milliseconds duration{3000};
   size_t max_samples = 0;  // echo: stop after this many (0: run for duration)
   FormatOptions format;
   // Set (e.g. from a SIGINT handler) to end a running command early.
-  const std::atomic<bool>* stop = nullptr;
+  const StopToken* stop = nullptr;
 };
 
 // What the built-in topics say about one remote (or local) participant.

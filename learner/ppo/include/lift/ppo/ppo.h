@@ -1,4 +1,4 @@
-// PPO on whole episodes for the adapter policy (learner/policy), as the
+// PPO on whole episodes for the adapter policy (common/policy), as the
 // LiFT paper: clipped surrogate, value MSE, KL(pi || prior) with a
 // coefficient decaying once per iteration, Adam, minibatches of
 // contiguous episode segments, early stop at a target approx-KL.

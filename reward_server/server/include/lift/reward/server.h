@@ -18,7 +18,6 @@
 // write_failed (the Reward write failed past write_deadline_s).
 #pragma once
 
-#include <atomic>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -26,6 +25,7 @@
 
 #include "lift/common/config.h"
 #include "lift/common/counters.h"
+#include "lift/common/stop.h"
 #include "lift/dds/participant.h"
 #include "lift/reward/video_text_model.h"
 #include "run_config.pb.h"
@@ -55,9 +55,10 @@ class RewardServer {
   RewardServer(const RewardServer&) = delete;
   RewardServer& operator=(const RewardServer&) = delete;
 
-  // Serves until `stop` becomes true; publishes Status (role "reward", id
-  // shard) meanwhile. Throws only on setup failures.
-  void Run(const std::atomic<bool>& stop);
+  // Serves until `stop` is requested; publishes Status (role "reward", id
+  // shard) meanwhile. Throws on setup failures, and rethrows a failure of
+  // its scoring or intake thread after stopping both.
+  void Run(const StopToken& stop);
   ServerStats Stats() const;
   uint64_t model_hash() const;
 

@@ -1,5 +1,5 @@
 # The embedded world: voxel world, renderer, scene description, scripted
-# agents (library lift_world), the lift-world tool and its tests.
+# agents (library lift_world) and its tests; the lift-world tool is in tools/.
 lift_add_library(NAME lift_world
   SOURCES
     src/action.cc
@@ -16,10 +16,6 @@ lift_add_library(NAME lift_world
   DEPS lift::common)
 target_compile_options(lift_world PRIVATE -O3)
 
-lift_add_binary(NAME lift-world
-  SOURCES tools/lift_world_main.cc
-  DEPS lift::world lift::image lift::common CLI11::CLI11)
-
 lift_add_test(NAME lift_world_tests
   SOURCES
     src/action_test.cc
@@ -27,9 +23,7 @@ lift_add_test(NAME lift_world_tests
     src/render_test.cc
     src/scripted_agent_test.cc
     src/world_test.cc
-    tools/lift_world_tool_test.cc
+    src/lift_world_tool_test.cc
   DEPS lift::world lift::image lift::testing
+  NEEDS lift-world
   TIMEOUT 120)
-if(TARGET lift_world_tests)
-  add_dependencies(lift_world_tests lift-world)  # the tool tests run the binary
-endif()

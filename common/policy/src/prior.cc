@@ -1,4 +1,5 @@
 #include "lift/common/check.h"
+#include "lift/common/workers.h"
 #include "lift/policy/prior.h"
 
 #include <algorithm>
@@ -83,10 +84,7 @@ PlayData GeneratePlayData(const lift::config::PriorConfig& cfg,
     }
   };
   threads = std::max(1, std::min(threads, n));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(run, t, threads);
-  run(0, threads);
-  for (auto& t : pool) t.join();
+  RunOnThreads(threads, [&](int t) { run(t, threads); });
   return data;
 }
 

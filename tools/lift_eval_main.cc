@@ -23,13 +23,9 @@
 #include "lift/eval/evaluator.h"
 #include "lift/eval/report.h"
 #include "lift/eval/tasks.h"
-#ifdef LIFT_EVAL_HAS_NET
 #include "lift/eval/calibrate.h"
 #include "lift/eval/net_policy.h"
-#endif
-#ifdef LIFT_EVAL_HAS_APT
 #include "lift/apt/intrinsic_reward.h"
-#endif
 #include "run_config.pb.h"
 
 namespace {
@@ -53,9 +49,7 @@ int Compose(const std::string& base, const std::string& method, const std::vecto
   auto source = lift::ParseTextConfig(out.empty() ? "<composed>" : out, text, {}, &check);
   lift::ValidateRunConfigCommon(check, source);
   lift::eval::ValidateEvalConfig(check, &source);
-#ifdef LIFT_EVAL_HAS_APT
   lift::apt::ValidateAptConfig(check, &source);
-#endif
   if (out.empty() || out == "-") {
     std::cout << text;
   } else {
@@ -98,7 +92,6 @@ int main(int argc, char** argv) {
     compose->add_option("--method", c_method, "method overlay (deploy/configs/methods/*.textproto)");
     compose->add_option("--set", c_sets, "override after the overlay (repeatable)");
     compose->add_option("--out", c_out, "output file (default: stdout)");
-#ifdef LIFT_EVAL_HAS_NET
     lift::eval::CalibrationRunOptions cal;
     auto* calibrate = app.add_subcommand(
         "calibrate",
@@ -112,7 +105,6 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     calibrate->add_option("--calibration-seed", cal.seed, "seed of the episodes")->capture_default_str();
     calibrate->add_option("--out", cal.out_dir, "output directory (default <run_dir>/calibration)");
-#endif
     std::string cmp_baseline, cmp_candidate, cmp_baseline_name = "prior", cmp_candidate_name = "trained";
     double cmp_min_rate = 0.35, cmp_min_ratio = 2.0;
     auto* compare = app.add_subcommand(
@@ -143,7 +135,6 @@ int main(int argc, char** argv) {
     lift::eval::ValidateEvalConfig(cfg, &source);
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
     const auto& ec = cfg.eval();
-#ifdef LIFT_EVAL_HAS_NET
     if (calibrate->parsed()) {
       if (cal.out_dir.empty()) cal.out_dir = (std::filesystem::path(cfg.run_dir()) / "calibration").string();
       cal.parallel_envs = envs > 0 ? envs : static_cast<int>(ec.parallel_envs());
@@ -151,7 +142,6 @@ int main(int argc, char** argv) {
       if (auto report = lift::ReadFile(run.report_path); report.ok()) std::cout << *report << std::flush;
       return lift::kExitOk;
     }
-#endif
 
     std::vector<std::string> task_names(ec.tasks().begin(), ec.tasks().end());
     if (!tasks_flag.empty()) task_names = SplitComma(tasks_flag);
@@ -185,10 +175,8 @@ int main(int argc, char** argv) {
     }
     if (policy_kind == "scripted" || policy_kind == "noop") checkpoint_groups = {policy_kind};
 
-#ifdef LIFT_EVAL_HAS_NET
     lift::eval::InstructionEmbeddings embeddings;
     if (policy_kind == "checkpoint") embeddings = lift::eval::EmbedWithRewardModel(cfg, tasks);
-#endif
     std::vector<lift::eval::SeedRuns> seeds;
     for (size_t g = 0; g < checkpoint_groups.size(); ++g) {
       lift::eval::SeedRuns seed{"seed" + std::to_string(g + 1), {}};
@@ -200,7 +188,6 @@ int main(int argc, char** argv) {
         } else if (policy_kind == "noop") {
           factory = lift::eval::NoopFactory();
         } else {
-#ifdef LIFT_EVAL_HAS_NET
           auto emb = embeddings;
           if (policy_kind == "prior") {
             // Adapters at g = 0: the instruction cannot change the output.
@@ -209,10 +196,6 @@ int main(int argc, char** argv) {
           }
           factory = lift::eval::NetPolicyFactory(paths[c], emb, sample, opt.seed + g * 7919 + c,
                                                  /*reset_adapters=*/policy_kind == "prior");
-#else
-          throw std::runtime_error("this lift-eval was built without lift::policy / lift::vlm: "
-                                   "only --policy scripted|noop");
-#endif
         }
         lift::eval::EvalOptions o = opt;
         // GIFs of the first seed's last checkpoint only (the qualitative figure).

@@ -1,19 +1,14 @@
 // lift-reward: the batched reward server of one shard (docs/reward.md).
-#include <atomic>
 #include <filesystem>
 
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
 #include "lift/common/logging.h"
+#include "lift/common/stop.h"
 #include "lift/dds/participant.h"
 #include "lift/reward/server.h"
 #include "run_config.pb.h"
-
-namespace {
-std::atomic<bool> g_stop{false};
-void RequestStop() { g_stop.store(true); }
-}  // namespace
 
 int main(int argc, char** argv) {
   return lift::RunMain("reward", [&]() -> int {
@@ -49,11 +44,11 @@ int main(int argc, char** argv) {
     auto model = lift::reward::LoadRewardModel(model_path, cfg.reward());
     lift::Log()->info("loaded {} from {} (logit scale {:.2f})", model->name(), model_path,
                       model->LogitScale());
-    lift::OnStopSignals(&RequestStop);
+    lift::InstallStopSignals();
     auto participant = lift::dds::MakeParticipant({cfg.dds().domain(), cfg.dds().cyclone_config()});
     lift::reward::RewardServer server(participant, cfg, static_cast<uint32_t>(flags.id),
                                       std::move(model));
-    server.Run(g_stop);
+    server.Run(lift::ProcessStop());
     return lift::kExitOk;
   });
 }

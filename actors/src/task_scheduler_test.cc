@@ -1,29 +1,12 @@
-#include "lift/actors/tasks.h"
+#include "lift/actors/task_scheduler.h"
 
 #include <set>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
-#include "run_config.pb.h"
-
 namespace lift::actors {
 namespace {
-
-TEST(Tasks, TrainingStartStatesFollowTheConfig) {
-  config::RunConfig cfg;
-  EXPECT_EQ(TrainingStartStates(cfg).size(), 40u);
-  cfg.mutable_learner()->set_training_seeds_per_setup(2);
-  cfg.mutable_world()->add_setups("kill_cow");
-  cfg.mutable_world()->add_setups("milk_cow");
-  auto states = TrainingStartStates(cfg);
-  ASSERT_EQ(states.size(), 4u);
-  EXPECT_EQ(states[0].setup, world::Setup::kKillCow);
-  EXPECT_EQ(states[2].setup, world::Setup::kMilkCow);
-  const auto& seeds = world::TrainingWorldSeeds(1, world::Setup::kMilkCow);
-  EXPECT_EQ(TaskId(states[3]), "milk_cow/" + std::to_string(seeds[1]));
-  cfg.mutable_world()->add_setups("no_such_setup");
-  EXPECT_THROW(TrainingStartStates(cfg), std::invalid_argument);
-}
 
 TEST(Tasks, ActorSharesPartitionTheStartStates) {
   for (uint32_t n : {1u, 2u, 3u, 7u}) {

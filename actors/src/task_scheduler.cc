@@ -1,34 +1,9 @@
-#include "lift/actors/tasks.h"
+#include "lift/actors/task_scheduler.h"
 
 #include <stdexcept>
-
-#include "run_config.pb.h"
+#include <string>
 
 namespace lift::actors {
-
-std::string TaskId(const world::StartState& start) {
-  return world::SetupName(start.setup) + "/" + std::to_string(start.world_seed);
-}
-
-std::vector<world::StartState> TrainingStartStates(const config::RunConfig& cfg) {
-  std::vector<world::Setup> setups;
-  for (const auto& name : cfg.world().setups()) setups.push_back(world::ParseSetup(name));
-  if (setups.empty()) setups = world::AllSetups();
-  const uint32_t per_setup = cfg.learner().training_seeds_per_setup();
-  std::vector<world::StartState> out;
-  for (world::Setup setup : setups) {
-    const auto& seeds = world::TrainingWorldSeeds(static_cast<int>(cfg.world().training_seed()), setup);
-    const size_t n = std::min<size_t>(per_setup, seeds.size());
-    for (size_t i = 0; i < n; ++i) out.push_back({setup, seeds[i]});
-  }
-  return out;
-}
-
-std::vector<std::string> TrainingTaskIds(const config::RunConfig& cfg) {
-  std::vector<std::string> ids;
-  for (const auto& s : TrainingStartStates(cfg)) ids.push_back(TaskId(s));
-  return ids;
-}
 
 std::vector<size_t> ActorShare(size_t num_states, uint32_t actor_id, uint32_t num_actors) {
   if (num_actors == 0 || actor_id >= num_actors) {

@@ -1,3 +1,3 @@
-#include "../probe.h"
+#include "probe.h"
 
 int main(int argc, char** argv) { return lift::dds::probe::ProbeMain(argc, argv); }

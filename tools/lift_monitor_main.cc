@@ -6,14 +6,12 @@
 #include "lift/common/cli.h"
 #include "lift/common/config.h"
 #include "lift/common/logging.h"
+#include "lift/common/stop.h"
 #include "lift/common/version.h"
 #include "lift/monitor/monitor.h"
 #include "run_config.pb.h"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-void RequestStop() { g_stop = true; }
 
 // Prints the value of a dotted field path of the resolved RunConfig (used by
 // deploy/scripts to read run_id, run_dir, ... with defaults and --set applied).
@@ -129,8 +127,8 @@ int main(int argc, char** argv) {
     options.duration = std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
     options.max_samples = max_samples;
     options.format.max_elements = max_elements;
-    options.stop = &g_stop;
-    lift::OnStopSignals(&RequestStop);
+    options.stop = &lift::ProcessStop();
+    lift::InstallStopSignals();
 
     lift::monitor::Monitor monitor(options);
     if (list->parsed()) return monitor.List(std::cout);
