@@ -40,6 +40,7 @@ Status CheckTrajectory(const lift_msgs_Trajectory& t, const std::string& run_id,
   if (t.log_probs._length != steps) return BadSize("log_probs length != T");
   if (t.values._length != steps) return BadSize("values length != T");
   if (t.done._length != steps) return BadSize("done length != T");
+  if (!std::isfinite(t.bootstrap_value)) return BadValue("non-finite bootstrap_value");
   for (uint32_t i = 0; i < steps; ++i) {
     if (num_actions > 0 && t.actions._buffer[i] >= num_actions) {
       return BadValue("action " + std::to_string(t.actions._buffer[i]) + " out of range");

@@ -63,6 +63,14 @@ TEST(Checks, BadValuesAndWrongRun) {
   Fill(Spec(), &st, &t);
   t.num_steps = 0;
   EXPECT_EQ(DropReason(CheckTrajectory(t, "r")), "bad_size");
+  // A non-finite bootstrap value once passed here and ended the run in PPO.
+  for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    Fill(Spec(), &st, &t);
+    t.bootstrap_value = bad;
+    const Status s = CheckTrajectory(t, "r");
+    EXPECT_EQ(DropReason(s), "bad_value");
+    EXPECT_NE(s.message().find("bootstrap_value"), std::string::npos) << s.message();
+  }
 }
 
 TEST(Checks, RewardAndEmbedding) {
