@@ -9,6 +9,7 @@
 #include <google/protobuf/text_format.h>
 
 #include "lift/common/hash.h"
+#include "lift/common/strings.h"
 
 namespace lift {
 namespace {
@@ -64,13 +65,6 @@ void CollectLines(const Message& message, const TextFormat::ParseInfoTree& tree,
   }
 }
 
-std::string Trim(const std::string& s) {
-  const auto begin = s.find_first_not_of(" \t");
-  if (begin == std::string::npos) return "";
-  const auto end = s.find_last_not_of(" \t");
-  return s.substr(begin, end - begin + 1);
-}
-
 }  // namespace
 
 std::string ConfigSource::Where(const std::string& field_path) const {
@@ -87,8 +81,8 @@ void ApplyOverride(const std::string& override_text, Message* message) {
   if (eq == std::string::npos || eq == 0) {
     throw ConfigError(where, "expected path.to.field=value");
   }
-  const std::string path = Trim(override_text.substr(0, eq));
-  std::string value = Trim(override_text.substr(eq + 1));
+  const std::string path = TrimSpace(override_text.substr(0, eq));
+  std::string value = TrimSpace(override_text.substr(eq + 1));
   Message* target = message;
   std::stringstream parts(path);
   std::string part;
@@ -169,7 +163,7 @@ ConfigSource ParseTextConfig(const std::string& name, const std::string& text,
   for (const std::string& override_text : overrides) {
     ApplyOverride(override_text, message);
     const auto eq = override_text.find('=');
-    source.overrides_[Trim(override_text.substr(0, eq))] = "--set " + override_text;
+    source.overrides_[TrimSpace(override_text.substr(0, eq))] = "--set " + override_text;
   }
   return source;
 }

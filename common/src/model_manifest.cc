@@ -7,16 +7,10 @@
 #include <sstream>
 
 #include "lift/common/hash.h"
+#include "lift/common/strings.h"
 
 namespace lift {
 namespace {
-
-std::string Trim(const std::string& s) {
-  const size_t b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const size_t e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
 
 const std::set<std::string>& RequiredKeys() {
   static const std::set<std::string> keys = {"kind", "file", "fingerprint", "bytes",
@@ -44,13 +38,13 @@ Result<ModelManifest> ParseModelManifest(const std::string& text) {
   int n = 0;
   while (std::getline(in, line)) {
     ++n;
-    const std::string t = Trim(line);
+    const std::string t = TrimSpace(line);
     if (t.empty() || t[0] == '#') continue;
     const size_t colon = t.find(':');
     const std::string where = "line " + std::to_string(n) + ": ";
     if (colon == std::string::npos) return Status::InvalidArgument(where + "expected 'key: value'");
-    const std::string key = Trim(t.substr(0, colon));
-    const std::string value = Trim(t.substr(colon + 1));
+    const std::string key = TrimSpace(t.substr(0, colon));
+    const std::string value = TrimSpace(t.substr(colon + 1));
     if (!seen.insert(key).second) return Status::InvalidArgument(where + "repeated key '" + key + "'");
     if (key == "bytes" || key == "training_seconds") {
       char* end = nullptr;

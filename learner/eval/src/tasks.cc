@@ -4,18 +4,9 @@
 #include <stdexcept>
 
 #include "lift/common/files.h"
+#include "lift/common/strings.h"
 
 namespace lift::eval {
-namespace {
-
-std::string Trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r\n");
-  return s.substr(b, e - b + 1);
-}
-
-}  // namespace
 
 std::vector<TaskSpec> DefaultTasks(const std::vector<std::string>& names) {
   std::vector<lift::world::Setup> setups;
@@ -37,13 +28,13 @@ std::map<std::string, std::string> ParseInstructionsCsv(const std::string& text,
   int line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
-    const std::string t = Trim(line);
+    const std::string t = TrimSpace(line);
     if (t.empty() || t[0] == '#') continue;
     const auto where = name + ":" + std::to_string(line_no) + ": ";
     const auto comma = t.find(',');
     if (comma == std::string::npos) throw std::invalid_argument(where + "expected task,instruction");
-    const std::string task = Trim(t.substr(0, comma));
-    std::string instruction = Trim(t.substr(comma + 1));
+    const std::string task = TrimSpace(t.substr(0, comma));
+    std::string instruction = TrimSpace(t.substr(comma + 1));
     if (task == "task" && instruction == "instruction") continue;  // header
     if (instruction.size() >= 2 && instruction.front() == '"' && instruction.back() == '"') {
       instruction = instruction.substr(1, instruction.size() - 2);
@@ -52,7 +43,7 @@ std::map<std::string, std::string> ParseInstructionsCsv(const std::string& text,
         unq += instruction[i];
         if (instruction[i] == '"' && i + 1 < instruction.size() && instruction[i + 1] == '"') ++i;
       }
-      instruction = Trim(unq);
+      instruction = TrimSpace(unq);
     }
     try {
       lift::world::ParseSetup(task);
