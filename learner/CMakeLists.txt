@@ -25,6 +25,6 @@ lift_add_binary(NAME lift-learner TORCH
   DEPS lift::learner CLI11::CLI11)
 
 lift_add_test(NAME lift_learner_tests TORCH
-  SOURCES src/episodes_test.cc
+  SOURCES src/episodes_test.cc src/checkpoint_test.cc
   DEPS lift::learner lift::actors_core
   TIMEOUT 120)

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -15,7 +16,23 @@ namespace {
 
 std::string Errno() { return std::strerror(errno); }
 
+// Test seam: the countdown to an injected ENOSPC (0: none).
+std::atomic<int> g_fail_write_in{0};
+
+// fsync of the directory holding a renamed file: the rename itself survives
+// a crash only once its directory entry is on disk.
+void SyncDirectory(const std::filesystem::path& dir) {
+  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) throw std::runtime_error("cannot open directory '" + dir.string() + "': " + Errno());
+  const int rc = ::fsync(fd);
+  const std::string why = rc != 0 ? Errno() : "";
+  ::close(fd);
+  if (rc != 0) throw std::runtime_error("cannot fsync directory '" + dir.string() + "': " + why);
+}
+
 }  // namespace
+
+void FailNthWriteForTesting(int n) { g_fail_write_in.store(n); }
 
 void MakeDirs(const std::string& path) {
   if (path.empty()) return;
@@ -32,6 +49,11 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   const std::string tmp = path + ".tmp." + std::to_string(getpid());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw std::runtime_error("cannot create '" + tmp + "': " + Errno());
+  if (g_fail_write_in.load() > 0 && g_fail_write_in.fetch_sub(1) == 1) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(ENOSPC) + " (injected)");
+  }
   size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
@@ -62,6 +84,7 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes) {
     ::unlink(tmp.c_str());
     throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + why);
   }
+  SyncDirectory(target.parent_path());
 }
 
 Result<std::string> ReadFile(const std::string& path) {

@@ -36,6 +36,30 @@ TEST(Files, WriteAtomicCreatesParentsAndRoundTrips) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Files, AFailedWriteKeepsTheOldContentAndLeavesNoTemporary) {
+  const std::string dir = TempDir("enospc");
+  const std::string path = dir + "/state.bin";
+  WriteFileAtomic(path, "old");
+  FailNthWriteForTesting(2);
+  WriteFileAtomic(path, "first");  // the 1st write from now succeeds
+  try {
+    WriteFileAtomic(path, "second");
+    FAIL() << "the injected ENOSPC did not fire";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(*ReadFile(path), "first");
+  WriteFileAtomic(path, "third");  // one-shot: later writes work again
+  EXPECT_EQ(*ReadFile(path), "third");
+  int entries = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 1);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Files, ReadMissingFileIsNotFoundWithPath) {
   Result<std::string> r = ReadFile("/nonexistent/lift/file.txt");
   ASSERT_FALSE(r.ok());

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <sstream>
@@ -144,6 +145,33 @@ MetricsWriter::MetricsWriter(const std::string& directory, const std::string& ro
 }
 
 MetricsWriter::~MetricsWriter() = default;
+
+int MetricsWriter::DropRowsAfter(int64_t step) {
+  csv_.close();
+  std::string kept;
+  int dropped = 0;
+  {
+    std::ifstream in(csv_path_);
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      if (!first && !line.empty()) {
+        char* end = nullptr;
+        const long long row_step = std::strtoll(line.c_str(), &end, 10);
+        if (end != line.c_str() && row_step > step) {
+          ++dropped;
+          continue;
+        }
+      }
+      first = false;
+      kept += line + "\n";
+    }
+  }
+  if (dropped > 0) WriteFileAtomic(csv_path_, kept);
+  csv_.open(csv_path_, std::ios::app);
+  if (!csv_) throw std::runtime_error("cannot reopen CSV file '" + csv_path_ + "'");
+  return dropped;
+}
 
 void MetricsWriter::WriteRecord(const std::string& data) {
   // TFRecord: uint64 length, masked crc32c(length), data, masked crc32c(data).

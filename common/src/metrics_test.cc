@@ -149,6 +149,27 @@ TEST(MetricsWriter, ReopenedWriterAppendsWithSameColumnsAndNewEventFile) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(MetricsWriter, ResumeDropsTheRowsOfReDoneSteps) {
+  const std::string dir = TempDir("resume");
+  {
+    MetricsWriter writer(dir, "learner");
+    for (int step = 1; step <= 5; ++step) writer.Write(step, {{"loss", step * 1.0}});
+  }
+  {
+    // Resumed from the checkpoint of step 3: steps 4 and 5 are done again.
+    MetricsWriter writer(dir, "learner");
+    EXPECT_EQ(writer.DropRowsAfter(3), 2);
+    writer.Write(4, {{"loss", 40.0}});
+    EXPECT_EQ(writer.DropRowsAfter(4), 0);
+  }
+  const auto lines = Lines(dir + "/learner.csv");
+  ASSERT_EQ(lines.size(), 5u);  // header + steps 1, 2, 3, 4
+  EXPECT_EQ(lines[0], "step,wall_time,loss");
+  for (int step = 1; step <= 4; ++step) EXPECT_EQ(lines[step].rfind(std::to_string(step) + ",", 0), 0u);
+  EXPECT_NE(lines[4].find(",40"), std::string::npos) << lines[4];
+  std::filesystem::remove_all(dir);
+}
+
 TEST(MetricsWriter, UnwritableDirectoryThrows) {
   EXPECT_THROW(MetricsWriter("/proc/lift_cannot_create_here", "x"), std::runtime_error);
 }

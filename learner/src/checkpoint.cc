@@ -74,19 +74,23 @@ std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state
   WriteFileAtomic(path + "/manifest.textproto", text);
   WriteFileAtomic(dir + "/latest", sub + "\n");
 
-  // Retention: newest `keep` iter_* directories.
-  std::vector<std::string> all;
+  // Retention: the newest `keep` complete iter_* directories. Incomplete
+  // ones (no manifest: an earlier write failed) go, and never count, so
+  // failed attempts cannot push good checkpoints out.
+  std::vector<std::string> complete;
+  std::vector<std::string> doomed;
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
-    if (entry.is_directory() && name.rfind("iter_", 0) == 0) all.push_back(name);
+    if (!entry.is_directory() || name.rfind("iter_", 0) != 0 || name == sub) continue;
+    (fs::exists(entry.path() / "manifest.textproto") ? complete : doomed).push_back(name);
   }
-  std::sort(all.begin(), all.end());
-  const size_t k = static_cast<size_t>(std::max(1, keep));
-  for (size_t i = 0; i + k < all.size(); ++i) {
-    if (all[i] == sub) continue;
+  std::sort(complete.begin(), complete.end());
+  const size_t k = static_cast<size_t>(std::max(1, keep)) - 1;  // besides `sub`
+  for (size_t i = 0; i + k < complete.size(); ++i) doomed.push_back(complete[i]);
+  for (const auto& name : doomed) {
     std::error_code ec;
-    fs::remove_all(dir + "/" + all[i], ec);
-    if (ec) Log()->warn("could not delete old checkpoint {}: {}", all[i], ec.message());
+    fs::remove_all(dir + "/" + name, ec);
+    if (ec) Log()->warn("could not delete old checkpoint {}: {}", name, ec.message());
   }
   return path;
 }
@@ -102,24 +106,25 @@ Result<std::string> LatestCheckpoint(const std::string& dir) {
   return dir + "/" + name;
 }
 
-Result<LoadedCheckpoint> LoadLatestCheckpoint(const std::string& dir) {
-  auto path = LatestCheckpoint(dir);
-  if (!path.ok()) return path.status();
-  auto text = ReadFile(*path + "/manifest.textproto");
-  if (!text.ok()) return Status::NotFound("checkpoint " + *path + " has no manifest (incomplete)");
+namespace {
+
+// Reads and verifies one checkpoint directory.
+Result<LoadedCheckpoint> LoadCheckpointAt(const std::string& path) {
+  auto text = ReadFile(path + "/manifest.textproto");
+  if (!text.ok()) return Status::NotFound("checkpoint " + path + " has no manifest (incomplete)");
   lift::checkpoint::CheckpointManifest m;
   if (!google::protobuf::TextFormat::ParseFromString(*text, &m)) {
-    return Status::InvalidArgument(*path + "/manifest.textproto does not parse");
+    return Status::InvalidArgument(path + "/manifest.textproto does not parse");
   }
   for (const auto& f : m.files()) {
-    auto bytes = ReadFile(*path + "/" + f.path());
+    auto bytes = ReadFile(path + "/" + f.path());
     if (!bytes.ok()) return bytes.status();
     if (Hash64(*bytes) != f.content_hash() || bytes->size() != f.bytes()) {
-      return Status::InvalidArgument("checkpoint file " + *path + "/" + f.path() +
+      return Status::InvalidArgument("checkpoint file " + path + "/" + f.path() +
                                      " does not match its manifest hash");
     }
   }
-  auto net = policy::LoadPolicy(*path + "/policy.blob");
+  auto net = policy::LoadPolicy(path + "/policy.blob");
   if (!net.ok()) return net.status();
   LoadedCheckpoint out;
   out.state.run_id = m.run_id();
@@ -129,8 +134,40 @@ Result<LoadedCheckpoint> LoadLatestCheckpoint(const std::string& dir) {
   out.state.kl_coefficient = m.kl_coefficient();
   out.state.config_textproto = m.config_textproto();
   out.net = net.value();
-  out.path = *path;
+  out.path = path;
   return out;
+}
+
+}  // namespace
+
+Result<LoadedCheckpoint> LoadLatestCheckpoint(const std::string& dir) {
+  auto latest = LatestCheckpoint(dir);
+  Status first_failure = latest.ok() ? Status::Ok() : latest.status();
+  if (latest.ok()) {
+    auto loaded = LoadCheckpointAt(*latest);
+    if (loaded.ok()) return loaded;
+    first_failure = loaded.status();
+  }
+  // The latest is missing or does not verify (a crash inside checkpointing,
+  // a damaged disk): the newest older checkpoint that verifies.
+  std::vector<std::string> candidates;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_directory() && name.rfind("iter_", 0) == 0) candidates.push_back(dir + "/" + name);
+  }
+  std::sort(candidates.rbegin(), candidates.rend());
+  for (const auto& c : candidates) {
+    if (latest.ok() && c == *latest) continue;
+    auto loaded = LoadCheckpointAt(c);
+    if (loaded.ok()) {
+      Log()->warn("latest checkpoint unusable ({}); resuming from the newest good one, {}",
+                  first_failure.ToString(), c);
+      return loaded;
+    }
+    Log()->warn("checkpoint {} unusable too: {}", c, loaded.status().ToString());
+  }
+  return first_failure;
 }
 
 }  // namespace lift::learner

@@ -132,15 +132,21 @@ TEST(Checkpoint, WriteThenLoadLatestRestoresEverything) {
   }
   ppo::PpoTrainer resumed(loaded->net, ppo_cfg);
   EXPECT_NO_THROW(resumed.Load(loaded->path));
-  // A corrupted file is refused, naming it.
-  {
-    std::string bytes = *ReadFile(loaded->path + "/policy.blob");
+  // A corrupted latest is passed over for the older kept one; when none
+  // verifies, the latest's failure names the file.
+  const auto corrupt = [](const std::string& path) {
+    std::string bytes = *ReadFile(path + "/policy.blob");
     bytes[bytes.size() / 2] ^= 0x5a;
-    WriteFileAtomic(loaded->path + "/policy.blob", bytes);
-  }
+    WriteFileAtomic(path + "/policy.blob", bytes);
+  };
+  corrupt(loaded->path);
+  auto older = LoadLatestCheckpoint(dir);
+  ASSERT_TRUE(older.ok()) << older.status().ToString();
+  EXPECT_EQ(older->state.iteration, 6u);
+  corrupt(older->path);
   auto bad = LoadLatestCheckpoint(dir);
   ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.status().message().find("policy.blob"), std::string::npos);
+  EXPECT_NE(bad.status().message().find("iter_000007/policy.blob"), std::string::npos) << bad.status().message();
   EXPECT_TRUE(LoadLatestCheckpoint(dir + "/nothing").status().IsNotFound());
   std::filesystem::remove_all(dir);
 }

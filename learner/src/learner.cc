@@ -137,6 +137,9 @@ struct Learner::Impl {
   void ReceiveLoop();
   void PublishLoop();
   void StopWorkers();  // asks the receive and publish threads to end
+  // Writes a checkpoint of the current state; false (logged, counted) on
+  // an I/O error. `when` is appended to the log line.
+  bool SaveCheckpoint(const char* when);
   void QueueWeights();
   void OnTrajectory(const lift_msgs_Trajectory& t);
   void OnReward(const lift_msgs_Reward& r);
@@ -428,6 +431,29 @@ void Learner::Impl::PublishLoop() {
   }
 }
 
+bool Learner::Impl::SaveCheckpoint(const char* when) {
+  CheckpointState st;
+  st.run_id = run_id;
+  st.iteration = iteration;
+  st.policy_version = version;
+  st.env_steps = env_steps_total;
+  st.kl_coefficient = trainer->kl_coefficient();
+  st.config_textproto = ConfigToText(cfg);
+  try {
+    const std::string path = WriteCheckpoint(checkpoint_dir, st, net, *trainer,
+                                             static_cast<int>(cfg.learner().keep_checkpoints()));
+    Log()->info("checkpoint {}{}", path, when);
+    return true;
+  } catch (const std::exception& e) {
+    // A full disk or an I/O error: the previous checkpoint stays the latest
+    // and the run goes on; the next iteration tries again.
+    counters.Add("checkpoint.write_errors");
+    Log()->error("checkpoint at iteration {}{} failed: {} (the previous one stays; retrying next iteration)",
+                 iteration.load(), when, e.what());
+    return false;
+  }
+}
+
 void Learner::Impl::QueueWeights() {
   TensorBlob blob = EncodeTensors(net->TrainableNamed(), {{"version", std::to_string(version.load())}});
   {
@@ -463,6 +489,12 @@ std::map<std::string, double> Learner::Impl::CounterMetrics() {
 LearnerResult Learner::Impl::Run() {
   MakeDirs(checkpoint_dir);
   MetricsWriter metrics(metrics_dir, "learner");
+  // Resumed (or restarted) at the checkpoint's iteration: the rows of the
+  // iterations this run re-does go, so no step appears twice in the CSV.
+  if (const int dropped = metrics.DropRowsAfter(static_cast<int64_t>(iteration.load())); dropped > 0) {
+    Log()->info("metrics: dropped {} CSV rows after iteration {} (re-done from the checkpoint)", dropped,
+                iteration.load());
+  }
   {
     std::lock_guard<std::mutex> lock(pub_mu);
     pending_model = EncodeTensors(net->FrozenNamed(), {{"kind", "lift.policy.prior"}});
@@ -486,6 +518,7 @@ LearnerResult Learner::Impl::Run() {
   Log()->info("PPO threads: preparation {} (learner.prepare_threads {}, mode {}), epochs {} (torch_threads)",
               prepare_threads, cfg.learner().prepare_threads(), sync ? "SYNC" : "ASYNC", cfg.torch_threads());
   uint64_t last_checkpoint = iteration;
+  bool checkpoint_due = false;  // the last write failed
   uint64_t steps_at_last = 0;
   {
     std::lock_guard<std::mutex> lock(mu);
@@ -713,38 +746,18 @@ LearnerResult Learner::Impl::Run() {
                 100 * wait_s / total_s, 100 * prepare_s / total_s, 100 * epochs_s / total_s,
                 FormatDuration(per_iter * static_cast<double>(total - iteration)));
 
-    // 6. Checkpoint.
+    // 6. Checkpoint (a failed write is retried at the next iteration).
     const uint32_t every = cfg.learner().checkpoint_every();
-    if ((every > 0 && iteration % every == 0) || iteration == total) {
-      CheckpointState st;
-      st.run_id = run_id;
-      st.iteration = iteration;
-      st.policy_version = version;
-      st.env_steps = env_steps_total;
-      st.kl_coefficient = trainer->kl_coefficient();
-      st.config_textproto = ConfigToText(cfg);
-      const std::string path = WriteCheckpoint(checkpoint_dir, st, net, *trainer,
-                                               static_cast<int>(cfg.learner().keep_checkpoints()));
-      last_checkpoint = iteration;
-      Log()->info("checkpoint {}", path);
+    if ((every > 0 && iteration % every == 0) || iteration == total || checkpoint_due) {
+      checkpoint_due = !SaveCheckpoint("");
+      if (!checkpoint_due) last_checkpoint = iteration;
     }
     if (cfg.learner().stop_after() > 0 && iteration - first_iteration >= cfg.learner().stop_after()) {
       Log()->info("learner.stop_after = {} reached", cfg.learner().stop_after());
       break;
     }
   }
-  if (iteration != last_checkpoint) {
-    CheckpointState st;
-    st.run_id = run_id;
-    st.iteration = iteration;
-    st.policy_version = version;
-    st.env_steps = env_steps_total;
-    st.kl_coefficient = trainer->kl_coefficient();
-    st.config_textproto = ConfigToText(cfg);
-    Log()->info("checkpoint {} (at exit)",
-                WriteCheckpoint(checkpoint_dir, st, net, *trainer,
-                                static_cast<int>(cfg.learner().keep_checkpoints())));
-  }
+  if (iteration != last_checkpoint) SaveCheckpoint(" (at exit)");
   Log()->info("{}", learning.ToString());
   // Final accounting line (the end-to-end test reads the metrics CSV).
   {

@@ -5,9 +5,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 #include <stdexcept>
 
 #include "lift/common/check.h"
+#include "lift/common/files.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/tensor_blob.h"
@@ -362,10 +364,11 @@ double PpoTrainer::RawForwardBackward(const std::vector<Episode>& episodes, int 
 
 void PpoTrainer::Save(const std::string& dir) const {
   std::filesystem::create_directories(dir);
-  const std::string opt = dir + "/ppo_optimizer.pt";
-  const std::string tmp = opt + ".tmp";
-  torch::save(*optimizer_, tmp);
-  std::filesystem::rename(tmp, opt);
+  // Through the atomic writer (fsync of file and directory), like every
+  // other checkpoint file.
+  std::ostringstream optimizer_bytes;
+  torch::save(*optimizer_, optimizer_bytes);
+  lift::WriteFileAtomic(dir + "/ppo_optimizer.pt", optimizer_bytes.str());
   lift::WriteBlobFile(dir + "/ppo_state.blob",
                       lift::EncodeTensors({}, {{"kind", "lift.ppo.state"},
                                                {"kl_coefficient", Exact(kl_coefficient_)},

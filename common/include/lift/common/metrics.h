@@ -21,6 +21,11 @@ class MetricsWriter {
   ~MetricsWriter();
   // Appends one row / one Event with all scalars at `step`; flushes.
   void Write(int64_t step, const std::map<std::string, double>& scalars);
+  // A resumed run re-does the iterations after its checkpoint: drops the
+  // CSV rows with a step above `step` (rewritten atomically) so no step
+  // appears twice. Returns the number dropped. The TensorBoard file of the
+  // earlier process is left as it is (TensorBoard shows both).
+  int DropRowsAfter(int64_t step);
   const std::string& event_file() const { return event_path_; }
   const std::string& csv_file() const { return csv_path_; }
 

@@ -2,9 +2,10 @@
 // (policy.blob: frozen prior + trainable part, lift::policy::SavePolicy),
 // the PPO state (PpoTrainer::Save: optimizer, KL coefficient, iteration)
 // and manifest.textproto (msgs/checkpoint.proto: counters, resolved config,
-// file hashes). Every file is written temp + rename and the manifest last,
-// then <dir>/latest names the directory (also temp + rename): a crash at
-// any point leaves the previous checkpoint intact and selected.
+// file hashes). Every file goes through WriteFileAtomic (temp, fsync,
+// rename, fsync of the directory) and the manifest last, then <dir>/latest
+// names the directory: a crash or a write error at any point leaves the
+// previous checkpoint intact, and loading falls back to it.
 #pragma once
 
 #include <cstdint>
@@ -38,7 +39,9 @@ struct LoadedCheckpoint {
   policy::PolicyNet net{nullptr};
   std::string path;  // checkpoint directory (for PpoTrainer::Load)
 };
-// Reads and verifies (file hashes) the latest checkpoint.
+// Reads and verifies (file hashes) the latest checkpoint; when it is missing
+// or does not verify, the newest older iter_* that does (logged). The status
+// of the latest's failure when none verifies.
 Result<LoadedCheckpoint> LoadLatestCheckpoint(const std::string& dir);
 
 }  // namespace lift::learner
