@@ -98,10 +98,28 @@ void ValidateOpenAiOptions(const OpenAiOptions& o) {
   }
 }
 
+bool SendsApiKeyInTheClear(const OpenAiOptions& o) {
+  if (o.api_key.empty() || o.base_url.rfind("http://", 0) != 0) return false;
+  std::string host = o.base_url.substr(7);
+  host = host.substr(0, host.find('/'));
+  if (!host.empty() && host.front() == '[') {
+    host = host.substr(1, host.find(']') - 1);  // [::1]:8080
+  } else {
+    host = host.substr(0, host.find(':'));
+  }
+  const bool loopback = host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+  return !loopback;
+}
+
 OpenAiClient::OpenAiClient(const OpenAiOptions& options, Counters* counters)
     : options_(options), counters_(counters), model_(options.model) {
   ValidateOpenAiOptions(options_);
   while (!options_.base_url.empty() && options_.base_url.back() == '/') options_.base_url.pop_back();
+  if (SendsApiKeyInTheClear(options_)) {
+    Log("openai")->warn("the API key is sent unencrypted to {} (plain http:// to a host that is not "
+                        "loopback): use https://, or reach the server over loopback or an SSH tunnel",
+                        options_.base_url);
+  }
   GlobalInit();
 }
 

@@ -291,6 +291,23 @@ TEST(OpenAiClientTest, UnreachableServerSaysSoClearly) {
   EXPECT_GE(counters.Get("http.error.connect"), 1u);
 }
 
+TEST(OpenAiClientTest, AKeyOverPlainHttpToAnotherHostIsFlagged) {
+  OpenAiOptions o;
+  o.api_key = "secret";
+  for (const char* url : {"http://10.0.0.5:8080/v1", "http://llm.example:8000", "http://127x.example/v1"}) {
+    o.base_url = url;
+    EXPECT_TRUE(SendsApiKeyInTheClear(o)) << url;
+  }
+  for (const char* url : {"https://10.0.0.5:8080/v1", "http://localhost:8080/v1", "http://127.0.0.1:8080",
+                          "http://[::1]:8080/v1"}) {
+    o.base_url = url;
+    EXPECT_FALSE(SendsApiKeyInTheClear(o)) << url;
+  }
+  o.api_key.clear();
+  o.base_url = "http://10.0.0.5:8080/v1";
+  EXPECT_FALSE(SendsApiKeyInTheClear(o));  // no key, nothing to leak
+}
+
 TEST(OpenAiClientTest, OptionsAreValidated) {
   OpenAiOptions o;
   o.base_url = "ftp://x";

@@ -60,6 +60,11 @@ struct OpenAiOptions {
 // object, more than 4 stop strings).
 void ValidateOpenAiOptions(const OpenAiOptions& options);
 
+// True when options carry an API key that would travel unencrypted: a plain
+// http:// base_url whose host is not loopback (localhost, 127.0.0.0/8, ::1).
+// The client warns once when it is constructed with such options.
+bool SendsApiKeyInTheClear(const OpenAiOptions& options);
+
 class OpenAiClient {
  public:
   // counters may be null. Throws like ValidateOpenAiOptions.
