@@ -28,18 +28,37 @@ actors=$(( ${#actor_nodes[@]} * per_node ))
 peers="$(IFS=,; echo "$head,${actor_nodes[*]}")"
 echo "lift slurm: run $run_id, head $head, ${#actor_nodes[@]} actor nodes x $per_node = $actors actors"
 
-# Each node writes its own Cyclone config (its own interface address),
-# same peers everywhere, then runs its part under the lift supervisor.
-cfg="/tmp/lift-cyclone-$run_id.xml"
-mkcfg="./deploy/lift config --peers '$peers' ${LIFT_IFACE:+--interface '$LIFT_IFACE'} --max-participants 16 --out $cfg >/dev/null"
-common="--config '$config' --run-id '$run_id' --set num_actors=$actors --set dds.cyclone_config=$cfg --wait"
+case "$run_id" in
+  *[!A-Za-z0-9_-]*|"") echo "lift slurm: run id '$run_id' may hold only letters, digits, _ and -" >&2; exit 2 ;;
+esac
 
-srun --het-group=0 --kill-on-bad-exit=0 bash -c "$mkcfg && exec ./deploy/lift launch --role learner,proposer,reward $common" &
+# Each node writes its own Cyclone config (its own interface address, in a
+# private temporary directory), same peers everywhere, then runs its part
+# under the lift supervisor. Job values reach the node scripts as positional
+# arguments, never spliced into the script text.
+node_script='
+  set -euo pipefail
+  peers="$1" config="$2" run_id="$3" actors="$4" role="$5"
+  extra=()
+  if [ "$role" = actor ]; then
+    # Actor node k runs ids k*per_node .. k*per_node+per_node-1 with a
+    # node-local run dir (SLURM_PROCID is this node'"'"'s index).
+    per_node="$6"
+    extra=(--actors "$per_node" --first-id "$((SLURM_PROCID * per_node))"
+           --set "run_dir=${TMPDIR:-/tmp}/lift-runs/$run_id")
+  fi
+  tmp="$(mktemp -d "${TMPDIR:-/tmp}/lift-$run_id.XXXXXX")"
+  cfg="$tmp/cyclone.xml"
+  ./deploy/lift config --peers "$peers" ${LIFT_IFACE:+--interface "$LIFT_IFACE"} --max-participants 16 \
+    --out "$cfg" >/dev/null
+  exec ./deploy/lift launch --role "$role" --config "$config" --run-id "$run_id" \
+    --set "num_actors=$actors" --set "dds.cyclone_config=$cfg" --wait "${extra[@]}"'
+
+srun --het-group=0 --kill-on-bad-exit=0 bash -c "$node_script" lift-node \
+  "$peers" "$config" "$run_id" "$actors" learner,proposer,reward &
 head_step=$!
-
-# Actor node k runs ids k*per_node .. k*per_node+per_node-1, node-local run dir.
-srun --het-group=1 --kill-on-bad-exit=0 bash -c "$mkcfg && exec ./deploy/lift launch --role actor \
-    --actors $per_node --first-id \$((SLURM_PROCID * $per_node)) --set run_dir=/tmp/lift-runs/$run_id $common" &
+srun --het-group=1 --kill-on-bad-exit=0 bash -c "$node_script" lift-node \
+  "$peers" "$config" "$run_id" "$actors" actor "$per_node" &
 actor_step=$!
 
 # The run ends when the learner finishes: then stop the actors (srun
