@@ -14,3 +14,6 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
 COPY --from=build /src/build/bin/ /opt/lift/bin/
 COPY --from=build /src/deploy/ /opt/lift/deploy/
 ENV OPENBLAS_NUM_THREADS=1
+# Not root: the manifests also require it (runAsNonRoot, uid 10001).
+RUN useradd --uid 10001 --user-group --no-create-home --home-dir /nonexistent lift
+USER 10001

@@ -20,16 +20,28 @@ spec:
         app.kubernetes.io/name: lift-actor
     spec:
       terminationGracePeriodSeconds: 15
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        fsGroup: 10001
+        seccompProfile: {type: RuntimeDefault}
       containers:
         - name: actor
           image: lift
+          securityContext:
+            allowPrivilegeEscalation: false
+            capabilities: {drop: [ALL]}
           command: [/bin/sh, -c]
           # The ordinal from the pod name (lift-actor-7 -> 7); num_actors
           # must match the replica count (the overlay sets both).
           args:
             - exec /opt/lift/bin/lift-actor --config /etc/lift/run.textproto --id "${HOSTNAME##*-}"
-              --set run_dir=/tmp/lift --set dds.cyclone_config=/etc/lift/cyclonedds.xml
+              --set run_dir=/tmp/lift --set run_id="$LIFT_RUN_ID" --set dds.cyclone_config=/etc/lift/cyclonedds.xml
           env:
+            - name: LIFT_RUN_ID
+              valueFrom:
+                configMapKeyRef: {name: lift-run-id, key: run_id}
             - name: OPENBLAS_NUM_THREADS
               value: "1"
             - name: LIFT_LOG_LEVEL

@@ -17,7 +17,13 @@ resources:
   - proposer.yaml
   - reward-server.yaml
   - actor.yaml
+  - network-policy.yaml
 configMapGenerator:
+  # The run id of every pod (overrides run.textproto's) and its run dir
+  # /runs/<run id>: change it here to start a new run.
+  - name: lift-run-id
+    literals:
+      - run_id=k8s
   - name: lift-run-config
     files:
       - run.textproto

@@ -1,6 +1,8 @@
 # The learner: one replica (Recreate: never two learners of one run).
 # Restarted by Kubernetes after a crash; --resume continues from the last
-# checkpoint in the run volume (a fresh run starts from scratch).
+# checkpoint of this run: its run dir is /runs/<run id> (the lift-run-id
+# ConfigMap), so a new run id starts from scratch instead of resuming
+# another run's checkpoint.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -18,13 +20,25 @@ spec:
         app.kubernetes.io/name: lift-learner
     spec:
       terminationGracePeriodSeconds: 30
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        fsGroup: 10001
+        seccompProfile: {type: RuntimeDefault}
       containers:
         - name: learner
           image: lift
+          securityContext:
+            allowPrivilegeEscalation: false
+            capabilities: {drop: [ALL]}
           command: [/opt/lift/bin/lift-learner]
           args: [--config, /etc/lift/run.textproto, --resume,
-                 --set, run_dir=/runs/lift, --set, dds.cyclone_config=/etc/lift/cyclonedds.xml]
+                 --set, run_dir=/runs/$(LIFT_RUN_ID), --set, run_id=$(LIFT_RUN_ID), --set, dds.cyclone_config=/etc/lift/cyclonedds.xml]
           env:
+            - name: LIFT_RUN_ID
+              valueFrom:
+                configMapKeyRef: {name: lift-run-id, key: run_id}
             - name: OPENBLAS_NUM_THREADS
               value: "1"
             - name: LIFT_LOG_LEVEL

@@ -14,13 +14,31 @@ spec:
       labels:
         app.kubernetes.io/name: lift-proposer
     spec:
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        fsGroup: 10001
+        seccompProfile: {type: RuntimeDefault}
       containers:
         - name: proposer
           image: lift
+          securityContext:
+            allowPrivilegeEscalation: false
+            capabilities: {drop: [ALL]}
           command: [/opt/lift/bin/lift-proposer]
           args: [--config, /etc/lift/run.textproto,
-                 --set, run_dir=/runs/lift, --set, dds.cyclone_config=/etc/lift/cyclonedds.xml]
+                 --set, run_dir=/runs/$(LIFT_RUN_ID), --set, run_id=$(LIFT_RUN_ID), --set, dds.cyclone_config=/etc/lift/cyclonedds.xml]
           env:
+            - name: LIFT_RUN_ID
+              valueFrom:
+                configMapKeyRef: {name: lift-run-id, key: run_id}
+            # The LLM server's key (proposer.openai.api_key_env), from a Secret
+            # the operator creates: kubectl -n lift create secret generic
+            # lift-llm --from-literal=api-key=...  (optional: none, no key).
+            - name: OPENAI_API_KEY
+              valueFrom:
+                secretKeyRef: {name: lift-llm, key: api-key, optional: true}
             - name: OPENBLAS_NUM_THREADS
               value: "1"
             - name: LIFT_LOG_LEVEL

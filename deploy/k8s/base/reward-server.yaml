@@ -21,6 +21,9 @@ spec:
       initContainers:
         - name: train-vlm
           image: lift
+          securityContext:
+            allowPrivilegeEscalation: false
+            capabilities: {drop: [ALL]}
           command: [/bin/sh, -c]
           args:
             - test -f /runs/models/vlm.pt || (mkdir -p /runs/models &&
@@ -29,14 +32,23 @@ spec:
           volumeMounts:
             - {name: config, mountPath: /etc/lift}
             - {name: run, mountPath: /runs}
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        fsGroup: 10001
+        seccompProfile: {type: RuntimeDefault}
       containers:
         - name: reward
           image: lift
           command: [/opt/lift/bin/lift-reward]
           args: [--config, /etc/lift/run.textproto, --id, "0",
-                 --set, run_dir=/runs/lift, --set, reward.model_path=/runs/models/vlm.pt,
+                 --set, run_dir=/runs/$(LIFT_RUN_ID), --set, run_id=$(LIFT_RUN_ID), --set, reward.model_path=/runs/models/vlm.pt,
                  --set, dds.cyclone_config=/etc/lift/cyclonedds.xml]
           env:
+            - name: LIFT_RUN_ID
+              valueFrom:
+                configMapKeyRef: {name: lift-run-id, key: run_id}
             - name: OPENBLAS_NUM_THREADS
               value: "1"
             - name: LIFT_LOG_LEVEL
