@@ -385,6 +385,23 @@ std::string Fmt(double v, const char* format) {
   return buffer;
 }
 
+// "min/median/max" of the rounds, "-" when there are none.
+std::string Spread(const std::vector<double>& v, const char* format) {
+  if (v.empty()) return "-";
+  return Fmt(*std::min_element(v.begin(), v.end()), format) + "/" + Fmt(Percentile(v, 0.5), format) + "/" +
+         Fmt(*std::max_element(v.begin(), v.end()), format);
+}
+
+// The machine's load (1, 5, 15 min averages) as /proc/loadavg says it.
+std::string LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  double a = 0, b = 0, c = 0;
+  if (!(in >> a >> b >> c)) return "unknown";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.2f %.2f %.2f", a, b, c);
+  return buffer;
+}
+
 std::string SizeName(size_t size) {
   if (size >= 1000000 && size % 1000000 == 0) return std::to_string(size / 1000000) + " MB";
   if (size >= 1000 && size % 1000 == 0) return std::to_string(size / 1000) + " KB";
@@ -524,6 +541,13 @@ int BenchMain(int argc, char** argv) {
         }
       }
       const double ratio = ours.samples_per_s / theirs.samples_per_s;
+      // Per-round ratios (round i of lift against round i of ddsperf, run
+      // back to back): their spread says whether one run can tell a gap
+      // from noise.
+      std::vector<double> round_ratios;
+      for (size_t i = 0; i < std::min(ours_rates.size(), theirs_rates.size()); ++i) {
+        if (theirs_rates[i] > 0) round_ratios.push_back(ours_rates[i] / theirs_rates[i]);
+      }
       std::printf("%-8s | %9s %8s %5s/%-6s | %9s %8s %5s/%-6s | %s%s%s\n", SizeName(s).c_str(),
                   Fmt(ours.samples_per_s, "%.0f").c_str(), Fmt(ours.mb_per_s, "%.0f").c_str(),
                   Fmt(ours.p50_us / 1e3, "%.2f").c_str(), Fmt(ours.p99_us / 1e3, "%.2f").c_str(),
@@ -531,6 +555,10 @@ int BenchMain(int argc, char** argv) {
                   Fmt(theirs.p50_us / 1e3, "%.2f").c_str(), Fmt(theirs.p99_us / 1e3, "%.2f").c_str(),
                   Fmt(ratio, "%.2f").c_str(), ours.note.empty() ? "" : "  lift: ",
                   (ours.note + (theirs.note.empty() ? "" : " ddsperf: " + theirs.note)).c_str());
+      std::printf("%-8s   spread over %d rounds (min/median/max): lift %s, ddsperf %s samples/s; "
+                  "ratio %s; load %s\n",
+                  "", rounds, Spread(ours_rates, "%.0f").c_str(), Spread(theirs_rates, "%.0f").c_str(),
+                  Spread(round_ratios, "%.2f").c_str(), LoadAverage().c_str());
       std::fflush(stdout);
       if (json_lines) {
         std::cout << json{{"size", s},
@@ -539,7 +567,11 @@ int BenchMain(int argc, char** argv) {
                           {"ddsperf", {{"samples_per_s", theirs.samples_per_s},
                                        {"mb_per_s", theirs.mb_per_s},
                                        {"p50_us", theirs.p50_us}, {"p99_us", theirs.p99_us}}},
-                          {"ratio", ratio}}
+                          {"ratio", ratio},
+                          {"rounds", {{"lift_samples_per_s", ours_rates},
+                                      {"ddsperf_samples_per_s", theirs_rates},
+                                      {"ratio", round_ratios}}},
+                          {"loadavg", LoadAverage()}}
                          .dump()
                   << "\n"
                   << std::flush;
