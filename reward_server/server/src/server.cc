@@ -13,6 +13,7 @@
 
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
+#include "lift/common/batch_queue.h"
 #include "lift/common/workers.h"
 #include "lift/dds/endpoint.h"
 #include "lift/dds/seq.h"
@@ -368,7 +369,15 @@ struct RewardServer::Impl {
     const auto task_deadline =
         std::chrono::milliseconds(static_cast<int64_t>(scfg.unknown_task_deadline_s() * 1000));
     const size_t max_batch = scfg.max_batch_segments();
-    std::deque<Segment> ready;     // task known, waiting for a batch
+    // Task known, waiting for a batch: due at max_batch segments or when the
+    // oldest has waited max_wait. The intake bounds what the server holds
+    // (queue_segments >= max_batch, checked with the config), so it is never
+    // full here.
+    BatchOptions batching;
+    batching.max_batch = max_batch;
+    batching.max_wait = max_wait;
+    batching.capacity = std::max<size_t>(max_batch, scfg.queue_segments());
+    BatchQueue<Segment> ready(batching);
     std::deque<Segment> awaiting;  // task not known yet
     while (!stop.load()) {
       std::vector<std::pair<std::string, TaskInfo>> updates;
@@ -376,7 +385,7 @@ struct RewardServer::Impl {
       {
         std::unique_lock<std::mutex> lock(mutex);
         auto deadline = Clock::now() + std::chrono::milliseconds(100);
-        if (!ready.empty()) deadline = std::min(deadline, ready.front().received + max_wait);
+        if (auto due = ready.NextDue()) deadline = std::min(deadline, *due);
         if (incoming.empty() && task_updates.empty() && ready.size() < max_batch) {
           work.wait_until(lock, deadline);
         }
@@ -390,7 +399,11 @@ struct RewardServer::Impl {
       int released = 0;
       for (auto it = awaiting.begin(); it != awaiting.end();) {
         if (known_tasks.count(it->task_id) != 0) {
-          ready.push_back(std::move(*it));
+          const Clock::time_point arrived = it->received;
+          if (!ready.TryPush(std::move(*it), arrived)) {
+            drops.Drop(Status::Unavailable("overflow: the batch queue is full"));
+            ++released;
+          }
           it = awaiting.erase(it);
         } else if (now - it->received > task_deadline) {
           drops.Drop(Status::NotFound("unknown_task: no Task '" + it->task_id + "' within " +
@@ -402,15 +415,10 @@ struct RewardServer::Impl {
         }
       }
       queue_depth.store(static_cast<int>(ready.size() + awaiting.size()));
-      while (!ready.empty() &&
-             (ready.size() >= max_batch || Clock::now() - ready.front().received >= max_wait ||
-              stop.load())) {
-        if (stop.load()) break;
-        std::vector<Segment> batch;
-        while (!ready.empty() && batch.size() < max_batch) {
-          batch.push_back(std::move(ready.front()));
-          ready.pop_front();
-        }
+      while (!stop.load()) {
+        std::optional<std::vector<Segment>> due = ready.TryPopBatch();
+        if (!due) break;
+        std::vector<Segment>& batch = *due;
         try {
           ScoreBatch(batch);
         } catch (const std::exception& e) {
