@@ -14,6 +14,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(LIFT_WERROR "Treat warnings in project code as errors" ON)
 option(LIFT_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(LIFT_THREAD_SAFETY "clang only: check the lock annotations (-Wthread-safety)" OFF)
 
 find_package(Threads REQUIRED)
 find_package(CycloneDDS 0.10 REQUIRED)

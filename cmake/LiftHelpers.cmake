@@ -6,6 +6,13 @@ set(LIFT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 if(LIFT_WERROR)
   list(APPEND LIFT_WARNINGS -Werror)
 endif()
+# The optional lock-discipline build: clang checks GUARDED_BY / REQUIRES
+# (lift/common/thread_annotations.h). Other compilers ignore the option.
+if(LIFT_THREAD_SAFETY AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  list(APPEND LIFT_WARNINGS -Wthread-safety -Werror=thread-safety)
+elseif(LIFT_THREAD_SAFETY)
+  message(WARNING "LIFT_THREAD_SAFETY needs clang (-DCMAKE_CXX_COMPILER=clang++); ignored for ${CMAKE_CXX_COMPILER_ID}")
+endif()
 
 # Precompiled libtorch header, shared by every target that uses torch: the
 # single biggest win for build time on a 2-core machine.

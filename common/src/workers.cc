@@ -28,7 +28,7 @@ void WorkerThreads::Spawn(std::string name, std::function<void()> body) {
     if (!error) return;
     Log()->error("worker thread '{}' failed: {}; stopping", name, what);
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      MutexLock lock(mu_);
       if (!first_error_) {
         first_error_ = error;
         first_name_ = name;
@@ -45,14 +45,14 @@ void WorkerThreads::Join() {
   threads_.clear();
   std::exception_ptr error;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(mu_);
     error = first_error_;
   }
   if (error) std::rethrow_exception(error);
 }
 
 std::string WorkerThreads::first_failure() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(mu_);
   return first_name_;
 }
 

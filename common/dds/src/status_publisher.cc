@@ -22,7 +22,7 @@ StatusPublisher::StatusPublisher(ParticipantPtr participant, const std::string& 
 
 StatusPublisher::~StatusPublisher() {
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     stop_ = true;
   }
   wake_.notify_all();
@@ -30,13 +30,13 @@ StatusPublisher::~StatusPublisher() {
 }
 
 void StatusPublisher::SetProvider(std::function<void(StatusReport*)> provider) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   provider_ = std::move(provider);
 }
 
 void StatusPublisher::SetState(const std::string& state) {
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     if (state_ == state) return;
     state_ = state;
     publish_now_ = true;
@@ -46,17 +46,15 @@ void StatusPublisher::SetState(const std::string& state) {
 
 void StatusPublisher::PublishNow() {
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     publish_now_ = true;
   }
   wake_.notify_all();
 }
 
 void StatusPublisher::Run() {
-  std::unique_lock<std::mutex> lock(mutex_);
   uint64_t failures = 0;
-  while (!stop_) {
-    lock.unlock();
+  while (true) {
     // A heartbeat is a diagnostic: its failure (a provider that throws, a
     // write error) is logged and counted, never the end of the process.
     try {
@@ -66,8 +64,10 @@ void StatusPublisher::Run() {
         Log()->warn("status heartbeat of {}.{} failed ({} so far): {}", role_, id_, failures, e.what());
       }
     }
-    lock.lock();
-    wake_.wait_for(lock, period_, [this] { return stop_ || publish_now_; });
+    MutexLock lock(mutex_);
+    const auto until = std::chrono::steady_clock::now() + period_;
+    while (!stop_ && !publish_now_ && std::chrono::steady_clock::now() < until) wake_.wait_until(mutex_, until);
+    if (stop_) return;
     publish_now_ = false;
   }
 }
@@ -76,7 +76,7 @@ void StatusPublisher::Publish() {
   StatusReport report;
   std::string state;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     if (provider_) provider_(&report);
     state = state_;
   }

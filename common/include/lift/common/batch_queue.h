@@ -24,6 +24,8 @@
 #include <utility>
 #include <vector>
 
+#include "lift/common/thread_annotations.h"
+
 namespace lift {
 
 struct BatchOptions {
@@ -46,9 +48,9 @@ class BatchQueue {
   }
 
   // False (item not taken) when full or closed.
-  bool TryPush(T item, Clock::time_point arrived = Clock::now()) {
+  bool TryPush(T item, Clock::time_point arrived = Clock::now()) EXCLUDES(mu_) {
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      MutexLock lock(mu_);
       if (closed_ || items_.size() >= options_.capacity) return false;
       items_.push_back({std::move(item), arrived});
     }
@@ -57,21 +59,26 @@ class BatchQueue {
   }
 
   // Waits up to `timeout` for room. False when still full or closed.
-  bool PushWait(T item, std::chrono::milliseconds timeout, Clock::time_point arrived = Clock::now()) {
-    std::unique_lock<std::mutex> lock(mu_);
-    changed_.wait_for(lock, timeout, [&] { return closed_ || items_.size() < options_.capacity; });
-    if (closed_ || items_.size() >= options_.capacity) return false;
-    items_.push_back({std::move(item), arrived});
-    lock.unlock();
+  bool PushWait(T item, std::chrono::milliseconds timeout, Clock::time_point arrived = Clock::now())
+      EXCLUDES(mu_) {
+    {
+      MutexLock lock(mu_);
+      const auto give_up = Clock::now() + timeout;
+      while (!closed_ && items_.size() >= options_.capacity && Clock::now() < give_up) {
+        changed_.wait_until(mu_, give_up);
+      }
+      if (closed_ || items_.size() >= options_.capacity) return false;
+      items_.push_back({std::move(item), arrived});
+    }
     changed_.notify_all();
     return true;
   }
 
   // A due batch, or nothing (not due yet, or empty).
-  std::optional<std::vector<T>> TryPopBatch(Clock::time_point now = Clock::now()) {
+  std::optional<std::vector<T>> TryPopBatch(Clock::time_point now = Clock::now()) EXCLUDES(mu_) {
     std::optional<std::vector<T>> batch;
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      MutexLock lock(mu_);
       if (!DueLocked(now)) return std::nullopt;
       batch = TakeLocked();
     }
@@ -81,46 +88,48 @@ class BatchQueue {
 
   // Waits up to `timeout` for a due batch; nothing when none came due (or
   // the queue is closed and drained).
-  std::optional<std::vector<T>> PopBatch(std::chrono::milliseconds timeout) {
+  std::optional<std::vector<T>> PopBatch(std::chrono::milliseconds timeout) EXCLUDES(mu_) {
     const auto give_up = Clock::now() + timeout;
-    std::unique_lock<std::mutex> lock(mu_);
-    while (true) {
-      const auto now = Clock::now();
-      if (DueLocked(now)) break;
-      if (now >= give_up || (closed_ && items_.empty())) return std::nullopt;
-      auto wake = give_up;
-      // The oldest item's wait may have run out with fewer than min_batch
-      // items: then only a push, Close() or the timeout can help.
-      if (auto due = NextDueLocked(); due && *due > now) wake = std::min(wake, *due);
-      changed_.wait_until(lock, wake);
+    std::optional<std::vector<T>> batch;
+    {
+      MutexLock lock(mu_);
+      while (true) {
+        const auto now = Clock::now();
+        if (DueLocked(now)) break;
+        if (now >= give_up || (closed_ && items_.empty())) return std::nullopt;
+        auto wake = give_up;
+        // The oldest item's wait may have run out with fewer than min_batch
+        // items: then only a push, Close() or the timeout can help.
+        if (auto due = NextDueLocked(); due && *due > now) wake = std::min(wake, *due);
+        changed_.wait_until(mu_, wake);
+      }
+      batch = TakeLocked();
     }
-    std::optional<std::vector<T>> batch = TakeLocked();
-    lock.unlock();
     changed_.notify_all();
     return batch;
   }
 
   // When the oldest item's wait runs out (a due batch may come earlier, by
   // count); nothing when empty.
-  std::optional<Clock::time_point> NextDue() const {
-    std::lock_guard<std::mutex> lock(mu_);
+  std::optional<Clock::time_point> NextDue() const EXCLUDES(mu_) {
+    MutexLock lock(mu_);
     return NextDueLocked();
   }
 
-  void Close() {
+  void Close() EXCLUDES(mu_) {
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      MutexLock lock(mu_);
       closed_ = true;
     }
     changed_.notify_all();
   }
 
-  size_t size() const {
-    std::lock_guard<std::mutex> lock(mu_);
+  size_t size() const EXCLUDES(mu_) {
+    MutexLock lock(mu_);
     return items_.size();
   }
-  bool closed() const {
-    std::lock_guard<std::mutex> lock(mu_);
+  bool closed() const EXCLUDES(mu_) {
+    MutexLock lock(mu_);
     return closed_;
   }
   const BatchOptions& options() const { return options_; }
@@ -131,16 +140,16 @@ class BatchQueue {
     Clock::time_point arrived;
   };
 
-  bool DueLocked(Clock::time_point now) const {
+  bool DueLocked(Clock::time_point now) const REQUIRES(mu_) {
     if (items_.empty()) return false;
     if (closed_ || items_.size() >= options_.max_batch) return true;
     return items_.size() >= options_.min_batch && now - items_.front().arrived >= options_.max_wait;
   }
-  std::optional<Clock::time_point> NextDueLocked() const {
+  std::optional<Clock::time_point> NextDueLocked() const REQUIRES(mu_) {
     if (items_.empty()) return std::nullopt;
     return items_.front().arrived + options_.max_wait;
   }
-  std::vector<T> TakeLocked() {
+  std::vector<T> TakeLocked() REQUIRES(mu_) {
     std::vector<T> batch;
     const size_t n = std::min(options_.max_batch, items_.size());
     batch.reserve(n);
@@ -152,10 +161,10 @@ class BatchQueue {
   }
 
   const BatchOptions options_;
-  mutable std::mutex mu_;
-  std::condition_variable changed_;
-  std::deque<Entry> items_;  // guarded by mu_
-  bool closed_ = false;      // guarded by mu_
+  mutable Mutex mu_;
+  std::condition_variable_any changed_;
+  std::deque<Entry> items_ GUARDED_BY(mu_);
+  bool closed_ GUARDED_BY(mu_) = false;
 };
 
 }  // namespace lift

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "lift/common/stop.h"
+#include "lift/common/thread_annotations.h"
 
 namespace lift {
 
@@ -39,9 +40,9 @@ class WorkerThreads {
  private:
   StopToken& stop_;
   std::vector<std::thread> threads_;
-  mutable std::mutex mu_;
-  std::exception_ptr first_error_;  // guarded by mu_
-  std::string first_name_;          // guarded by mu_
+  mutable Mutex mu_;
+  std::exception_ptr first_error_ GUARDED_BY(mu_);
+  std::string first_name_ GUARDED_BY(mu_);
 };
 
 // Runs body(worker) for worker = 0 .. workers - 1 on `workers` threads (at

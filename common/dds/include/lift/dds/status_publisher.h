@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "lift/common/thread_annotations.h"
 #include "lift/dds/endpoint.h"
 
 namespace lift::dds {
@@ -50,12 +51,12 @@ class StatusPublisher {
   Duration period_;
   Writer<lift_msgs_Status> writer_;
   std::chrono::steady_clock::time_point start_;
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  std::function<void(StatusReport*)> provider_;
-  std::string state_ = "starting";
-  bool stop_ = false;
-  bool publish_now_ = false;
+  Mutex mutex_;
+  std::condition_variable_any wake_;
+  std::function<void(StatusReport*)> provider_ GUARDED_BY(mutex_);
+  std::string state_ GUARDED_BY(mutex_) = "starting";
+  bool stop_ GUARDED_BY(mutex_) = false;
+  bool publish_now_ GUARDED_BY(mutex_) = false;
   std::thread thread_;
 };
 
