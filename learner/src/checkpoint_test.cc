@@ -8,24 +8,10 @@
 #include <fstream>
 
 #include "lift/common/files.h"
+#include "lift/policy/testing.h"
 
 namespace lift::learner {
 namespace {
-
-lift::config::PolicyConfig Tiny() {
-  lift::config::PolicyConfig c;
-  c.set_height(16);
-  c.set_width(16);
-  c.set_hidden(32);
-  c.set_layers(2);
-  c.set_heads(2);
-  c.set_context(4);
-  c.set_adapter_factor(8);
-  c.set_instruction_dim(8);
-  c.set_cnn_width(4);
-  c.set_mlp_ratio(2);
-  return c;
-}
 
 class CheckpointTest : public ::testing::Test {
  protected:
@@ -54,7 +40,7 @@ class CheckpointTest : public ::testing::Test {
   }
 
   std::string dir_;
-  policy::PolicyNet net_{Tiny()};
+  policy::PolicyNet net_{policy::testing::TinyConfig()};
   ppo::PpoTrainer trainer_{net_, lift::config::PpoConfig{}};
 };
 

@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "lift/policy/testing.h"
 #include "lift/world/action.h"
-#include "test_util.h"
 
 namespace lift::policy {
 namespace {

@@ -7,8 +7,8 @@
 #include <unistd.h>
 
 #include "lift/policy/evaluate.h"
+#include "lift/policy/testing.h"
 #include "lift/world/action.h"
-#include "test_util.h"
 
 namespace lift::policy {
 namespace {

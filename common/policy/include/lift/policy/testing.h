@@ -1,4 +1,5 @@
-// Tiny configurations and helpers shared by the policy tests.
+// Tiny configurations and helpers shared by the tests of the policy and of
+// what trains it (policy, prior, learner checkpoints). Test code only.
 #pragma once
 
 #include <torch/torch.h>
