@@ -2,7 +2,6 @@
 
 #include <cstring>
 
-#include "lift/dds/seq.h"
 #include "lift/tasks/tasks.h"
 #include "lift/world/setup.h"
 

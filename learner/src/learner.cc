@@ -23,7 +23,6 @@
 #include "lift/common/workers.h"
 #include "lift/dds/checks.h"
 #include "lift/dds/endpoint.h"
-#include "lift/dds/seq.h"
 #include "lift/dds/status_publisher.h"
 #include "lift/dds/wire.h"
 #include "lift/learner/checkpoint.h"

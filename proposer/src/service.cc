@@ -3,7 +3,6 @@
 #include <chrono>
 
 #include "lift/common/logging.h"
-#include "lift/dds/seq.h"
 #include "lift/dds/topics.h"
 #include "lift/dds/validating_reader.h"
 #include "lift/proposer/training_scenes.h"

@@ -16,7 +16,6 @@
 #include "lift/common/batch_queue.h"
 #include "lift/common/workers.h"
 #include "lift/dds/endpoint.h"
-#include "lift/dds/seq.h"
 #include "lift/dds/status_publisher.h"
 #include "lift/dds/wire.h"
 #include "lift/dds/validating_reader.h"
