@@ -1,4 +1,3 @@
-#include "lift/common/check.h"
 #include "lift/policy/evaluate.h"
 
 #include <chrono>
@@ -8,6 +7,7 @@
 
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
+#include "lift/policy/rollout.h"
 
 namespace lift::policy {
 
@@ -27,13 +27,9 @@ EvalResult EvaluateInWorld(PolicyNet net, const EvalOptions& options,
   if (options.episodes_per_setup < 1) throw std::invalid_argument("episodes_per_setup must be >= 1");
   if (options.num_envs < 1) throw std::invalid_argument("num_envs must be >= 1");
   if (Status s = options.world.Validate(); !s.ok()) throw std::invalid_argument(s.message());
-  const auto& pc = net->config();
-  if (options.world.height != int(pc.height()) || options.world.width != int(pc.width())) {
-    throw std::invalid_argument("world frames " + std::to_string(options.world.height) + "x" +
-                                std::to_string(options.world.width) + " but the policy wants " +
-                                std::to_string(pc.height()) + "x" + std::to_string(pc.width()));
-  }
   const auto start = std::chrono::steady_clock::now();
+  const int k = options.num_envs;
+  BatchedRollout envs(net, {k, options.world, options.sample});  // throws on a frame-size mismatch
   const int d = net->instruction_dim();
   EvalResult result;
   std::deque<Job> jobs;
@@ -59,55 +55,33 @@ EvalResult EvaluateInWorld(PolicyNet net, const EvalOptions& options,
       jobs.push_back({int(i), setup, seeds[size_t(e) % seeds.size()], lift::Hash64(key, sizeof(key))});
     }
   }
-  const int k = options.num_envs;
-  ActingPolicy acting(net, k);
-  std::vector<lift::world::World> worlds(k, lift::world::World(options.world));
-  std::vector<int> job_of(k, -1);  // index into per_setup, -1 = idle
   std::vector<Job> running(k);
-  std::vector<bool> active(k, false);
-  auto instructions = torch::zeros({k, d});
-  std::vector<std::vector<uint8_t>> frames(k, std::vector<uint8_t>(size_t(pc.height()) * pc.width() * 3));
   std::vector<double> length_sum(options.setups.size(), 0);
   auto start_next = [&](int env) {
-    if (jobs.empty()) {
-      active[env] = false;
-      return;
-    }
+    if (jobs.empty()) return;
     running[env] = jobs.front();
     jobs.pop_front();
     const Job& j = running[env];
-    worlds[env].Reset(j.setup, j.world_seed, j.episode_seed);
-    acting.ResetEnv(env);
-    instructions[env].copy_(torch::from_blob(embeddings[j.setup_index].data(), {d}, torch::kFloat32));
-    active[env] = true;
+    envs.Begin(env, j.setup, j.world_seed, j.episode_seed, embeddings[j.setup_index]);
   };
   for (int env = 0; env < k; ++env) start_next(env);
   uint64_t tick = 0;
-  while (true) {
-    std::vector<const uint8_t*> ptrs(k, nullptr);
-    bool any = false;
-    for (int env = 0; env < k; ++env) {
-      if (!active[env]) continue;
-      worlds[env].Render(frames[env].data());
-      ptrs[env] = frames[env].data();
-      if (options.on_frame) options.on_frame(env, frames[env].data());
-      any = true;
+  while (envs.num_active() > 0) {
+    for (int env = 0; env < k && options.on_frame; ++env) {
+      if (envs.active(env)) options.on_frame(env, envs.frame(env));
     }
-    if (!any) break;
-    const auto step = acting.Act(ptrs, instructions, active, options.sample,
-                                 options.seed * 0x9E3779B97F4A7C15ull + tick++);
+    const auto& steps = envs.Step(options.seed * 0x9E3779B97F4A7C15ull + tick++);
     for (int env = 0; env < k; ++env) {
-      if (!active[env]) continue;
-      auto r = worlds[env].Step(step.actions[env]);
-      LIFT_CHECK_MSG(r.ok(), r.status().ToString());
+      if (!steps[env].stepped) continue;
       ++result.env_steps;
       const Job& j = running[env];
-      const bool success = worlds[env].Success(j.setup);
-      if (success || worlds[env].done()) {
+      const bool success = envs.world(env).Success(j.setup);
+      if (success || steps[env].ended()) {
         auto& sr = result.per_setup[j.setup_index];
         ++sr.episodes;
         sr.successes += success ? 1 : 0;
-        length_sum[j.setup_index] += worlds[env].step();
+        length_sum[j.setup_index] += envs.world(env).step();
+        envs.End(env);
         start_next(env);
       }
     }

@@ -1,6 +1,6 @@
 // Runs a policy in the embedded world (lift::world) for N episodes per setup
 // and counts simulator success, as the paper's zero-shot evaluation: K
-// environments batched through one ActingPolicy, stochastic actions by
+// environments stepped together in one BatchedRollout (rollout.h), stochastic actions by
 // default (the reference samples at evaluation too), an episode ends at
 // success (checked after every step), death or the time limit.
 #pragma once
