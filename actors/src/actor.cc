@@ -25,6 +25,7 @@
 #include "lift/dds/status_publisher.h"
 #include "lift/dds/wire.h"
 #include "lift/policy/policy.h"
+#include "lift/policy/rollout.h"
 #include "lift/tasks/tasks.h"
 #include "lift/world/world.h"
 
@@ -51,21 +52,21 @@ uint64_t Mix(uint64_t a, uint64_t b) {
   return x;
 }
 
+world::WorldOptions ActorWorldOptions(const config::RunConfig& c) {
+  world::WorldOptions wo;
+  wo.height = static_cast<int>(c.world().height());
+  wo.width = static_cast<int>(c.world().width());
+  wo.max_steps = static_cast<int>(c.world().max_steps());
+  if (Status s = wo.Validate(); !s.ok()) throw std::invalid_argument("world: " + s.message());
+  return wo;
+}
+
 struct TaskInfo {
   world::StartState start;
   std::string task_id;
   std::string instruction;          // from Task
   std::vector<float> embedding;     // from TaskEmbedding
   std::string embedded_instruction;  // the text the embedding is of
-};
-
-struct Env {
-  world::World world;
-  std::unique_ptr<SegmentBuilder> builder;
-  std::vector<uint8_t> frame;  // current observation
-  int task = -1;               // index into tasks_, -1 idle
-  bool in_episode = false;
-  uint8_t last_done = 0;       // kStep* flag of the last step
 };
 
 }  // namespace
@@ -84,12 +85,11 @@ struct Actor::Impl {
   // returns: a signal while waiting is a clean stop, not an error).
   bool WaitFor(const std::string& what, Ready ready, const std::function<void()>& poll);
 
-  void PublishScene(const Env& env, const TaskInfo& task);
+  void PublishScene(const world::World& world, const TaskInfo& task);
   void StartEpisode(int k, int task);
   void Publish(SegmentData s, const world::Counters& counters);
   void StepAll();
-  void FinishEpisodes(const std::vector<int>& ended);
-  bool AllIdle() const;
+  bool AllIdle() const { return rollout.num_active() == 0; }
   void RebuildPolicy();
 
   StopToken& stop;
@@ -112,7 +112,9 @@ struct Actor::Impl {
 
   std::vector<TaskInfo> tasks;               // this actor's share
   std::map<std::string, int> task_index;     // task_id -> index
-  std::vector<Env> envs;
+  // The K worlds and the acting policy (no net until the first Model).
+  policy::BatchedRollout rollout;
+  std::vector<SegmentBuilder> builders;  // one per env
   std::unique_ptr<TaskScheduler> scheduler;
 
   // Model and weights.
@@ -121,8 +123,6 @@ struct Actor::Impl {
   NamedTensors model_frozen;
   bool model_changed = false;
   std::optional<policy::PolicyNet> net;
-  std::unique_ptr<policy::ActingPolicy> acting;
-  torch::Tensor instructions;  // [K, D]
   uint64_t version = 0;
   uint64_t learner_incarnation = 0;
   bool have_weights = false;
@@ -158,7 +158,8 @@ Actor::Impl::Impl(const config::RunConfig& c, uint32_t id, StopToken& stop_token
       task_reader(pp, dds::RunPartition(run_id)),
       embedding_reader(pp, dds::RunPartition(run_id)),
       scene_writer(pp, dds::RunPartition(run_id)),
-      trajectory_writer(pp, dds::ShardPartition(run_id, id % std::max(1u, c.reward_shards()))) {
+      trajectory_writer(pp, dds::ShardPartition(run_id, id % std::max(1u, c.reward_shards()))),
+      rollout(policy::PolicyNet(nullptr), {num_envs, ActorWorldOptions(c), /*sample=*/true}) {
   if (id >= c.num_actors()) {
     throw std::invalid_argument("--id " + std::to_string(id) + " must be below num_actors " +
                                 std::to_string(c.num_actors()));
@@ -176,17 +177,10 @@ Actor::Impl::Impl(const config::RunConfig& c, uint32_t id, StopToken& stop_token
                                 std::to_string(starts.size()) + " start states for " +
                                 std::to_string(c.num_actors()) + " actors");
   }
-  world::WorldOptions wo;
-  wo.height = static_cast<int>(c.world().height());
-  wo.width = static_cast<int>(c.world().width());
-  wo.max_steps = static_cast<int>(c.world().max_steps());
-  if (Status s = wo.Validate(); !s.ok()) throw std::invalid_argument("world: " + s.message());
+  const world::WorldOptions& wo = rollout.world(0).options();
   for (int k = 0; k < num_envs; ++k) {
-    Env env{world::World(wo), nullptr, {}, -1, false, 0};
-    env.builder = std::make_unique<SegmentBuilder>(static_cast<uint32_t>(k), wo.height, wo.width,
-                                                   window, static_cast<int>(c.actor().segment_steps()));
-    env.frame.resize(static_cast<size_t>(wo.height) * wo.width * 3);
-    envs.push_back(std::move(env));
+    builders.emplace_back(static_cast<uint32_t>(k), wo.height, wo.width, window,
+                          static_cast<int>(c.actor().segment_steps()));
   }
   scheduler = std::make_unique<TaskScheduler>(tasks.size(), sync);
   status = std::make_unique<dds::StatusPublisher>(pp, run_id, "actor", id,
@@ -270,19 +264,18 @@ void Actor::Impl::RebuildPolicy() {
   net = built.value();
   (*net)->eval();
   const auto& pc = (*net)->config();
-  if (static_cast<int>(pc.height()) != envs[0].world.height() ||
-      static_cast<int>(pc.width()) != envs[0].world.width()) {
+  // A Model sample of another frame size is a runtime fault of the run (exit
+  // 1), not a configuration error: checked here before the rollout would.
+  const world::World& w = rollout.world(0);
+  if (static_cast<int>(pc.height()) != w.height() || static_cast<int>(pc.width()) != w.width()) {
     throw std::runtime_error("Model frame size " + std::to_string(pc.height()) + "x" +
                              std::to_string(pc.width()) + " differs from world size " +
-                             std::to_string(envs[0].world.height()) + "x" +
-                             std::to_string(envs[0].world.width()));
+                             std::to_string(w.height()) + "x" + std::to_string(w.width()));
   }
-  acting = std::make_unique<policy::ActingPolicy>(*net, num_envs);
-  instructions = torch::zeros({num_envs, (*net)->instruction_dim()});
+  // Episodes in flight ran another network: every env goes idle and starts again.
+  rollout.SetNet(*net);
   have_weights = false;  // trainable parameters must come from a Weights sample
   Log()->info("model {:016x}: {}", model_hash, pc.ShortDebugString());
-  // Episodes in flight ran another network: start them again.
-  for (auto& env : envs) env.in_episode = false;
 }
 
 bool Actor::Impl::PollWeights(dds::Duration timeout) {
@@ -359,8 +352,8 @@ bool Actor::Impl::WaitFor(const std::string& what, Ready ready,
   return true;
 }
 
-void Actor::Impl::PublishScene(const Env& env, const TaskInfo& task) {
-  const world::SceneDescription d = env.world.DescribeScene();
+void Actor::Impl::PublishScene(const world::World& world, const TaskInfo& task) {
+  const world::SceneDescription d = world.DescribeScene();
   wire::Scene s;
   s.start_state = task.task_id;
   s.run_id = run_id;
@@ -378,20 +371,12 @@ void Actor::Impl::PublishScene(const Env& env, const TaskInfo& task) {
 }
 
 void Actor::Impl::StartEpisode(int k, int task) {
-  Env& env = envs[static_cast<size_t>(k)];
   const TaskInfo& info = tasks[static_cast<size_t>(task)];
   const uint64_t episode_id = next_episode_id++;
   const uint64_t episode_seed = Mix(Mix(cfg.seed(), actor_id), Mix(incarnation, episode_id));
-  env.world.Reset(info.start.setup, info.start.world_seed, episode_seed);
-  env.world.Render(env.frame.data());
-  env.builder->BeginEpisode(episode_id, info.task_id, env.frame.data());
-  env.task = task;
-  env.in_episode = true;
-  acting->ResetEnv(k);
-  instructions[k].copy_(torch::from_blob(const_cast<float*>(info.embedding.data()),
-                                         {static_cast<int64_t>(info.embedding.size())},
-                                         torch::kFloat32));
-  PublishScene(env, info);
+  rollout.Begin(k, info.start.setup, info.start.world_seed, episode_seed, info.embedding);
+  builders[static_cast<size_t>(k)].BeginEpisode(episode_id, info.task_id, rollout.frame(k));
+  PublishScene(rollout.world(k), info);
 }
 
 void Actor::Impl::Publish(SegmentData s, const world::Counters& world_counters) {
@@ -411,75 +396,36 @@ void Actor::Impl::Publish(SegmentData s, const world::Counters& world_counters) 
               st.ToString());
 }
 
-bool Actor::Impl::AllIdle() const {
-  return std::none_of(envs.begin(), envs.end(), [](const Env& e) { return e.in_episode; });
-}
-
 void Actor::Impl::StepAll() {
-  std::vector<const uint8_t*> frames(static_cast<size_t>(num_envs), nullptr);
-  std::vector<bool> active(static_cast<size_t>(num_envs), false);
-  for (int k = 0; k < num_envs; ++k) {
-    if (envs[k].in_episode) {
-      frames[k] = envs[k].frame.data();
-      active[k] = true;
-    }
-  }
   const uint64_t seed = Mix(Mix(cfg.seed(), 0xac7042ULL + actor_id), Mix(incarnation, step_counter++));
-  policy::ActingPolicy::Step step;
-  {
-    torch::NoGradGuard no_grad;
-    step = acting->Act(frames, instructions, active, /*sample=*/true, seed);
-  }
-  std::vector<int> ended;
+  const std::vector<policy::EnvStep>& steps = rollout.Step(seed);
+  bool any_ended = false;
   for (int k = 0; k < num_envs; ++k) {
-    if (!active[k]) continue;
-    Env& env = envs[k];
-    auto result = env.world.Step(step.actions[k]);
-    if (!result.ok()) throw std::runtime_error("World::Step: " + result.status().ToString());
-    env.world.Render(env.frame.data());
-    const uint8_t done = result->terminal ? 1 : result->truncated ? 2 : 0;
-    auto segments = env.builder->Step(step.actions[k], step.log_probs[k], step.values[k], version,
-                                      done, env.frame.data());
-    for (auto& s : segments) Publish(std::move(s), env.world.counters());
-    ++env_steps;
-    env.last_done = done;
-    if (done) ended.push_back(k);
-  }
-  if (!ended.empty()) FinishEpisodes(ended);
-}
-
-void Actor::Impl::FinishEpisodes(const std::vector<int>& ended) {
-  // V(s_L) of truncated episodes, in one batched forward.
-  std::vector<const uint8_t*> frames(static_cast<size_t>(num_envs), nullptr);
-  std::vector<bool> active(static_cast<size_t>(num_envs), false);
-  bool any_truncated = false;
-  for (int k : ended) {
-    if (envs[k].last_done == 2) {  // kStepTruncated: bootstrap with V(s_L)
-      frames[k] = envs[k].frame.data();
-      active[k] = true;
-      any_truncated = true;
+    const policy::EnvStep& s = steps[k];
+    if (!s.stepped) continue;
+    for (auto& segment : builders[k].Step(s.action, s.log_prob, s.value, version, s.done_flag(),
+                                          rollout.frame(k))) {
+      Publish(std::move(segment), rollout.world(k).counters());
     }
+    ++env_steps;
+    any_ended |= s.ended();
   }
-  std::vector<float> values(static_cast<size_t>(num_envs), 0.0f);
-  if (any_truncated) {
-    torch::NoGradGuard no_grad;
-    values = acting->Values(frames, instructions, active);
-  }
-  for (int k : ended) {
-    Env& env = envs[k];
-    Publish(env.builder->EndEpisode(active[k] ? values[k] : 0.0f), env.world.counters());
-    env.in_episode = false;
-    env.task = -1;
+  if (!any_ended) return;
+  // Final segments after every step segment, with V(s_L) of truncated episodes.
+  const std::vector<float> bootstrap = rollout.TruncatedValues();
+  for (int k = 0; k < num_envs; ++k) {
+    if (!steps[k].ended()) continue;
+    Publish(builders[k].EndEpisode(bootstrap[k]), rollout.world(k).counters());
     ++episodes;
   }
 }
 
 ActorStats Actor::Impl::Run() {
   // Scenes first: the proposer needs them to propose the tasks we wait for.
-  for (size_t j = 0; j < tasks.size(); ++j) {
-    Env& env = envs[j % envs.size()];
-    env.world.Reset(tasks[j].start.setup, tasks[j].start.world_seed, 0);
-    PublishScene(env, tasks[j]);
+  world::World scene_world(rollout.world(0).options());
+  for (const TaskInfo& task : tasks) {
+    scene_world.Reset(task.start.setup, task.start.world_seed, 0);
+    PublishScene(scene_world, task);
   }
   const auto poll_ms = FromSeconds(0.2);
   if (!WaitFor("Model", [&] { return net.has_value(); }, [&] { PollModel(poll_ms); })) return {};
@@ -546,7 +492,7 @@ ActorStats Actor::Impl::Run() {
       bool apply = new_learner || per_step;
       if (!apply && sync) apply = AllIdle();  // the round is done
       if (!apply && !sync) {                  // some env is between episodes
-        apply = std::any_of(envs.begin(), envs.end(), [](const Env& e) { return !e.in_episode; });
+        apply = rollout.num_active() < num_envs;
       }
       if (apply) ApplyPendingWeights();
     }
@@ -557,13 +503,8 @@ ActorStats Actor::Impl::Run() {
     }
     // Hand tasks to idle environments.
     for (int k = 0; k < num_envs; ++k) {
-      if (envs[k].in_episode) continue;
-      if (max_episodes > 0 &&
-          episodes + static_cast<int64_t>(std::count_if(envs.begin(), envs.end(),
-                                                        [](const Env& e) { return e.in_episode; })) >=
-              max_episodes) {
-        break;
-      }
+      if (rollout.active(k)) continue;
+      if (max_episodes > 0 && episodes + rollout.num_active() >= max_episodes) break;
       auto task = scheduler->Next();
       if (!task) break;
       StartEpisode(k, static_cast<int>(*task));

@@ -14,6 +14,7 @@
 #include "lift/learner/episodes.h"
 #include "lift/learner/learner.h"
 #include "lift/policy/policy.h"
+#include "lift/policy/rollout.h"
 #include "lift/ppo/ppo.h"
 #include "lift/reward/scoring.h"
 #include "lift/reward/video_text_model.h"
@@ -62,15 +63,13 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
   wo.height = static_cast<int>(cfg.world().height());
   wo.width = static_cast<int>(cfg.world().width());
   wo.max_steps = static_cast<int>(cfg.world().max_steps());
-  std::vector<world::World> worlds(static_cast<size_t>(num_envs), world::World(wo));
+  policy::BatchedRollout envs(net, {num_envs, wo, /*sample=*/true});
   std::vector<actors::SegmentBuilder> builders;
   for (int k = 0; k < num_envs; ++k) {
     builders.emplace_back(static_cast<uint32_t>(k), wo.height, wo.width, window,
                           static_cast<int>(cfg.actor().segment_steps()));
   }
   const size_t frame_bytes = static_cast<size_t>(wo.height) * wo.width * 3;
-  std::vector<std::vector<uint8_t>> frames(static_cast<size_t>(num_envs),
-                                           std::vector<uint8_t>(frame_bytes));
 
   // Same columns as the learner's CSV, so the two rates are computed alike.
   MetricsWriter metrics(cfg.run_dir() + "/bench_local", "bench_local");
@@ -81,73 +80,35 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
               starts.size(), cfg.learner().iterations(), vlm_path);
   for (uint32_t it = 0; it < cfg.learner().iterations() && !stop.requested(); ++it) {
     const auto it_start = Clock::now();
-    policy::ActingPolicy acting(net, num_envs);
-    torch::Tensor instructions = torch::zeros({num_envs, net->instruction_dim()});
     std::vector<int> task(static_cast<size_t>(num_envs), -1);
-    std::vector<uint8_t> last_done(static_cast<size_t>(num_envs), 0);
     std::map<size_t, std::vector<actors::SegmentData>> segments;  // by task
     size_t next_task = 0;
     auto start_episode = [&](int k) {
       const size_t j = next_task++;
-      worlds[k].Reset(starts[j].setup, starts[j].world_seed, cfg.seed() * 7919 + episode_id);
-      worlds[k].Render(frames[k].data());
-      builders[k].BeginEpisode(episode_id++, tasks::TaskId(starts[j]), frames[k].data());
-      acting.ResetEnv(k);
-      instructions[k].copy_(text[j]);
+      envs.Begin(k, starts[j].setup, starts[j].world_seed, cfg.seed() * 7919 + episode_id, embedding[j]);
+      builders[k].BeginEpisode(episode_id++, tasks::TaskId(starts[j]), envs.frame(k));
       task[k] = static_cast<int>(j);
     };
     for (int k = 0; k < num_envs && next_task < starts.size(); ++k) start_episode(k);
     double act_s = 0;
-    while (true) {
-      std::vector<const uint8_t*> ptrs(static_cast<size_t>(num_envs), nullptr);
-      std::vector<bool> active(static_cast<size_t>(num_envs), false);
-      bool any = false;
-      for (int k = 0; k < num_envs; ++k) {
-        if (task[k] >= 0) {
-          ptrs[k] = frames[k].data();
-          active[k] = true;
-          any = true;
-        }
-      }
-      if (!any) break;
+    while (envs.num_active() > 0) {
       const auto t0 = Clock::now();
-      policy::ActingPolicy::Step step;
-      {
-        torch::NoGradGuard no_grad;
-        step = acting.Act(ptrs, instructions, active, true, step_seed++);
-      }
-      std::vector<int> ended;
+      const auto& steps = envs.Step(step_seed++);
+      bool any_ended = false;
       for (int k = 0; k < num_envs; ++k) {
-        if (!active[k]) continue;
-        auto r = worlds[k].Step(step.actions[k]);
-        if (!r.ok()) throw std::runtime_error(r.status().ToString());
-        worlds[k].Render(frames[k].data());
-        const uint8_t done = r->terminal ? 1 : r->truncated ? 2 : 0;
-        last_done[k] = done;
-        for (auto& s : builders[k].Step(step.actions[k], step.log_probs[k], step.values[k], it, done,
-                                        frames[k].data())) {
-          segments[static_cast<size_t>(task[k])].push_back(std::move(s));
+        const policy::EnvStep& s = steps[k];
+        if (!s.stepped) continue;
+        for (auto& seg : builders[k].Step(s.action, s.log_prob, s.value, it, s.done_flag(), envs.frame(k))) {
+          segments[static_cast<size_t>(task[k])].push_back(std::move(seg));
         }
         ++result.env_steps;
-        if (done) ended.push_back(k);
+        any_ended |= s.ended();
       }
-      if (!ended.empty()) {
-        std::vector<const uint8_t*> last(static_cast<size_t>(num_envs), nullptr);
-        std::vector<bool> trunc(static_cast<size_t>(num_envs), false);
-        for (int k : ended) {
-          if (last_done[k] == 2) {
-            last[k] = frames[k].data();
-            trunc[k] = true;
-          }
-        }
-        std::vector<float> values;
-        {
-          torch::NoGradGuard no_grad;
-          values = acting.Values(last, instructions, trunc);
-        }
-        for (int k : ended) {
-          segments[static_cast<size_t>(task[k])].push_back(
-              builders[k].EndEpisode(trunc[k] ? values[k] : 0.0f));
+      if (any_ended) {
+        const std::vector<float> bootstrap = envs.TruncatedValues();
+        for (int k = 0; k < num_envs; ++k) {
+          if (!steps[k].ended()) continue;
+          segments[static_cast<size_t>(task[k])].push_back(builders[k].EndEpisode(bootstrap[k]));
           task[k] = -1;
           if (next_task < starts.size()) start_episode(k);
         }

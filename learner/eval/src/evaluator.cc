@@ -22,28 +22,35 @@ namespace {
 
 class ScriptedDemoPolicy : public EvalPolicy {
  public:
-  explicit ScriptedDemoPolicy(int num_envs) : agents_(num_envs) {}
+  explicit ScriptedDemoPolicy(int num_envs) : agents_(num_envs), actions_(num_envs, w::kNoopAction) {}
   std::string Name() const override { return "scripted_demo"; }
-  void Begin(int env, const TaskSpec& task, uint64_t episode_seed) override {
+  std::vector<float> Begin(int env, const TaskSpec& task, uint64_t episode_seed) override {
     agents_[env] = std::make_unique<w::ScriptedAgent>(w::AgentKind::kDemo, task.setup, episode_seed);
+    return {};
   }
-  void Act(const std::vector<EnvView>& envs, std::vector<uint16_t>* actions) override {
-    for (size_t k = 0; k < envs.size(); ++k) {
-      if (envs[k].active) (*actions)[k] = agents_[k]->Act(*envs[k].world);
+  const std::vector<lift::policy::EnvStep>& Step(lift::policy::BatchedRollout& envs) override {
+    for (int k = 0; k < envs.num_envs(); ++k) {
+      if (envs.active(k)) actions_[k] = agents_[k]->Act(envs.world(k));
     }
+    return envs.Step(actions_);
   }
 
  private:
   std::vector<std::unique_ptr<w::ScriptedAgent>> agents_;
+  std::vector<uint16_t> actions_;
 };
 
 class NoopPolicy : public EvalPolicy {
  public:
+  explicit NoopPolicy(int num_envs) : actions_(num_envs, w::kNoopAction) {}
   std::string Name() const override { return "noop"; }
-  void Begin(int, const TaskSpec&, uint64_t) override {}
-  void Act(const std::vector<EnvView>& envs, std::vector<uint16_t>* actions) override {
-    std::fill(actions->begin(), actions->end(), w::kNoopAction);
+  std::vector<float> Begin(int, const TaskSpec&, uint64_t) override { return {}; }
+  const std::vector<lift::policy::EnvStep>& Step(lift::policy::BatchedRollout& envs) override {
+    return envs.Step(actions_);
   }
+
+ private:
+  std::vector<uint16_t> actions_;
 };
 
 struct Job {
@@ -54,10 +61,7 @@ struct Job {
 };
 
 struct Slot {
-  w::World world;
-  std::vector<uint8_t> frame;
   Job job{};
-  bool active = false;
   int steps = 0;
   bool record = false;
   std::vector<std::vector<uint8_t>> frames;  // for the GIF
@@ -70,7 +74,7 @@ PolicyFactory ScriptedDemoFactory() {
 }
 
 PolicyFactory NoopFactory() {
-  return [](int, int) { return std::make_unique<NoopPolicy>(); };
+  return [](int num_envs, int) { return std::make_unique<NoopPolicy>(num_envs); };
 }
 
 double RunResult::mean() const {
@@ -116,30 +120,21 @@ RunResult Evaluate(const PolicyFactory& factory, const std::vector<TaskSpec>& ta
     try {
       const int k_envs = options.parallel_envs;
       auto policy = factory(k_envs, thread);
-      std::vector<Slot> slots;
-      slots.reserve(k_envs);
-      for (int k = 0; k < k_envs; ++k) slots.push_back(Slot{w::World(world), {}, {}, false, 0, false, {}});
-      std::vector<EnvView> views(k_envs);
-      std::vector<uint16_t> actions(k_envs, w::kNoopAction);
+      lift::policy::BatchedRollout envs = policy->MakeEnvs({k_envs, world, /*sample=*/true});
+      std::vector<Slot> slots(static_cast<size_t>(k_envs));
       const size_t frame_bytes = static_cast<size_t>(world.height) * world.width * 3;
       auto start_episode = [&](int k) {
         const size_t j = next.fetch_add(1);
+        if (j >= jobs.size()) return;
         Slot& s = slots[k];
-        if (j >= jobs.size()) {
-          s.active = false;
-          return;
-        }
         s.job = jobs[j];
         const TaskSpec& task = tasks[s.job.task];
-        s.world.Reset(task.setup, s.job.world_seed, s.job.episode_seed);
-        s.frame.resize(frame_bytes);
-        s.world.Render(s.frame.data());
-        s.active = true;
+        const std::vector<float> instruction = policy->Begin(k, task, s.job.episode_seed);
+        envs.Begin(k, task.setup, s.job.world_seed, s.job.episode_seed, instruction);
         s.steps = 0;
         s.record = s.job.episode < options.record;
         s.frames.clear();
-        if (s.record) s.frames.push_back(s.frame);
-        policy->Begin(k, task, s.job.episode_seed);
+        if (s.record) s.frames.emplace_back(envs.frame(k), envs.frame(k) + frame_bytes);
       };
       auto finish = [&](int k, bool success, bool terminal) {
         Slot& s = slots[k];
@@ -160,29 +155,18 @@ RunResult Evaluate(const PolicyFactory& factory, const std::vector<TaskSpec>& ta
         if (options.progress) progress.Update(static_cast<int64_t>(results.size()));
       };
       for (int k = 0; k < k_envs; ++k) start_episode(k);
-      for (;;) {
-        bool any = false;
+      while (envs.num_active() > 0) {
+        const std::vector<lift::policy::EnvStep>& steps = policy->Step(envs);
         for (int k = 0; k < k_envs; ++k) {
-          views[k] = {&slots[k].world, slots[k].frame.data(), slots[k].active ? slots[k].job.task : -1,
-                      slots[k].active};
-          any = any || slots[k].active;
-        }
-        if (!any) break;
-        policy->Act(views, &actions);
-        for (int k = 0; k < k_envs; ++k) {
+          if (!steps[k].stepped) continue;
           Slot& s = slots[k];
-          if (!s.active) continue;
-          auto step = s.world.Step(actions[k]);
-          if (!step.ok()) {
-            throw std::runtime_error("eval: world step failed: " + step.status().ToString());
-          }
           ++s.steps;
           env_steps.fetch_add(1);
-          s.world.Render(s.frame.data());
-          if (s.record) s.frames.push_back(s.frame);
-          const bool success = s.world.Success(tasks[s.job.task].setup);
-          if (success || step->terminal || step->truncated) {
-            finish(k, success, step->terminal && !success);
+          if (s.record) s.frames.emplace_back(envs.frame(k), envs.frame(k) + frame_bytes);
+          const bool success = envs.world(k).Success(tasks[s.job.task].setup);
+          if (success || steps[k].ended()) {
+            finish(k, success, steps[k].terminal && !success);
+            envs.End(k);
             start_episode(k);
           }
         }

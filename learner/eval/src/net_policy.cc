@@ -20,42 +20,31 @@ namespace {
 
 class NetPolicy : public EvalPolicy {
  public:
-  NetPolicy(lift::policy::PolicyNet net, int num_envs, const InstructionEmbeddings& emb, bool sample,
-            uint64_t seed)
-      : acting_(net, num_envs),
-        embeddings_(emb),
-        instructions_(torch::zeros({num_envs, net->instruction_dim()})),
-        sample_(sample),
-        seed_(seed) {}
+  NetPolicy(lift::policy::PolicyNet net, const InstructionEmbeddings& emb, bool sample, uint64_t seed)
+      : net_(std::move(net)), embeddings_(emb), sample_(sample), seed_(seed) {}
   std::string Name() const override { return "policy"; }
-  void Begin(int env, const TaskSpec& task, uint64_t) override {
+  lift::policy::BatchedRollout MakeEnvs(const lift::policy::RolloutOptions& options) override {
+    lift::policy::RolloutOptions o = options;
+    o.sample = sample_;
+    return lift::policy::BatchedRollout(net_, o);
+  }
+  std::vector<float> Begin(int, const TaskSpec& task, uint64_t) override {
     auto it = embeddings_.find(task.name);
     if (it == embeddings_.end()) throw std::runtime_error("eval: no instruction embedding for " + task.name);
-    if (static_cast<int64_t>(it->second.size()) != instructions_.size(1)) {
+    if (static_cast<int>(it->second.size()) != net_->instruction_dim()) {
       throw std::runtime_error("eval: instruction embedding of " + task.name + " has " +
                                std::to_string(it->second.size()) + " values, the policy expects " +
-                               std::to_string(instructions_.size(1)));
+                               std::to_string(net_->instruction_dim()));
     }
-    instructions_[env].copy_(torch::tensor(it->second));
-    acting_.ResetEnv(env);
+    return it->second;
   }
-  void Act(const std::vector<EnvView>& envs, std::vector<uint16_t>* actions) override {
-    torch::NoGradGuard no_grad;
-    std::vector<const uint8_t*> frames(envs.size(), nullptr);
-    std::vector<bool> active(envs.size(), false);
-    for (size_t k = 0; k < envs.size(); ++k) {
-      active[k] = envs[k].active;
-      if (envs[k].active) frames[k] = envs[k].frame;
-    }
-    auto step = acting_.Act(frames, instructions_, active, sample_, lift::Hash64(
-        std::to_string(seed_) + "/" + std::to_string(calls_++)));
-    for (size_t k = 0; k < envs.size(); ++k) (*actions)[k] = envs[k].active ? step.actions[k] : 0;
+  const std::vector<lift::policy::EnvStep>& Step(lift::policy::BatchedRollout& envs) override {
+    return envs.Step(lift::Hash64(std::to_string(seed_) + "/" + std::to_string(calls_++)));
   }
 
  private:
-  lift::policy::ActingPolicy acting_;
+  lift::policy::PolicyNet net_;
   InstructionEmbeddings embeddings_;
-  torch::Tensor instructions_;
   bool sample_;
   uint64_t seed_;
   uint64_t calls_ = 0;
@@ -140,11 +129,11 @@ InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim
 
 PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings, bool sample,
                                uint64_t seed, bool reset_adapters) {
-  return [=](int num_envs, int thread) -> std::unique_ptr<EvalPolicy> {
+  return [=](int /*num_envs*/, int thread) -> std::unique_ptr<EvalPolicy> {
     LoadedPolicy loaded = LoadPolicyCheckpoint(path);
     loaded.net->eval();
     if (reset_adapters) loaded.net->ResetAdapters();
-    return std::make_unique<NetPolicy>(loaded.net, num_envs, embeddings, sample,
+    return std::make_unique<NetPolicy>(loaded.net, embeddings, sample,
                                        seed * 1000003ULL + static_cast<uint64_t>(thread));
   };
 }

@@ -3,10 +3,11 @@
 // shard and the learner.
 //
 // Data flow: Model + Weights + Tasks + TaskEmbeddings (DDS, transient-local)
-// -> ActingPolicy over K lift::world::World -> Scene at each episode start,
-// Trajectory segments to ShardPartition(run, actor_id mod reward_shards),
-// Status heartbeats. Starts with nothing but its config: every model comes
-// over DDS, waited for with visible messages and cfg.dds().startup_deadline_s.
+// -> one lift::policy::BatchedRollout (K worlds, the acting policy) -> Scene
+// at each episode start, Trajectory segments to ShardPartition(run, actor_id
+// mod reward_shards), Status heartbeats. Starts with nothing but its config:
+// every model comes over DDS, waited for with visible messages and
+// cfg.dds().startup_deadline_s.
 //
 // Modes (learner.mode): SYNC runs each of the actor's tasks once per policy
 // version, then waits for the next version (paper's on-policy loop); ASYNC

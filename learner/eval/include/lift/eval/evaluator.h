@@ -5,10 +5,10 @@
 // (lift::world::World::Success), tested after every step; an episode ends at
 // the first success, at death or at the time limit.
 //
-// `parallel_envs` environments are stepped together so a network policy
-// batches them in one forward; with `threads` > 1 each thread runs its own
-// policy (from the factory) on its own environments, taking the next
-// (task, episode) job from a shared counter. With one thread the result is
+// `parallel_envs` environments are stepped together (one BatchedRollout per
+// thread) so a network policy batches them in one forward; with `threads` > 1
+// each thread runs its own policy (from the factory) on its own
+// environments, taking the next (task, episode) job from a shared counter. With one thread the result is
 // deterministic given the seed.
 #pragma once
 
@@ -19,27 +19,28 @@
 #include <vector>
 
 #include "lift/eval/tasks.h"
+#include "lift/policy/rollout.h"
 #include "lift/world/world.h"
 
 namespace lift::eval {
 
-// One environment as a policy sees it for the current step.
-struct EnvView {
-  const lift::world::World* world = nullptr;  // for scripted agents
-  const uint8_t* frame = nullptr;             // current observation, H*W*3 RGB
-  int task = -1;                              // index into the task list
-  bool active = false;                        // false: no episode in this slot
-};
-
-// A policy acting in `num_envs` environment slots at once.
+// A policy acting in the environment slots of one evaluation thread, all
+// stepped together in one lift::policy::BatchedRollout.
 class EvalPolicy {
  public:
   virtual ~EvalPolicy() = default;
   virtual std::string Name() const = 0;
-  // A new episode of `task` starts in slot `env` (clear the slot's memory).
-  virtual void Begin(int env, const TaskSpec& task, uint64_t episode_seed) = 0;
-  // One flat action per slot ((*actions)[k] ignored when !envs[k].active).
-  virtual void Act(const std::vector<EnvView>& envs, std::vector<uint16_t>* actions) = 0;
+  // The thread's environments. The default has no network (Step picks every
+  // action); a network policy acts through the rollout's ActingPolicy.
+  virtual lift::policy::BatchedRollout MakeEnvs(const lift::policy::RolloutOptions& options) {
+    return lift::policy::BatchedRollout(lift::policy::PolicyNet(nullptr), options);
+  }
+  // A new episode of `task` starts in slot `env`; returns the instruction
+  // embedding the rollout gives its network (empty without one).
+  virtual std::vector<float> Begin(int env, const TaskSpec& task, uint64_t episode_seed) = 0;
+  // Steps every active slot of `envs` once: envs.Step(seed) through the
+  // network, or envs.Step(actions) with actions of its own.
+  virtual const std::vector<lift::policy::EnvStep>& Step(lift::policy::BatchedRollout& envs) = 0;
 };
 
 // Makes the policy of one evaluation thread.

@@ -1,5 +1,5 @@
 // Network policies for lift-eval: a learner checkpoint or the behaviour
-// prior (lift::policy::PolicyNet) acting through lift::policy::ActingPolicy,
+// prior (lift::policy::PolicyNet) acting through lift::policy::BatchedRollout,
 // conditioned on the reward model's text embedding of each task's
 // instruction (what the reward server would publish as TaskEmbedding).
 //
@@ -49,7 +49,7 @@ InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim
 std::string RewardModelPath(const lift::config::RunConfig& cfg);
 
 // Each evaluation thread gets its own copy of the network (loaded from
-// `path`) and an ActingPolicy over its environments. sample: the paper's
+// `path`) acting in that thread's BatchedRollout. sample: the paper's
 // stochastic evaluation; seed makes the sampling reproducible.
 // reset_adapters: the `prior` method (g = 0 in every adapter).
 PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings,
