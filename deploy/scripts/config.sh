@@ -7,6 +7,8 @@
 #                        [--out FILE] [--domain D] [--max-participants N]
 #                        [--rcvbuf SIZE] [--sndbuf SIZE] [--message-size BYTES]
 #                        [--fragment-size BYTES] [--tag TAG]
+#   ./deploy/lift config --security DIR [--domain D] [--days N] [--identity NAME:ROLE ...]
+#                        [--renew] [--new-ca] [--plugin-dir DIR] | --uri NAME [--base FILE]
 #
 #   --peers             every host of the run (this one included), names or IPs
 #   --interface/--address  the local interface to use (default: the one that
@@ -23,6 +25,11 @@
 #
 # Use it on every host: --set dds.cyclone_config=FILE (or
 # CYCLONEDDS_URI=file://FILE). See docs/deployment.md.
+#
+# --security DIR: DDS Security instead (a CA, an identity per role, signed
+# governance and permissions; deploy/scripts/security.sh, whose --help lists
+# its options and what each role may publish). Run it once, then launch
+# with --security DIR. See docs/reliability.md ("Security").
 set -euo pipefail
 
 ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
@@ -31,6 +38,15 @@ die() { printf '\033[1;31mlift config: error:\033[0m %s\n' "$*" >&2; exit "${2:-
 
 peers="" interface="" address="" out="cyclonedds-multihost.xml" domain=0 max_pi=32
 rcvbuf="4MiB" sndbuf="2MiB" msg=65500 frag=62000 tag=""
+# --security DIR: the security files, made by security.sh (its own options).
+for a in "$@"; do
+  if [ "$a" = "--security" ]; then
+    for b in "$@"; do
+      [ "$b" != "--peers" ] || die "--security and --peers are two commands: run config --peers ... and config --security DIR ..." 2
+    done
+    exec "$(dirname "${BASH_SOURCE[0]}")/security.sh" "$@"
+  fi
+done
 while [ $# -gt 0 ]; do
   case "$1" in
     --peers) peers="${2:?}"; shift 2 ;;
@@ -44,7 +60,10 @@ while [ $# -gt 0 ]; do
     --message-size) msg="${2:?}"; shift 2 ;;
     --fragment-size) frag="${2:?}"; shift 2 ;;
     --tag) tag="${2:?}"; shift 2 ;;
-    -h|--help) sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help)
+      sed -n '2,32p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+      echo; echo "config --security:"; "$(dirname "${BASH_SOURCE[0]}")/security.sh" --help | sed 's/^/  /'
+      exit 0 ;;
     *) die "unknown option '$1' (see --help)" 2 ;;
   esac
 done

@@ -5,7 +5,7 @@
 #   ./deploy/lift launch --config FILE [--actors N] [--reward-servers M] [--run-id ID]
 #                        [--role all|ROLE[,ROLE...]] [--first-id K] [--set k=v ...]
 #                        [--wait] [--resume] [--max-restarts N] [--stop-timeout S]
-#                        [--bin-dir DIR]
+#                        [--bin-dir DIR] [--security DIR [--identity ROLE=NAME ...]]
 #
 #   --role all (default)  proposer, M reward servers (--id 0..M-1), the learner
 #                         and N actors (--id 0..N-1) on this machine; --actors
@@ -18,6 +18,14 @@
 #                         (then stop the rest); Ctrl-C stops everything.
 #   --resume              start the learner with --resume.
 #   --set k=v             passed to every process (e.g. dds.cyclone_config=F).
+#   --security DIR        DDS Security (./deploy/lift config --security DIR):
+#                         every process gets its own CYCLONEDDS_URI, the base
+#                         config (dds.cyclone_config, else $CYCLONEDDS_URI,
+#                         else deploy/cyclonedds/localhost.xml) followed by
+#                         DIR/<role>/cyclonedds.xml, and LIFT_DDS_SECURITY=
+#                         DIR/<role> (default: $LIFT_DDS_SECURITY_DIR).
+#   --identity ROLE=NAME  use identity DIR/NAME for ROLE (e.g. actor=actor-h7,
+#                         made with config --security --identity actor-h7:actor)
 #
 # Logs: <run_dir>/logs/<role>-<id>.log (appended across restarts). State:
 # <run_dir>/launch/<instance>/ (supervisor.pid, supervisor.log, procs/*),
@@ -86,12 +94,14 @@ kv() {  # FILE KEY
 # ---------------------------------------------------------------------------
 # Arguments.
 
-usage() { sed -n '2,32p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,40p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 
 orig_args=("$@")
 config="" actors="" shards="" run_id="" roles="all" first_id=0 wait_mode=0 resume=0
 max_restarts=10 stop_timeout=15 bin_dir="${LIFT_BIN_DIR:-$BUILD/bin}" supervisor_mode=0
 user_sets=()
+security_dir="${LIFT_DDS_SECURITY_DIR:-}"
+declare -A identity=([learner]=learner [reward]=reward [proposer]=proposer [actor]=actor)
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config="${2:?--config needs a file}"; shift 2 ;;
@@ -106,6 +116,11 @@ while [ $# -gt 0 ]; do
     --max-restarts) max_restarts="${2:?}"; shift 2 ;;
     --stop-timeout) stop_timeout="${2:?}"; shift 2 ;;
     --bin-dir) bin_dir="${2:?}"; shift 2 ;;
+    --security) security_dir="${2:?--security needs a directory}"; shift 2 ;;
+    --identity)
+      [[ "${2:-}" =~ ^(learner|reward|proposer|actor)=([A-Za-z0-9_-]{1,48})$ ]] \
+        || die "--identity '${2:-}': use ROLE=NAME (roles learner, reward, proposer, actor)" 2
+      identity[${BASH_REMATCH[1]}]="${BASH_REMATCH[2]}"; shift 2 ;;
     --__supervisor) supervisor_mode=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) usage >&2; die "unknown option '$1'" 2 ;;
@@ -163,10 +178,39 @@ resolve() {  # FIELD...: one value per line
   done
 }
 
-if ! resolved="$(resolve run_id run_dir num_actors reward_shards 2>&1)"; then
+if ! resolved="$(resolve run_id run_dir num_actors reward_shards dds.cyclone_config 2>&1)"; then
   die "bad config: $resolved" 2
 fi
-{ read -r cfg_run_id; read -r cfg_run_dir; read -r cfg_actors; read -r cfg_shards; } <<<"$resolved"
+{ read -r cfg_run_id; read -r cfg_run_dir; read -r cfg_actors; read -r cfg_shards; read -r cfg_cyclone || true; } <<<"$resolved"
+
+# DDS Security: each role's CYCLONEDDS_URI is the base config and then its
+# identity's security section (Cyclone merges a comma-separated list).
+declare -A role_env=()
+if [ -n "$security_dir" ]; then
+  [ -d "$security_dir" ] || die "security directory '$security_dir' not found (make it: ./deploy/lift config --security DIR)" 2
+  security_dir="$(cd "$security_dir" && pwd)"
+  if [ -n "$cfg_cyclone" ]; then
+    [ -f "$cfg_cyclone" ] || die "dds.cyclone_config '$cfg_cyclone' not found" 2
+    base_uri="file://$(cd "$(dirname "$cfg_cyclone")" && pwd)/$(basename "$cfg_cyclone")"
+    # The processes must read CYCLONEDDS_URI, not the file alone.
+    sets+=(--set 'dds.cyclone_config=""')
+  elif [ -n "${CYCLONEDDS_URI:-}" ]; then
+    base_uri="$CYCLONEDDS_URI"
+  else
+    base_uri="file://$ROOT/deploy/cyclonedds/localhost.xml"
+  fi
+  for r in learner reward proposer actor; do
+    want_role "$r" || continue
+    d="$security_dir/${identity[$r]}"
+    for f in cyclonedds.xml ca.pem cert.pem key.pem governance.p7s permissions.p7s; do
+      [ -r "$d/$f" ] || die "$d/$f is missing or unreadable (identity '${identity[$r]}' for role $r)" 2
+    done
+    [ "$(cat "$d/role.txt" 2>/dev/null)" = "$r" ] || die "identity '${identity[$r]}' is not a $r (its $d/role.txt)" 2
+    [[ "$d" != *,* ]] || die "the security directory must not contain ',' (CYCLONEDDS_URI is a comma-separated list)" 2
+    printf -v q '%q ' env "CYCLONEDDS_URI=$base_uri,file://$d/cyclonedds.xml" "LIFT_DDS_SECURITY=$d"
+    role_env[$r]="$q"
+  done
+fi
 # A new run id gets its own run directory next to the configured one,
 # unless --set run_dir=... says otherwise.
 user_run_dir=0
@@ -185,7 +229,7 @@ add_proc() {  # NAME ROLE BINARY ARGS...
   local name="$1" role="$2" q
   shift 2
   printf -v q '%q ' "$@"
-  names+=("$name") proc_roles+=("$role") cmds+=("$q")
+  names+=("$name") proc_roles+=("$role") cmds+=("${role_env[$role]:-}$q")
 }
 if want_role proposer; then
   add_proc proposer-0 proposer "$bin_dir/lift-proposer" --config "$config" "${sets[@]}"
@@ -214,6 +258,7 @@ fi
 for c in "${cmds[@]}"; do
   eval "words=($c)"
   b="${words[0]}"
+  [ "$b" != env ] || b="$(printf '%s\n' "${words[@]}" | grep -m1 -v -e '^env$' -e '=')"
   [ -x "$b" ] || die "$b is missing (build it: ./deploy/lift setup, or pass --bin-dir)"
 done
 
@@ -330,6 +375,8 @@ supervise() {
     echo "started_at=$(now)"
     echo "supervisor_pid=$$"
     printf 'sets=%s\n' "$(printf '%q ' "${sets[@]}")"
+    echo "security=$security_dir"
+    echo "security_base=${base_uri:-}"
   } >"$launch_dir/meta"
   mkdir -p "$STATE_DIR/launches"
   printf 'run_id=%s\nlaunch_dir=%s\n' "$run_id" "$launch_dir" >"$STATE_DIR/launches/$instance.launch"

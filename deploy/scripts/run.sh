@@ -7,11 +7,13 @@
 #
 #   ./deploy/lift run [--preset default|paper|tiny] [--config FILE]
 #                     [--run-id ID] [--actors N] [--reward-servers M] [--resume]
-#                     [--no-eval] [--models-only]
+#                     [--no-eval] [--models-only] [--security DIR]
 #
 # At the end it evaluates the last checkpoint and the prior alone zero-shot
 # on the 8 target tasks (lift-eval, eval.episodes each) unless --no-eval.
 # --models-only: prepare (train or find) the embedded models, then exit.
+# --security DIR: DDS Security, each process with its role's identity
+# (./deploy/lift config --security DIR makes it; see docs/reliability.md).
 set -euo pipefail
 
 ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
@@ -29,6 +31,7 @@ shards=""
 resume=""
 eval_at_end=1
 models_only=0
+security=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --preset) preset="$2"; shift 2 ;;
@@ -39,6 +42,7 @@ while [ $# -gt 0 ]; do
     --resume) resume="--resume"; shift ;;
     --no-eval) eval_at_end=0; shift ;;
     --models-only) models_only=1; shift ;;
+    --security) security=(--security "${2:?--security needs a directory}"); shift 2 ;;
     -h|--help) sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" 2 ;;
   esac
@@ -185,7 +189,7 @@ if [ -x "$ROOT/deploy/scripts/launch.sh" ]; then
   for ((i = 0; i < ${#sets[@]}; i += 2)); do launch_sets+=(--set "${sets[i+1]}"); done
   rc=0
   "$ROOT/deploy/scripts/launch.sh" --config "$config" --actors "$actors" --reward-servers "$shards" \
-    --run-id "$run_id" --wait $resume "${launch_sets[@]}" || rc=$?
+    --run-id "$run_id" --wait $resume "${security[@]}" "${launch_sets[@]}" || rc=$?
   kill "$tail_pid" 2>/dev/null || true
   [ "$rc" -eq 0 ] || die "the run ended with code $rc: see $run_dir/logs/" "$rc"
   say "training finished: metrics $run_dir/metrics/learner.csv (TensorBoard: tensorboard --logdir $run_dir/metrics), checkpoints $run_dir/checkpoints"
@@ -194,6 +198,7 @@ if [ -x "$ROOT/deploy/scripts/launch.sh" ]; then
 fi
 
 # No launcher: start the processes here, stop them all on exit or Ctrl-C.
+[ ${#security[@]} -eq 0 ] || die "--security needs deploy/scripts/launch.sh" 2
 pids=()
 names=()
 cleanup() {

@@ -92,7 +92,13 @@ for d in "${dirs[@]}"; do
     if [ -x "$mon" ]; then
       echo "  DDS (lift-monitor status --run-id $rid):"
       eval "mon_sets=($(kv "$d/meta" sets))"
-      "$mon" --config "$(kv "$d/meta" config)" "${mon_sets[@]}" --run-id "$rid" --duration 3 status 2>&1 \
+      # A secure run (launch --security): the monitor's identity.
+      sec="$(kv "$d/meta" security)" mon_env=()
+      if [ -n "$sec" ]; then
+        mon_env=(env "CYCLONEDDS_URI=$(kv "$d/meta" security_base),file://$sec/monitor/cyclonedds.xml"
+                 "LIFT_DDS_SECURITY=$sec/monitor")
+      fi
+      "${mon_env[@]}" "$mon" --config "$(kv "$d/meta" config)" "${mon_sets[@]}" --run-id "$rid" --duration 3 status 2>&1 \
         | sed 's/^/    /' || true
     else
       echo "  (--dds: $mon is not built)"
