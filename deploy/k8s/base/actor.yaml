@@ -37,11 +37,14 @@ spec:
           # must match the replica count (the overlay sets both).
           args:
             - exec /opt/lift/bin/lift-actor --config /etc/lift/run.textproto --id "${HOSTNAME##*-}"
-              --set run_dir=/tmp/lift --set run_id="$LIFT_RUN_ID" --set dds.cyclone_config=/etc/lift/cyclonedds.xml
+              --set run_dir=/tmp/lift --set run_id="$LIFT_RUN_ID"
           env:
             - name: LIFT_RUN_ID
               valueFrom:
                 configMapKeyRef: {name: lift-run-id, key: run_id}
+            # The Cyclone config (the secure overlay appends its security section).
+            - name: CYCLONEDDS_URI
+              value: file:///etc/lift/cyclonedds.xml
             - name: OPENBLAS_NUM_THREADS
               value: "1"
             - name: LIFT_LOG_LEVEL

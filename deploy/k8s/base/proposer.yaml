@@ -28,11 +28,14 @@ spec:
             capabilities: {drop: [ALL]}
           command: [/opt/lift/bin/lift-proposer]
           args: [--config, /etc/lift/run.textproto,
-                 --set, run_dir=/runs/$(LIFT_RUN_ID), --set, run_id=$(LIFT_RUN_ID), --set, dds.cyclone_config=/etc/lift/cyclonedds.xml]
+                 --set, run_dir=/runs/$(LIFT_RUN_ID), --set, run_id=$(LIFT_RUN_ID)]
           env:
             - name: LIFT_RUN_ID
               valueFrom:
                 configMapKeyRef: {name: lift-run-id, key: run_id}
+            # The Cyclone config (the secure overlay appends its security section).
+            - name: CYCLONEDDS_URI
+              value: file:///etc/lift/cyclonedds.xml
             # The LLM server's key (proposer.openai.api_key_env), from a Secret
             # the operator creates: kubectl -n lift create secret generic
             # lift-llm --from-literal=api-key=...  (optional: none, no key).

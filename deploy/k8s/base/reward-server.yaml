@@ -43,12 +43,14 @@ spec:
           image: lift
           command: [/opt/lift/bin/lift-reward]
           args: [--config, /etc/lift/run.textproto, --id, "0",
-                 --set, run_dir=/runs/$(LIFT_RUN_ID), --set, run_id=$(LIFT_RUN_ID), --set, reward.model_path=/runs/models/vlm.pt,
-                 --set, dds.cyclone_config=/etc/lift/cyclonedds.xml]
+                 --set, run_dir=/runs/$(LIFT_RUN_ID), --set, run_id=$(LIFT_RUN_ID), --set, reward.model_path=/runs/models/vlm.pt]
           env:
             - name: LIFT_RUN_ID
               valueFrom:
                 configMapKeyRef: {name: lift-run-id, key: run_id}
+            # The Cyclone config (the secure overlay appends its security section).
+            - name: CYCLONEDDS_URI
+              value: file:///etc/lift/cyclonedds.xml
             - name: OPENBLAS_NUM_THREADS
               value: "1"
             - name: LIFT_LOG_LEVEL
