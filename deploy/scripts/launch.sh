@@ -94,7 +94,7 @@ kv() {  # FILE KEY
 # ---------------------------------------------------------------------------
 # Arguments.
 
-usage() { sed -n '2,40p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,41p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 
 orig_args=("$@")
 config="" actors="" shards="" run_id="" roles="all" first_id=0 wait_mode=0 resume=0

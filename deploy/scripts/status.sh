@@ -6,7 +6,8 @@
 #   ./deploy/lift status [--run-id ID | --run-dir DIR] [--dds] [--events N]
 #
 #   --dds      also the live DDS view of every process (lift-monitor status:
-#              role, incarnation, policy version, lag, queues, rates)
+#              role, incarnation, policy version, lag, queues, rates); a run
+#              launched with --security is watched with its monitor identity
 #   --events N last N supervisor events (default 5)
 #
 # Without --run-id/--run-dir: every run launched on this machine. Exit code
@@ -93,12 +94,13 @@ for d in "${dirs[@]}"; do
       echo "  DDS (lift-monitor status --run-id $rid):"
       eval "mon_sets=($(kv "$d/meta" sets))"
       # A secure run (launch --security): the monitor's identity.
-      sec="$(kv "$d/meta" security)" mon_env=()
+      sec="$(kv "$d/meta" security)" mon_env=() mon_s=3
       if [ -n "$sec" ]; then
+        mon_s=12  # the security handshake with every process comes first
         mon_env=(env "CYCLONEDDS_URI=$(kv "$d/meta" security_base),file://$sec/monitor/cyclonedds.xml"
                  "LIFT_DDS_SECURITY=$sec/monitor")
       fi
-      "${mon_env[@]}" "$mon" --config "$(kv "$d/meta" config)" "${mon_sets[@]}" --run-id "$rid" --duration 3 status 2>&1 \
+      "${mon_env[@]}" "$mon" --config "$(kv "$d/meta" config)" "${mon_sets[@]}" --run-id "$rid" --duration "$mon_s" status 2>&1 \
         | sed 's/^/    /' || true
     else
       echo "  (--dds: $mon is not built)"

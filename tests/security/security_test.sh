@@ -18,18 +18,19 @@
 #
 #   tests/security/security_test.sh [--keep]     (LIFT_BIN_DIR: binaries)
 #
-# Env: LIFT_TEST_DDS_DOMAIN (default 77), LIFT_TEST_ITERATIONS (default 8),
+# Env: LIFT_TEST_DDS_DOMAIN (default 77), LIFT_TEST_ITERATIONS (default 40:
+# the run must outlast the 25 s of attacks, which is checked),
 # LIFT_TEST_INSECURE=1: the same run and attacks WITHOUT security, and the
 # test then expects the attack checks to fail (shows the checks can fail).
 set -uo pipefail
-case "${1:-}" in -h|--help) sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,24p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 keep=0
 [ "${1:-}" = "--keep" ] && keep=1
 
 ROOT="${LIFT_SOURCE_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
 BIN="${LIFT_BIN_DIR:-$ROOT/build/bin}"
 DOMAIN="${LIFT_TEST_DDS_DOMAIN:-77}"
-ITERS="${LIFT_TEST_ITERATIONS:-8}"
+ITERS="${LIFT_TEST_ITERATIONS:-40}"
 INSECURE="${LIFT_TEST_INSECURE:-0}"
 CONFIG="$ROOT/deploy/configs/tiny.textproto"
 for b in lift-proposer lift-reward lift-learner lift-actor lift-vlm lift-monitor lift-dds-probe; do
@@ -52,9 +53,9 @@ check() {  # DESCRIPTION COMMAND...: passes when the command succeeds
 }
 
 launch_pid=""
-bg_pids=()
+bg_pids=() mon_pids=()
 cleanup() {
-  for p in "${bg_pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  for p in "${bg_pids[@]}" "${mon_pids[@]}"; do kill "$p" 2>/dev/null || true; done
   if [ -n "$launch_pid" ] && kill -0 "$launch_pid" 2>/dev/null; then
     kill -TERM "$launch_pid" 2>/dev/null || true
     for _ in $(seq 1 200); do kill -0 "$launch_pid" 2>/dev/null || break; sleep 0.1; done
@@ -142,6 +143,41 @@ LIFT_ROOT="$ROOT" LIFT_BUILD="$WORK/nobuild" timeout 600 nice -n 19 "$ROOT/deplo
 launch_pid=$!
 csv="$WORK/run/metrics/learner.csv"
 rows() { [ -f "$csv" ] && echo $(( $(wc -l <"$csv") - 1 )) || echo 0; }
+
+# An authorised reader (the monitor's identity) through the whole attack.
+mon_uri="$(uri_of "$WORK/sec/monitor")"
+[ "$INSECURE" = 1 ] && mon_uri=""
+probe "$mon_uri" "$WORK/monitor_weights.log" sub --topic weights --count 0 --timeout-s 50 &
+mon_pids+=($!)
+probe "$mon_uri" "$WORK/monitor_task.log" sub --topic task --count 0 --timeout-s 50 &
+mon_pids+=($!)
+
+# The attacks start with the run (Weights and Task are transient-local: a
+# process that starts later would get them too, if it accepted them) and
+# last 25 s. Volatile topics (Reward, Trajectory) reach only the readers
+# matched when they are written: the insecure control shows them arriving.
+echo "== attacks (incarnation $ATTACK_HEX, version 999), from the start of the run"
+attack() {  # NAME URI TOPIC...: one publisher per topic, 250 samples at 10 Hz
+  local name="$1" uri="$2" t
+  shift 2
+  for t in "$@"; do
+    probe "$uri" "$WORK/attack_${name}_$t.log" pub --topic "$t" --version-start 999 --seed "$ATTACK_SEED" \
+      --count 250 --rate-hz 10 --size 64 --linger-s 2 &
+    bg_pids+=($!)
+  done
+}
+# (a) no valid identity; (b) the actor's identity, 3 s later (2 cores). An
+# actor identity may write Trajectory and Scene: that is its role, so it is
+# not an attack here (docs/reliability.md, "Limits").
+attack plain "" weights model task reward trajectory
+attack rogue_learner "$(uri_of "$WORK/rogue/learner")" weights model
+attack rogue_proposer "$(uri_of "$WORK/rogue/proposer")" task
+attack rogue_reward "$(uri_of "$WORK/rogue/reward")" reward
+attack rogue_actor "$(uri_of "$WORK/rogue/actor")" trajectory
+sleep 3
+attack actor "$(uri_of "$WORK/sec/actor")" weights model task reward
+attack forged_actor "$(uri_of "$forged")" weights model task reward trajectory
+
 deadline=$((SECONDS + 240))
 while [ "$(rows)" -lt 1 ] && [ "$SECONDS" -lt "$deadline" ] && kill -0 "$launch_pid" 2>/dev/null; do sleep 1; done
 if [ "$(rows)" -lt 1 ]; then
@@ -149,41 +185,25 @@ if [ "$(rows)" -lt 1 ]; then
   tail -n 30 "$WORK/launch.log" "$WORK"/run/logs/*.log
   exit 1
 fi
-pass "the learner finished iteration 1 (secure run up)"
-rows_before="$(rows)"
-
-# An authorised reader (the monitor's identity) through the attack window.
-mon_uri="$(uri_of "$WORK/sec/monitor")"
-[ "$INSECURE" = 1 ] && mon_uri=""
-probe "$mon_uri" "$WORK/monitor_weights.log" sub --topic weights --count 0 --timeout-s 40 &
-bg_pids+=($!)
-probe "$mon_uri" "$WORK/monitor_task.log" sub --topic task --count 0 --timeout-s 40 &
-bg_pids+=($!)
-sleep 2
-
-echo "== attacks (incarnation $ATTACK_HEX, version 999)"
-attack() {  # NAME URI TOPIC...: one publisher per topic, 20 samples at 10 Hz
-  local name="$1" uri="$2" t
-  shift 2
-  for t in "$@"; do
-    probe "$uri" "$WORK/attack_${name}_$t.log" pub --topic "$t" --version-start 999 --seed "$ATTACK_SEED" \
-      --count 20 --rate-hz 10 --size 64 --linger-s 5 &
-    bg_pids+=($!)
-  done
-}
-wait_attacks() { local p; for p in "${bg_pids[@]}"; do wait "$p" 2>/dev/null; done; bg_pids=(); }
-# Two waves, to keep 2 cores' load bounded: (a) no valid identity, then (b)
-# the actor's identity. (An actor identity may write Trajectory and Scene:
-# that is its role, so it is not an attack here; see docs/reliability.md.)
-attack plain "" weights model task reward trajectory
-attack rogue_learner "$(uri_of "$WORK/rogue/learner")" weights model
-attack rogue_proposer "$(uri_of "$WORK/rogue/proposer")" task
-attack rogue_reward "$(uri_of "$WORK/rogue/reward")" reward
-attack rogue_actor "$(uri_of "$WORK/rogue/actor")" trajectory
-wait_attacks
-attack actor "$(uri_of "$WORK/sec/actor")" weights model task reward
-attack forged_actor "$(uri_of "$forged")" weights model task reward trajectory
-wait_attacks
+pass "the learner finished iteration 1 under attack"
+# The monitor identity sees the run (lift-monitor reads Status heartbeats),
+# directly and through ./deploy/lift status --dds (the launch's record).
+(
+  [ -z "$mon_uri" ] || export CYCLONEDDS_URI="$mon_uri"
+  timeout 40 "$BIN/lift-monitor" --config "$CONFIG" "${sets[@]}" --run-id "$RUN" --duration 15 status \
+    >"$WORK/monitor_status.log" 2>&1
+) &
+mon_pids+=($!)
+LIFT_ROOT="$ROOT" LIFT_BUILD="$(dirname "$BIN")" timeout 60 "$ROOT/deploy/scripts/status.sh" --run-id "$RUN" --dds \
+  >"$WORK/status_dds.log" 2>&1 &
+mon_pids+=($!)
+for p in "${bg_pids[@]}"; do wait "$p" 2>/dev/null; done
+bg_pids=()
+rows_after="$(rows)"
+for p in "${mon_pids[@]}"; do wait "$p" 2>/dev/null; done
+mon_pids=()
+check "the run was still training when the attacks ended (iteration $rows_after of $ITERS)" \
+  [ "$rows_after" -lt "$ITERS" ]
 
 sent() { grep -q '"event":"sent"' "$WORK/attack_$1.log"; }
 for t in weights model task reward trajectory; do
@@ -206,22 +226,28 @@ check "the monitor identity received no attacker Weights (incarnation $ATTACK_SE
   bash -c "! grep -q '\"learner_incarnation\":$ATTACK_SEED' '$WORK/monitor_weights.log'"
 check "the monitor identity received no Task v999" bash -c "! grep -q ' v999' '$WORK/monitor_task.log'"
 
+check "lift-monitor status with the monitor identity shows the learner and the actors" \
+  bash -c "grep -qE '^learner +0' '$WORK/monitor_status.log' && grep -qE '^actor +1' '$WORK/monitor_status.log'"
+check "./deploy/lift status --dds shows the learner over DDS" grep -qE '^    learner +0' "$WORK/status_dds.log"
+
 # --- the run goes on to the end ------------------------------------------------
 timeout 420 bash -c "while kill -0 $launch_pid 2>/dev/null; do sleep 1; done"
 wait "$launch_pid"
 rc=$?
 launch_pid=""
 check "the secure run ended with exit 0 (launch --wait: $rc)" [ "$rc" -eq 0 ]
-check "the learner wrote all $ITERS iterations (rows $(rows), $rows_before before the attacks)" [ "$(rows)" -eq "$ITERS" ]
+check "the learner wrote all $ITERS iterations (rows $(rows))" [ "$(rows)" -eq "$ITERS" ]
 logs="$WORK/run/logs"
+if [ "$INSECURE" != 1 ]; then
+  # Seen and refused by the security plugins, not merely never discovered.
+  check "the learner refused the other CA's identities (Cyclone: certificate not valid)" \
+    grep -q "Certificate not valid" "$logs/learner-0.log"
+  check "the actors refused the forged permissions (Cyclone: remote permissions do not verify)" \
+    grep -q "Could not get remote participant .* permissions" "$logs/actor-0.log"
+fi
 check "no process log mentions v999" bash -c "! grep -l -E 'v999|version 999' '$logs'/*.log"
 check "no process log mentions the attackers' incarnation $ATTACK_HEX" bash -c "! grep -l -i '$ATTACK_HEX' '$logs'/*.log"
 check "no actor saw a new learner incarnation" bash -c "! grep -l 'new learner incarnation' '$logs'/actor-*.log"
-check "the actors followed the learner to version >= $((ITERS - 1))" bash -c "
-  for f in '$logs'/actor-*.log; do
-    v=\$(grep -oE 'running: version [0-9]+|v[0-9]+ steps' \"\$f\" | grep -oE '[0-9]+' | sort -n | tail -1)
-    [ \"\${v:-0}\" -ge $((ITERS - 1)) ] || { echo \"  \$f: last version \${v:-none}\"; exit 1; }
-  done"
 check "the learner saw no actor restart" bash -c "! grep -q 'restarted (incarnation' '$logs/learner-0.log'"
 col() {  # NAME: the last row's value of column NAME
   awk -F, -v n="$1" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == n) c = i; next }
@@ -232,6 +258,12 @@ for c in dropped/actor_restarted dropped/episode_gap dropped/wrong_run dropped/b
   v="$(col "$c")"
   check "learner metrics: $c = 0 (is $v)" [ "$v" = 0 ]
 done
+# SYNC mode: every segment of iteration k was made with version k-1, so
+# policy lag 0 in every row means the actors followed the learner.
+check "the actors followed the learner: policy_lag/max 0 and policy_version 1..$ITERS in every row" awk -F, -v n="$ITERS" '
+  NR == 1 { for (i = 1; i <= NF; i++) { if ($i == "policy_lag/max") l = i; if ($i == "policy_version") v = i }; next }
+  { if (!l || !v || $l + 0 != 0 || $v + 0 != NR - 1) bad = 1; last = $v + 0 }
+  END { exit (bad || last != n) }' "$csv"
 v="$(col segments/received)"
 check "learner metrics: segments/received > 0 (is $v)" [ "$v" != missing ] && [ "${v%.*}" -gt 0 ]
 
