@@ -8,7 +8,8 @@
 #                        [--rcvbuf SIZE] [--sndbuf SIZE] [--message-size BYTES]
 #                        [--fragment-size BYTES] [--tag TAG]
 #   ./deploy/lift config --security DIR [--domain D] [--days N] [--identity NAME:ROLE ...]
-#                        [--renew] [--new-ca] [--plugin-dir DIR] | --uri NAME [--base FILE]
+#                        [--revoke NAME ...] [--renew] [--new-ca] [--plugin-dir DIR]
+#                        | --uri NAME [--base FILE]
 #
 #   --peers             every host of the run (this one included), names or IPs
 #   --interface/--address  the local interface to use (default: the one that
@@ -61,7 +62,7 @@ while [ $# -gt 0 ]; do
     --fragment-size) frag="${2:?}"; shift 2 ;;
     --tag) tag="${2:?}"; shift 2 ;;
     -h|--help)
-      sed -n '2,32p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+      sed -n '2,33p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
       echo; echo "config --security:"; "$(dirname "${BASH_SOURCE[0]}")/security.sh" --help | sed 's/^/  /'
       exit 0 ;;
     *) die "unknown option '$1' (see --help)" 2 ;;

@@ -202,7 +202,7 @@ if [ -n "$security_dir" ]; then
   for r in learner reward proposer actor; do
     want_role "$r" || continue
     d="$security_dir/${identity[$r]}"
-    for f in cyclonedds.xml ca.pem cert.pem key.pem governance.p7s permissions.p7s; do
+    for f in cyclonedds.xml ca.pem cert.pem key.pem crl.pem governance.p7s permissions.p7s; do
       [ -r "$d/$f" ] || die "$d/$f is missing or unreadable (identity '${identity[$r]}' for role $r)" 2
     done
     [ "$(cat "$d/role.txt" 2>/dev/null)" = "$r" ] || die "identity '${identity[$r]}' is not a $r (its $d/role.txt)" 2

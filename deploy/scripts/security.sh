@@ -8,20 +8,26 @@
 # and read. See docs/reliability.md ("Security").
 #
 #   ./deploy/lift config --security DIR [--domain D] [--days N]
-#                        [--identity NAME:ROLE ...] [--renew] [--new-ca]
-#                        [--plugin-dir DIR]
+#                        [--identity NAME:ROLE ...] [--revoke NAME ...]
+#                        [--renew] [--new-ca] [--plugin-dir DIR]
 #   ./deploy/lift config --security DIR --uri NAME [--base FILE]
 #
 #   --security DIR   where the files go. DIR/ca/ holds the CA key: keep it
 #                    on the machine that makes identities, never on a run host.
 #                    DIR/<name>/ is everything one process needs (copy only
-#                    that to a host): ca.pem, cert.pem, key.pem,
+#                    that to a host): ca.pem, cert.pem, key.pem, crl.pem,
 #                    governance.p7s, permissions.p7s (+ .xml), cyclonedds.xml.
 #   --domain D       the run's dds.domain (default: any of 0..230)
 #   --days N         validity of certificates and permissions (default 365)
 #   --identity NAME:ROLE  an extra identity with ROLE's permissions (e.g.
 #                    actor-host7:actor), repeatable; the 5 role identities
 #                    learner, reward, proposer, actor, monitor always exist.
+#   --revoke NAME    revoke identity NAME (e.g. a lost actor host's): its
+#                    certificate goes on the CA's revocation list (DIR/crl.pem,
+#                    copied into every identity's directory) and DIR/NAME moves
+#                    to DIR/revoked/ (a role's own identity is made anew).
+#                    Copy the new crl.pem to every host and restart the
+#                    processes: they read it at start.
 #   --renew          new keys and certificates for every identity, from the
 #                    same CA (permissions and governance are always re-signed)
 #   --new-ca         a new CA and everything else new (rotation: every host
@@ -45,16 +51,17 @@ set -euo pipefail
 ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
 say() { printf '\033[1mlift config:\033[0m %s\n' "$*" >&2; }
 die() { printf '\033[1;31mlift config: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
-usage() { sed -n '2,42p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,48p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 
 dir="" domain="" days=365 renew=0 new_ca=0 plugin_dir="" uri_name="" base=""
-extra=()
+extra=() revoke=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --security) dir="${2:?--security needs a directory}"; shift 2 ;;
     --domain) domain="${2:?}"; shift 2 ;;
     --days) days="${2:?}"; shift 2 ;;
     --identity) extra+=("${2:?}"); shift 2 ;;
+    --revoke) revoke+=("${2:?}"); shift 2 ;;
     --renew) renew=1; shift ;;
     --new-ca) new_ca=1; shift ;;
     --plugin-dir) plugin_dir="${2:?}"; shift 2 ;;
@@ -126,6 +133,7 @@ for r in "${roles[@]}"; do role_of[$r]=$r; done
 for e in "${extra[@]}"; do
   [[ "$e" =~ ^([A-Za-z0-9_-]{1,48}):([a-z]+)$ ]] || die "--identity '$e': use NAME:ROLE" 2
   n="${BASH_REMATCH[1]}" r="${BASH_REMATCH[2]}"
+  case "$n" in ca|revoked) die "--identity '$e': '$n' is a reserved name" 2 ;; esac
   [ -n "${pub[$r]+x}" ] || die "--identity '$e': role '$r' is not one of ${roles[*]}" 2
   [ -z "${role_of[$n]+x}" ] || [ "${role_of[$n]}" = "$r" ] || die "--identity '$e': '$n' is already a ${role_of[$n]}" 2
   [ -n "${role_of[$n]+x}" ] || names+=("$n")
@@ -169,6 +177,33 @@ sign() {  # IN OUT: S/MIME signature by the CA (what the access control plugin r
   ssl smime -sign -in "$1" -text -out "$2.tmp" -signer "$ca_pem" -inkey "$ca_key"
   mv -f "$2.tmp" "$2"
 }
+
+# The revocation list: DIR/ca/index.txt is the CA's record (openssl ca); the
+# CRL is remade on every run (valid --days, like the certificates: an
+# expired CRL fails every handshake, so renew both together).
+[ "$new_ca" -eq 0 ] || : >"$dir/ca/index.txt"
+[ -f "$dir/ca/index.txt" ] || : >"$dir/ca/index.txt"
+printf '[ca]\ndefault_ca = lift\n[lift]\ndatabase = %s\ndefault_md = sha256\ndefault_crl_days = %s\n' \
+  "$dir/ca/index.txt" "$days" >"$tmp/ca.cnf"
+for n in "${revoke[@]}"; do
+  [[ "$n" =~ ^[A-Za-z0-9_-]{1,48}$ ]] && [ -f "$dir/$n/cert.pem" ] || die "--revoke '$n': no identity $dir/$n" 2
+  serial="$(openssl x509 -noout -serial -in "$dir/$n/cert.pem" | sed 's/^serial=//')"
+  ssl ca -config "$tmp/ca.cnf" -keyfile "$ca_key" -cert "$ca_pem" -revoke "$dir/$n/cert.pem"
+  mkdir -p "$dir/revoked"
+  mv "$dir/$n" "$dir/revoked/$n-$(date -u +%Y%m%dT%H%M%SZ)"
+  say "revoked '$n' (certificate serial $serial): copy $dir/crl.pem to every host, restart every process"
+  # A role's own identity (learner, ..., actor) is made anew below; an
+  # extra one (--identity) is gone.
+  case " ${roles[*]} " in
+    *" $n "*) ;;
+    *) names_tmp=()
+       for m in "${names[@]}"; do [ "$m" = "$n" ] || names_tmp+=("$m"); done
+       names=("${names_tmp[@]}")
+       unset "role_of[$n]" ;;
+  esac
+done
+ssl ca -config "$tmp/ca.cnf" -keyfile "$ca_key" -cert "$ca_pem" -gencrl -out "$tmp/crl.pem"
+mv -f "$tmp/crl.pem" "$dir/crl.pem"
 
 not_before="$(date -u -d '-1 hour' +%Y-%m-%dT%H:%M:%S)"
 not_after="$(date -u -d "+$days days" +%Y-%m-%dT%H:%M:%S)"
@@ -230,6 +265,7 @@ for n in "${names[@]}"; do
   fi
   cp "$ca_pem" "$d/ca.pem"
   cp "$dir/governance.p7s" "$d/governance.p7s"
+  cp "$dir/crl.pem" "$d/crl.pem"
   subject="$(openssl x509 -noout -subject -nameopt RFC2253 -in "$d/cert.pem" | sed 's/^subject=//')"
   # shellcheck disable=SC2086
   {
@@ -295,6 +331,7 @@ EOF
         <IdentityCA>file:\${LIFT_DDS_SECURITY:-$d}/ca.pem</IdentityCA>
         <IdentityCertificate>file:\${LIFT_DDS_SECURITY:-$d}/cert.pem</IdentityCertificate>
         <PrivateKey>file:\${LIFT_DDS_SECURITY:-$d}/key.pem</PrivateKey>
+        <CRL>file:\${LIFT_DDS_SECURITY:-$d}/crl.pem</CRL>
       </Authentication>
       <AccessControl>
         <Library path="$plugin_dir/libdds_security_ac.so" initFunction="init_access_control" finalizeFunction="finalize_access_control"/>
@@ -310,13 +347,13 @@ EOF
 </CycloneDDS>
 EOF
   chmod 600 "$d/key.pem"
-  chmod 644 "$d/cert.pem" "$d/ca.pem" "$d/governance.p7s" "$d/permissions.xml" "$d/permissions.p7s" \
+  chmod 644 "$d/cert.pem" "$d/ca.pem" "$d/crl.pem" "$d/governance.p7s" "$d/permissions.xml" "$d/permissions.p7s" \
     "$d/cyclonedds.xml" "$d/role.txt"
   chmod 755 "$d"
 done
 chmod 700 "$dir/ca"
 chmod 755 "$dir"
-chmod 644 "$dir/governance.xml" "$dir/governance.p7s" "$ca_pem"
+chmod 644 "$dir/governance.xml" "$dir/governance.p7s" "$dir/crl.pem" "$ca_pem"
 
 say "wrote $dir: CA $ca_pem, ${#names[@]} identities (${made} new keys): ${names[*]}"
 say "valid until $not_after UTC (--days $days); domain ${domain:-0..230}"

@@ -6,7 +6,8 @@
 #       identities of another CA (a rogue learner, proposer, reward server),
 #   (b) a participant holding the actor's identity: with the actor's own
 #       permissions (its writers are refused locally), and with forged
-#       allow-everything permissions signed by another CA,
+#       allow-everything permissions signed by another CA; and one holding
+#       a revoked actor identity (on the CA's revocation list),
 # each publishing Weights v999 with a new learner incarnation, Model, a Task
 # (v999), a Reward and a Trajectory of actor 0 under a new incarnation.
 # Checks: the attackers did write (and the same publisher is seen without
@@ -18,8 +19,8 @@
 #
 #   tests/security/security_test.sh [--keep]     (LIFT_BIN_DIR: binaries)
 #
-# Env: LIFT_TEST_DDS_DOMAIN (default 77), LIFT_TEST_ITERATIONS (default 40:
-# the run must outlast the 25 s of attacks, which is checked),
+# Env: LIFT_TEST_DDS_DOMAIN (default 77), LIFT_TEST_ITERATIONS (default 60:
+# the run must outlast the 20 s of attacks, which is checked),
 # LIFT_TEST_INSECURE=1: the same run and attacks WITHOUT security, and the
 # test then expects the attack checks to fail (shows the checks can fail).
 set -uo pipefail
@@ -30,7 +31,7 @@ keep=0
 ROOT="${LIFT_SOURCE_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
 BIN="${LIFT_BIN_DIR:-$ROOT/build/bin}"
 DOMAIN="${LIFT_TEST_DDS_DOMAIN:-77}"
-ITERS="${LIFT_TEST_ITERATIONS:-40}"
+ITERS="${LIFT_TEST_ITERATIONS:-60}"
 INSECURE="${LIFT_TEST_INSECURE:-0}"
 CONFIG="$ROOT/deploy/configs/tiny.textproto"
 for b in lift-proposer lift-reward lift-learner lift-actor lift-vlm lift-monitor lift-dds-probe; do
@@ -84,7 +85,18 @@ sec() { "$ROOT/deploy/scripts/security.sh" "$@"; }
 
 # --- the files: the run's CA and identities, a rogue CA, a forged actor ----
 echo "== security files ($WORK)"
-sec --security "$WORK/sec" --domain "$DOMAIN" >"$WORK/sec.log" 2>&1 || { cat "$WORK/sec.log"; exit 1; }
+sec --security "$WORK/sec" --domain "$DOMAIN" --identity actor-lost:actor >"$WORK/sec.log" 2>&1 \
+  || { cat "$WORK/sec.log"; exit 1; }
+# A lost actor host: its identity is revoked (the CRL every process reads);
+# the attacker keeps a copy of its files.
+cp -r "$WORK/sec/actor-lost" "$WORK/revoked"
+sed -i "s|\${LIFT_DDS_SECURITY:-[^}]*}|$WORK/revoked|g" "$WORK/revoked/cyclonedds.xml"
+sec --security "$WORK/sec" --domain "$DOMAIN" --revoke actor-lost >>"$WORK/sec.log" 2>&1 \
+  || { cat "$WORK/sec.log"; exit 1; }
+check "the lost actor's certificate is valid for the CA" \
+  bash -c "openssl verify -CAfile '$WORK/sec/ca/ca.pem' '$WORK/revoked/cert.pem' >/dev/null"
+check "the lost actor's certificate is revoked by the run's CRL" \
+  bash -c "! openssl verify -crl_check -CAfile '$WORK/sec/ca/ca.pem' -CRLfile '$WORK/sec/crl.pem' '$WORK/revoked/cert.pem' >/dev/null 2>&1"
 sec --security "$WORK/rogue" --domain "$DOMAIN" >"$WORK/rogue.log" 2>&1 || { cat "$WORK/rogue.log"; exit 1; }
 for f in governance.p7s actor/permissions.p7s learner/permissions.p7s; do
   check "$f verifies against the run's CA" \
@@ -102,6 +114,7 @@ forged="$WORK/forged"
 mkdir -p "$forged"
 cp "$WORK/sec/actor/key.pem" "$WORK/sec/actor/cert.pem" "$forged/"
 cp "$WORK/sec/ca/ca.pem" "$forged/identity_ca.pem"
+cp "$WORK/sec/crl.pem" "$forged/crl.pem"
 cp "$WORK/rogue/ca/ca.pem" "$forged/permissions_ca.pem"
 cp "$WORK/rogue/governance.p7s" "$forged/governance.p7s"
 sed -e "s|<subject_name>.*</subject_name>|<subject_name>$(sed -n 's|.*<subject_name>\(.*\)</subject_name>.*|\1|p' "$WORK/sec/actor/permissions.xml")</subject_name>|" \
@@ -154,15 +167,15 @@ mon_pids+=($!)
 
 # The attacks start with the run (Weights and Task are transient-local: a
 # process that starts later would get them too, if it accepted them) and
-# last 25 s. Volatile topics (Reward, Trajectory) reach only the readers
+# last 20 s. Volatile topics (Reward, Trajectory) reach only the readers
 # matched when they are written: the insecure control shows them arriving.
 echo "== attacks (incarnation $ATTACK_HEX, version 999), from the start of the run"
-attack() {  # NAME URI TOPIC...: one publisher per topic, 250 samples at 10 Hz
+attack() {  # NAME URI TOPIC...: one publisher per topic, 200 samples at 10 Hz
   local name="$1" uri="$2" t
   shift 2
   for t in "$@"; do
     probe "$uri" "$WORK/attack_${name}_$t.log" pub --topic "$t" --version-start 999 --seed "$ATTACK_SEED" \
-      --count 250 --rate-hz 10 --size 64 --linger-s 2 &
+      --count 200 --rate-hz 10 --size 64 --linger-s 2 &
     bg_pids+=($!)
   done
 }
@@ -177,6 +190,7 @@ attack rogue_actor "$(uri_of "$WORK/rogue/actor")" trajectory
 sleep 3
 attack actor "$(uri_of "$WORK/sec/actor")" weights model task reward
 attack forged_actor "$(uri_of "$forged")" weights model task reward trajectory
+attack revoked_actor "$(uri_of "$WORK/revoked")" trajectory
 
 deadline=$((SECONDS + 240))
 while [ "$(rows)" -lt 1 ] && [ "$SECONDS" -lt "$deadline" ] && kill -0 "$launch_pid" 2>/dev/null; do sleep 1; done
@@ -214,6 +228,7 @@ check "rogue learner wrote weights" sent rogue_learner_weights
 check "rogue proposer wrote task" sent rogue_proposer_task
 check "rogue reward server wrote reward" sent rogue_reward_reward
 check "rogue actor wrote trajectory" sent rogue_actor_trajectory
+check "revoked actor wrote trajectory" sent revoked_actor_trajectory
 if [ "$INSECURE" != 1 ]; then
   for t in weights model task reward; do
     check "the actor identity's $t writer is refused (its own permissions)" \
@@ -244,6 +259,8 @@ if [ "$INSECURE" != 1 ]; then
     grep -q "Certificate not valid" "$logs/learner-0.log"
   check "the actors refused the forged permissions (Cyclone: remote permissions do not verify)" \
     grep -q "Could not get remote participant .* permissions" "$logs/actor-0.log"
+  check "the learner refused the revoked actor identity (Cyclone: certificate revoked)" \
+    grep -q "certificate revoked" "$logs/learner-0.log"
 fi
 check "no process log mentions v999" bash -c "! grep -l -E 'v999|version 999' '$logs'/*.log"
 check "no process log mentions the attackers' incarnation $ATTACK_HEX" bash -c "! grep -l -i '$ATTACK_HEX' '$logs'/*.log"

@@ -6,7 +6,8 @@
 #   ./deploy/lift config --security deploy/k8s/secure/security --domain 0
 #   kubectl apply -k deploy/k8s/secure
 # Re-running config --security (new keys with --renew, a new CA with
-# --new-ca) changes the Secrets' names (hash suffix): apply rolls every pod.
+# --new-ca, a revocation with --revoke NAME) changes the Secrets' names (hash
+# suffix): apply rolls every pod.
 # See docs/reliability.md ("Security") and docs/deployment.md.
 apiVersion: kustomize.config.k8s.io/v1beta1
 kind: Kustomization
@@ -19,6 +20,7 @@ secretGenerator:
       - security/learner/ca.pem
       - security/learner/cert.pem
       - security/learner/key.pem
+      - security/learner/crl.pem
       - security/learner/governance.p7s
       - security/learner/permissions.p7s
       - security/learner/cyclonedds.xml
@@ -27,6 +29,7 @@ secretGenerator:
       - security/proposer/ca.pem
       - security/proposer/cert.pem
       - security/proposer/key.pem
+      - security/proposer/crl.pem
       - security/proposer/governance.p7s
       - security/proposer/permissions.p7s
       - security/proposer/cyclonedds.xml
@@ -35,6 +38,7 @@ secretGenerator:
       - security/reward/ca.pem
       - security/reward/cert.pem
       - security/reward/key.pem
+      - security/reward/crl.pem
       - security/reward/governance.p7s
       - security/reward/permissions.p7s
       - security/reward/cyclonedds.xml
@@ -43,6 +47,7 @@ secretGenerator:
       - security/actor/ca.pem
       - security/actor/cert.pem
       - security/actor/key.pem
+      - security/actor/crl.pem
       - security/actor/governance.p7s
       - security/actor/permissions.p7s
       - security/actor/cyclonedds.xml
@@ -51,6 +56,7 @@ secretGenerator:
       - security/monitor/ca.pem
       - security/monitor/cert.pem
       - security/monitor/key.pem
+      - security/monitor/crl.pem
       - security/monitor/governance.p7s
       - security/monitor/permissions.p7s
       - security/monitor/cyclonedds.xml
