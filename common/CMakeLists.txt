@@ -13,6 +13,7 @@ target_include_directories(lift_common PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/includ
 lift_add_test(NAME lift_common_tests
   SOURCES src/hash_test.cc src/files_test.cc src/metrics_test.cc src/progress_test.cc
           src/config_test.cc src/model_manifest_test.cc src/workers_test.cc src/batch_queue_test.cc
+          src/ports_test.cc
   DEPS lift::common
   TIMEOUT 60)
 
