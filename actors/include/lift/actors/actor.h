@@ -1,6 +1,7 @@
 // The actor process (lift-actor): K environments of the embedded world,
 // batched policy inference over them, Trajectory segments to the reward
-// shard and the learner.
+// shard and the learner. The behaviour is ActorCore (actor_core.h, no DDS);
+// Actor is its DDS adapter: topics as ports, the Status heartbeat.
 //
 // Data flow: Model + Weights + Tasks + TaskEmbeddings (DDS, transient-local)
 // -> one lift::policy::BatchedRollout (K worlds, the acting policy) -> Scene
@@ -22,6 +23,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "lift/actors/actor_core.h"  // ActorStats
 #include "lift/common/config.h"
 #include "lift/common/stop.h"
 #include "run_config.pb.h"
@@ -31,14 +33,6 @@ namespace lift::actors {
 // Checks the actor section (and the fields the actor relies on); throws
 // ConfigError with file:line.
 void ValidateActorConfig(const config::RunConfig& cfg, const ConfigSource& source);
-
-struct ActorStats {
-  int64_t env_steps = 0;
-  int64_t episodes = 0;
-  int64_t segments_written = 0;
-  int64_t segments_dropped = 0;
-  double seconds = 0;  // from the first step
-};
 
 class Actor {
  public:
