@@ -738,11 +738,12 @@ LearnerResult Learner::Impl::Run() {
     const double per_iter = elapsed / static_cast<double>(iteration - first_iteration);
     Log()->info("iteration {}/{} v{} | env steps/s {:.1f} | reward raw {:.3f} stabilized return {:.4f} | "
                 "success (train) {:.2f} | rewarded {}/{} successes, {} failures | kl prior {:.4f} old {:.4f} | "
-                "{} eps {:.1f}s (wait {:.0f}% prep {:.0f}% epochs {:.0f}%) | ETA {}",
+                "{} eps {:.1f}s (wait {:.0f}% batch {:.0f}% prep {:.0f}% epochs {:.0f}%) | ETA {}",
                 iteration.load(), total, version.load(), env_rate, raw_sum / n_steps, return_sum / n_ep,
                 successes / n_ep, agreement_all.rewarded_successes, agreement_all.successes(),
                 agreement_all.rewarded_failures, stats.kl_prior, stats.kl_old, episodes.size(), iter_seconds,
-                100 * wait_s / total_s, 100 * prepare_s / total_s, 100 * epochs_s / total_s,
+                100 * wait_s / total_s, 100 * batch_s / total_s, 100 * prepare_s / total_s,
+                100 * epochs_s / total_s,
                 FormatDuration(per_iter * static_cast<double>(total - iteration)));
 
     // 6. Checkpoint (a failed write is retried at the next iteration).
