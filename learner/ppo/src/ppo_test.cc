@@ -8,23 +8,15 @@
 
 #include <gtest/gtest.h>
 
+#include "lift/policy/testing.h"
 #include "lift/world/action.h"
 
 namespace lift::ppo {
 namespace {
 
 lift::config::PolicyConfig Tiny() {
-  lift::config::PolicyConfig c;
-  c.set_height(16);
-  c.set_width(16);
-  c.set_hidden(32);
-  c.set_layers(2);
-  c.set_heads(2);
-  c.set_context(4);
+  lift::config::PolicyConfig c = lift::policy::testing::TinyConfig();
   c.set_adapter_factor(2);  // 16 adapter units: a 4-unit adapter can start all-dead
-  c.set_instruction_dim(8);
-  c.set_cnn_width(4);
-  c.set_mlp_ratio(2);
   return c;
 }
 
