@@ -200,6 +200,9 @@ if [ "$(rows)" -lt 1 ]; then
   exit 1
 fi
 pass "the learner finished iteration 1 under attack"
+# The overlap, whatever the machine's speed: attackers still sending now.
+attackers_alive=0
+for p in "${bg_pids[@]}"; do kill -0 "$p" 2>/dev/null && attackers_alive=$((attackers_alive + 1)); done
 # The monitor identity sees the run (lift-monitor reads Status heartbeats),
 # directly and through ./deploy/lift status --dds (the launch's record).
 (
@@ -216,8 +219,8 @@ bg_pids=()
 rows_after="$(rows)"
 for p in "${mon_pids[@]}"; do wait "$p" 2>/dev/null; done
 mon_pids=()
-check "the run was still training when the attacks ended (iteration $rows_after of $ITERS)" \
-  [ "$rows_after" -lt "$ITERS" ]
+check "the attacks overlapped the training ($attackers_alive attackers still sending after iteration 1; iteration $rows_after of $ITERS when they ended)" \
+  [ "$attackers_alive" -gt 0 ]
 
 sent() { grep -q '"event":"sent"' "$WORK/attack_$1.log"; }
 for t in weights model task reward trajectory; do
