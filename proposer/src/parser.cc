@@ -68,18 +68,56 @@ const BareToken kBareTokens[] = {
 
 const std::string kFullWidthBar = "\xef\xbd\x9c";  // DeepSeek writes <｜end▁of▁sentence｜>
 
-// The effect of a "<|name|>" token by its name (lower case, '▁' as '_').
-TokenEffect PipedTokenEffect(const std::string& name) {
+// The effect of a "<|name|>" or unknown "<name>" token by its name (lower
+// case, '▁' as '_', a "_token" suffix dropped: Cohere's
+// <|END_OF_TURN_TOKEN|>, <|CHATBOT_TOKEN|>). Names outside the tables are
+// classified by their shape, so that templates not listed here still end the
+// answer ("<end_of_utterance>", "<|eos_id|>") or open a turn ("<|user_token|>").
+TokenEffect PipedTokenEffect(std::string name) {
   static const std::set<std::string> kEnd = {"eot_id", "im_end", "end", "endoftext", "end_of_text",
                                              "eos", "eot", "eom_id", "return", "end_of_sentence",
-                                             "end_of_turn", "endofturn"};
-  static const std::set<std::string> kRole = {"im_start", "start_header_id", "start"};
-  static const std::set<std::string> kPrompt = {"user", "system", "human", "tool", "developer"};
+                                             "end_of_turn", "endofturn", "stop", "eom"};
+  static const std::set<std::string> kRole = {"im_start", "start_header_id", "start",
+                                              "start_of_turn"};
+  static const std::set<std::string> kPrompt = {"user", "system", "human", "tool", "developer",
+                                                "prompter", "instruction", "inst", "sys"};
+  static const std::set<std::string> kAnswer = {"assistant", "chatbot", "bot", "model", "gpt",
+                                                "response", "answer"};
+  constexpr const char* kSuffix = "_token";
+  if (name.size() > 6 && name.compare(name.size() - 6, 6, kSuffix) == 0) name.resize(name.size() - 6);
   if (kEnd.count(name)) return TokenEffect::kEndOfTurn;
   if (kRole.count(name)) return TokenEffect::kRoleFollows;
-  if (name == "assistant") return TokenEffect::kAnswerTurn;
+  if (kAnswer.count(name)) return TokenEffect::kAnswerTurn;
   if (kPrompt.count(name)) return TokenEffect::kPromptTurn;
+  for (const char* prefix : {"end_of_", "endof", "eos", "eot", "eom"}) {
+    if (name.rfind(prefix, 0) == 0) return TokenEffect::kEndOfTurn;
+  }
   return TokenEffect::kSeparator;
+}
+
+// A bare "<name>" or "</name>" (letters, digits, '_'; at most 48 bytes) that
+// no table knows: a closing tag ("</b>", "</answer>") or an HTML emphasis
+// tag is a space; an opening tag counts only when it reads as a special
+// token (a '_' in the name, or a name the tables classify), so that text
+// such as "walk to the <left> side" stays.
+bool MatchGenericTag(const std::string& s, size_t pos, size_t* end, TokenEffect* effect) {
+  size_t i = pos + 1;
+  const bool closing = i < s.size() && s[i] == '/';
+  if (closing) ++i;
+  const size_t name_start = i;
+  constexpr size_t kMaxNameBytes = 48;
+  while (i < s.size() && i - name_start <= kMaxNameBytes &&
+         (std::isalnum(static_cast<unsigned char>(s[i])) || s[i] == '_')) {
+    ++i;
+  }
+  if (i == name_start || i >= s.size() || s[i] != '>' || !IsAlpha(s[name_start])) return false;
+  const std::string name = Lower(s.substr(name_start, i - name_start));
+  static const std::set<std::string> kHtml = {"b", "i", "em", "strong", "u", "code", "p", "br"};
+  *end = i + 1;
+  *effect = closing ? TokenEffect::kSeparator : PipedTokenEffect(name);
+  if (*effect == TokenEffect::kRoleFollows) *effect = TokenEffect::kSeparator;
+  return closing || *effect != TokenEffect::kSeparator || kHtml.count(name) ||
+         name.find('_') != std::string::npos;
 }
 
 // A chat token starting at s[pos]: its length and effect (a role word after
@@ -97,19 +135,24 @@ bool MatchChatToken(const std::string& s, size_t pos, size_t* length, TokenEffec
     std::string bar;
     if (s.compare(pos, 2, "<|") == 0) bar = "|";
     if (s.compare(pos, 1 + kFullWidthBar.size(), "<" + kFullWidthBar) == 0) bar = kFullWidthBar;
-    if (bar.empty()) return false;
+    if (bar.empty()) {
+      if (s[pos] != '<' || !MatchGenericTag(s, pos, &end, effect)) return false;
+      *length = end - pos;
+      return true;
+    }
     const size_t name_start = pos + 1 + bar.size();
-    const size_t close = s.find(bar + ">", name_start);
     constexpr size_t kMaxNameBytes = 48;
-    if (close == std::string::npos || close - name_start > kMaxNameBytes) return false;
-    std::string name = Lower(s.substr(name_start, close - name_start));
+    // Searched in a bounded window: a reply full of "<|" stays linear.
+    const size_t close = s.substr(name_start, kMaxNameBytes + bar.size() + 1).find(bar + ">");
+    if (close == std::string::npos || close > kMaxNameBytes) return false;
+    std::string name = Lower(s.substr(name_start, close));
     if (name.empty() || std::any_of(name.begin(), name.end(), [](char c) {
           return std::isspace(static_cast<unsigned char>(c)) || c == '<' || c == '>';
         })) {
       return false;
     }
     ReplaceAll(&name, "\xe2\x96\x81", "_");  // SentencePiece's '▁'
-    end = close + bar.size() + 1;
+    end = name_start + close + bar.size() + 1;
     *effect = PipedTokenEffect(name);
   }
   if (*effect == TokenEffect::kRoleFollows) {
@@ -140,6 +183,13 @@ size_t TruncatedTokenStart(const std::string& s) {
   const std::string fragment = s.substr(start, end - start);
   if (fragment.find_first_of(">] \t\n") != std::string::npos) return std::string::npos;
   if (fragment.compare(0, 2, "<|") == 0 || fragment.compare(0, 4, "<" + kFullWidthBar) == 0) {
+    return start;
+  }
+  // "<end_of_utt", "</answ": a task has no '<', so any unclosed tag is a cut token.
+  if (fragment[0] == '<' && fragment.size() > 1 &&
+      std::all_of(fragment.begin() + 1, fragment.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/';
+      })) {
     return start;
   }
   for (const BareToken& t : kBareTokens) {
@@ -201,19 +251,29 @@ std::string Asciify(std::string s) {
   ReplaceAll(&s, "\xe2\x80\x94", " - ");  // em dash
   ReplaceAll(&s, "\xe2\x80\xa2", "-");    // bullet
   ReplaceAll(&s, "\xef\xbc\x9a", ":");    // full-width colon
+  for (const char* quote : {"\xc2\xab", "\xc2\xbb", "\xe2\x80\x9e", "\xe2\x80\xb9", "\xe2\x80\xba",
+                            "\xe3\x80\x8c", "\xe3\x80\x8d"}) {
+    ReplaceAll(&s, quote, "\"");  // guillemets, low-9 and CJK corner quotes
+  }
+  ReplaceAll(&s, "__", "");  // markdown bold as "__Target Task__"
+  ReplaceAll(&s, "~~", "");
   s.erase(std::remove_if(s.begin(), s.end(), [](char c) { return c == '*' || c == '`' || c == '#'; }),
           s.end());
   return s;
 }
 
-// Strips "1.", "2)", "-", "+", "a." bullets; true when there was one.
+// Strips "1.", "2)", "-", "+", "a)", "b." bullets; true when there was one.
+// A markdown quote marker ("> ") goes too, without counting as a bullet.
 bool StripBullet(std::string* line) {
   std::string s = Trim(*line);
+  while (!s.empty() && s[0] == '>') s = Trim(s.substr(1));
   bool any = false;
   while (!s.empty()) {
     size_t i = 0;
     if (s[0] == '-' || s[0] == '+') {
       i = 1;
+    } else if (IsAlpha(s[0]) && s.size() > 2 && (s[1] == ')' || s[1] == '.') && s[2] == ' ') {
+      i = 2;  // "a) milk the cow", "b. shear a sheep"
     } else if (std::isdigit(static_cast<unsigned char>(s[0]))) {
       while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i;
       if (i < s.size() && (s[i] == '.' || s[i] == ')' || s[i] == ':')) {
@@ -250,7 +310,8 @@ const Label kLabels[] = {
     {"target", Kind::kTarget},            {"option", Kind::kTarget},
     {"task", Kind::kTarget},              {"skill", Kind::kTarget},
     {"answer", Kind::kTarget},            {"response", Kind::kResponse},
-    {"input", Kind::kInput},
+    {"input", Kind::kInput},              {"user", Kind::kInput},
+    {"human", Kind::kInput},  // a new prompt turn the server did not stop at ("USER: thanks")
 };
 
 // Where the text after a label starts, npos when no separator follows it:
@@ -390,9 +451,35 @@ std::vector<std::string> SplitEnumeration(const std::string& s) {
   return out;
 }
 
+bool CouldStartAction(const std::string& word);  // below, with the word lists
+
+// "milk a cow or shear a sheep" -> {"milk a cow", "shear a sheep"}: an "or"
+// between two phrases of two words or more, the second led by a possible
+// action; "kill a zombie or a spider" and "collect wood or stone" stay one.
+std::vector<std::string> SplitAlternatives(const std::string& part) {
+  std::vector<std::string> out;
+  std::string rest = part;
+  for (size_t pos = Lower(rest).find(" or "); pos != std::string::npos;
+       pos = Lower(rest).find(" or ", pos + 1)) {
+    const std::string left = Trim(rest.substr(0, pos));
+    const std::string right = Trim(rest.substr(pos + 4));
+    const size_t space = right.find(' ');
+    const std::string next = Lower(right.substr(0, space));
+    if (left.find(' ') == std::string::npos || space == std::string::npos ||
+        !CouldStartAction(next)) {
+      continue;
+    }
+    out.push_back(left);
+    rest = right;
+    pos = 0;
+  }
+  out.push_back(rest);
+  return out;
+}
+
 // Candidate tasks in one piece of text: quoted part, inline enumeration,
 // explanation cut, then split at ',' and ';' (a leading "and"/"or" of the
-// last item dropped).
+// last item dropped) and at an "or" between alternatives.
 std::vector<std::string> Candidates(const std::string& text, bool prefer_quoted) {
   std::string whole = text;
   std::string inner;
@@ -407,7 +494,9 @@ std::vector<std::string> Candidates(const std::string& text, bool prefer_quoted)
         for (const char* conjunction : {"and ", "or "}) {
           if (Lower(part).rfind(conjunction, 0) == 0) part = Trim(part.substr(std::string(conjunction).size()));
         }
-        if (!part.empty()) out.push_back(part);
+        if (!part.empty()) {
+          for (std::string& alternative : SplitAlternatives(part)) out.push_back(std::move(alternative));
+        }
         start = i + 1;
       }
     }
@@ -597,7 +686,8 @@ const std::set<std::string> kNotAnAction = {
     "although", "though", "however", "therefore", "not", "yes", "ok", "okay", "sure", "hello",
     "hi", "hey", "thanks", "thank", "unfortunately", "probably", "maybe", "perhaps",
     "actually", "basically", "honestly", "well", "hmm", "um", "uh", "oh", "certainly",
-    "absolutely", "indeed", "also", "very", "really"};
+    "absolutely", "indeed", "also", "very", "really", "none", "nothing", "something",
+    "anything", "everything", "nobody", "either", "neither", "let's", "lets"};
 
 // Actions that are a task without an object (the paper's table has
 // "explore" and "observe"); any other single word is no instruction.
@@ -614,6 +704,82 @@ const std::set<std::string> kStandaloneActions = {
 // the cow you are facing").
 const std::set<std::string> kCopulas = {"is", "are", "am", "was", "were"};
 constexpr size_t kMaxSubjectWords = 2;
+
+bool CouldStartAction(const std::string& word) {
+  return !word.empty() && !kNotAnAction.count(word) && IsAlpha(word[0]);
+}
+
+// A suggestion's lead-in before the instruction, removed so that the action
+// leads: "let's kill the zombie", "you could collect logs", "i think you
+// should milk the cow", "i would suggest to shear the sheep", "i suggest
+// milking the cow", "i would chop a tree", "either milk a cow". Only a
+// subject with a modal or a verb of suggesting goes; "i like cows" and
+// "you are near a cow" stay (and fail the shape check).
+std::string StripLeadIn(const std::string& task) {
+  std::vector<std::string> w;
+  for (size_t start = 0; start <= task.size();) {
+    size_t end = task.find(' ', start);
+    if (end == std::string::npos) end = task.size();
+    w.push_back(Lower(task.substr(start, end - start)));
+    start = end + 1;
+  }
+  auto is = [&](size_t k, std::initializer_list<const char*> set) {
+    return k < w.size() && std::any_of(set.begin(), set.end(), [&](const char* x) { return w[k] == x; });
+  };
+  size_t i = 0;
+  bool lead = false;
+  if (is(0, {"let's", "lets"})) {
+    i = 1;
+    lead = true;
+  } else if (is(0, {"let"}) && is(1, {"us"})) {
+    i = 2;
+    lead = true;
+  } else if (is(0, {"either"})) {
+    i = 1;
+    lead = true;
+  } else {
+    bool suggesting = false;
+    bool hedged = false;
+    if (is(i, {"i", "we", "i'd", "we'd", "i'll", "we'll"})) {
+      size_t j = i + 1;
+      while (is(j, {"think", "believe", "guess", "feel", "would", "will", "strongly", "really",
+                    "personally", "definitely", "then", "that"})) {
+        ++j;
+      }
+      if (is(j, {"suggest", "recommend", "propose", "advise"})) {
+        suggesting = true;
+        ++j;
+        if (is(j, {"that"})) ++j;
+      }
+      hedged = j > i + 1 || w[0].find('\'') != std::string::npos;  // "i'd milk a cow"
+      i = j;
+    }
+    size_t j = i;
+    if (is(j, {"you", "we", "one"})) {
+      ++j;
+    } else if (is(j, {"the"}) && is(j + 1, {"player", "agent"})) {
+      j += 2;
+    }
+    const bool subject = j > i;
+    if (is(j, {"should", "could", "can", "might", "must", "may", "shall", "would", "will"})) {
+      ++j;
+      lead = true;
+    } else if (is(j, {"need", "ought", "have", "want"}) && is(j + 1, {"to"})) {
+      j += 2;
+      lead = true;
+    } else {
+      lead = suggesting || (!subject && hedged);
+    }
+    i = j;
+  }
+  if (!lead) return task;
+  while (is(i, {"try", "want", "go", "like"}) && is(i + 1, {"to"})) i += 2;
+  if (is(i, {"to"})) ++i;
+  if (i >= w.size()) return task;
+  std::string out;
+  for (size_t k = i; k < w.size(); ++k) out += (out.empty() ? "" : " ") + w[k];
+  return out;
+}
 
 Status Rejected(const std::string& reason, const std::string& why, const std::string& task) {
   return Status::InvalidArgument(reason + ": " + why + ": '" + task + "'");
@@ -676,11 +842,38 @@ Status CheckTaskShape(const std::string& task) {
   return Status::Ok();
 }
 
+namespace {
+
+// One raw candidate target -> its normal form (lead-in removed) and
+// whether it is acceptable. A refusal or question is judged before the
+// lead-in goes ("i will not help" must not become "not help").
+Status CheckCandidate(const std::string& raw, const ParseOptions& options, std::string* task) {
+  *task = NormalizeTask(raw);
+  const std::string stripped = StripLeadIn(*task);
+  if (stripped != *task) {
+    const std::string before = RejectReason(CheckTaskShape(*task));
+    if (before != "refusal" && before != "question") *task = stripped;
+  }
+  Status s = CheckTask(*task, options);
+  // Prose is usually long too; "not an instruction" says more than its length.
+  if (s.ok() || RejectReason(s) == "too_long") {
+    const Status shape = CheckTaskShape(*task);
+    if (!shape.ok()) s = shape;
+  }
+  return s;
+}
+
+}  // namespace
+
 Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& options) {
+  if (reply.size() > kMaxReplyBytes) {
+    return Status::InvalidArgument("too_long: the reply has " + std::to_string(reply.size()) +
+                                   " bytes (max " + std::to_string(kMaxReplyBytes) + ")");
+  }
   std::string text = reply;
   text.erase(std::remove(text.begin(), text.end(), '\r'), text.end());
   // Reasoning models put their deliberation in <think>...</think> first.
-  for (size_t open = text.find("<think>"); open != std::string::npos; open = text.find("<think>")) {
+  for (size_t open = text.find("<think>"); open != std::string::npos; open = text.find("<think>", open)) {
     const size_t close = text.find("</think>", open);
     text.erase(open, close == std::string::npos ? std::string::npos : close + 8 - open);
   }
@@ -769,7 +962,20 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
         std::string line = body;
         if (IsIntro(line)) {
           const size_t colon = line.find(": ");
-          if (colon == std::string::npos) continue;
+          if (colon == std::string::npos) {
+            // "I would suggest to shear the sheep.": an intro that holds the
+            // task; one that does not ("Sure!") leaves the slot to the next line.
+            bool any = false;
+            std::string task;
+            for (const auto& c : Candidates(line, true)) {
+              if (!unlabeled_taken && CheckCandidate(c, options, &task).ok()) {
+                target_texts.push_back(c);
+                any = true;
+              }
+            }
+            unlabeled_taken = unlabeled_taken || any;
+            continue;
+          }
           line = line.substr(colon + 2);
         }
         if (!unlabeled_taken || seg.bulleted) {
@@ -783,14 +989,9 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
   ParsedReply out;
   std::vector<Status> rejections;
   for (const std::string& raw : target_texts) {
-    const std::string task = NormalizeTask(raw);
+    std::string task;
+    const Status s = CheckCandidate(raw, options, &task);
     out.candidates.push_back(task);
-    Status s = CheckTask(task, options);
-    // Prose is usually long too; "not an instruction" says more than its length.
-    if (s.ok() || RejectReason(s) == "too_long") {
-      const Status shape = CheckTaskShape(task);
-      if (!shape.ok()) s = shape;
-    }
     if (!s.ok()) {
       rejections.push_back(s);
     } else if (out.target.empty()) {
@@ -800,8 +1001,8 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
   if (out.target.empty()) return WhyNoTarget(text, rejections);
   for (const std::string& raw : negative_texts) {
     if (static_cast<int>(out.negatives.size()) >= options.max_negatives) break;
-    const std::string task = NormalizeTask(raw);
-    if (task == out.target || !CheckTask(task, options).ok() || !CheckTaskShape(task).ok()) continue;
+    std::string task;
+    if (!CheckCandidate(raw, options, &task).ok() || task == out.target) continue;
     AddUnique(&out.negatives, task);
   }
   return out;

@@ -236,7 +236,7 @@ TEST(ParserTest, ReplyCorpus) {
   EXPECT_GE(replies, 40);
   for (const char* kind : {"plain", "eos_token", "chat_template", "separator", "list", "quotes",
                            "explanation", "several", "intro", "json", "refusal", "question",
-                           "empty", "over_long", "no_action", "no_target"}) {
+                           "empty", "over_long", "no_action", "no_target", "lead_in"}) {
     EXPECT_EQ(kinds.count(kind), 1u) << "no reply of kind " << kind;
   }
 }
@@ -258,6 +258,19 @@ TEST(ParserTest, ChatTokensAreNotPartOfTheTask) {
   r = ParseReply("Target Task: walk to the <left> side");
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->target, "walk to the <left> side");
+}
+
+TEST(ParserTest, HugeRepliesAreRejectedUnread) {
+  const Result<ParsedReply> r = ParseReply("Target Task: milk a cow " + std::string(kMaxReplyBytes, 'o'));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(RejectReason(r.status()), "too_long");
+  // Just under the bound, a reply full of token openers parses (and fast: the
+  // token match looks at a bounded window).
+  std::string many;
+  while (many.size() + 40 < kMaxReplyBytes) many += "<|x ";
+  const Result<ParsedReply> ok = ParseReply(many + "\nTarget Task: milk a cow");
+  ASSERT_TRUE(ok.ok()) << ok.status().ToString();
+  EXPECT_EQ(ok->target, "milk a cow");
 }
 
 TEST(ParserTest, TaskShape) {

@@ -5,7 +5,11 @@
 // Cleaned first: <think>...</think> blocks; chat-template and
 // end-of-sequence tokens anywhere (</s>, <s>, <|eot_id|>, <|im_end|>,
 // <|im_start|>assistant, <|end|>, <|endoftext|>, <end_of_turn>, [INST] and
-// [/INST], any <|name|>), also one cut off at the end ("milk a cow</s").
+// [/INST], any <|name|>; an unknown <name_with_underscores> or closing
+// tag; a "_token" suffix as in Cohere's <|END_OF_TURN_TOKEN|>), also one cut
+// off at the end ("milk a cow</s", "<end_of_utt"). Names are classified by
+// shape, not only by table: "end_of_*", "eos*", "eot*" end the answer;
+// user/system/human open a prompt turn, assistant/chatbot/model an answer.
 // Prompt turns of an echoed template are dropped and the answer ends at the
 // first end-of-turn token after it (text after it is a turn the server
 // failed to stop at).
@@ -19,8 +23,13 @@
 // "the best task would be to x");
 // a heading "**Target Task**" with the answer below; markdown bold, quotes,
 // numbering and bullets; trailing explanations ("milk a cow - because ...");
-// several candidates ("milk a cow, shear a sheep" or "1. ... 2. ..."); a
-// JSON object {"target": ..., "negatives": [...]} or {"tasks": [...]}.
+// several candidates ("milk a cow, shear a sheep", "1. ... 2. ...", "milk a
+// cow or shear a sheep"); a suggestion's lead-in ("I think you should ...",
+// "I would suggest to ...", "Let's ...", "You could ..."), removed unless the
+// text is a refusal or question; "USER:"/"Human:" after the answer (a turn
+// the server did not stop at) ends it; a JSON object {"target": ...,
+// "negatives": [...]} or {"tasks": [...]}. A reply over kMaxReplyBytes is
+// rejected (too_long) unread.
 //
 // Normal form of a task: lower case, single spaces, no surrounding quotes
 // or final punctuation. A candidate target is rejected (reason key first):
@@ -48,6 +57,10 @@
 #include "lift/common/status.h"
 
 namespace lift::proposer {
+
+// A reply longer than this is rejected as too_long unread: the proposal
+// prompt asks for a few words, and the parse stays cheap.
+inline constexpr size_t kMaxReplyBytes = 256 * 1024;
 
 struct ParseOptions {
   int max_words = 8;
