@@ -4,6 +4,7 @@ lift_add_library(NAME lift_world
   SOURCES
     src/action.cc
     src/counters.cc
+    src/environment.cc
     src/items.cc
     src/ray.cc
     src/render.cc

@@ -7,16 +7,42 @@
 
 namespace lift::policy {
 
-BatchedRollout::BatchedRollout(PolicyNet net, const RolloutOptions& options) : options_(options) {
+namespace {
+
+std::unique_ptr<lift::world::Environments> Embedded(const RolloutOptions& options) {
   if (options.num_envs < 1) throw std::invalid_argument("rollout: num_envs must be >= 1");
   if (Status s = options.world.Validate(); !s.ok()) throw std::invalid_argument("rollout: world: " + s.message());
-  const size_t frame_bytes = static_cast<size_t>(options.world.height) * options.world.width * 3;
-  envs_.reserve(static_cast<size_t>(options.num_envs));
-  for (int k = 0; k < options.num_envs; ++k) {
-    envs_.push_back(Env{lift::world::World(options.world), std::vector<uint8_t>(frame_bytes), false});
+  return std::make_unique<lift::world::EmbeddedEnvironments>(options.num_envs, options.world);
+}
+
+}  // namespace
+
+BatchedRollout::BatchedRollout(PolicyNet net, const RolloutOptions& options)
+    : BatchedRollout(std::move(net), options, Embedded(options)) {}
+
+BatchedRollout::BatchedRollout(PolicyNet net, const RolloutOptions& options,
+                               std::unique_ptr<lift::world::Environments> environments)
+    : options_(options), environments_(std::move(environments)) {
+  if (!environments_) throw std::invalid_argument("rollout: no environments");
+  if (environments_->num_envs() != options.num_envs || environments_->height() != options.world.height ||
+      environments_->width() != options.world.width) {
+    throw std::invalid_argument("rollout: " + environments_->Name() + " environments are " +
+                                std::to_string(environments_->num_envs()) + " of " +
+                                std::to_string(environments_->height()) + "x" +
+                                std::to_string(environments_->width()) + ", the options say " +
+                                std::to_string(options.num_envs) + " of " +
+                                std::to_string(options.world.height) + "x" +
+                                std::to_string(options.world.width));
   }
-  steps_.resize(envs_.size());
+  active_.assign(static_cast<size_t>(options.num_envs), false);
+  steps_.resize(active_.size());
   if (net) SetNet(std::move(net));
+}
+
+const lift::world::World& BatchedRollout::world(int env) const {
+  const lift::world::World* w = environments_->world(static_cast<int>(Index(env)));
+  LIFT_CHECK_MSG(w != nullptr, "BatchedRollout::world on " << environments_->Name() << " environments");
+  return *w;
 }
 
 void BatchedRollout::CheckNet(const PolicyNet& net) const {
@@ -35,7 +61,7 @@ void BatchedRollout::SetNet(PolicyNet net) {
   net_ = std::move(net);
   acting_ = std::make_unique<ActingPolicy>(net_, num_envs());
   instructions_ = torch::zeros({num_envs(), net_->instruction_dim()});
-  for (Env& env : envs_) env.active = false;
+  active_.assign(active_.size(), false);
 }
 
 size_t BatchedRollout::Index(int env) const {
@@ -45,13 +71,13 @@ size_t BatchedRollout::Index(int env) const {
 
 int BatchedRollout::num_active() const {
   int n = 0;
-  for (const Env& env : envs_) n += env.active ? 1 : 0;
+  for (bool a : active_) n += a ? 1 : 0;
   return n;
 }
 
 void BatchedRollout::Begin(int env, lift::world::Setup setup, uint32_t world_seed,
                            uint64_t episode_seed, const std::vector<float>& instruction) {
-  Env& e = envs_[Index(env)];
+  const size_t e = Index(env);
   if (acting_) {
     if (static_cast<int64_t>(instruction.size()) != instructions_.size(1)) {
       throw std::invalid_argument("rollout: instruction of " + std::to_string(instruction.size()) +
@@ -62,60 +88,59 @@ void BatchedRollout::Begin(int env, lift::world::Setup setup, uint32_t world_see
                                               torch::kFloat32));
     acting_->ResetEnv(env);
   }
-  e.world.Reset(setup, world_seed, episode_seed);
-  e.world.Render(e.frame.data());
-  e.active = true;
+  environments_->Reset(env, setup, world_seed, episode_seed);
+  active_[e] = true;
 }
 
-void BatchedRollout::End(int env) { envs_[Index(env)].active = false; }
+void BatchedRollout::End(int env) { active_[Index(env)] = false; }
 
 const std::vector<EnvStep>& BatchedRollout::Step(uint64_t seed) {
   LIFT_CHECK_MSG(acting_ != nullptr, "BatchedRollout::Step(seed) without a net");
-  std::vector<const uint8_t*> frames(envs_.size(), nullptr);
-  std::vector<bool> active(envs_.size(), false);
-  for (size_t k = 0; k < envs_.size(); ++k) {
-    if (!envs_[k].active) continue;
-    frames[k] = envs_[k].frame.data();
-    active[k] = true;
+  std::vector<const uint8_t*> frames(active_.size(), nullptr);
+  for (size_t k = 0; k < active_.size(); ++k) {
+    if (active_[k]) frames[k] = environments_->frame(static_cast<int>(k));
   }
-  const ActingPolicy::Step step = acting_->Act(frames, instructions_, active, options_.sample, seed);
+  const ActingPolicy::Step step = acting_->Act(frames, instructions_, active_, options_.sample, seed);
   return StepWorlds(step.actions, &step.log_probs, &step.values);
 }
 
 const std::vector<EnvStep>& BatchedRollout::Step(const std::vector<uint16_t>& actions) {
-  LIFT_CHECK_MSG(actions.size() == envs_.size(), actions.size() << " actions for " << envs_.size() << " envs");
+  LIFT_CHECK_MSG(actions.size() == active_.size(), actions.size() << " actions for " << active_.size() << " envs");
   return StepWorlds(actions, nullptr, nullptr);
 }
 
 const std::vector<EnvStep>& BatchedRollout::StepWorlds(const std::vector<uint16_t>& actions,
                                                        const std::vector<float>* log_probs,
                                                        const std::vector<float>* values) {
-  for (size_t k = 0; k < envs_.size(); ++k) {
-    Env& env = envs_[k];
+  environments_->Step(actions, active_, &outcomes_);
+  for (size_t k = 0; k < active_.size(); ++k) {
     EnvStep& s = steps_[k];
     s = EnvStep{};
-    if (!env.active) continue;
-    auto result = env.world.Step(actions[k]);
-    if (!result.ok()) throw std::runtime_error("World::Step: " + result.status().ToString());
-    env.world.Render(env.frame.data());
+    if (!active_[k]) continue;
+    const lift::world::EnvOutcome& o = outcomes_[k];
+    if (o.failed || !o.stepped) {
+      s.failed = true;
+      active_[k] = false;  // the episode is lost; the env waits for Begin
+      continue;
+    }
     s.stepped = true;
     s.action = actions[k];
     s.log_prob = log_probs ? (*log_probs)[k] : 0.f;
     s.value = values ? (*values)[k] : 0.f;
-    s.terminal = result->terminal;
-    s.truncated = result->truncated;
-    if (s.ended()) env.active = false;  // the world is closed until Reset
+    s.terminal = o.terminal;
+    s.truncated = o.truncated;
+    if (s.ended()) active_[k] = false;  // the world is closed until Reset
   }
   return steps_;
 }
 
 std::vector<float> BatchedRollout::TruncatedValues() {
   LIFT_CHECK_MSG(acting_ != nullptr, "BatchedRollout::TruncatedValues without a net");
-  std::vector<const uint8_t*> frames(envs_.size(), nullptr);
-  std::vector<bool> truncated(envs_.size(), false);
-  for (size_t k = 0; k < envs_.size(); ++k) {
+  std::vector<const uint8_t*> frames(active_.size(), nullptr);
+  std::vector<bool> truncated(active_.size(), false);
+  for (size_t k = 0; k < active_.size(); ++k) {
     if (steps_[k].done_flag() != 2) continue;
-    frames[k] = envs_[k].frame.data();
+    frames[k] = environments_->frame(static_cast<int>(k));
     truncated[k] = true;
   }
   return acting_->Values(frames, instructions_, truncated);

@@ -1,5 +1,7 @@
-// BatchedRollout: K worlds stepped together through one ActingPolicy, the
-// acting loop of the actor, the local bench and the evaluators.
+// BatchedRollout: K environments stepped together through one ActingPolicy,
+// the acting loop of the actor, the local bench and the evaluators. The
+// environments are the embedded worlds (the default) or any
+// lift::world::Environments (the environment bridge, lift/bridge/bridge.h).
 //
 // Data flow: Begin(env) resets a world and renders its first observation ->
 // Step(seed) acts on every active env's current observation in one batched
@@ -9,7 +11,11 @@
 // early (e.g. at success). Idle envs are skipped until the caller Begins them
 // again: the caller owns the episode policy (which task next, when to stop).
 //
-// Ownership: the rollout owns its worlds, their current frames and the
+// An env the environment failed to step (EnvStep::failed: a bridge that
+// died, hung or sent a malformed observation) goes idle too; its episode has
+// no last observation.
+//
+// Ownership: the rollout owns its environments, their current frames and the
 // ActingPolicy (per-env memory and instructions). The PolicyNet is shared
 // with the caller: parameters loaded into it (Weights) act from the next Step.
 // Thread-safety: none; one thread drives a rollout (a thread per rollout).
@@ -24,6 +30,7 @@
 #include <vector>
 
 #include "lift/policy/policy.h"
+#include "lift/world/environment.h"
 #include "lift/world/world.h"
 
 namespace lift::policy {
@@ -42,6 +49,9 @@ struct EnvStep {
   float value = 0.f;        // V(observation acted on); 0 when the caller chose
   bool terminal = false;    // the agent died
   bool truncated = false;   // the time limit
+  // The environment could not step it (world::EnvOutcome::failed): stepped is
+  // false, the episode is over without a last observation.
+  bool failed = false;
   bool ended() const { return terminal || truncated; }
   // The Trajectory `done` flag: 0 running, 1 terminal, 2 truncated.
   uint8_t done_flag() const { return terminal ? 1 : truncated ? 2 : 0; }
@@ -53,8 +63,12 @@ class BatchedRollout {
   // (Step(actions)) until SetNet. Throws std::invalid_argument on bad options
   // or when the net's frame size is not the world's.
   BatchedRollout(PolicyNet net, const RolloutOptions& options);
+  // The same over given environments (options.num_envs and options.world's
+  // frame size must be theirs; throws std::invalid_argument otherwise).
+  BatchedRollout(PolicyNet net, const RolloutOptions& options,
+                 std::unique_ptr<lift::world::Environments> environments);
 
-  int num_envs() const { return static_cast<int>(envs_.size()); }
+  int num_envs() const { return static_cast<int>(active_.size()); }
   const PolicyNet& net() const { return net_; }
   // Acts with another network from now on (a new Model): a fresh
   // ActingPolicy, so every env goes idle (its episode ran the old network).
@@ -71,17 +85,23 @@ class BatchedRollout {
   // and memory stay as they are (Values still sees them).
   void End(int env);
 
-  bool active(int env) const { return envs_[Index(env)].active; }
+  bool active(int env) const { return active_[Index(env)]; }
   int num_active() const;
-  const lift::world::World& world(int env) const { return envs_[Index(env)].world; }
+  // The embedded world of env (REQUIRES: embedded environments).
+  const lift::world::World& world(int env) const;
+  lift::world::Environments& environments() { return *environments_; }
+  const lift::world::Environments& environments() const { return *environments_; }
   // The current observation: height*width*3 RGB bytes, row-major.
-  const uint8_t* frame(int env) const { return envs_[Index(env)].frame.data(); }
+  const uint8_t* frame(int env) const { return environments_->frame(static_cast<int>(Index(env))); }
+  const lift::world::Counters& counters(int env) const {
+    return environments_->counters(static_cast<int>(Index(env)));
+  }
 
   // One step of every active env: the acting policy picks the actions in
   // one forward (REQUIRES: a net), each world steps and renders its next
   // observation. Returns one record per env (stepped=false for idle ones),
   // valid until the next Step. Throws std::runtime_error when a world
-  // rejects a step.
+  // rejects a step or the environments are beyond recovery.
   const std::vector<EnvStep>& Step(uint64_t seed);
   // The same with the caller's actions (scripted agents): actions[env] for
   // every active env; log_prob and value are 0.
@@ -94,11 +114,6 @@ class BatchedRollout {
   std::vector<float> TruncatedValues();
 
  private:
-  struct Env {
-    lift::world::World world;
-    std::vector<uint8_t> frame;  // current observation
-    bool active = false;
-  };
   size_t Index(int env) const;
   void CheckNet(const PolicyNet& net) const;
   // Steps every active world with actions[env] (log_probs/values may be
@@ -111,7 +126,9 @@ class BatchedRollout {
   PolicyNet net_{nullptr};
   std::unique_ptr<ActingPolicy> acting_;  // null without a net
   torch::Tensor instructions_;            // [K, D], row env = its instruction
-  std::vector<Env> envs_;
+  std::unique_ptr<lift::world::Environments> environments_;
+  std::vector<bool> active_;
+  std::vector<lift::world::EnvOutcome> outcomes_;  // the last Step's, reused
   std::vector<EnvStep> steps_;  // the last Step's records
 };
 
