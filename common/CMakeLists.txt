@@ -23,6 +23,7 @@ add_subdirectory(torch)          # tensor blobs
 add_subdirectory(image)          # PNG / GIF
 add_subdirectory(monitor)        # generic DDS observer
 add_subdirectory(world)          # the embedded world and its scripted agents
+add_subdirectory(bridge)         # environments in another process (MineDojo)
 add_subdirectory(tasks)          # start states and task ids
 add_subdirectory(stabilization)  # the paper's Eq. 2 and its calibration
 add_subdirectory(policy)         # the adapter policy, acting, the behaviour prior
