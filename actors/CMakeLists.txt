@@ -3,7 +3,8 @@
 # on in-memory ones); lift_actors: its DDS adapter; lift-actor: its main.
 lift_add_library(NAME lift_actors_core TORCH
   SOURCES src/task_scheduler.cc src/segments.cc src/actor_core.cc
-  DEPS lift::common lift::proto lift::world lift::wire lift::tasks lift::policy lift::common_torch)
+  DEPS lift::common lift::proto lift::world lift::wire lift::tasks lift::policy lift::common_torch
+       lift::bridge)
 
 lift_add_test(NAME lift_actors_tests TORCH
   SOURCES src/task_scheduler_test.cc src/segments_test.cc src/actor_core_test.cc

@@ -149,6 +149,17 @@ void ValidateActorConfig(const config::RunConfig& cfg, const ConfigSource& sourc
   if (!(a.sync_wait_s() > 0)) throw ConfigError(source.Where("actor.sync_wait_s"), "must be > 0");
   if (!(a.log_every_s() > 0)) throw ConfigError(source.Where("actor.log_every_s"), "must be > 0");
   if (cfg.num_actors() < 1) throw ConfigError(source.Where("num_actors"), "must be >= 1");
+  if (a.has_bridge()) {
+    const auto& b = a.bridge();
+    if (b.command().empty() == b.socket().empty()) {
+      throw ConfigError(source.Where(b.command().empty() ? "actor.bridge" : "actor.bridge.socket"),
+                        "set exactly one of actor.bridge.command and actor.bridge.socket");
+    }
+    if (!(b.timeout_s() > 0)) throw ConfigError(source.Where("actor.bridge.timeout_s"), "must be > 0");
+    if (!(b.start_timeout_s() > 0)) {
+      throw ConfigError(source.Where("actor.bridge.start_timeout_s"), "must be > 0");
+    }
+  }
 }
 
 Actor::Actor(const config::RunConfig& cfg, uint32_t actor_id, StopToken& stop)

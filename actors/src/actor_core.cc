@@ -13,6 +13,7 @@
 #include <torch/torch.h>
 
 #include "lift/actors/segments.h"
+#include "lift/bridge/bridge.h"
 #include "lift/actors/task_scheduler.h"
 #include "lift/common/config.h"
 #include "lift/common/logging.h"
@@ -54,6 +55,26 @@ world::WorldOptions ActorWorldOptions(const config::RunConfig& c) {
   return wo;
 }
 
+// The actor's K environments: the embedded worlds, or the environment
+// bridge when actor.bridge is set.
+std::unique_ptr<world::Environments> ActorEnvironments(const config::RunConfig& c, int num_envs,
+                                                       Counters* counters) {
+  const world::WorldOptions wo = ActorWorldOptions(c);
+  if (!c.actor().has_bridge()) return std::make_unique<world::EmbeddedEnvironments>(num_envs, wo);
+  const config::BridgeConfig& b = c.actor().bridge();
+  bridge::BridgeOptions o;
+  o.command = b.command();
+  o.socket = b.socket();
+  o.timeout_s = b.timeout_s();
+  o.start_timeout_s = b.start_timeout_s();
+  o.max_restarts = static_cast<int>(b.max_restarts());
+  o.num_envs = num_envs;
+  o.height = wo.height;
+  o.width = wo.width;
+  o.max_steps = wo.max_steps;
+  return std::make_unique<bridge::BridgeEnvironments>(o, counters);
+}
+
 struct TaskInfo {
   world::StartState start;
   std::string task_id;
@@ -79,7 +100,7 @@ struct ActorCore::Impl {
   // returns: a signal while waiting is a clean stop, not an error).
   bool WaitFor(const std::string& what, Ready ready, const std::function<void()>& poll);
 
-  void PublishScene(const world::World& world, const TaskInfo& task);
+  void PublishScene(const world::SceneDescription& d, const TaskInfo& task);
   void StartEpisode(int k, int task);
   void Publish(SegmentData s, const world::Counters& counters);
   void StepAll();
@@ -102,6 +123,7 @@ struct ActorCore::Impl {
   // The K worlds and the acting policy (no net until the first Model).
   policy::BatchedRollout rollout;
   std::vector<SegmentBuilder> builders;  // one per env
+  std::vector<int> env_task;             // the task each env's episode runs
   std::unique_ptr<TaskScheduler> scheduler;
 
   // Model and weights.
@@ -142,7 +164,8 @@ ActorCore::Impl::Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnat
       incarnation(incarnation_in),
       ports(std::move(ports_in)),
       counters(ports.counters),
-      rollout(policy::PolicyNet(nullptr), {num_envs, ActorWorldOptions(c), /*sample=*/true}) {
+      rollout(policy::PolicyNet(nullptr), {num_envs, ActorWorldOptions(c), /*sample=*/true},
+              ActorEnvironments(c, num_envs, &ports.counters)) {
   if (id >= c.num_actors()) {
     throw std::invalid_argument("--id " + std::to_string(id) + " must be below num_actors " +
                                 std::to_string(c.num_actors()));
@@ -160,14 +183,15 @@ ActorCore::Impl::Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnat
                                 std::to_string(starts.size()) + " start states for " +
                                 std::to_string(c.num_actors()) + " actors");
   }
-  const world::WorldOptions& wo = rollout.world(0).options();
+  const world::Environments& envs = rollout.environments();
   for (int k = 0; k < num_envs; ++k) {
-    builders.emplace_back(static_cast<uint32_t>(k), wo.height, wo.width, window,
+    builders.emplace_back(static_cast<uint32_t>(k), envs.height(), envs.width(), window,
                           static_cast<int>(c.actor().segment_steps()));
   }
+  env_task.assign(static_cast<size_t>(num_envs), -1);
   scheduler = std::make_unique<TaskScheduler>(tasks.size(), sync);
-  Log()->info("actor {} of {}: {} envs, {} start states ({}), shard {}, mode {}, incarnation {:016x}",
-              id, c.num_actors(), num_envs, tasks.size(), tasks.front().task_id,
+  Log()->info("actor {} of {}: {} {} envs, {} start states ({}), shard {}, mode {}, incarnation {:016x}",
+              id, c.num_actors(), num_envs, envs.Name(), tasks.size(), tasks.front().task_id,
               id % std::max(1u, c.reward_shards()), sync ? "sync" : "async", incarnation);
 }
 
@@ -228,7 +252,7 @@ void ActorCore::Impl::RebuildPolicy() {
   const auto& pc = (*net)->config();
   // A Model sample of another frame size is a runtime fault of the run (exit
   // 1), not a configuration error: checked here before the rollout would.
-  const world::World& w = rollout.world(0);
+  const world::Environments& w = rollout.environments();
   if (static_cast<int>(pc.height()) != w.height() || static_cast<int>(pc.width()) != w.width()) {
     throw std::runtime_error("Model frame size " + std::to_string(pc.height()) + "x" +
                              std::to_string(pc.width()) + " differs from world size " +
@@ -313,8 +337,7 @@ bool ActorCore::Impl::WaitFor(const std::string& what, Ready ready,
   return true;
 }
 
-void ActorCore::Impl::PublishScene(const world::World& world, const TaskInfo& task) {
-  const world::SceneDescription d = world.DescribeScene();
+void ActorCore::Impl::PublishScene(const world::SceneDescription& d, const TaskInfo& task) {
   wire::Scene s;
   s.start_state = task.task_id;
   s.run_id = run_id;
@@ -337,7 +360,8 @@ void ActorCore::Impl::StartEpisode(int k, int task) {
   const uint64_t episode_seed = Mix(Mix(cfg.seed(), actor_id), Mix(incarnation, episode_id));
   rollout.Begin(k, info.start.setup, info.start.world_seed, episode_seed, info.embedding);
   builders[static_cast<size_t>(k)].BeginEpisode(episode_id, info.task_id, rollout.frame(k));
-  PublishScene(rollout.world(k), info);
+  env_task[static_cast<size_t>(k)] = task;
+  PublishScene(rollout.environments().scene(k), info);
 }
 
 void ActorCore::Impl::Publish(SegmentData s, const world::Counters& world_counters) {
@@ -362,10 +386,18 @@ void ActorCore::Impl::StepAll() {
   bool any_ended = false;
   for (int k = 0; k < num_envs; ++k) {
     const policy::EnvStep& s = steps[k];
+    if (s.failed) {
+      // The environment lost the episode (bridge.* says why): what was
+      // written of it becomes a gap at the learner; its task runs again.
+      builders[k].AbandonEpisode();
+      counters.Add("dropped.lost_episode");
+      scheduler->Retry(static_cast<size_t>(env_task[k]));
+      continue;
+    }
     if (!s.stepped) continue;
     for (auto& segment : builders[k].Step(s.action, s.log_prob, s.value, version, s.done_flag(),
                                           rollout.frame(k))) {
-      Publish(std::move(segment), rollout.world(k).counters());
+      Publish(std::move(segment), rollout.counters(k));
     }
     ++env_steps;
     any_ended |= s.ended();
@@ -375,17 +407,15 @@ void ActorCore::Impl::StepAll() {
   const std::vector<float> bootstrap = rollout.TruncatedValues();
   for (int k = 0; k < num_envs; ++k) {
     if (!steps[k].ended()) continue;
-    Publish(builders[k].EndEpisode(bootstrap[k]), rollout.world(k).counters());
+    Publish(builders[k].EndEpisode(bootstrap[k]), rollout.counters(k));
     ++episodes;
   }
 }
 
 ActorStats ActorCore::Impl::Run() {
   // Scenes first: the proposer needs them to propose the tasks we wait for.
-  world::World scene_world(rollout.world(0).options());
   for (const TaskInfo& task : tasks) {
-    scene_world.Reset(task.start.setup, task.start.world_seed, 0);
-    PublishScene(scene_world, task);
+    PublishScene(rollout.environments().DescribeStartState(task.start.setup, task.start.world_seed), task);
   }
   const auto poll_ms = FromSeconds(0.2);
   if (!WaitFor("Model", [&] { return net.has_value(); }, [&] { PollModel(poll_ms); })) return {};

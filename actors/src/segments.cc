@@ -106,6 +106,16 @@ std::vector<SegmentData> SegmentBuilder::Step(uint16_t action, float log_prob, f
   return out;
 }
 
+void SegmentBuilder::AbandonEpisode() {
+  in_episode_ = false;
+  awaiting_end_ = false;
+  actions_.clear();
+  log_probs_.clear();
+  values_.clear();
+  done_.clear();
+  frames_.clear();
+}
+
 SegmentData SegmentBuilder::EndEpisode(float bootstrap_value) {
   LIFT_CHECK_MSG(awaiting_end_, "EndEpisode before the episode ended");
   SegmentData s = Cut(true, bootstrap_value);

@@ -20,6 +20,11 @@ TaskScheduler::TaskScheduler(size_t num_tasks, bool one_round_per_version)
 
 std::optional<size_t> TaskScheduler::Next() {
   if (num_tasks_ == 0) return std::nullopt;
+  if (!retries_.empty()) {
+    const size_t task = retries_.front();
+    retries_.pop_front();
+    return task;
+  }
   if (rounds_ && next_ >= num_tasks_) return std::nullopt;
   const size_t task = next_ % num_tasks_;
   ++next_;
@@ -30,11 +35,16 @@ std::optional<size_t> TaskScheduler::Next() {
   return task;
 }
 
+void TaskScheduler::Retry(size_t task) {
+  if (task < num_tasks_) retries_.push_back(task);
+}
+
 void TaskScheduler::NewRound() {
+  retries_.clear();
   next_ = 0;
   ++round_;
 }
 
-bool TaskScheduler::RoundHandedOut() const { return rounds_ && next_ >= num_tasks_; }
+bool TaskScheduler::RoundHandedOut() const { return rounds_ && next_ >= num_tasks_ && retries_.empty(); }
 
 }  // namespace lift::actors

@@ -1,4 +1,5 @@
-// The actor process (lift-actor): K environments of the embedded world,
+// The actor process (lift-actor): K environments (the embedded world, or
+// another process's over the environment bridge, docs/bridge.md),
 // batched policy inference over them, Trajectory segments to the reward
 // shard and the learner. The behaviour is ActorCore (actor_core.h, no DDS);
 // Actor is its DDS adapter: topics as ports, the Status heartbeat.

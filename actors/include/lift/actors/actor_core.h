@@ -19,6 +19,11 @@
 //   incarnation) is applied; a new Model restarts every episode.
 // - A Trajectory write that fails is dropped and counted
 //   (`dropped.write_timeout`, `dropped.write_error`); the actor goes on.
+// - The K environments are the embedded worlds, or with actor.bridge the
+//   environment bridge (lift/bridge/bridge.h, docs/bridge.md): an episode
+//   the environment loses (it died, hung, sent a malformed frame) is
+//   abandoned, counted `dropped.lost_episode` (bridge.* say why), and its
+//   task is handed out again; a bridge beyond recovery throws.
 // - SYNC: each task once per policy version, then wait for the next
 //   version (actor.sync_wait_s, then the round runs again); ASYNC: weights
 //   apply when some env is between episodes (or every step with

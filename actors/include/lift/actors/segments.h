@@ -41,6 +41,10 @@ class SegmentBuilder {
   // After a step with done != 0: the final segment, with the value of the
   // last observation (used by the learner when the episode was truncated).
   SegmentData EndEpisode(float bootstrap_value);
+  // The environment lost the episode (a bridge that died or sent a malformed
+  // observation): its open segment is discarded, nothing more is written;
+  // the learner drops the episode's earlier segments as a gap.
+  void AbandonEpisode();
 
   bool in_episode() const { return in_episode_; }
   bool awaiting_end() const { return awaiting_end_; }

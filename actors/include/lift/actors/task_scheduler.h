@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <vector>
 
@@ -26,6 +27,9 @@ class TaskScheduler {
  public:
   TaskScheduler(size_t num_tasks, bool one_round_per_version);
   std::optional<size_t> Next();
+  // Hands `task` out again before the others (its episode was lost), also
+  // when the sync round is already handed out; a new round forgets it.
+  void Retry(size_t task);
   void NewRound();
   bool RoundHandedOut() const;
   size_t num_tasks() const { return num_tasks_; }
@@ -35,6 +39,7 @@ class TaskScheduler {
   size_t num_tasks_;
   bool rounds_;
   size_t next_ = 0;
+  std::deque<size_t> retries_;
   uint64_t round_ = 0;
 };
 
