@@ -98,5 +98,21 @@ TEST(SegmentBuilder, SeqContinuesAcrossEpisodes) {
   ExpectLayout(second.segments.front(), 3);
 }
 
+TEST(SegmentBuilder, AnAbandonedEpisodeWritesNothingMoreAndTheNextStartsClean) {
+  SegmentBuilder b(0, kH, kW, 3, 4);
+  b.BeginEpisode(1, "milk_cow/1", Frame(0).data());
+  for (int t = 0; t < 6; ++t) (void)b.Step(0, 0.f, 0.f, 1, 0, Frame(t + 1).data());  // one segment cut at 4
+  const uint64_t seq = b.next_seq();
+  b.AbandonEpisode();
+  EXPECT_FALSE(b.in_episode());
+  EXPECT_EQ(b.next_seq(), seq);  // the open 2 steps are never written
+  const Recorded next = RunEpisode(b, 3, 2, Constant);
+  ASSERT_EQ(next.segments.size(), 1u);
+  EXPECT_EQ(next.segments[0].seq, seq);
+  EXPECT_EQ(next.segments[0].segment_index, 0u);
+  EXPECT_EQ(next.segments[0].first_step, 0u);
+  ExpectLayout(next.segments[0], 3);
+}
+
 }  // namespace
 }  // namespace lift::actors

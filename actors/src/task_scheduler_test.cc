@@ -49,5 +49,21 @@ TEST(Tasks, AsyncSchedulerIsRoundRobin) {
   EXPECT_FALSE(empty.Next().has_value());
 }
 
+TEST(Tasks, ALostEpisodesTaskIsHandedOutAgainFirst) {
+  TaskScheduler s(2, true);
+  EXPECT_EQ(*s.Next(), 0u);
+  EXPECT_EQ(*s.Next(), 1u);
+  EXPECT_TRUE(s.RoundHandedOut());
+  s.Retry(1);  // its episode was lost: the round is not done
+  EXPECT_FALSE(s.RoundHandedOut());
+  EXPECT_EQ(*s.Next(), 1u);
+  EXPECT_FALSE(s.Next().has_value());
+  s.Retry(0);
+  s.NewRound();  // a new round forgets retries (the task is in it anyway)
+  EXPECT_EQ(*s.Next(), 0u);
+  EXPECT_EQ(*s.Next(), 1u);
+  EXPECT_FALSE(s.Next().has_value());
+}
+
 }  // namespace
 }  // namespace lift::actors
