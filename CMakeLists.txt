@@ -31,7 +31,19 @@ find_package(PkgConfig REQUIRED)
 # cpp-httplib ships only a pkg-config file in Debian.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # Debian's TorchConfig.cmake; it appends its own flags to CMAKE_CXX_FLAGS.
+# Another libtorch (a CUDA build for a GPU reward server) is taken with
+# -DCMAKE_PREFIX_PATH=/path/to/libtorch or -DTorch_DIR=.../share/cmake/Torch
+# (docs/real_parts.md); it must use the C++11 ABI like Debian's C++ libraries.
 find_package(Torch REQUIRED)
+if(TORCH_CXX_FLAGS MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
+  message(FATAL_ERROR "libtorch at ${Torch_DIR} is a pre-C++11-ABI build; Debian's protobuf, spdlog and "
+                      "gtest use the C++11 ABI: install the cxx11-abi libtorch (docs/real_parts.md)")
+endif()
+if(TORCH_CUDA_LIBRARIES)
+  message(STATUS "libtorch ${Torch_VERSION} with CUDA: ${Torch_DIR}")
+else()
+  message(STATUS "libtorch ${Torch_VERSION}, CPU only: ${Torch_DIR}")
+endif()
 if(LIFT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -1,12 +1,15 @@
 // lift-reward: the batched reward server of one shard (docs/reward.md).
+#include <chrono>
 #include <filesystem>
 
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
+#include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/stop.h"
 #include "lift/dds/participant.h"
+#include "lift/reward/mineclip.h"
 #include "lift/reward/server.h"
 #include "run_config.pb.h"
 
@@ -17,6 +20,10 @@ int main(int argc, char** argv) {
     lift::AddCommonFlags(app, &flags);
     std::string model_path;
     app.add_option("--model", model_path, "video-text model checkpoint (overrides reward.model_path)");
+    std::string device;
+    app.add_option("--device", device,
+                   "MineCLIP device: cpu, cuda or cuda:N (overrides reward.mineclip.device; needs a CUDA "
+                   "libtorch)");
     LIFT_PARSE_CLI(app, argc, argv);
     if (flags.help_config) {
       lift::PrintConfigFields();
@@ -24,15 +31,27 @@ int main(int argc, char** argv) {
     }
     lift::config::RunConfig cfg;
     const lift::ConfigSource source = lift::LoadRunConfig(flags, &cfg);
+    if (!model_path.empty()) cfg.mutable_reward()->set_model_path(model_path);
     lift::reward::ValidateServerConfig(cfg, source);
+    const bool mineclip = cfg.reward().model() == lift::config::MINECLIP;
+    if (device.empty()) device = cfg.reward().mineclip().device();
+    if (!mineclip && !device.empty() && device != "cpu") {
+      throw lift::ConfigError("--device", "only reward.model MINECLIP runs off the CPU");
+    }
+    try {
+      lift::reward::ParseTorchDevice(device);
+    } catch (const std::invalid_argument& e) {
+      throw lift::ConfigError("--device", e.what());
+    }
     if (flags.id < 0 || static_cast<uint32_t>(flags.id) >= cfg.reward_shards()) {
       throw lift::ConfigError("--id", "shard " + std::to_string(flags.id) + " outside 0.." +
                                           std::to_string(cfg.reward_shards() - 1) +
                                           " (reward_shards)");
     }
     lift::InitLogging({"reward", flags.id, flags.log_level, ""});
+    lift::reward::ValidateRewardModelConfig(cfg, source);
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
-    if (model_path.empty()) model_path = cfg.reward().model_path();
+    model_path = cfg.reward().model_path();
     if (model_path.empty()) {
       model_path = (std::filesystem::path(cfg.run_dir()).parent_path() / "models" / "vlm.pt").string();
     }
@@ -41,9 +60,12 @@ int main(int argc, char** argv) {
                                "': train one with `lift-vlm train --out " + model_path +
                                "` or set reward.model_path");
     }
-    auto model = lift::reward::LoadRewardModel(model_path, cfg.reward());
-    lift::Log()->info("loaded {} from {} (logit scale {:.2f})", model->name(), model_path,
-                      model->LogitScale());
+    const auto t0 = std::chrono::steady_clock::now();
+    auto model = lift::reward::LoadRewardModel(model_path, cfg.reward(), mineclip ? device : "cpu");
+    lift::Log()->info("loaded {} from {} on {} in {:.1f} s (logit scale {:.2f}, hash {})", model->name(),
+                      model_path, mineclip ? device : "cpu",
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                      model->LogitScale(), lift::HashHex(model->content_hash()));
     lift::InstallStopSignals();
     auto participant = lift::dds::MakeParticipant({cfg.dds().domain(), cfg.dds().cyclone_config()});
     lift::reward::RewardServer server(participant, cfg, static_cast<uint32_t>(flags.id),

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 
@@ -10,7 +11,9 @@
 
 #include "lift/common/files.h"
 #include "lift/common/hash.h"
+#include "lift/common/logging.h"
 #include "lift/common/tensor_blob.h"
+#include "lift/reward/mineclip.h"
 
 namespace lift::reward {
 namespace {
@@ -330,11 +333,66 @@ std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path, const ExpectedMo
 }
 
 std::unique_ptr<VideoTextModel> LoadRewardModel(const std::string& path,
-                                                const config::RewardConfig& cfg) {
+                                                const config::RewardConfig& cfg,
+                                                const std::string& device) {
+  if (cfg.model() == config::MINECLIP) {
+    MineClipOptions o;
+    o.checkpoint = path;
+    o.vocabulary = cfg.mineclip().vocabulary();
+    o.device = device;
+    o.frame_batch = static_cast<int>(cfg.mineclip().frame_batch());
+    o.window = static_cast<int>(cfg.window());
+    return std::make_unique<MineClip>(o);
+  }
   ExpectedModel expected;
   expected.arch = cfg.architecture();
   expected.window = static_cast<int>(cfg.window());
   return LoadTinyClip(path, &expected);
+}
+
+void ValidateRewardModelConfig(const config::RunConfig& cfg, const ConfigSource& source) {
+  const auto& r = cfg.reward();
+  if (r.model() != config::MINECLIP) return;
+  const MineClipArchitecture arch = MineClipArchitecture::Official();
+  auto require_file = [&](const std::string& field, const std::string& value, const std::string& what) {
+    if (value.empty()) throw ConfigError(source.Where(field), "model MINECLIP needs " + what + " here");
+    if (!std::filesystem::is_regular_file(value)) {
+      throw ConfigError(source.Where(field), "no file at '" + value + "' (" + what + ")");
+    }
+  };
+  require_file("reward.model_path", r.model_path(), "the released MineCLIP checkpoint (attn.pth)");
+  require_file("reward.mineclip.vocabulary", r.mineclip().vocabulary(),
+               "CLIP's BPE vocabulary (bpe_simple_vocab_16e6.txt.gz)");
+  try {
+    ParseTorchDevice(r.mineclip().device());
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(source.Where("reward.mineclip.device"), e.what());
+  }
+  if (r.mineclip().frame_batch() < 1 || r.mineclip().frame_batch() > 4096) {
+    throw ConfigError(source.Where("reward.mineclip.frame_batch"), "must be in 1..4096");
+  }
+  if (r.window() < 1 || r.window() > static_cast<uint32_t>(arch.temporal_max_len)) {
+    throw ConfigError(source.Where("reward.window"),
+                      "MineCLIP takes windows of 1.." + std::to_string(arch.temporal_max_len) +
+                          " frames (trained with 16)");
+  }
+  if (cfg.world().height() != static_cast<uint32_t>(arch.frame_height) ||
+      cfg.world().width() != static_cast<uint32_t>(arch.frame_width)) {
+    throw ConfigError(source.Where("world.height"),
+                      "MineCLIP takes 160x256 frames; world is " + std::to_string(cfg.world().height()) + "x" +
+                          std::to_string(cfg.world().width()));
+  }
+  if (cfg.learner().policy().instruction_dim() != static_cast<uint32_t>(arch.embed_dim)) {
+    throw ConfigError(source.Where("learner.policy.instruction_dim"),
+                      "MineCLIP embeds instructions in 512 dimensions; the policy takes " +
+                          std::to_string(cfg.learner().policy().instruction_dim()));
+  }
+  const auto& st = r.stabilization();
+  if (st.enabled() && (st.a() != 0.005 || st.b() != 21 || st.window() != 50)) {
+    Log()->warn("reward.stabilization is a {} b {} window {}; the paper's values for MineCLIP's score scale "
+                "(exp(logit_scale) * cos) are a 0.005, b 21, window 50 (deploy/configs/mineclip.textproto)",
+                st.a(), st.b(), st.window());
+  }
 }
 
 }  // namespace lift::reward

@@ -25,7 +25,9 @@
 
 #include <torch/torch.h>
 
+#include "lift/common/config.h"
 #include "reward_config.pb.h"
+#include "run_config.pb.h"
 
 namespace lift::reward {
 
@@ -117,9 +119,23 @@ struct ExpectedModel {
 std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path,
                                        const ExpectedModel* expected = nullptr);
 
-// The model a process should use for a RewardConfig: loads model_path
-// (required to exist) checking it against reward.architecture / window.
+// The model a process should use for a RewardConfig, by reward.model:
+// TINY_CLIP loads the lift checkpoint at `path` (required to exist)
+// checking it against reward.architecture / window; MINECLIP loads the
+// released MineCLIP checkpoint at `path` with reward.mineclip.vocabulary
+// (mineclip.h) on `device` ("cpu" unless the caller is the reward server,
+// which passes reward.mineclip.device or its --device flag).
 std::unique_ptr<VideoTextModel> LoadRewardModel(const std::string& path,
-                                                const config::RewardConfig& cfg);
+                                                const config::RewardConfig& cfg,
+                                                const std::string& device = "cpu");
+
+// The reward-model part of a run config, checked before loading: for
+// MINECLIP the checkpoint (reward.model_path) and vocabulary files exist,
+// reward.mineclip.device names a usable device, the window fits the
+// positional table (1..32), world frames are 160x256 and
+// learner.policy.instruction_dim is 512. Throws ConfigError (file:line and
+// the reason). Logs a warning when reward.stabilization differs from the
+// paper's values for MineCLIP's score scale (a 0.005, b 21, window 50).
+void ValidateRewardModelConfig(const config::RunConfig& cfg, const ConfigSource& source);
 
 }  // namespace lift::reward
