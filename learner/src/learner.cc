@@ -23,6 +23,7 @@
 #include "lift/common/workers.h"
 #include "lift/dds/checks.h"
 #include "lift/dds/endpoint.h"
+#include "lift/dds/seq.h"
 #include "lift/dds/status_publisher.h"
 #include "lift/dds/wire.h"
 #include "lift/learner/checkpoint.h"
@@ -321,6 +322,7 @@ void Learner::Impl::OnTrajectory(const lift_msgs_Trajectory& t) {
 void Learner::Impl::OnReward(const lift_msgs_Reward& r) {
   if (Status s = dds::CheckReward(r, run_id); !s.ok()) {
     counters.Add("ignored.bad_reward");
+    Log()->warn("reward from server {} for actor {} dropped: {}", r.reward_server_id, r.actor_id, s.ToString());
     return;
   }
   joiner->AddReward(RewardFromWire(wire::FromSample(r)), Clock::now());
@@ -329,6 +331,7 @@ void Learner::Impl::OnReward(const lift_msgs_Reward& r) {
 void Learner::Impl::OnEmbedding(const lift_msgs_TaskEmbedding& e) {
   if (Status s = dds::CheckTaskEmbedding(e, run_id); !s.ok()) {
     counters.Add("ignored.bad_embedding");
+    Log()->warn("TaskEmbedding {} dropped: {}", dds::GetString(e.task_id), s.ToString());
     return;
   }
   wire::TaskEmbedding v = wire::FromSample(e);
@@ -476,8 +479,8 @@ std::map<std::string, double> Learner::Impl::CounterMetrics() {
   m["segments/used"] = static_cast<double>(counters.Get(kUsed));
   m["segments/dropped"] = static_cast<double>(dropped);
   m["segments/pending"] = static_cast<double>(joiner->PendingSegments() + batch->PendingSegments());
-  for (const char* name : {"ignored.duplicate_segment", "ignored.duplicate_reward",
-                           "ignored.late_reward", "ignored.orphan_reward"}) {
+  for (const char* name : {"ignored.duplicate_segment", "ignored.duplicate_reward", "ignored.late_reward",
+                           "ignored.orphan_reward", "ignored.bad_reward", "ignored.bad_embedding"}) {
     std::string key = name;
     key[key.find('.')] = '/';
     m[key] = static_cast<double>(counters.Get(name));
@@ -624,6 +627,13 @@ LearnerResult Learner::Impl::Run() {
     ppo::UpdateStats stats;
     if (!episodes.empty()) {
       stats = trainer->Update(episodes);
+      if (stats.rolled_back) {
+        // The parameters are the previous version's again: publishing them
+        // as the next version keeps SYNC actors going, and nothing
+        // non-finite ever acts or reaches a checkpoint.
+        counters.Add("ppo.rolled_back");
+        Log()->error("iteration {}: the update left non-finite parameters; rolled back", iteration.load() + 1);
+      }
     } else {
       // Nothing valid to learn from: publish the same parameters as the
       // next version so SYNC actors start the next round.
@@ -701,6 +711,7 @@ LearnerResult Learner::Impl::Run() {
     m["ppo/epochs"] = stats.epochs;
     m["ppo/minibatches"] = stats.minibatches;
     m["ppo/early_stopped"] = stats.early_stopped ? 1 : 0;
+    m["ppo/rolled_back"] = stats.rolled_back ? 1 : 0;
     m["policy_lag/mean"] = lag_sum / n_ep;
     m["policy_lag/max"] = lag_max;
     m["throughput/env_steps_per_s"] = env_rate;

@@ -4,7 +4,7 @@
 lift_add_test(NAME lift_e2e_tests
   SOURCES training_e2e_test.cc
   DEPS lift::testing
-  NEEDS lift-proposer lift-reward lift-learner lift-actor lift-vlm lift-eval lift-apt
+  NEEDS lift-proposer lift-reward lift-learner lift-actor lift-vlm lift-eval lift-apt lift-dds-probe
   TIMEOUT 300
   LABELS e2e
   SERIAL)

@@ -5,7 +5,8 @@
 // Checks: policy versions advance; every segment the learner received is
 // used, dropped with a reason, or still pending (each metrics row); the
 // learner killed with SIGKILL resumes from its checkpoint with the same
-// version counter and keeps training.
+// version counter and keeps training; poisoned samples of every kind are
+// dropped and counted while the run goes on.
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -76,7 +77,7 @@ class TrainingE2e : public ::testing::Test {
     bin_ = Env("LIFT_BIN_DIR");
     src_ = Env("LIFT_SOURCE_DIR");
     ASSERT_FALSE(bin_.empty()) << "LIFT_BIN_DIR not set (run through ctest)";
-    for (const char* b : {"lift-proposer", "lift-reward", "lift-learner", "lift-actor", "lift-vlm"}) {
+    for (const char* b : {"lift-proposer", "lift-reward", "lift-learner", "lift-actor", "lift-vlm", "lift-dds-probe"}) {
       ASSERT_EQ(access((bin_ + "/" + b).c_str(), X_OK), 0) << bin_ << "/" << b << " missing";
     }
     run_id_ = "e2e" + std::to_string(getpid());
@@ -90,7 +91,9 @@ class TrainingE2e : public ::testing::Test {
   }
   void TearDown() override {
     if (HasFailure()) {
-      for (const char* name : {"vlm", "compose", "vae", "proposer", "reward", "learner", "learner2", "actor0", "actor1"}) {
+      for (const char* name : {"vlm", "compose", "vae", "proposer", "reward", "learner", "learner2", "actor0",
+                               "actor1", "probe-trajectory", "probe-reward", "probe-task_embedding",
+                               "probe-weights", "probe-model"}) {
         const std::string log = root_ + "/" + name + ".log";
         if (access(log.c_str(), R_OK) == 0) {
           std::fprintf(stderr, "==== %s ====\n%s\n", log.c_str(), Tail(log).c_str());
@@ -211,6 +214,78 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   EXPECT_GT(used, 0);
   // Tiny: 4 training tasks (2 setups x 2 seeds), one episode each per iteration.
   EXPECT_EQ(rows.back().at("episode/count"), 4);
+}
+
+TEST_F(TrainingE2e, PoisonedSamplesAreDroppedAndTheRunGoesOn) {
+  // Every poison kind lift-dds-probe knows, written by a separate process
+  // into a running system: each is dropped and counted, versions keep
+  // advancing, no process exits, no update is rolled back.
+  {
+    Child vlm("vlm", Args("lift-vlm", {"init", "--out", root_ + "/vlm.pt"}), root_ + "/vlm.log");
+    ASSERT_TRUE(WaitUntil("lift-vlm init", std::chrono::seconds(60), [&] { return !vlm.Running(); }, {}));
+    ASSERT_EQ(vlm.ExitCode(), 0);
+  }
+  const std::string csv = run_dir_ + "/metrics/learner.csv";
+  auto proposer = Start("proposer", "lift-proposer", {});
+  auto reward = Start("reward", "lift-reward", {"--id", "0"});
+  auto learner = Start("learner", "lift-learner", {"--set", "learner.iterations=100000"});
+  auto actor0 = Start("actor0", "lift-actor", {"--id", "0"});
+  auto actor1 = Start("actor1", "lift-actor", {"--id", "1"});
+  const std::vector<Child*> all = {proposer.get(), reward.get(), learner.get(), actor0.get(), actor1.get()};
+  ASSERT_TRUE(WaitUntil("2 learner iterations", std::chrono::seconds(100),
+                        [&] { return ReadCsv(csv).size() >= 2; }, all));
+
+  struct Poison {
+    std::string topic;
+    std::vector<std::string> kinds;
+  };
+  const std::vector<Poison> poisons = {
+      {"trajectory", {"frames", "actions", "nan_bootstrap", "huge_value", "positive_log_prob"}},
+      {"reward", {"nan_score", "huge_score"}},
+      {"task_embedding", {"nan_embedding"}},
+      {"weights", {"overflow_shape"}},  // a new learner incarnation (seed 999): actors would follow it
+      {"model", {"overflow_shape"}},
+  };
+  for (const Poison& p : poisons) {
+    std::vector<std::string> extra = {"pub", "--topic", p.topic, "--count", std::to_string(p.kinds.size()),
+                                      "--seed", "999", "--wait-readers", "1", "--wait-s", "30",
+                                      "--settle-ms", "500", "--acks-s", "10"};
+    for (size_t i = 0; i < p.kinds.size(); ++i) {
+      extra.push_back("--corrupt");
+      extra.push_back(std::to_string(i) + "=" + p.kinds[i]);
+    }
+    Child probe("probe-" + p.topic, Args("lift-dds-probe", extra), root_ + "/probe-" + p.topic + ".log");
+    ASSERT_TRUE(WaitUntil("the " + p.topic + " poison probe", std::chrono::seconds(60),
+                          [&] { return !probe.Running(); }, all));
+    ASSERT_EQ(probe.ExitCode(), 0) << Tail(probe.log());
+  }
+  const size_t rows_after_poison = ReadCsv(csv).size();
+  ASSERT_TRUE(WaitUntil("3 iterations after the poison", std::chrono::seconds(100),
+                        [&] { return ReadCsv(csv).size() >= rows_after_poison + 3; }, all));
+  for (Child* c : all) EXPECT_TRUE(c->Running()) << c->name() << " exited";
+
+  const auto rows = ReadCsv(csv);
+  for (size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].at("policy_version"), rows[i - 1].at("policy_version") + 1);
+  }
+  for (const auto& row : rows) EXPECT_EQ(row.at("ppo/rolled_back"), 0) << "at step " << row.at("step");
+  const auto& last = rows.back();
+  EXPECT_GE(last.at("dropped/bad_size"), 2) << "frames, actions";
+  EXPECT_GE(last.at("dropped/bad_value"), 3) << "nan_bootstrap, huge_value, positive_log_prob";
+  EXPECT_GE(last.at("ignored/bad_reward"), 2);
+  EXPECT_GE(last.at("ignored/bad_embedding"), 1);
+  EXPECT_EQ(last.at("segments/received"),
+            last.at("segments/used") + last.at("segments/dropped") + last.at("segments/pending"));
+  // The actors refused the forged Weights and Model (their shapes overflow)
+  // and kept following the learner.
+  for (Child* actor : {actor0.get(), actor1.get()}) {
+    const std::string log = actor->LogText();
+    EXPECT_NE(log.find("overflows"), std::string::npos) << actor->name() << ": no refused blob in its log";
+  }
+  for (Child* c : {actor0.get(), actor1.get(), learner.get(), reward.get(), proposer.get()}) {
+    EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
+    EXPECT_EQ(c->ExitCode(), 0) << c->name();
+  }
 }
 
 TEST_F(TrainingE2e, AnActorStopsCleanlyWhileWaitingForTheLearner) {

@@ -13,6 +13,8 @@
 // than --count samples within --timeout-s, or pub found no reader in time.
 #include "probe.h"
 
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -46,7 +48,7 @@ struct ProbeOptions {
   int wait_readers = 0;
   double wait_s = 20;
   int settle_ms = 1000;
-  std::vector<std::string> corrupt;  // "index=frames|actions"
+  std::vector<std::string> corrupt;  // "index=kind", see PoisonKinds
   double linger_s = 0;
   double rate_hz = 0;
   double acks_s = 10;
@@ -65,7 +67,8 @@ void Emit(const nlohmann::json& line) {
 }
 
 std::string DefaultPartition(const std::string& topic, const std::string& run) {
-  return topic == "trajectory" ? ShardPartition(run, 0) : RunPartition(run);
+  // Where lift itself writes them: segments and their rewards per shard.
+  return topic == "trajectory" || topic == "reward" ? ShardPartition(run, 0) : RunPartition(run);
 }
 
 template <typename T>
@@ -76,7 +79,15 @@ int RunPub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& r
   for (const std::string& c : o.corrupt) {
     const auto eq = c.find('=');
     if (eq == std::string::npos) throw std::invalid_argument("--corrupt wants INDEX=KIND: " + c);
-    corrupt[std::stoull(c.substr(0, eq))] = c.substr(eq + 1);
+    const std::string kind = c.substr(eq + 1);
+    const auto& kinds = PoisonKinds(o.topic);
+    if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end()) {
+      std::string known;
+      for (const auto& k : kinds) known += (known.empty() ? "" : ", ") + k;
+      throw std::invalid_argument("--corrupt: topic " + o.topic + " has no poison kind '" + kind +
+                                  "' (known: " + (known.empty() ? "none" : known) + ")");
+    }
+    corrupt[std::stoull(c.substr(0, eq))] = kind;
   }
   Emit({{"event", "ready"}, {"role", "pub"}, {"topic", o.topic}, {"partition", partition}});
   SampleStorage storage;
@@ -214,7 +225,7 @@ int ProbeMain(int argc, char** argv) {
           ->check(CLI::IsMember(TopicNames()));
       cmd->add_option("--run", o.run_id, "run id (default: run_id of the config)");
       cmd->add_option("--partition", o.partition,
-                      "partition or pattern (default: <run>, trajectories <run>.shard.0)");
+                      "partition or pattern (default: <run>; trajectories and rewards <run>.shard.0)");
       cmd->add_option("--count", o.count, "samples to send / expect (sub: 0 = until timeout)");
       cmd->add_option("--linger-s", o.linger_s,
                       "pub: stay up after writing; sub: keep reading after --count");
@@ -227,7 +238,10 @@ int ProbeMain(int argc, char** argv) {
     pub->add_option("--wait-readers", o.wait_readers, "wait for N readers before --count");
     pub->add_option("--wait-s", o.wait_s, "deadline for --wait-readers");
     pub->add_option("--settle-ms", o.settle_ms, "pause after readers matched");
-    pub->add_option("--corrupt", o.corrupt, "INDEX=frames|actions: bad trajectory sizes");
+    pub->add_option("--corrupt", o.corrupt,
+                    "INDEX=KIND: sample INDEX is poison. trajectory: frames, actions, nan_bootstrap, "
+                    "huge_value, positive_log_prob; reward: nan_score, huge_score; task_embedding: "
+                    "nan_embedding; weights, model: overflow_shape");
     pub->add_option("--rate-hz", o.rate_hz, "pace writes (0: as fast as possible)");
     pub->add_option("--acks-s", o.acks_s, "wait for acknowledgements at the end");
     sub->add_option("--timeout-s", o.timeout_s, "deadline for --count samples");

@@ -2,8 +2,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <map>
 
 #include "lift/common/hash.h"
+#include "lift/common/tensor_set.h"
 #include "lift/dds/seq.h"
 
 namespace lift::dds::probe {
@@ -43,6 +46,9 @@ nlohmann::json SeqJson(const Seq& seq) {
           {"hash", SeqHash(seq._buffer, size_t{seq._length} * sizeof(*seq._buffer))}};
 }
 
+// Weights / Model payload: random bytes, or a forged TensorSet.
+void FillBlob(const SampleSpec& spec, SampleStorage* st);
+
 }  // namespace
 
 void FillBytes(uint64_t seed, uint8_t* data, size_t n) {
@@ -56,6 +62,33 @@ void FillBytes(uint64_t seed, uint8_t* data, size_t n) {
     const uint64_t v = SplitMix(&state);
     std::memcpy(data + i, &v, n - i);
   }
+}
+
+namespace {
+void FillBlob(const SampleSpec& spec, SampleStorage* st) {
+  if (spec.corrupt == "overflow_shape") {
+    // 2^33 x 2^31 floats: the product is 0 modulo 2^64, like the empty data.
+    const std::string forged =
+        ForgedTensorSet("policy.weight", "float32", {int64_t{1} << 33, int64_t{1} << 31}, "");
+    st->bytes.assign(forged.begin(), forged.end());
+    return;
+  }
+  st->bytes.resize(spec.size);
+  FillBytes(SampleSeed(spec), st->bytes.data(), st->bytes.size());
+}
+}  // namespace
+
+const std::vector<std::string>& PoisonKinds(const std::string& topic) {
+  static const std::map<std::string, std::vector<std::string>> kinds = {
+      {"trajectory", {"frames", "actions", "nan_bootstrap", "huge_value", "positive_log_prob"}},
+      {"reward", {"nan_score", "huge_score"}},
+      {"task_embedding", {"nan_embedding"}},
+      {"weights", {"overflow_shape"}},
+      {"model", {"overflow_shape"}},
+  };
+  static const std::vector<std::string> none;
+  auto it = kinds.find(topic);
+  return it == kinds.end() ? none : it->second;
 }
 
 const std::vector<std::string>& TopicNames() {
@@ -109,6 +142,7 @@ void Fill(const SampleSpec& spec, SampleStorage* st, lift_msgs_TaskEmbedding* ou
   const double inv = norm2 > 0 ? 1.0 / std::sqrt(norm2) : 1.0;
   for (float& v : st->f1) v = static_cast<float>(v * inv);
   if (norm2 == 0) st->f1[0] = 1;
+  if (spec.corrupt == "nan_embedding") st->f1[0] = std::numeric_limits<float>::quiet_NaN();
   Borrow(&out->embedding, st->f1);
 }
 
@@ -136,7 +170,10 @@ void Fill(const SampleSpec& spec, SampleStorage* st, lift_msgs_Trajectory* out) 
   st->u16.resize(steps);
   for (uint32_t i = 0; i < steps; ++i) st->u16[i] = static_cast<uint16_t>((spec.index + i) % 23);
   FillFloats(SampleSeed(spec) + 1, &st->f1, steps);
+  for (float& v : st->f1) v = -std::abs(v);  // log-probs: <= 0
   FillFloats(SampleSeed(spec) + 2, &st->f2, steps);
+  if (spec.corrupt == "positive_log_prob") st->f1[0] = 0.5f;
+  if (spec.corrupt == "huge_value") st->f2[0] = 1e30f;
   st->flags.assign(steps, lift_msgs_kStepContinues);
   if (out->last_segment) st->flags.back() = lift_msgs_kStepTruncated;
   st->i32.assign(4, static_cast<int32_t>(spec.index));
@@ -145,7 +182,7 @@ void Fill(const SampleSpec& spec, SampleStorage* st, lift_msgs_Trajectory* out) 
   Borrow(&out->log_probs, st->f1);
   Borrow(&out->values, st->f2);
   Borrow(&out->done, st->flags);
-  out->bootstrap_value = 0.5f;
+  out->bootstrap_value = spec.corrupt == "nan_bootstrap" ? std::numeric_limits<float>::quiet_NaN() : 0.5f;
   out->policy_version = spec.version;
   Borrow(&out->success_counters, st->i32);
 }
@@ -162,6 +199,8 @@ void Fill(const SampleSpec& spec, SampleStorage* st, lift_msgs_Reward* out) {
   out->reward_server_id = 1;
   out->reward_model_hash = SampleSeed(spec);
   FillFloats(SampleSeed(spec), &st->f1, std::max<size_t>(1, spec.size / 4));
+  if (spec.corrupt == "nan_score") st->f1[0] = std::numeric_limits<float>::quiet_NaN();
+  if (spec.corrupt == "huge_score") st->f1[0] = 1e30f;
   Borrow(&out->scores, st->f1);
 }
 
@@ -171,8 +210,7 @@ void Fill(const SampleSpec& spec, SampleStorage* st, lift_msgs_Weights* out) {
   SetString(out->run_id, spec.run_id);
   out->version = spec.version;
   out->learner_incarnation = spec.seed;
-  st->bytes.resize(spec.size);
-  FillBytes(SampleSeed(spec), st->bytes.data(), st->bytes.size());
+  FillBlob(spec, st);
   out->content_hash = Hash64(st->bytes.data(), st->bytes.size());
   Borrow(&out->blob, st->bytes);
 }
@@ -182,8 +220,7 @@ void Fill(const SampleSpec& spec, SampleStorage* st, lift_msgs_Model* out) {
   SetString(out->model_name, "policy" + std::to_string(Key(spec)));
   SetString(out->run_id, spec.run_id);
   SetString(out->architecture, "hidden: 256 layers: 2 version: " + std::to_string(spec.version));
-  st->bytes.resize(spec.size);
-  FillBytes(SampleSeed(spec), st->bytes.data(), st->bytes.size());
+  FillBlob(spec, st);
   out->content_hash = Hash64(st->bytes.data(), st->bytes.size());
   Borrow(&out->blob, st->bytes);
 }

@@ -23,8 +23,12 @@ struct SampleSpec {
   size_t size = 1000;     // payload bytes (frames, blob, scores, ...), approximately
   uint64_t seed = 1;
   uint32_t keys = 1;      // instances: key = index % keys
-  // Trajectory only: "", "frames" (frames one byte short) or "actions"
-  // (one action short) to produce samples that fail CheckTrajectory.
+  // Poison (samples every receiver must drop and count, see PoisonKinds):
+  // Trajectory "frames" (one byte short), "actions" (one short),
+  // "nan_bootstrap", "huge_value" (1e30), "positive_log_prob"; Reward
+  // "nan_score", "huge_score"; TaskEmbedding "nan_embedding"; Weights and
+  // Model "overflow_shape" (a well-hashed TensorSet whose shape product
+  // wraps around 64 bits). "" = a valid sample.
   std::string corrupt;
   uint16_t height = 64;
   uint16_t width = 64;
@@ -74,6 +78,9 @@ uint64_t VersionOf(const lift_msgs_Reward& s);
 uint64_t VersionOf(const lift_msgs_Weights& s);
 uint64_t VersionOf(const lift_msgs_Model& s);
 uint64_t VersionOf(const lift_msgs_Status& s);
+
+// The poison kinds Fill understands for a topic (empty: none).
+const std::vector<std::string>& PoisonKinds(const std::string& topic);
 
 // Topic names accepted on the command line: scene, task, task_embedding,
 // trajectory, reward, weights, model, status.

@@ -10,6 +10,17 @@ namespace {
 Status BadSize(const std::string& what) { return Status::InvalidArgument("bad_size: " + what); }
 Status BadValue(const std::string& what) { return Status::InvalidArgument("bad_value: " + what); }
 
+// A finite number still poisons PPO when it is huge: a value or score of
+// 1e30 squares to infinity in the value loss. Far beyond anything a real
+// sample holds (scores: logit scale <= 100 times a cosine; values and
+// bootstrap values: discounted sums of such rewards).
+constexpr double kMaxAbsScore = 1e4;
+constexpr double kMaxAbsValue = 1e6;
+// log pi(a) of a discrete action is <= 0; float rounding may give a hair above.
+constexpr double kMaxLogProb = 1e-3;
+
+bool Bounded(float v, double limit) { return std::isfinite(v) && std::abs(double{v}) <= limit; }
+
 template <typename Sample>
 Status CheckRun(const Sample& s, const std::string& run_id) {
   if (!run_id.empty() && GetString(s.run_id) != run_id) {
@@ -40,14 +51,15 @@ Status CheckTrajectory(const lift_msgs_Trajectory& t, const std::string& run_id,
   if (t.log_probs._length != steps) return BadSize("log_probs length != T");
   if (t.values._length != steps) return BadSize("values length != T");
   if (t.done._length != steps) return BadSize("done length != T");
-  if (!std::isfinite(t.bootstrap_value)) return BadValue("non-finite bootstrap_value");
+  if (!Bounded(t.bootstrap_value, kMaxAbsValue)) return BadValue("non-finite or huge bootstrap_value");
   for (uint32_t i = 0; i < steps; ++i) {
     if (num_actions > 0 && t.actions._buffer[i] >= num_actions) {
       return BadValue("action " + std::to_string(t.actions._buffer[i]) + " out of range");
     }
     if (t.done._buffer[i] > lift_msgs_kStepTruncated) return BadValue("done flag");
-    if (!std::isfinite(t.log_probs._buffer[i]) || !std::isfinite(t.values._buffer[i])) {
-      return BadValue("non-finite log_prob or value");
+    const float log_prob = t.log_probs._buffer[i];
+    if (!std::isfinite(log_prob) || log_prob > kMaxLogProb || !Bounded(t.values._buffer[i], kMaxAbsValue)) {
+      return BadValue("non-finite, positive or huge log_prob, or non-finite or huge value");
     }
     // Only the last step of a segment may end the episode.
     if (t.done._buffer[i] != lift_msgs_kStepContinues && i + 1 != steps) {
@@ -61,7 +73,7 @@ Status CheckReward(const lift_msgs_Reward& r, const std::string& run_id) {
   if (Status s = CheckRun(r, run_id); !s.ok()) return s;
   if (r.scores._length == 0) return BadSize("no scores");
   for (uint32_t i = 0; i < r.scores._length; ++i) {
-    if (!std::isfinite(r.scores._buffer[i])) return BadValue("non-finite score");
+    if (!Bounded(r.scores._buffer[i], kMaxAbsScore)) return BadValue("non-finite or huge score");
   }
   return Status::Ok();
 }

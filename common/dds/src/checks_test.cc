@@ -90,5 +90,61 @@ TEST(Checks, RewardAndEmbedding) {
   EXPECT_EQ(DropReason(CheckTaskEmbedding(e, "x")), "wrong_run");
 }
 
+// Every poison kind lift-dds-probe can inject fails the arrival check of its
+// topic (Weights and Model poison is for the blob decoder, tensor_blob_test).
+TEST(Checks, EveryProbePoisonKindIsDropped) {
+  for (const std::string& kind : probe::PoisonKinds("trajectory")) {
+    SampleStorage st;
+    lift_msgs_Trajectory t;
+    SampleSpec spec = Spec();
+    spec.corrupt = kind;
+    Fill(spec, &st, &t);
+    const Status s = CheckTrajectory(t, "r", 23);
+    EXPECT_FALSE(s.ok()) << kind;
+    EXPECT_TRUE(DropReason(s) == "bad_size" || DropReason(s) == "bad_value") << kind << ": " << s.message();
+  }
+  for (const std::string& kind : probe::PoisonKinds("reward")) {
+    SampleStorage st;
+    lift_msgs_Reward r;
+    SampleSpec spec = Spec();
+    spec.size = 64;
+    spec.corrupt = kind;
+    Fill(spec, &st, &r);
+    EXPECT_EQ(DropReason(CheckReward(r, "r")), "bad_value") << kind;
+  }
+  for (const std::string& kind : probe::PoisonKinds("task_embedding")) {
+    SampleStorage st;
+    lift_msgs_TaskEmbedding e;
+    SampleSpec spec = Spec();
+    spec.size = 64;
+    spec.corrupt = kind;
+    Fill(spec, &st, &e);
+    EXPECT_EQ(DropReason(CheckTaskEmbedding(e, "r")), "bad_value") << kind;
+  }
+}
+
+TEST(Checks, FiniteButHugeOrImpossibleNumbersAreBadValue) {
+  SampleStorage st;
+  lift_msgs_Trajectory t;
+  Fill(Spec(), &st, &t);
+  ASSERT_TRUE(CheckTrajectory(t, "r").ok());
+  t.bootstrap_value = 1e30f;  // squares to infinity in the value loss
+  EXPECT_EQ(DropReason(CheckTrajectory(t, "r")), "bad_value");
+  Fill(Spec(), &st, &t);
+  st.f1[2] = 0.7f;  // log pi(a) > 0: a probability above 1
+  EXPECT_EQ(DropReason(CheckTrajectory(t, "r")), "bad_value");
+  Fill(Spec(), &st, &t);
+  st.f2[1] = -2e6f;
+  EXPECT_EQ(DropReason(CheckTrajectory(t, "r")), "bad_value");
+  lift_msgs_Reward r;
+  SampleSpec spec = Spec();
+  spec.size = 64;
+  Fill(spec, &st, &r);
+  st.f1[0] = 100.f;  // the largest a logit-scaled cosine gets: fine
+  EXPECT_TRUE(CheckReward(r, "r").ok());
+  st.f1[0] = -1e5f;
+  EXPECT_EQ(DropReason(CheckReward(r, "r")), "bad_value");
+}
+
 }  // namespace
 }  // namespace lift::dds

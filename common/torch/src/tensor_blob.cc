@@ -5,6 +5,7 @@
 
 #include "lift/common/files.h"
 #include "lift/common/hash.h"
+#include "lift/common/tensor_set.h"
 #include "tensor_blob.pb.h"
 
 namespace lift {
@@ -39,28 +40,6 @@ bool DtypeFromName(const std::string& name, torch::Dtype* dtype) {
   return false;
 }
 
-// Length-prefixed fields, so ("ab","c") and ("a","bc") hash differently.
-void HashField(Hasher* hasher, const std::string& bytes) {
-  const uint64_t n = bytes.size();
-  hasher->Update(&n, sizeof(n));
-  hasher->Update(bytes.data(), bytes.size());
-}
-
-uint64_t ContentHash(const blob::TensorSet& set) {
-  Hasher hasher;
-  const uint64_t count = static_cast<uint64_t>(set.tensors_size());
-  hasher.Update(&count, sizeof(count));
-  for (const blob::TensorRecord& record : set.tensors()) {
-    HashField(&hasher, record.name());
-    HashField(&hasher, record.dtype());
-    const uint64_t dims = static_cast<uint64_t>(record.shape_size());
-    hasher.Update(&dims, sizeof(dims));
-    for (int64_t d : record.shape()) hasher.Update(&d, sizeof(d));
-    HashField(&hasher, record.data());
-  }
-  return hasher.Digest();
-}
-
 std::string ShapeString(const std::vector<int64_t>& shape) {
   std::string out = "[";
   for (size_t i = 0; i < shape.size(); ++i) out += (i ? "," : "") + std::to_string(shape[i]);
@@ -87,7 +66,7 @@ TensorBlob EncodeTensors(const NamedTensors& tensors,
   }
   for (const auto& [key, value] : meta) (*set.mutable_meta())[key] = value;
   TensorBlob blob;
-  blob.content_hash = ContentHash(set);
+  blob.content_hash = TensorSetHash(set);
   set.set_content_hash(blob.content_hash);
   blob.bytes = set.SerializeAsString();
   return blob;
@@ -102,7 +81,7 @@ Result<NamedTensors> DecodeTensors(const void* data, size_t size,
                                    " bytes are not a TensorSet (corrupted or truncated)");
   }
   if (!set.has_content_hash()) return Status::InvalidArgument("tensor blob: no content hash");
-  const uint64_t computed = ContentHash(set);
+  const uint64_t computed = TensorSetHash(set);
   if (computed != set.content_hash()) {
     return Status::InvalidArgument("tensor blob: content hash mismatch (stored " +
                                    HashHex(set.content_hash()) + ", computed " +
@@ -123,9 +102,18 @@ Result<NamedTensors> DecodeTensors(const void* data, size_t size,
         return Status::InvalidArgument("tensor blob: '" + record.name() + "' has negative shape " +
                                        ShapeString(shape));
       }
-      numel *= static_cast<uint64_t>(d);
+      // Checked: a forged shape whose product wraps around would pass the
+      // size comparison below and make torch::empty allocate the impossible.
+      if (__builtin_mul_overflow(numel, static_cast<uint64_t>(d), &numel)) {
+        return Status::InvalidArgument("tensor blob: '" + record.name() + "' shape " + ShapeString(shape) +
+                                       " overflows");
+      }
     }
-    const uint64_t expected = numel * c10::elementSize(dtype);
+    uint64_t expected = 0;
+    if (__builtin_mul_overflow(numel, static_cast<uint64_t>(c10::elementSize(dtype)), &expected)) {
+      return Status::InvalidArgument("tensor blob: '" + record.name() + "' shape " + ShapeString(shape) +
+                                     " overflows");
+    }
     if (expected != record.data().size()) {
       return Status::InvalidArgument("tensor blob: '" + record.name() + "' " + record.dtype() +
                                      ShapeString(shape) + " needs " + std::to_string(expected) +

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "lift/common/files.h"
+#include "lift/common/tensor_set.h"
 
 namespace lift {
 namespace {
@@ -67,6 +68,26 @@ TEST(TensorBlob, CorruptionIsAClearError) {
   EXPECT_FALSE(t.ok());
   const std::string garbage(1000, '\xff');
   EXPECT_FALSE(DecodeTensors(garbage.data(), garbage.size()).ok());
+}
+
+TEST(TensorBlob, ForgedShapesAreRefusedNotAllocated) {
+  // The product of these dims wraps around to 0 in 64 bits: unchecked, the
+  // empty data "matched" and torch::empty tried to allocate 2^64 floats.
+  for (const std::vector<int64_t>& shape :
+       std::vector<std::vector<int64_t>>{{int64_t{1} << 33, int64_t{1} << 31},
+                                         {int64_t{1} << 62, 8},
+                                         {-1, 4}}) {
+    const std::string blob = ForgedTensorSet("w", "float32", shape, "");
+    Result<NamedTensors> back = DecodeTensors(blob.data(), blob.size());
+    ASSERT_FALSE(back.ok());
+    EXPECT_TRUE(back.status().IsInvalidArgument()) << back.status().ToString();
+  }
+  // A forged record that is consistent decodes like any other.
+  const float two[2] = {1.f, 2.f};
+  const std::string ok = ForgedTensorSet("w", "float32", {2}, std::string(reinterpret_cast<const char*>(two), 8));
+  Result<NamedTensors> back = DecodeTensors(ok.data(), ok.size());
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_FLOAT_EQ((*back)[0].second[1].item<float>(), 2.f);
 }
 
 TEST(TensorBlob, ModuleParametersAndLoadIntoModule) {

@@ -251,6 +251,16 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
   const auto& pr = *prepared;
   std::mt19937_64 rng(lift::Hash64(std::to_string(cfg_.seed()) + ":" + std::to_string(iteration_)));
   auto params = net_->TrainableParameters();
+  // What to roll back to: an update that leaves a non-finite parameter or
+  // optimizer moment (a
+  // numerical blow-up, a batch no arrival check caught) must never act,
+  // be published or be checkpointed. Cheap next to the epochs: the
+  // adapters and their Adam moments, once per update.
+  std::vector<torch::Tensor> saved_params;
+  saved_params.reserve(params.size());
+  for (const auto& p : params) saved_params.push_back(p.detach().clone());
+  std::ostringstream saved_optimizer;
+  torch::save(*optimizer_, saved_optimizer);
   const double clip = cfg_.clip();
   const double heads = double(lift::world::ActionHeadSizes().size());
   double sum_pg = 0, sum_vl = 0, sum_klp = 0, sum_clip = 0, sum_ent = 0;
@@ -313,6 +323,24 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
       sum_clip += ((ratio - 1).abs().gt(clip).to(torch::kFloat32) * mb.mask).sum().item<double>() /
                   n.item<double>();
     }
+  }
+  // The Adam moments too: a gradient whose square overflows leaves the
+  // parameters finite but exp_avg_sq infinite, and every later step zero (a
+  // learner that silently stops learning).
+  auto all_finite = [](const torch::Tensor& t) { return torch::isfinite(t).all().item<bool>(); };
+  bool finite = true;
+  for (const auto& p : params) finite = finite && all_finite(p);
+  for (const auto& entry : optimizer_->state()) {
+    const auto& adam = static_cast<const torch::optim::AdamParamState&>(*entry.second);
+    finite = finite && all_finite(adam.exp_avg()) && all_finite(adam.exp_avg_sq());
+  }
+  if (!finite) {
+    torch::NoGradGuard no_grad;
+    for (size_t i = 0; i < params.size(); ++i) params[i].copy_(saved_params[i]);
+    std::istringstream in(saved_optimizer.str());
+    optimizer_->state().clear();  // load only adds entries: a first update's snapshot is empty
+    torch::load(*optimizer_, in);
+    stats.rolled_back = true;
   }
   if (stats.minibatches > 0) {
     const double m = stats.minibatches;

@@ -201,6 +201,41 @@ TEST(Ppo, OnlyTrainableParametersChange) {
   EXPECT_EQ(changed, int(trainable_after.size()));
 }
 
+TEST(Ppo, AnUpdateThatBlowsUpIsRolledBack) {
+  // Finite but huge rewards pass ValidateEpisode; their value gradients
+  // square to infinity in Adam's second moment, after which every step is
+  // zero (measured: parameters finite, the learner silently dead).
+  lift::policy::PolicyNet net(Tiny());
+  lift::config::PpoConfig cfg;
+  cfg.set_learning_rate(1e-3);
+  cfg.set_target_kl(10);
+  PpoTrainer trainer(net, cfg);
+  auto before = net->TrainableNamed();
+  std::vector<torch::Tensor> copies;
+  for (auto& [n, t] : before) copies.push_back(t.clone());
+  auto poisoned = Collect(net, 2, 20, 8, /*reward=*/1e30f);
+  for (auto& e : poisoned) ASSERT_TRUE(ValidateEpisode(e, 8, 16, 16).ok());
+  const UpdateStats bad = trainer.Update(poisoned);
+  EXPECT_TRUE(bad.rolled_back);
+  EXPECT_GT(bad.minibatches, 0);
+  auto after = net->TrainableNamed();
+  for (size_t i = 0; i < after.size(); ++i) {
+    EXPECT_TRUE(torch::equal(after[i].second, copies[i])) << after[i].first;
+  }
+  EXPECT_EQ(trainer.iteration(), 1);
+  // The optimizer state came back too: the next, sane update trains
+  // normally and leaves finite, changed parameters.
+  const UpdateStats good = trainer.Update(Collect(net, 2, 20, 9));
+  EXPECT_FALSE(good.rolled_back);
+  auto trained = net->TrainableNamed();
+  int changed = 0;
+  for (size_t i = 0; i < trained.size(); ++i) {
+    EXPECT_TRUE(torch::isfinite(trained[i].second).all().item<bool>()) << trained[i].first;
+    changed += !torch::equal(trained[i].second, copies[i]);
+  }
+  EXPECT_GT(changed, 0);
+}
+
 TEST(Ppo, SaveLoadContinuesIdentically) {
   const std::string dir = (std::filesystem::temp_directory_path() /
                            ("ppo_test_" + std::to_string(getpid()))).string();

@@ -12,7 +12,9 @@ namespace lift::dds {
 
 // Sizes: frames == (T+ctx)*h*w*3, actions/log_probs/values/done == T, T > 0,
 // action indices < num_actions (when num_actions > 0), done flags valid,
-// run id equal to `run_id` (when non-empty). InvalidArgument names the
+// run id equal to `run_id` (when non-empty), every float finite and bounded
+// (log-probs <= 0, |values| <= 1e6, |scores| <= 1e4: a finite but huge
+// number would overflow PPO's losses). InvalidArgument names the
 // first disagreement; the reason key is "bad_size", "bad_value" or
 // "wrong_run".
 Status CheckTrajectory(const lift_msgs_Trajectory& t, const std::string& run_id,

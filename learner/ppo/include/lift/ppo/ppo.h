@@ -12,6 +12,9 @@
 // - Frame features are computed once per Update without grad (the encoder is
 //   frozen); in no_prior mode they are recomputed with grad per minibatch and
 //   the KL-to-prior term is off.
+// - Never leaves a non-finite trainable parameter or Adam moment: an update
+//   that would is undone, parameters and Adam state alike
+//   (UpdateStats::rolled_back).
 // - Deterministic given the network, the config, the episodes and the
 //   iteration counter (with torch::set_num_threads fixed).
 // - Save/Load: optimizer state, KL coefficient and iteration counter (the
@@ -50,6 +53,10 @@ struct UpdateStats {
   double encode_seconds = 0; // of which: frame features + no-grad prior/old pass
   bool early_stopped = false;
   bool no_reward = false;    // no reward in the batch: zero advantages (see BatchGae)
+  // The update left a non-finite parameter or Adam moment: parameters and
+  // optimizer state are back to what they were before it (the KL coefficient still decays
+  // and the iteration counter still advances).
+  bool rolled_back = false;
 };
 
 // Thrown by Update / Load on bad input (inconsistent episodes, wrong
