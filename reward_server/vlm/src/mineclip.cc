@@ -1,7 +1,8 @@
 #include "lift/reward/mineclip.h"
 
+#include <algorithm>
 #include <cmath>
-#include <set>
+#include <limits>
 #include <stdexcept>
 
 #include "lift/common/hash.h"

@@ -82,7 +82,7 @@ struct MineClipOptions {
   std::string checkpoint;   // attn.pth
   std::string vocabulary;   // bpe_simple_vocab_16e6.txt.gz
   std::string device = "cpu";
-  int frame_batch = 16;     // frames per image-encoder forward
+  int frame_batch = 4;      // frames per image-encoder forward
   int window = 16;          // H
   MineClipArchitecture arch = MineClipArchitecture::Official();
 };
