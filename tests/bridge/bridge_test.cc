@@ -309,6 +309,34 @@ TEST(Bridge, ThroughputAgainstTheEmbeddedWorld) {
 }
 
 
+// socket mode: an environment server started on its own (here by the test),
+// the actor connects, and after garbage reconnects to the same server.
+TEST(Bridge, ASocketServerIsReconnectedAfterAFailure) {
+  const std::string path = TempFile("env.sock");
+  const std::string marker = TempFile("socket_fault");
+  testing::Child server("test_env", {"/bin/sh", "-c", "exec env " + TestEnvCommand("--socket " + path +
+                                                       " --garbage-after 1 --fault-once " + marker)},
+                        TempFile("server.log"));
+  Counters counters;
+  BridgeOptions o = Options();
+  o.command.clear();
+  o.socket = path;  // ConnectUnix retries until start_timeout_s while the server starts
+  BridgeEnvironments envs(o, &counters);
+  envs.Reset(0, world::Setup::kMilkCow, 1, 1);
+  envs.Reset(1, world::Setup::kMilkCow, 1, 2);
+  std::vector<world::EnvOutcome> out;
+  envs.Step({0, 0}, {true, true}, &out);
+  envs.Step({0, 0}, {true, true}, &out);  // garbage
+  EXPECT_TRUE(out[0].failed && out[1].failed);
+  EXPECT_EQ(counters.Get("bridge.malformed_reply"), 1u);
+  EXPECT_EQ(counters.Get("bridge.restarts"), 1u);
+  envs.Reset(0, world::Setup::kMilkCow, 1, 3);
+  envs.Reset(1, world::Setup::kMilkCow, 1, 4);
+  envs.Step({Use(), Use()}, {true, true}, &out);
+  EXPECT_TRUE(out[0].stepped && out[1].stepped);
+  EXPECT_TRUE(server.Running()) << testing::Tail(server.log());
+}
+
 // tools/bridge/minedojo_bridge.py's table (MineDojo itself is not needed to
 // build it): valid by the handshake's rules and the paper's mapping.
 TEST(Bridge, TheMineDojoAdapterMapsLiftActionsOntoMineDojosNnActionSpace) {

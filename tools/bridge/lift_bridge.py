@@ -76,8 +76,9 @@ def write_reply(conn, reply):
     write_raw(conn, reply.SerializeToString())
 
 
-def connection_from_environment(argv):
-    """The socket the actor gave us (fd 3), or one accepted on --socket PATH."""
+def connections(argv):
+    """The socket the actor gave us (fd 3), or, with --socket PATH, every
+    connection accepted there in turn (an actor reconnects after a failure)."""
     if "--socket" in argv:
         path = argv[argv.index("--socket") + 1]
         if os.path.exists(path):
@@ -85,13 +86,14 @@ def connection_from_environment(argv):
         server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         server.bind(path)
         server.listen(1)
-        conn, _ = server.accept()
-        return conn
+        while True:
+            conn, _ = server.accept()
+            yield conn
     fd = os.environ.get("LIFT_BRIDGE_FD")
     if fd is None:
         sys.exit("lift_bridge: no LIFT_BRIDGE_FD and no --socket PATH: run me from lift-actor "
                  "(actor.bridge.command) or give --socket")
-    return socket.socket(fileno=int(fd))
+    yield socket.socket(fileno=int(fd))
 
 
 def handle(envs, request):
@@ -124,20 +126,23 @@ def serve(envs, argv=None, hooks=None):
     hooks(request, conn) may answer instead (the test environment's faults):
     it returns True when it did.
     """
-    conn = connection_from_environment(sys.argv if argv is None else argv)
     try:
-        while True:
-            request = read_request(conn)
-            if request is None:
-                break
-            if hooks is not None and hooks(request, conn):
-                continue
-            write_reply(conn, handle(envs, request))
-            if request.WhichOneof("body") == "close":
-                break
+        for conn in connections(sys.argv if argv is None else argv):
+            with conn:
+                while True:
+                    try:
+                        request = read_request(conn)
+                    except (ConnectionError, ValueError):
+                        break  # the actor went away or sent garbage: the next connection
+                    if request is None:
+                        break
+                    if hooks is not None and hooks(request, conn):
+                        continue
+                    write_reply(conn, handle(envs, request))
+                    if request.WhichOneof("body") == "close":
+                        break
     finally:
         envs.close()
-        conn.close()
 
 
 def check_hello(hello, name, num_envs=None, height=None, width=None):

@@ -132,9 +132,12 @@ ChildProcess::ChildProcess(const std::string& command) {
   if (pid < 0) throw std::runtime_error(Errno("environment bridge: fork"));
   if (pid == 0) {
     ::setpgid(0, 0);
+    // SIGKILL when the forking thread ends (the actor's Run thread, which
+    // outlives its environments) or the process dies.
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (::getppid() != parent_pid) ::_exit(126);  // the parent is already gone
-    if (::dup2(child.get(), 3) < 0) ::_exit(126);  // dup2 clears FD_CLOEXEC on 3
+    // dup2 clears FD_CLOEXEC on 3; when the socket already is fd 3, clear it by hand.
+    if (child.get() == 3 ? ::fcntl(3, F_SETFD, 0) < 0 : ::dup2(child.get(), 3) < 0) ::_exit(126);
     ::execve(argv[0], argv, envp.data());
     ::_exit(127);
   }
