@@ -53,7 +53,10 @@ std::string PriorFingerprint(const lift::config::RunConfig& cfg) {
   *defining.mutable_learner()->mutable_policy() = cfg.learner().policy();
   defining.mutable_learner()->mutable_policy()->clear_no_prior();  // not read by Train
   *defining.mutable_learner()->mutable_prior() = cfg.learner().prior();
-  return lift::ConfigFingerprint(defining);
+  // The key spells out the whole RunConfig, so fields added after the
+  // shipped prior (none of them read by Train) are left out to keep its key;
+  // tests/models fails when a new one changes it.
+  return lift::ConfigFingerprint(defining, {"actor.bridge", "reward.model", "reward.mineclip"});
 }
 
 int Train(const lift::config::RunConfig& cfg, const std::string& out) {

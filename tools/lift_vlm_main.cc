@@ -150,7 +150,10 @@ int main(int argc, char** argv) {
       defining.set_window(cfg.reward().window());
       *defining.mutable_architecture() = cfg.reward().architecture();
       *defining.mutable_training() = cfg.reward().training();
-      std::printf("%s\n", lift::ConfigFingerprint(defining).c_str());
+      // reward.model / reward.mineclip came after the shipped model files
+      // and choose another model, not TinyClip's weights: left out so the
+      // shipped files' keys hold (tests/models checks them).
+      std::printf("%s\n", lift::ConfigFingerprint(defining, {"model", "mineclip"}).c_str());
       return lift::kExitOk;
     }
     lift::InitLogging({"vlm", flags.id, flags.log_level, ""});

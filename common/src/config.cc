@@ -220,6 +220,36 @@ std::string ConfigToText(const Message& message) {
 
 std::string ConfigFingerprint(const Message& message) { return HashHex(Hash64(ConfigToText(message))); }
 
+std::string ConfigFingerprint(const Message& message, const std::vector<std::string>& excluded_fields) {
+  std::unique_ptr<Message> full(message.New());
+  full->CopyFrom(message);
+  MaterializeDefaults(full.get());
+  for (const std::string& path : excluded_fields) {
+    // "a.b.c": descend through singular message fields, clear the last.
+    Message* at = full.get();
+    std::stringstream parts(path);
+    std::string name;
+    std::vector<std::string> names;
+    while (std::getline(parts, name, '.')) names.push_back(name);
+    for (size_t i = 0; i < names.size(); ++i) {
+      const FieldDescriptor* field = at->GetDescriptor()->FindFieldByName(names[i]);
+      if (field == nullptr || (i + 1 < names.size() && (field->cpp_type() != FieldDescriptor::CPPTYPE_MESSAGE ||
+                                                        field->is_repeated()))) {
+        throw std::invalid_argument("ConfigFingerprint: no field '" + path + "'");
+      }
+      if (i + 1 == names.size()) {
+        at->GetReflection()->ClearField(at, field);
+      } else {
+        at = at->GetReflection()->MutableMessage(at, field);
+      }
+    }
+  }
+  TextFormat::Printer printer;
+  std::string out;
+  printer.PrintToString(*full, &out);
+  return HashHex(Hash64(out));
+}
+
 namespace {
 void ListFields(const Descriptor* descriptor, const std::string& prefix, int depth,
                 std::vector<std::string>* out) {

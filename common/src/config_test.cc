@@ -116,6 +116,17 @@ TEST(Config, FingerprintIgnoresSpellingButNotValues) {
   EXPECT_EQ(plain.size(), 16u);
 }
 
+TEST(Config, FingerprintCanLeaveOutFieldsByPath) {
+  RunConfig a, b;
+  ParseTextConfig("a.textproto", "reward { window: 8 }", {}, &a);
+  ParseTextConfig("b.textproto", "reward { window: 8 score: SCORE_SOFTMAX_BATCH } world { height: 32 }", {}, &b);
+  EXPECT_NE(ConfigFingerprint(a), ConfigFingerprint(b));
+  EXPECT_EQ(ConfigFingerprint(a, {"reward.score", "world"}), ConfigFingerprint(b, {"reward.score", "world"}));
+  EXPECT_NE(ConfigFingerprint(a, {"reward.score"}), ConfigFingerprint(b, {"reward.score"}));
+  EXPECT_THROW(ConfigFingerprint(a, {"reward.nonexistent"}), std::invalid_argument);
+  EXPECT_THROW(ConfigFingerprint(a, {"reward.window.x"}), std::invalid_argument);
+}
+
 TEST(Config, ConfigToTextSpellsOutDefaults) {
   RunConfig cfg;
   const std::string text = ConfigToText(cfg);

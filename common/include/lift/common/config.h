@@ -77,6 +77,11 @@ std::string ConfigToText(const google::protobuf::Message& message);
 // materialized: the same for any spelling of the same values (comments,
 // order, defaults written out or not). Used as a cache key for trained models.
 std::string ConfigFingerprint(const google::protobuf::Message& message);
+// The same with fields ("a.b" paths) left out after the defaults are spelled:
+// fields added later that do not define the model (a new model kind's
+// options), so the keys of shipped model files stay what they were.
+std::string ConfigFingerprint(const google::protobuf::Message& message,
+                              const std::vector<std::string>& excluded_fields);
 
 // One line per field: "learner.ppo.clip (double, default 0.2): <comment>"
 // from the descriptors (comments are not in descriptors; callers may add
