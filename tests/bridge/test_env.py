@@ -77,13 +77,7 @@ class TestEnvironments(lift_bridge.Environments):
         space.noop.extend([0] * len(SIZES))
 
         def head(name, *values):
-            h = space.heads.add()
-            h.lift_head = name
-            for assignment in values:
-                a = h.values.add()
-                for component, setting in assignment:
-                    a.components.append(component)
-                    a.settings.append(setting)
+            lift_bridge.add_action_head(space, name, *values)
 
         head("move", [], [(0, 1)], [(0, 2)], [(1, 1)], [(1, 2)])
         head("jump", [], [(2, 1)])

@@ -42,6 +42,18 @@ class Environments:
         pass
 
 
+def add_action_head(space, name, *values):
+    """Appends lift head `name` to an ActionSpace: values[i] is what the
+    head's value i sets, a list of (component, setting) pairs ([] = nothing)."""
+    h = space.heads.add()
+    h.lift_head = name
+    for assignment in values:
+        a = h.values.add()
+        for component, setting in assignment:
+            a.components.append(component)
+            a.settings.append(setting)
+
+
 def read_exactly(conn, n):
     chunks = []
     while n > 0:
