@@ -2,6 +2,7 @@
 
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <google/protobuf/descriptor.h>
@@ -75,6 +76,41 @@ std::string ConfigSource::Where(const std::string& field_path) const {
   return field_path + " (default)";
 }
 
+namespace {
+
+// The field a dotted path ("a.b.c") names and the message holding it,
+// descending through singular message fields (created on the way); nullopt
+// with *error saying why otherwise.
+struct FieldAt {
+  Message* message;
+  const FieldDescriptor* field;
+};
+std::optional<FieldAt> ResolveFieldPath(Message* message, const std::string& path, std::string* error) {
+  std::stringstream parts(path);
+  std::string part;
+  std::vector<std::string> names;
+  while (std::getline(parts, part, '.')) names.push_back(part);
+  Message* target = message;
+  for (size_t i = 0; i < names.size(); ++i) {
+    const Descriptor* descriptor = target->GetDescriptor();
+    const FieldDescriptor* field = descriptor->FindFieldByName(names[i]);
+    if (field == nullptr) {
+      *error = "no field '" + names[i] + "' in " + descriptor->full_name();
+      return std::nullopt;
+    }
+    if (i + 1 == names.size()) return FieldAt{target, field};
+    if (field->cpp_type() != FieldDescriptor::CPPTYPE_MESSAGE || field->is_repeated()) {
+      *error = "'" + names[i] + "' is not a nested message";
+      return std::nullopt;
+    }
+    target = target->GetReflection()->MutableMessage(target, field);
+  }
+  *error = "empty field path";
+  return std::nullopt;
+}
+
+}  // namespace
+
 void ApplyOverride(const std::string& override_text, Message* message) {
   const std::string where = "--set " + override_text;
   const auto eq = override_text.find('=');
@@ -83,63 +119,48 @@ void ApplyOverride(const std::string& override_text, Message* message) {
   }
   const std::string path = TrimSpace(override_text.substr(0, eq));
   std::string value = TrimSpace(override_text.substr(eq + 1));
-  Message* target = message;
-  std::stringstream parts(path);
-  std::string part;
-  std::vector<std::string> names;
-  while (std::getline(parts, part, '.')) names.push_back(part);
-  for (size_t i = 0; i < names.size(); ++i) {
-    const Descriptor* descriptor = target->GetDescriptor();
-    const FieldDescriptor* field = descriptor->FindFieldByName(names[i]);
-    if (field == nullptr) {
-      throw ConfigError(where, "no field '" + names[i] + "' in " + descriptor->full_name());
+  std::string error;
+  const std::optional<FieldAt> at = ResolveFieldPath(message, path, &error);
+  if (!at) throw ConfigError(where, error);
+  Message* target = at->message;
+  const FieldDescriptor* field = at->field;
+  const Reflection* reflection = target->GetReflection();
+  if (field->cpp_type() == FieldDescriptor::CPPTYPE_STRING && !value.empty() &&
+      value.front() != '"' && value.front() != '\'') {
+    // Bare strings are convenient on a command line: quote them.
+    std::string quoted = "\"";
+    for (char c : value) {
+      if (c == '"' || c == '\\') quoted += '\\';
+      quoted += c;
     }
-    const Reflection* reflection = target->GetReflection();
-    if (i + 1 < names.size()) {
-      if (field->cpp_type() != FieldDescriptor::CPPTYPE_MESSAGE || field->is_repeated()) {
-        throw ConfigError(where, "'" + names[i] + "' is not a nested message");
-      }
-      target = reflection->MutableMessage(target, field);
-      continue;
-    }
-    if (field->cpp_type() == FieldDescriptor::CPPTYPE_STRING && !value.empty() &&
-        value.front() != '"' && value.front() != '\'') {
-      // Bare strings are convenient on a command line: quote them.
-      std::string quoted = "\"";
-      for (char c : value) {
-        if (c == '"' || c == '\\') quoted += '\\';
-        quoted += c;
-      }
-      value = quoted + "\"";
-    }
-    if (field->is_repeated()) {
-      // "a=x" appends one element; "a=" clears the list.
-      if (value.empty()) {
-        reflection->ClearField(target, field);
-        return;
-      }
-      const std::string text = field->name() + ": " + value;
-      std::unique_ptr<Message> scratch(target->New());
-      TextFormat::Parser parser;
-      FirstErrorCollector errors(where);
-      parser.RecordErrorsTo(&errors);
-      if (!parser.ParseFromString(text, scratch.get())) {
-        throw ConfigError(where, "bad value '" + value + "' for " + field->full_name() +
-                                     (errors.has_error() ? ": " + errors.reason() : ""));
-      }
-      target->MergeFrom(*scratch);
+    value = quoted + "\"";
+  }
+  if (field->is_repeated()) {
+    // "a=x" appends one element; "a=" clears the list.
+    if (value.empty()) {
+      reflection->ClearField(target, field);
       return;
     }
-    // A Parser with a collector: the reason goes into the error, not to
-    // protobuf's own stderr logging.
+    const std::string text = field->name() + ": " + value;
+    std::unique_ptr<Message> scratch(target->New());
     TextFormat::Parser parser;
     FirstErrorCollector errors(where);
     parser.RecordErrorsTo(&errors);
-    if (!parser.ParseFieldValueFromString(value, field, target)) {
-      throw ConfigError(where, "bad value '" + value + "' for " + field->full_name() + " (" +
-                                   field->type_name() + ")");
+    if (!parser.ParseFromString(text, scratch.get())) {
+      throw ConfigError(where, "bad value '" + value + "' for " + field->full_name() +
+                                   (errors.has_error() ? ": " + errors.reason() : ""));
     }
+    target->MergeFrom(*scratch);
     return;
+  }
+  // A Parser with a collector: the reason goes into the error, not to
+  // protobuf's own stderr logging.
+  TextFormat::Parser parser;
+  FirstErrorCollector errors(where);
+  parser.RecordErrorsTo(&errors);
+  if (!parser.ParseFieldValueFromString(value, field, target)) {
+    throw ConfigError(where, "bad value '" + value + "' for " + field->full_name() + " (" +
+                                 field->type_name() + ")");
   }
 }
 
@@ -208,47 +229,35 @@ void MaterializeDefaults(Message* message) {
   }
 }
 
-std::string ConfigToText(const Message& message) {
+namespace {
+
+// The message with every default spelled out, less the excluded fields.
+std::string MaterializedText(const Message& message, const std::vector<std::string>& excluded_fields) {
   std::unique_ptr<Message> full(message.New());
   full->CopyFrom(message);
   MaterializeDefaults(full.get());
+  for (const std::string& path : excluded_fields) {
+    std::string error;
+    const std::optional<FieldAt> at = ResolveFieldPath(full.get(), path, &error);
+    if (!at) throw std::invalid_argument("ConfigFingerprint: no field '" + path + "' (" + error + ")");
+    at->message->GetReflection()->ClearField(at->message, at->field);
+  }
   TextFormat::Printer printer;
   std::string out;
   printer.PrintToString(*full, &out);
   return out;
 }
 
-std::string ConfigFingerprint(const Message& message) { return HashHex(Hash64(ConfigToText(message))); }
+}  // namespace
+
+std::string ConfigToText(const Message& message) { return MaterializedText(message, {}); }
+
+std::string ConfigFingerprint(const Message& message) { return ConfigFingerprint(message, {}); }
 
 std::string ConfigFingerprint(const Message& message, const std::vector<std::string>& excluded_fields) {
-  std::unique_ptr<Message> full(message.New());
-  full->CopyFrom(message);
-  MaterializeDefaults(full.get());
-  for (const std::string& path : excluded_fields) {
-    // "a.b.c": descend through singular message fields, clear the last.
-    Message* at = full.get();
-    std::stringstream parts(path);
-    std::string name;
-    std::vector<std::string> names;
-    while (std::getline(parts, name, '.')) names.push_back(name);
-    for (size_t i = 0; i < names.size(); ++i) {
-      const FieldDescriptor* field = at->GetDescriptor()->FindFieldByName(names[i]);
-      if (field == nullptr || (i + 1 < names.size() && (field->cpp_type() != FieldDescriptor::CPPTYPE_MESSAGE ||
-                                                        field->is_repeated()))) {
-        throw std::invalid_argument("ConfigFingerprint: no field '" + path + "'");
-      }
-      if (i + 1 == names.size()) {
-        at->GetReflection()->ClearField(at, field);
-      } else {
-        at = at->GetReflection()->MutableMessage(at, field);
-      }
-    }
-  }
-  TextFormat::Printer printer;
-  std::string out;
-  printer.PrintToString(*full, &out);
-  return HashHex(Hash64(out));
+  return HashHex(Hash64(MaterializedText(message, excluded_fields)));
 }
+
 
 namespace {
 void ListFields(const Descriptor* descriptor, const std::string& prefix, int depth,

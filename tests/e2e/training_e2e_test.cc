@@ -113,6 +113,13 @@ class TrainingE2e : public ::testing::Test {
                                std::vector<std::string> extra) {
     return std::make_unique<Child>(name, Args(binary, std::move(extra)), root_ + "/" + name + ".log");
   }
+  // A tiny randomly initialised video-text model (the config sizes it) at
+  // reward.model_path: these tests check the plumbing, not learning.
+  void InitRewardModel() {
+    Child vlm("vlm", Args("lift-vlm", {"init", "--out", root_ + "/vlm.pt"}), root_ + "/vlm.log");
+    ASSERT_TRUE(WaitUntil("lift-vlm init", std::chrono::seconds(60), [&] { return !vlm.Running(); }, {}));
+    ASSERT_EQ(vlm.ExitCode(), 0);
+  }
   // Waits until pred() or the deadline; fails the test naming `what`.
   template <typename Pred>
   bool WaitUntil(const std::string& what, std::chrono::seconds deadline, Pred pred,
@@ -138,13 +145,7 @@ class TrainingE2e : public ::testing::Test {
 };
 
 TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
-  // A tiny randomly initialised video-text model (the tiny config sizes it):
-  // this test checks the plumbing, not learning.
-  {
-    Child vlm("vlm", Args("lift-vlm", {"init", "--out", root_ + "/vlm.pt"}), root_ + "/vlm.log");
-    ASSERT_TRUE(WaitUntil("lift-vlm init", std::chrono::seconds(60), [&] { return !vlm.Running(); }, {}));
-    ASSERT_EQ(vlm.ExitCode(), 0);
-  }
+  ASSERT_NO_FATAL_FAILURE(InitRewardModel());
   const std::string csv = run_dir_ + "/metrics/learner.csv";
   const std::string checkpoints = run_dir_ + "/checkpoints";
 
@@ -220,11 +221,7 @@ TEST_F(TrainingE2e, PoisonedSamplesAreDroppedAndTheRunGoesOn) {
   // Every poison kind lift-dds-probe knows, written by a separate process
   // into a running system: each is dropped and counted, versions keep
   // advancing, no process exits, no update is rolled back.
-  {
-    Child vlm("vlm", Args("lift-vlm", {"init", "--out", root_ + "/vlm.pt"}), root_ + "/vlm.log");
-    ASSERT_TRUE(WaitUntil("lift-vlm init", std::chrono::seconds(60), [&] { return !vlm.Running(); }, {}));
-    ASSERT_EQ(vlm.ExitCode(), 0);
-  }
+  ASSERT_NO_FATAL_FAILURE(InitRewardModel());
   const std::string csv = run_dir_ + "/metrics/learner.csv";
   auto proposer = Start("proposer", "lift-proposer", {});
   auto reward = Start("reward", "lift-reward", {"--id", "0"});
@@ -308,11 +305,7 @@ class MethodPresetE2e : public TrainingE2e, public ::testing::WithParamInterface
 TEST_P(MethodPresetE2e, TheWholeSystemTrainsOneIteration) {
   const std::string method = GetParam();
   const std::string presets = src_ + "/deploy/configs/methods/";
-  {
-    Child vlm("vlm", Args("lift-vlm", {"init", "--out", root_ + "/vlm.pt"}), root_ + "/vlm.log");
-    ASSERT_TRUE(WaitUntil("lift-vlm init", std::chrono::seconds(60), [&] { return !vlm.Running(); }, {}));
-    ASSERT_EQ(vlm.ExitCode(), 0);
-  }
+  ASSERT_NO_FATAL_FAILURE(InitRewardModel());
   const std::string composed = root_ + "/" + method + ".textproto";
   const std::string vae = root_ + "/vae.blob";
   {

@@ -47,7 +47,17 @@ nlohmann::json SeqJson(const Seq& seq) {
 }
 
 // Weights / Model payload: random bytes, or a forged TensorSet.
-void FillBlob(const SampleSpec& spec, SampleStorage* st);
+void FillBlob(const SampleSpec& spec, SampleStorage* st) {
+  if (spec.corrupt == "overflow_shape") {
+    // 2^33 x 2^31 floats: the product is 0 modulo 2^64, like the empty data.
+    const std::string forged =
+        ForgedTensorSet("policy.weight", "float32", {int64_t{1} << 33, int64_t{1} << 31}, "");
+    st->bytes.assign(forged.begin(), forged.end());
+    return;
+  }
+  st->bytes.resize(spec.size);
+  FillBytes(SampleSeed(spec), st->bytes.data(), st->bytes.size());
+}
 
 }  // namespace
 
@@ -63,20 +73,6 @@ void FillBytes(uint64_t seed, uint8_t* data, size_t n) {
     std::memcpy(data + i, &v, n - i);
   }
 }
-
-namespace {
-void FillBlob(const SampleSpec& spec, SampleStorage* st) {
-  if (spec.corrupt == "overflow_shape") {
-    // 2^33 x 2^31 floats: the product is 0 modulo 2^64, like the empty data.
-    const std::string forged =
-        ForgedTensorSet("policy.weight", "float32", {int64_t{1} << 33, int64_t{1} << 31}, "");
-    st->bytes.assign(forged.begin(), forged.end());
-    return;
-  }
-  st->bytes.resize(spec.size);
-  FillBytes(SampleSeed(spec), st->bytes.data(), st->bytes.size());
-}
-}  // namespace
 
 const std::vector<std::string>& PoisonKinds(const std::string& topic) {
   static const std::map<std::string, std::vector<std::string>> kinds = {

@@ -252,10 +252,9 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
   std::mt19937_64 rng(lift::Hash64(std::to_string(cfg_.seed()) + ":" + std::to_string(iteration_)));
   auto params = net_->TrainableParameters();
   // What to roll back to: an update that leaves a non-finite parameter or
-  // optimizer moment (a
-  // numerical blow-up, a batch no arrival check caught) must never act,
-  // be published or be checkpointed. Cheap next to the epochs: the
-  // adapters and their Adam moments, once per update.
+  // optimizer moment (a numerical blow-up, a batch no arrival check caught)
+  // must never act, be published or be checkpointed. Small next to the
+  // epochs: the adapters and their Adam moments, once per update.
   std::vector<torch::Tensor> saved_params;
   saved_params.reserve(params.size());
   for (const auto& p : params) saved_params.push_back(p.detach().clone());
