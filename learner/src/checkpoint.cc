@@ -12,6 +12,7 @@
 #include "lift/common/files.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
+#include "lift/learner/checkpoint_manifest.h"
 
 namespace lift::learner {
 
@@ -112,10 +113,9 @@ namespace {
 Result<LoadedCheckpoint> LoadCheckpointAt(const std::string& path) {
   auto text = ReadFile(path + "/manifest.textproto");
   if (!text.ok()) return Status::NotFound("checkpoint " + path + " has no manifest (incomplete)");
-  lift::checkpoint::CheckpointManifest m;
-  if (!google::protobuf::TextFormat::ParseFromString(*text, &m)) {
-    return Status::InvalidArgument(path + "/manifest.textproto does not parse");
-  }
+  auto parsed = ParseCheckpointManifest(*text);
+  if (!parsed.ok()) return Status::InvalidArgument(path + "/manifest.textproto: " + parsed.status().message());
+  const lift::checkpoint::CheckpointManifest& m = *parsed;
   for (const auto& f : m.files()) {
     auto bytes = ReadFile(path + "/" + f.path());
     if (!bytes.ok()) return bytes.status();

@@ -65,41 +65,4 @@ ppo::Episode MakePpoEpisode(JoinedEpisode&& e, const std::vector<float>& instruc
   return p;
 }
 
-Segment SegmentFromWire(wire::Trajectory&& t) {
-  Segment s;
-  s.key = {t.actor_id, t.env_id, t.incarnation, t.seq};
-  s.task_id = std::move(t.task_id);
-  s.episode_id = t.episode_id;
-  s.segment_index = t.segment_index;
-  s.last_segment = t.last_segment;
-  s.first_step = t.first_step;
-  s.num_steps = t.num_steps;
-  s.height = t.height;
-  s.width = t.width;
-  const size_t frame = static_cast<size_t>(t.height) * t.width * 3;
-  // The observation of step first+i is frame (H-2)+i = context-1+i.
-  const size_t offset = (t.context_frames - 1) * frame;
-  s.observations.assign(t.frames.begin() + static_cast<std::ptrdiff_t>(offset),
-                        t.frames.begin() + static_cast<std::ptrdiff_t>(offset + t.num_steps * frame));
-  s.actions = std::move(t.actions);
-  s.log_probs = std::move(t.log_probs);
-  s.values = std::move(t.values);
-  s.done = std::move(t.done);
-  s.bootstrap_value = t.bootstrap_value;
-  s.policy_version = t.policy_version;
-  s.success_counters = std::move(t.success_counters);
-  return s;
-}
-
-SegmentReward RewardFromWire(wire::Reward&& r) {
-  SegmentReward out;
-  out.key = {r.actor_id, r.env_id, r.incarnation, r.seq};
-  out.episode_id = r.episode_id;
-  out.segment_index = r.segment_index;
-  out.reward_server_id = r.reward_server_id;
-  out.reward_model_hash = r.reward_model_hash;
-  out.scores = std::move(r.scores);
-  return out;
-}
-
 }  // namespace lift::learner

@@ -9,6 +9,7 @@
 #include "lift/actors/segments.h"
 #include "lift/common/files.h"
 #include "lift/dds/seq.h"
+#include "lift/learner/arrivals.h"
 #include "lift/learner/checkpoint.h"
 
 namespace lift::learner {

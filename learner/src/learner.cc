@@ -26,6 +26,7 @@
 #include "lift/dds/seq.h"
 #include "lift/dds/status_publisher.h"
 #include "lift/dds/wire.h"
+#include "lift/learner/arrivals.h"
 #include "lift/learner/checkpoint.h"
 #include "lift/learner/episodes.h"
 #include "lift/learner/joiner.h"
@@ -141,8 +142,6 @@ struct Learner::Impl {
   // an I/O error. `when` is appended to the log line.
   bool SaveCheckpoint(const char* when);
   void QueueWeights();
-  void OnTrajectory(const lift_msgs_Trajectory& t);
-  void OnReward(const lift_msgs_Reward& r);
   void OnEmbedding(const lift_msgs_TaskEmbedding& e);
   void OfferCompleted(Clock::time_point now);  // REQUIRES mu
   std::map<std::string, double> CounterMetrics();  // REQUIRES mu
@@ -177,6 +176,7 @@ struct Learner::Impl {
   std::condition_variable batch_cv;
   Counters counters;
   std::unique_ptr<Joiner> joiner;
+  std::unique_ptr<Arrivals> arrivals;  // feeds `joiner`
   std::unique_ptr<IterationBatch> batch;
   std::map<std::string, std::vector<float>> embeddings;  // task_id -> phi_T
   std::optional<Clock::time_point> batch_started;         // first episode of the iteration
@@ -261,6 +261,10 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
   jo.max_policy_lag = lag;
   jo.max_pending_segments = cfg.learner().max_pending_segments();
   joiner = std::make_unique<Joiner>(jo, &counters);
+  arrivals = std::make_unique<Arrivals>(
+      ArrivalLimits{run_id, world::NumActions(), static_cast<int>(net->config().height()),
+                    static_cast<int>(net->config().width())},
+      joiner.get(), &counters);
   joiner->SetPolicyVersion(start_version);
   batch = std::make_unique<IterationBatch>(task_ids, !sync, &counters);
 
@@ -301,31 +305,6 @@ void Learner::Impl::StopWorkers() {
     pub_stop = true;
   }
   pub_cv.notify_all();
-}
-
-void Learner::Impl::OnTrajectory(const lift_msgs_Trajectory& t) {
-  Status s = dds::CheckTrajectory(t, run_id, world::NumActions());
-  if (s.ok() && t.context_frames < 1) s = Status::InvalidArgument("bad_size: no context frames");
-  if (s.ok() && (t.height != net->config().height() || t.width != net->config().width())) {
-    s = Status::InvalidArgument("bad_size: frame size differs from the policy's");
-  }
-  if (!s.ok()) {
-    const std::string reason = dds::DropReason(s);
-    Log()->warn("trajectory from actor {} dropped: {}", t.actor_id, s.ToString());
-    joiner->DropInvalid(reason.empty() ? "bad_value" : reason);
-    return;
-  }
-  counters.Add("env_steps.received", t.num_steps);
-  joiner->AddSegment(SegmentFromWire(wire::FromSample(t)), Clock::now());
-}
-
-void Learner::Impl::OnReward(const lift_msgs_Reward& r) {
-  if (Status s = dds::CheckReward(r, run_id); !s.ok()) {
-    counters.Add("ignored.bad_reward");
-    Log()->warn("reward from server {} for actor {} dropped: {}", r.reward_server_id, r.actor_id, s.ToString());
-    return;
-  }
-  joiner->AddReward(RewardFromWire(wire::FromSample(r)), Clock::now());
 }
 
 void Learner::Impl::OnEmbedding(const lift_msgs_TaskEmbedding& e) {
@@ -377,9 +356,12 @@ void Learner::Impl::ReceiveLoop() {
     take_all(*embeddings_reader, [&](const lift_msgs_TaskEmbedding& e, const dds_sample_info_t&) {
       OnEmbedding(e);
     });
-    take_all(*rewards, [&](const lift_msgs_Reward& r, const dds_sample_info_t&) { OnReward(r); });
-    take_all(*trajectories,
-             [&](const lift_msgs_Trajectory& t, const dds_sample_info_t&) { OnTrajectory(t); });
+    take_all(*rewards, [&](const lift_msgs_Reward& r, const dds_sample_info_t&) {
+      arrivals->OnReward(r, Clock::now());
+    });
+    take_all(*trajectories, [&](const lift_msgs_Trajectory& t, const dds_sample_info_t&) {
+      arrivals->OnTrajectory(t, Clock::now());
+    });
     const auto now = Clock::now();
     joiner->Expire(now);
     OfferCompleted(now);

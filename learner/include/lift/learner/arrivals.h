@@ -1,0 +1,47 @@
+// What the learner does with each Trajectory and Reward sample as it
+// arrives, before any join: the DDS arrival checks (lift/dds/checks.h), the
+// learner's own (context frames present, frames the policy's size), the
+// conversion to the joiner's Segment / SegmentReward, and the hand-off to
+// the Joiner. A refused trajectory is counted received and dropped by
+// reason (Joiner::DropInvalid), a refused reward "ignored.bad_reward"; both
+// are logged and the caller goes on. No DDS entities, no torch: the learner
+// process and the arrival fuzzer run the same code.
+#pragma once
+
+#include <string>
+
+#include "lift.h"
+#include "lift/common/counters.h"
+#include "lift/dds/wire.h"
+#include "lift/learner/joiner.h"
+
+namespace lift::learner {
+
+struct ArrivalLimits {
+  std::string run_id;  // samples of other runs are refused ("wrong_run")
+  int num_actions = 0;
+  int height = 0;  // the policy's frame size
+  int width = 0;
+};
+
+class Arrivals {
+ public:
+  // `joiner` and `counters` outlive this object.
+  Arrivals(ArrivalLimits limits, Joiner* joiner, Counters* counters);
+  // True when the sample reached the joiner.
+  bool OnTrajectory(const lift_msgs_Trajectory& t, Clock::time_point now);
+  bool OnReward(const lift_msgs_Reward& r, Clock::time_point now);
+
+ private:
+  ArrivalLimits limits_;
+  Joiner* joiner_;
+  Counters* counters_;
+};
+
+// A checked Trajectory (wire::FromSample) as a Segment: the T policy
+// observations, not the reward context. REQUIRES: dds::CheckTrajectory
+// passed on its sample, context >= 1 (Arrivals::OnTrajectory checks both).
+Segment SegmentFromWire(wire::Trajectory&& t);
+SegmentReward RewardFromWire(wire::Reward&& r);
+
+}  // namespace lift::learner

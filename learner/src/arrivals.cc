@@ -1,0 +1,77 @@
+#include "lift/learner/arrivals.h"
+
+#include <utility>
+
+#include "lift/common/logging.h"
+#include "lift/dds/checks.h"
+
+namespace lift::learner {
+
+Arrivals::Arrivals(ArrivalLimits limits, Joiner* joiner, Counters* counters)
+    : limits_(std::move(limits)), joiner_(joiner), counters_(counters) {}
+
+bool Arrivals::OnTrajectory(const lift_msgs_Trajectory& t, Clock::time_point now) {
+  Status s = dds::CheckTrajectory(t, limits_.run_id, limits_.num_actions);
+  if (s.ok() && t.context_frames < 1) s = Status::InvalidArgument("bad_size: no context frames");
+  if (s.ok() && (t.height != limits_.height || t.width != limits_.width)) {
+    s = Status::InvalidArgument("bad_size: frame size differs from the policy's");
+  }
+  if (!s.ok()) {
+    const std::string reason = dds::DropReason(s);
+    Log()->warn("trajectory from actor {} dropped: {}", t.actor_id, s.ToString());
+    joiner_->DropInvalid(reason.empty() ? "bad_value" : reason);
+    return false;
+  }
+  counters_->Add("env_steps.received", t.num_steps);
+  joiner_->AddSegment(SegmentFromWire(wire::FromSample(t)), now);
+  return true;
+}
+
+bool Arrivals::OnReward(const lift_msgs_Reward& r, Clock::time_point now) {
+  if (Status s = dds::CheckReward(r, limits_.run_id); !s.ok()) {
+    counters_->Add("ignored.bad_reward");
+    Log()->warn("reward from server {} for actor {} dropped: {}", r.reward_server_id, r.actor_id, s.ToString());
+    return false;
+  }
+  joiner_->AddReward(RewardFromWire(wire::FromSample(r)), now);
+  return true;
+}
+
+Segment SegmentFromWire(wire::Trajectory&& t) {
+  Segment s;
+  s.key = {t.actor_id, t.env_id, t.incarnation, t.seq};
+  s.task_id = std::move(t.task_id);
+  s.episode_id = t.episode_id;
+  s.segment_index = t.segment_index;
+  s.last_segment = t.last_segment;
+  s.first_step = t.first_step;
+  s.num_steps = t.num_steps;
+  s.height = t.height;
+  s.width = t.width;
+  const size_t frame = static_cast<size_t>(t.height) * t.width * 3;
+  // The observation of step first+i is frame (H-2)+i = context-1+i.
+  const size_t offset = (t.context_frames - 1) * frame;
+  s.observations.assign(t.frames.begin() + static_cast<std::ptrdiff_t>(offset),
+                        t.frames.begin() + static_cast<std::ptrdiff_t>(offset + t.num_steps * frame));
+  s.actions = std::move(t.actions);
+  s.log_probs = std::move(t.log_probs);
+  s.values = std::move(t.values);
+  s.done = std::move(t.done);
+  s.bootstrap_value = t.bootstrap_value;
+  s.policy_version = t.policy_version;
+  s.success_counters = std::move(t.success_counters);
+  return s;
+}
+
+SegmentReward RewardFromWire(wire::Reward&& r) {
+  SegmentReward out;
+  out.key = {r.actor_id, r.env_id, r.incarnation, r.seq};
+  out.episode_id = r.episode_id;
+  out.segment_index = r.segment_index;
+  out.reward_server_id = r.reward_server_id;
+  out.reward_model_hash = r.reward_model_hash;
+  out.scores = std::move(r.scores);
+  return out;
+}
+
+}  // namespace lift::learner
