@@ -15,6 +15,11 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 option(LIFT_WERROR "Treat warnings in project code as errors" ON)
 option(LIFT_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(LIFT_THREAD_SAFETY "clang only: check the lock annotations (-Wthread-safety)" OFF)
+# The sanitizer and fuzzing builds (docs/testing.md): clang only, each in a
+# build directory of its own (./deploy/lift test --sanitize LIST, --fuzz).
+set(LIFT_SANITIZE "" CACHE STRING "clang sanitizers for every target, e.g. address,undefined or thread")
+option(LIFT_FUZZ "clang only: build the libFuzzer targets (with address,undefined)" OFF)
+set(LIFT_FUZZ_SECONDS 20 CACHE STRING "seconds each fuzzer runs as a ctest test")
 
 find_package(Threads REQUIRED)
 find_package(CycloneDDS 0.10 REQUIRED)
@@ -52,6 +57,7 @@ endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(LiftHelpers)
+include(LiftSanitizers)
 
 add_subdirectory(msgs)
 add_subdirectory(common)
@@ -62,3 +68,4 @@ add_subdirectory(learner)
 add_subdirectory(tools)
 add_subdirectory(tests)
 lift_check_layering()
+lift_finish_fuzzers()

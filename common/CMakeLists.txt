@@ -27,3 +27,9 @@ add_subdirectory(bridge)         # environments in another process (MineDojo)
 add_subdirectory(tasks)          # start states and task ids
 add_subdirectory(stabilization)  # the paper's Eq. 2 and its calibration
 add_subdirectory(policy)         # the adapter policy, acting, the behaviour prior
+
+# Fuzz targets (LIFT_FUZZ builds only; cmake/LiftSanitizers.cmake).
+lift_add_fuzzer(NAME lift_fuzz_config SOURCES src/config_fuzz.cc DEPS lift::common
+  SEEDS deploy/configs tests/fuzz/seeds/config)
+lift_add_fuzzer(NAME lift_fuzz_model_manifest SOURCES src/model_manifest_fuzz.cc DEPS lift::common
+  SEEDS tests/fuzz/seeds/model_manifest)

@@ -1,19 +1,24 @@
 # learner/: PPO core (ppo/), the baselines' intrinsic rewards (apt/), zero-shot
-# evaluation (eval/), and the learner process (lift_learner_core: the
-# segment/reward join and learning summary, plain C++; lift_learner: the
+# evaluation (eval/), and the learner process (lift_learner_core: arrival
+# checks, the segment/reward join, the checkpoint manifest and the learning
+# summary, plain C++ without torch or DDS entities; lift_learner: the
 # learner over DDS and the single-process benchmark loop; lift-learner).
 add_subdirectory(ppo)
 add_subdirectory(apt)
 add_subdirectory(eval)
 
 lift_add_library(NAME lift_learner_core
-  SOURCES src/joiner.cc src/learning_summary.cc
-  DEPS lift::common)
+  SOURCES src/joiner.cc src/learning_summary.cc src/arrivals.cc src/checkpoint_manifest.cc
+  DEPS lift::common lift::dds)
 
 lift_add_test(NAME lift_learner_core_tests
-  SOURCES src/joiner_test.cc src/learning_summary_test.cc
+  SOURCES src/joiner_test.cc src/learning_summary_test.cc src/arrivals_test.cc src/checkpoint_manifest_test.cc
   DEPS lift::learner_core
   TIMEOUT 60)
+
+lift_add_fuzzer(NAME lift_fuzz_arrivals SOURCES src/arrivals_fuzz.cc DEPS lift::learner_core)
+lift_add_fuzzer(NAME lift_fuzz_checkpoint_manifest SOURCES src/checkpoint_manifest_fuzz.cc DEPS lift::learner_core
+  SEEDS tests/fuzz/seeds/checkpoint_manifest)
 
 lift_add_library(NAME lift_learner TORCH
   SOURCES src/learner.cc src/checkpoint.cc src/episodes.cc src/bench_local.cc

@@ -17,6 +17,9 @@ lift_add_test(NAME lift_proposer_tests
   DEPS lift::proposer nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
   TIMEOUT 120)
 
+lift_add_fuzzer(NAME lift_fuzz_reply SOURCES src/parser_fuzz.cc DEPS lift::proposer
+  SEEDS tests/fuzz/seeds/reply)
+
 lift_add_library(NAME lift_proposer_service
   SOURCES src/training_scenes.cc src/service.cc
   DEPS lift::proposer lift::dds lift::world lift::tasks

@@ -13,3 +13,6 @@ if(TARGET lift_common_torch_tests)
   # valid for a PIE link. (Belongs in lift_use_torch; see docs/dds.md notes.)
   target_compile_options(lift_common_torch_tests PRIVATE -fPIC)
 endif()
+
+lift_add_fuzzer(NAME lift_fuzz_tensor_blob TORCH SOURCES src/tensor_blob_fuzz.cc DEPS lift::common_torch
+  SEEDS tests/fuzz/seeds/tensor_blob)
