@@ -9,6 +9,7 @@
 #include "lift/common/logging.h"
 #include "lift/common/stop.h"
 #include "lift/dds/participant.h"
+#include "lift/dds/status_publisher.h"
 #include "lift/reward/mineclip.h"
 #include "lift/reward/server.h"
 #include "run_config.pb.h"
@@ -68,6 +69,9 @@ int main(int argc, char** argv) {
                       model->LogitScale(), lift::HashHex(model->content_hash()));
     lift::InstallStopSignals();
     auto participant = lift::dds::MakeParticipant({cfg.dds().domain(), cfg.dds().cyclone_config()});
+    lift::dds::RefuseIfTwin(participant, cfg.run_id(), "reward", static_cast<uint32_t>(flags.id),
+                            std::chrono::duration_cast<lift::dds::Duration>(
+                                std::chrono::duration<double>(cfg.dds().status_period_s())));
     lift::reward::RewardServer server(participant, cfg, static_cast<uint32_t>(flags.id),
                                       std::move(model));
     server.Run(lift::ProcessStop());

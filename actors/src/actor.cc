@@ -72,7 +72,11 @@ dds::Duration FromSeconds(double s) {
 struct Actor::Impl {
   Impl(const config::RunConfig& c, uint32_t id, StopToken& stop)
       : run_id(c.run_id()),
-        pp(dds::MakeParticipant({c.dds().domain(), c.dds().cyclone_config()})),
+        pp([&] {
+          auto p = dds::MakeParticipant({c.dds().domain(), c.dds().cyclone_config()});
+          dds::RefuseIfTwin(p, c.run_id(), "actor", id, FromSeconds(c.dds().status_period_s()));
+          return p;
+        }()),
         model_reader(pp, dds::RunPartition(run_id)),
         weights_reader(pp, dds::RunPartition(run_id)),
         task_reader(pp, dds::RunPartition(run_id)),

@@ -45,7 +45,7 @@
 #   proposer  publishes lift_task;  reads lift_scene
 #   actor     publishes lift_trajectory lift_scene;  reads lift_task lift_task_embedding lift_weights lift_model
 #   monitor   publishes nothing but Status;  reads every lift topic (lift-monitor, lift-dds-probe sub)
-#   every role publishes lift_status.
+#   every role publishes and reads lift_status (the twin check at start).
 set -euo pipefail
 
 ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
@@ -291,16 +291,18 @@ $(topics_xml ${pub[$r]} lift_status)
           <partitions><partition>*</partition></partitions>
         </publish>
 EOF
-    if [ -n "${sub[$r]}" ]; then
-      cat <<EOF
+    # Every role reads Status too: each process looks for a twin of its
+    # role and id before it starts (dds::RefuseIfTwin).
+    reads="${sub[$r]}"
+    [[ " $reads " == *" lift_status "* ]] || reads="$reads lift_status"
+    cat <<EOF
         <subscribe>
           <topics>
-$(topics_xml ${sub[$r]})
+$(topics_xml $reads)
           </topics>
           <partitions><partition>*</partition></partitions>
         </subscribe>
 EOF
-    fi
     cat <<EOF
       </allow_rule>
       <default>DENY</default>

@@ -269,6 +269,7 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
   batch = std::make_unique<IterationBatch>(task_ids, !sync, &counters);
 
   pp = dds::MakeParticipant({cfg.dds().domain(), cfg.dds().cyclone_config()});
+  dds::RefuseIfTwin(pp, run_id, "learner", 0, FromSeconds(cfg.dds().status_period_s()));
   dds::ReaderOptions ro;
   ro.max_samples = static_cast<int>(cfg.learner().reader_max_samples());
   trajectories = std::make_unique<dds::Reader<lift_msgs_Trajectory>>(pp, dds::AllShardsPattern(run_id), ro);

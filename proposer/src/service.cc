@@ -25,9 +25,10 @@ wire::Task TaskFromProposal(const Proposal& p, const std::string& run_id) {
 Service::Service(const ProposerSettings& settings, const ServiceDds& dds, const StopToken& stop)
     : settings_(settings), stop_(stop) {
   participant_ = dds::MakeParticipant({dds.domain, dds.cyclone_config});
-  status_ = std::make_unique<dds::StatusPublisher>(
-      participant_, settings_.run_id, "proposer", dds.id,
-      std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(dds.status_period_s)));
+  const auto status_period =
+      std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(dds.status_period_s));
+  dds::RefuseIfTwin(participant_, settings_.run_id, "proposer", dds.id, status_period);
+  status_ = std::make_unique<dds::StatusPublisher>(participant_, settings_.run_id, "proposer", dds.id, status_period);
   status_->SetState("checking backend " + settings_.backend);
   std::unique_ptr<Backend> backend = MakeBackend(settings_, &counters_, &stop_);
   store_ = std::make_unique<ProposalStore>(settings_.cache_path, backend->Key());

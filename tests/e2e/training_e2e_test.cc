@@ -15,9 +15,10 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
-#include <memory>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <random>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -92,8 +93,11 @@ class TrainingE2e : public ::testing::Test {
   void TearDown() override {
     if (HasFailure()) {
       for (const char* name : {"vlm", "compose", "vae", "proposer", "reward", "learner", "learner2", "actor0",
-                               "actor1", "probe-trajectory", "probe-reward", "probe-task_embedding",
+                               "actor1", "actor0-twin", "reward-twin", "probe-trajectory", "probe-reward", "probe-task_embedding",
                                "probe-weights", "probe-model"}) {
+        extra_logs_.push_back(name);
+      }
+      for (const std::string& name : extra_logs_) {
         const std::string log = root_ + "/" + name + ".log";
         if (access(log.c_str(), R_OK) == 0) {
           std::fprintf(stderr, "==== %s ====\n%s\n", log.c_str(), Tail(log).c_str());
@@ -142,6 +146,7 @@ class TrainingE2e : public ::testing::Test {
 
   std::string bin_, src_, run_id_, root_, run_dir_, config_;
   std::vector<std::string> sets_;
+  std::vector<std::string> extra_logs_;  // printed with the fixed ones when a test fails
 };
 
 TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
@@ -294,6 +299,124 @@ TEST_F(TrainingE2e, AnActorStopsCleanlyWhileWaitingForTheLearner) {
                         {actor.get()}));
   ASSERT_TRUE(actor->Stop(SIGTERM, std::chrono::seconds(15))) << "the actor ignored SIGTERM";
   EXPECT_EQ(actor->ExitCode(), 0) << Tail(actor->log());
+}
+
+// Chaos: a seeded schedule SIGKILLs random roles at random times while the
+// tiny run trains, and this test is the supervisor: it restarts each at
+// once (the learner with --resume). Afterwards the learner ends its
+// iterations with exit 0; the metrics CSV holds every step exactly once, in
+// order; every row's accounting holds; and each row's policy version is its
+// step, so no version went back past the checkpoint a learner resumed from.
+// LIFT_CHAOS_SEED picks another schedule.
+TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
+  const std::string seed_text = Env("LIFT_CHAOS_SEED");
+  const unsigned seed = seed_text.empty() ? 20261220u : static_cast<unsigned>(std::stoul(seed_text));
+  std::mt19937 rng(seed);
+  constexpr int kIterations = 300;  // tiny iterations take ~0.3 s: ~90 s of training
+  constexpr int kKills = 8;
+  ASSERT_NO_FATAL_FAILURE(InitRewardModel());
+  const std::string csv = run_dir_ + "/metrics/learner.csv";
+  const std::vector<std::string> roles = {"proposer", "reward", "learner", "actor0", "actor1"};
+  std::map<std::string, std::unique_ptr<Child>> running;
+  std::map<std::string, int> generation;
+  auto start = [&](const std::string& role) {
+    const int g = generation[role]++;
+    const std::string name = g == 0 ? role : role + "." + std::to_string(g);
+    extra_logs_.push_back(name);
+    std::vector<std::string> extra = {"--set", "learner.iterations=" + std::to_string(kIterations)};
+    if (role == "learner" && g > 0) extra.push_back("--resume");
+    if (role == "reward") extra.insert(extra.end(), {"--id", "0"});
+    if (role == "actor0") extra.insert(extra.end(), {"--id", "0"});
+    if (role == "actor1") extra.insert(extra.end(), {"--id", "1"});
+    const std::string binary = role == "reward" ? "lift-reward" : role.rfind("actor", 0) == 0 ? "lift-actor"
+                                                                                               : "lift-" + role;
+    running[role] = Start(name, binary, extra);
+  };
+  for (const auto& role : roles) start(role);
+
+  std::map<std::string, int> kills;
+  for (int k = 0; k < kKills && running["learner"]->Running(); ++k) {
+    const int wait_ms = std::uniform_int_distribution<int>(1000, 4000)(rng);
+    const std::string role = roles[std::uniform_int_distribution<size_t>(0, roles.size() - 1)(rng)];
+    std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+    if (!running["learner"]->Running()) break;  // the run finished first
+    for (const auto& [name, child] : running) {
+      ASSERT_TRUE(child->Running()) << name << " exited on its own (code " << child->ExitCode() << ")";
+    }
+    ASSERT_TRUE(running[role]->Stop(SIGKILL, std::chrono::seconds(10))) << role;
+    ++kills[role];
+    std::fprintf(stderr, "chaos (seed %u): killed %s after %d ms\n", seed, role.c_str(), wait_ms);
+    start(role);
+  }
+  std::vector<Child*> others;
+  for (const auto& [name, child] : running) {
+    if (name != "learner") others.push_back(child.get());
+  }
+  ASSERT_TRUE(WaitUntil("the learner to finish its iterations", std::chrono::seconds(300),
+                        [&] { return !running["learner"]->Running(); }, others));
+  EXPECT_EQ(running["learner"]->ExitCode(), 0) << Tail(running["learner"]->log());
+  for (Child* c : others) {
+    EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
+    EXPECT_EQ(c->ExitCode(), 0) << c->name() << ": " << Tail(c->log());
+  }
+  int total_kills = 0;
+  for (const auto& [role, n] : kills) total_kills += n;
+  EXPECT_GE(total_kills, 6) << "the run ended before the chaos did: lengthen kIterations";
+
+  const auto rows = ReadCsv(csv);
+  ASSERT_EQ(rows.size(), static_cast<size_t>(kIterations));
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].at("step"), static_cast<double>(i + 1)) << "a step twice or missing";
+    EXPECT_EQ(rows[i].at("policy_version"), rows[i].at("step")) << "at step " << rows[i].at("step");
+    const auto& row = rows[i];
+    EXPECT_EQ(row.at("segments/received"),
+              row.at("segments/used") + row.at("segments/dropped") + row.at("segments/pending"))
+        << "at step " << row.at("step");
+    double reasons = 0;
+    for (const auto& [k, v] : row) {
+      if (k.rfind("dropped/", 0) == 0) reasons += v;
+    }
+    EXPECT_EQ(reasons, row.at("segments/dropped")) << "at step " << row.at("step");
+  }
+}
+
+// Two processes of one role and id in one run (two actors started with one
+// --id, a second launch of the same run id) would drop each other's work:
+// the one that starts second refuses with exit 2 and says why (it is never
+// restarted); the first keeps running.
+TEST_F(TrainingE2e, ATwinOfARunningProcessRefusesToStart) {
+  ASSERT_NO_FATAL_FAILURE(InitRewardModel());
+  auto learner = Start("learner", "lift-learner", {});
+  auto actor = Start("actor0", "lift-actor", {"--id", "0"});
+  auto reward = Start("reward", "lift-reward", {"--id", "0"});
+  const std::vector<Child*> first = {learner.get(), actor.get(), reward.get()};
+  ASSERT_TRUE(WaitUntil("the first learner, actor and reward server past their twin check",
+                        std::chrono::seconds(90),
+                        [&] {
+                          for (Child* c : {learner.get(), actor.get(), reward.get()}) {
+                            if (c->LogText().find("twin check: no other") == std::string::npos) return false;
+                          }
+                          return true;
+                        },
+                        first));
+  auto twin_actor = Start("actor0-twin", "lift-actor", {"--id", "0"});
+  auto twin_learner = Start("learner2", "lift-learner", {"--resume"});
+  auto twin_reward = Start("reward-twin", "lift-reward", {"--id", "0"});
+  const std::vector<Child*> twins = {twin_actor.get(), twin_learner.get(), twin_reward.get()};
+  ASSERT_TRUE(WaitUntil("every twin to exit", std::chrono::seconds(60),
+                        [&] {
+                          for (Child* c : twins) {
+                            if (c->Running()) return false;
+                          }
+                          return true;
+                        },
+                        first));
+  for (Child* c : twins) {
+    EXPECT_EQ(c->ExitCode(), 2) << c->name() << ": " << Tail(c->log());
+    EXPECT_NE(c->LogText().find("is already running"), std::string::npos) << c->name() << ": " << Tail(c->log());
+  }
+  for (Child* c : first) EXPECT_TRUE(c->Running()) << c->name() << " stopped: " << Tail(c->log());
+  EXPECT_EQ(ReadFile(run_dir_ + "/checkpoints/latest"), "") << "the twin learner wrote a checkpoint";
 }
 
 // Every method preset of the paper's tables (deploy/configs/methods/, but

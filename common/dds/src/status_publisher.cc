@@ -2,8 +2,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
+#include "lift/common/config.h"
 #include "lift/common/logging.h"
 #include "lift/dds/seq.h"
 
@@ -11,7 +14,8 @@ namespace lift::dds {
 
 StatusPublisher::StatusPublisher(ParticipantPtr participant, const std::string& run_id,
                                  const std::string& role, uint32_t id, Duration period)
-    : run_id_(run_id),
+    : participant_(participant),
+      run_id_(run_id),
       role_(role),
       id_(id),
       period_(period),
@@ -105,6 +109,63 @@ void StatusPublisher::Publish() {
   if (Status s = writer_.Write(sample); !s.ok()) {
     Log("status")->warn("status publish failed: {}", s.ToString());
   }
+}
+
+std::optional<StatusTwin> StatusPublisher::FindOlderTwin(Duration window) {
+  char own_host[65] = {0};
+  gethostname(own_host, sizeof(own_host) - 1);
+  const uint32_t own_pid = static_cast<uint32_t>(getpid());
+  const uint64_t own_incarnation = ProcessIncarnation();
+  ReaderOptions options;
+  options.history_depth = 16;  // the twin and this process write one instance (role, id)
+  Reader<lift_msgs_Status> reader(participant_, RunPartition(run_id_), options);
+  PublishNow();  // so a twin that is looking right now sees this one
+  std::optional<StatusTwin> twin;
+  const auto until = std::chrono::steady_clock::now() + window;
+  while (!twin && std::chrono::steady_clock::now() < until) {
+    const auto taken = reader.Take(
+        [&](const lift_msgs_Status& s, const dds_sample_info_t&) {
+          if (twin || GetString(s.role) != role_ || s.id != id_) return;
+          const std::string host = GetString(s.host);
+          if (host == own_host && s.pid == own_pid && s.incarnation == own_incarnation) return;  // itself
+          const double own_uptime =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+          const bool older = std::fabs(s.uptime_s - own_uptime) > 0.5 ? s.uptime_s > own_uptime
+                                                                       : s.incarnation < own_incarnation;
+          if (!older) {
+            Log()->warn("a younger {} {} of run '{}' is starting (host {}, pid {}): it will refuse to run", role_,
+                        id_, run_id_, host, s.pid);
+            return;
+          }
+          twin = StatusTwin{host, s.pid, s.incarnation, s.uptime_s, GetString(s.state)};
+        },
+        std::chrono::milliseconds(100));
+    if (!taken.ok()) break;  // the reader failed: no check rather than a false refusal
+  }
+  return twin;
+}
+
+void RefuseIfTwin(ParticipantPtr participant, const std::string& run_id, const std::string& role, uint32_t id,
+                  Duration period) {
+  StatusPublisher status(std::move(participant), run_id, role, id, period);
+  status.SetState("checking for a twin");
+  // At least 1.5 s: discovery of the twin's participant comes first.
+  const Duration window = std::max<Duration>(std::chrono::duration_cast<Duration>(period * 5 / 2),
+                                              std::chrono::milliseconds(1500));
+  const auto started = std::chrono::steady_clock::now();
+  const std::optional<StatusTwin> twin = status.FindOlderTwin(window);
+  if (!twin) {
+    Log()->info("twin check: no other {} {} in run '{}' ({:.1f} s)", role, id, run_id,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+    return;
+  }
+  const bool has_id = role == "actor" || role == "reward";
+  throw ConfigError(has_id ? "--id" : "run_id",
+                    "another " + role + " " + std::to_string(id) + " of run '" + run_id +
+                        "' is already running (host " + twin->host + ", pid " + std::to_string(twin->pid) +
+                        ", up " + std::to_string(static_cast<int>(twin->uptime_s)) + " s, " + twin->state +
+                        "): refusing to run twice; give each actor and reward server its own --id and each run "
+                        "its own run_id");
 }
 
 }  // namespace lift::dds

@@ -68,6 +68,9 @@ void ApplyWriterQos(TopicKind kind, const WriterOptions& options, dds_qos_t* qos
 
 void ApplyReaderQos(TopicKind kind, const ReaderOptions& options, dds_qos_t* qos) {
   ApplyCommon(kind, qos);
+  if (kind == TopicKind::kStatus && options.history_depth > 0) {
+    dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, options.history_depth);
+  }
   if (kind != TopicKind::kStatus) {
     dds_qset_reliability(qos, options.best_effort ? DDS_RELIABILITY_BEST_EFFORT
                                                   : DDS_RELIABILITY_RELIABLE,

@@ -1,5 +1,7 @@
 // Publishes this process's Status (role, id, incarnation, state, counters)
-// every period from a background thread it owns, best-effort.
+// every period from a background thread it owns, best-effort; and finds a
+// twin: another process of the same role and id in the run (two actors
+// started with one --id, two launches of one --run-id).
 //
 //   StatusPublisher status(pp, run_id, "actor", 3, std::chrono::seconds(1));
 //   status.SetProvider([&](StatusReport* r) {
@@ -13,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -20,6 +23,15 @@
 #include "lift/dds/endpoint.h"
 
 namespace lift::dds {
+
+// What a twin's Status says about it.
+struct StatusTwin {
+  std::string host;
+  uint32_t pid = 0;
+  uint64_t incarnation = 0;
+  double uptime_s = 0;
+  std::string state;
+};
 
 struct StatusReport {
   uint64_t policy_version = 0;
@@ -41,10 +53,21 @@ class StatusPublisher {
   // Publishes right away (e.g. on a state change).
   void PublishNow();
 
+  // Listens for `window` for the Status of another process with this role
+  // and id in the run that started before this one (by uptime; within half
+  // a second, the smaller incarnation counts as older) and returns it.
+  // A twin that started later is not returned: it finds this process and
+  // refuses itself. `window` should span two or more Status periods
+  // (RefuseIfTwin uses 2.5).
+  std::optional<StatusTwin> FindOlderTwin(Duration window);
+  const std::string& role() const { return role_; }
+  uint32_t id() const { return id_; }
+
  private:
   void Run();
   void Publish();
 
+  ParticipantPtr participant_;
   std::string run_id_;
   std::string role_;
   uint32_t id_;
@@ -59,5 +82,13 @@ class StatusPublisher {
   bool publish_now_ GUARDED_BY(mutex_) = false;
   std::thread thread_;
 };
+
+// Called by every process right after it makes its participant, before it
+// makes any reader (an idle Trajectory reader would hold up the actors'
+// writers): publishes this process's Status for 2.5 periods (`period` is
+// the run's dds.status_period_s) and throws ConfigError (exit 2, never
+// restarted by the supervisor) naming the twin when FindOlderTwin sees one.
+void RefuseIfTwin(ParticipantPtr participant, const std::string& run_id, const std::string& role, uint32_t id,
+                  Duration period);
 
 }  // namespace lift::dds

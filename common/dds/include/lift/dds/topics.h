@@ -64,7 +64,7 @@ struct ReaderOptions {
   // Bound on samples held in the reader (keep-all kinds): the source of
   // back-pressure. 0 = profile default (64 trajectories, 1024 rewards).
   int max_samples = 0;
-  // Override the history depth (keep-last kinds); 0 = profile.
+  // Override the history depth (keep-last kinds, Status included); 0 = profile.
   int history_depth = 0;
   // Best-effort reader even on reliable topics (monitors: never slow writers).
   bool best_effort = false;
