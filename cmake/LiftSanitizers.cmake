@@ -58,9 +58,13 @@ function(lift_add_fuzzer)
   endforeach()
   # -timeout: one input may take at most 10 s; -rss_limit_mb bounds memory;
   # -max_len keeps the structured targets' inputs small enough to be fast.
+  # A failing input is written to fuzz-artifacts/<NAME>-crash-<sha1>: add it
+  # to the target's seed directory once fixed, so every later run checks it.
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz-artifacts)
   add_test(NAME ${L_NAME}
            COMMAND ${L_NAME} -max_total_time=${LIFT_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=4096
-                   -max_len=65536 -print_final_stats=1 ${corpus} ${seeds})
+                   -max_len=65536 -print_final_stats=1 -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz-artifacts/${L_NAME}-
+                   ${corpus} ${seeds})
   set_tests_properties(${L_NAME} PROPERTIES LABELS fuzz TIMEOUT 600
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1;UBSAN_OPTIONS=print_stacktrace=1;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
 endfunction()

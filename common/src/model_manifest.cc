@@ -1,5 +1,10 @@
 #include "lift/common/model_manifest.h"
 
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -16,6 +21,13 @@ const std::set<std::string>& RequiredKeys() {
   static const std::set<std::string> keys = {"kind", "file", "fingerprint", "bytes",
                                              "content_hash", "command", "commit"};
   return keys;
+}
+
+// The shortest text that reads back as the same double.
+std::string ShortestDouble(double v) {
+  std::array<char, 32> buf{};
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), r.ptr);
 }
 
 }  // namespace
@@ -46,14 +58,26 @@ Result<ModelManifest> ParseModelManifest(const std::string& text) {
     const std::string key = TrimSpace(t.substr(0, colon));
     const std::string value = TrimSpace(t.substr(colon + 1));
     if (!seen.insert(key).second) return Status::InvalidArgument(where + "repeated key '" + key + "'");
-    if (key == "bytes" || key == "training_seconds") {
+    if (key == "bytes") {
+      // Digits only, within 64 bits: a double cast to uint64_t is undefined
+      // past 2^64 (the fuzzer's "bytes: 1.9e33").
+      errno = 0;
+      char* end = nullptr;
+      const unsigned long long v = std::strtoull(value.c_str(), &end, 10);
+      if (value.empty() || !std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; }) ||
+          errno == ERANGE) {
+        return Status::InvalidArgument(where + "bytes must be a whole number of bytes, not '" + value + "'");
+      }
+      m.bytes = static_cast<uint64_t>(v);
+      continue;
+    }
+    if (key == "training_seconds") {
       char* end = nullptr;
       const double v = std::strtod(value.c_str(), &end);
-      if (value.empty() || end == nullptr || *end != '\0' || v < 0) {
-        return Status::InvalidArgument(where + key + " must be a number >= 0, not '" + value + "'");
+      if (value.empty() || end == nullptr || *end != '\0' || !std::isfinite(v) || v < 0) {
+        return Status::InvalidArgument(where + "training_seconds must be a number >= 0, not '" + value + "'");
       }
-      if (key == "bytes") m.bytes = static_cast<uint64_t>(v);
-      else m.training_seconds = v;
+      m.training_seconds = v;
       continue;
     }
     auto it = strings.find(key);
@@ -80,7 +104,7 @@ std::string FormatModelManifest(const ModelManifest& m) {
     << "command: " << m.command << "\n"
     << "commit: " << m.commit << "\n"
     << "data: " << m.data << "\n"
-    << "training_seconds: " << m.training_seconds << "\n"
+    << "training_seconds: " << ShortestDouble(m.training_seconds) << "\n"
     << "quality: " << m.quality << "\n"
     << "created: " << m.created << "\n";
   return o.str();

@@ -73,7 +73,26 @@ TEST(ModelManifest, MalformedManifestsNameTheLineOrKey) {
             std::string::npos);
   std::string bad_bytes = ok;
   bad_bytes.replace(bad_bytes.find("bytes: 1"), 8, "bytes: -1");
-  EXPECT_NE(ParseModelManifest(bad_bytes).status().message().find("bytes must be a number"), std::string::npos);
+  EXPECT_NE(ParseModelManifest(bad_bytes).status().message().find("bytes must be a whole number"), std::string::npos);
+  // Found by lift_fuzz_model_manifest: a size past 2^64 was cast from a
+  // double (undefined behaviour); fractions and NaN are no sizes either.
+  for (const char* bytes : {"bytes: 1897777777777777777777777777727832", "bytes: 1.5", "bytes: nan", "bytes: 1e3"}) {
+    std::string text = ok;
+    text.replace(text.find("bytes: 1"), 8, bytes);
+    EXPECT_FALSE(ParseModelManifest(text).ok()) << bytes;
+  }
+  std::string nan_seconds = ok;
+  const size_t at = nan_seconds.find("training_seconds: ");
+  nan_seconds.replace(at, nan_seconds.find('\n', at) - at, "training_seconds: nan");
+  EXPECT_NE(ParseModelManifest(nan_seconds).status().message().find("training_seconds must be"), std::string::npos);
+}
+
+TEST(ModelManifest, TrainingSecondsSurviveFormatting) {
+  ModelManifest m = Written(TempDir() + "/t.blob", "x");
+  m.training_seconds = 1234.56789012345;
+  auto again = ParseModelManifest(FormatModelManifest(m));
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  EXPECT_EQ(again->training_seconds, m.training_seconds);
 }
 
 }  // namespace

@@ -573,8 +573,38 @@ bool ParseJson(const std::string& text, std::vector<std::string>* targets,
 
 }  // namespace
 
+namespace {
+
+// Valid UTF-8 sequences kept, every other byte and every control character
+// dropped: a task travels in DDS strings and JSON caches, and a JSON writer
+// throws on invalid UTF-8 (an LLM reply with a stray 0xFF ended
+// `lift-proposer parse`; found by lift_fuzz_reply).
+std::string ValidUtf8(const std::string& in) {
+  std::string out;
+  out.reserve(in.size());
+  for (size_t i = 0; i < in.size();) {
+    const auto c = static_cast<unsigned char>(in[i]);
+    size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+    bool ok = n > 0 && i + n <= in.size() && !(n == 2 && c < 0xc2);
+    for (size_t k = 1; ok && k < n; ++k) ok = (static_cast<unsigned char>(in[i + k]) & 0xc0) == 0x80;
+    if (!ok) {
+      ++i;
+      continue;
+    }
+    if (n > 1 || (c >= 0x20 && c != 0x7f)) {
+      out.append(in, i, n);
+    } else if (c == '\t' || c == '\n') {
+      out += ' ';  // other control characters go
+    }
+    i += n;
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string NormalizeTask(const std::string& text) {
-  std::string s = Lower(Asciify(text));
+  std::string s = Lower(Asciify(ValidUtf8(text)));
   std::string collapsed;
   for (char c : s) {
     const bool space = std::isspace(static_cast<unsigned char>(c)) != 0;
@@ -590,12 +620,17 @@ std::string NormalizeTask(const std::string& text) {
            c == '!' || c == '?' || c == '(' || c == ')' || c == '[' || c == ']' || c == '-' ||
            c == '_' || c == '<' || c == '>';
   };
-  size_t b = 0, e = s.size();
-  while (b < e && strip_char(s[b])) ++b;
-  while (e > b && strip_char(s[e - 1])) --e;
-  s = s.substr(b, e - b);
-  if (s.rfind("to ", 0) == 0) s = s.substr(3);
-  return s;
+  // Strip and drop a leading "to " until neither changes anything: what is
+  // left after "to " may start with punctuation again ("to 'cut' grass"),
+  // and the normal form must be a fixed point (the fuzzer found it was not).
+  while (true) {
+    size_t b = 0, e = s.size();
+    while (b < e && strip_char(s[b])) ++b;
+    while (e > b && strip_char(s[e - 1])) --e;
+    s = s.substr(b, e - b);
+    if (s.rfind("to ", 0) != 0) return s;
+    s = s.substr(3);
+  }
 }
 
 Status CheckTask(const std::string& task, const ParseOptions& options) {
@@ -849,7 +884,9 @@ namespace {
 // lead-in goes ("i will not help" must not become "not help").
 Status CheckCandidate(const std::string& raw, const ParseOptions& options, std::string* task) {
   *task = NormalizeTask(raw);
-  const std::string stripped = StripLeadIn(*task);
+  // The lead-in's remainder is normalized again: it may start with
+  // punctuation ("i would 'cut' grass"; found by lift_fuzz_reply).
+  const std::string stripped = NormalizeTask(StripLeadIn(*task));
   if (stripped != *task) {
     const std::string before = RejectReason(CheckTaskShape(*task));
     if (before != "refusal" && before != "question") *task = stripped;

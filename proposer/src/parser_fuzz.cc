@@ -38,7 +38,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   const ParsedReply& p = *parsed;
   Require(!p.target.empty(), "an accepted reply has a target", reply);
-  Require(NormalizeTask(p.target) == p.target, "the target is in normal form", reply);
+  Require(NormalizeTask(p.target) == p.target, "the target is in normal form",
+          reply + "\ntarget: " + p.target + "\nnormalized again: " + NormalizeTask(p.target));
   Require(CheckTask(p.target, options).ok() && CheckTaskShape(p.target).ok(), "the target passes the checks",
           reply);
   Require(static_cast<int>(p.negatives.size()) <= options.max_negatives, "at most max_negatives", reply);

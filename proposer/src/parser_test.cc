@@ -241,6 +241,33 @@ TEST(ParserTest, ReplyCorpus) {
   }
 }
 
+// Found by lift_fuzz_reply: what is left after a leading "to " was not
+// stripped again, so the normal form of "to 'cut' grass" changed when
+// normalized twice.
+TEST(ParserTest, NormalFormIsAFixedPoint) {
+  for (const char* text : {"to 'cut' grass", "to  to milk a cow", "$;  to 't dow", "to (shear) a sheep.", "to"}) {
+    const std::string once = NormalizeTask(text);
+    EXPECT_EQ(NormalizeTask(once), once) << text;
+  }
+  EXPECT_EQ(NormalizeTask("to 'cut' grass"), "cut' grass");
+  // A lead-in's remainder is normalized too.
+  auto parsed = ParseReply("I would 'cut' the grass.");
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  EXPECT_EQ(NormalizeTask(parsed->target), parsed->target);
+}
+
+// Found by lift_fuzz_reply: a stray 0xFF in a reply reached the JSON writer,
+// which throws on invalid UTF-8. Invalid bytes and control characters go;
+// valid UTF-8 stays.
+TEST(ParserTest, OnlyValidUtf8ReachesTheTask) {
+  EXPECT_EQ(NormalizeTask("milk\xff a \x01" "cow"), "milk a cow");
+  EXPECT_EQ(NormalizeTask("milk\xc3\xa9 a cow"), "milk\xc3\xa9 a cow");  // e-acute kept
+  EXPECT_EQ(NormalizeTask("cut\xe2\x80 grass"), "cut grass");            // truncated sequence
+  auto parsed = ParseReply("Target Task: shear \xff\xfe a sheep");
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  EXPECT_EQ(ToJson(*parsed), "{\"target\":\"shear a sheep\",\"negatives\":[]}");
+}
+
 TEST(ParserTest, ChatTokensAreNotPartOfTheTask) {
   // Every way a token can end the paper's completion form.
   for (const char* token : {"</s>", "</s", "</", "<", "<|eot_id|>", "<|eot_id", "<|im_end|>",

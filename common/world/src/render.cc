@@ -95,14 +95,6 @@ inline uint8_t ToByte(float v) {
   return static_cast<uint8_t>(v <= 0 ? 0 : (v >= 255 ? 255 : static_cast<int>(v + 0.5f)));
 }
 
-inline void Put(const Frame& f, int row, int col, const Color& c) {
-  uint8_t* p = f.rgb + (static_cast<size_t>(row) * f.w + col) * 3;
-  p[0] = ToByte(c.r);
-  p[1] = ToByte(c.g);
-  p[2] = ToByte(c.b);
-}
-
-
 inline uint32_t Pack(const Color& c) {
   return (static_cast<uint32_t>(ToByte(c.r)) << 16) | (static_cast<uint32_t>(ToByte(c.g)) << 8) |
          ToByte(c.b);
