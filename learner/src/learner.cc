@@ -146,6 +146,39 @@ struct Learner::Impl {
   void OfferCompleted(Clock::time_point now);  // REQUIRES mu
   std::map<std::string, double> CounterMetrics();  // REQUIRES mu
 
+  // Run's steps, one iteration at a time.
+  struct Collected {
+    std::vector<JoinedEpisode> joined;
+    std::map<std::string, std::vector<float>> instructions;  // task_id -> phi_T
+    bool partial = false;                                     // the deadline came first
+    Clock::time_point joined_at;
+  };
+  struct Built {
+    std::vector<ppo::Episode> episodes;
+    std::vector<reward::Agreement> agreement;  // per setup
+    reward::Agreement agreement_all;           // over every setup
+    double raw_sum = 0, return_sum = 0, length_sum = 0, lag_sum = 0, lag_max = 0;
+    int successes = 0;
+    int64_t steps = 0;
+    Clock::time_point built_at;
+  };
+  struct IterationTimes {
+    double iteration_s = 0, wait_s = 0, batch_s = 0, prepare_s = 0, epochs_s = 0, other_s = 0;
+    double env_rate = 0, samples_rate = 0;
+    double total_s() const { return std::max(iteration_s, 1e-9); }
+  };
+  // One episode per training task, or what came before the deadline that
+  // runs from the first; nullopt when stopping.
+  std::optional<Collected> CollectEpisodes(Clock::time_point iter_start, double iteration_deadline);
+  // Stabilized PPO episodes (an invalid one dropped and counted), APT's
+  // relabel, the reward/success agreement and the batch's sums.
+  Built BuildPpoBatch(Collected& collected, uint64_t version_now);
+  // The update; counted when rolled back or skipped (nothing valid).
+  ppo::UpdateStats UpdatePolicy(const std::vector<ppo::Episode>& episodes);
+  // The metrics row of an iteration: `counts` plus everything measured.
+  std::map<std::string, double> IterationMetrics(const Built& built, bool partial, const ppo::UpdateStats& stats,
+                                                 const IterationTimes& times, std::map<std::string, double> counts);
+
   StopToken& stop;  // the caller's (SIGINT/SIGTERM in lift-learner)
   config::RunConfig cfg;
   LearnerOptions options;
@@ -471,6 +504,185 @@ std::map<std::string, double> Learner::Impl::CounterMetrics() {
   return m;
 }
 
+std::optional<Learner::Impl::Collected> Learner::Impl::CollectEpisodes(Clock::time_point iter_start,
+                                                                      double iteration_deadline) {
+  Collected c;
+  std::unique_lock<std::mutex> lock(mu);
+  auto last_log = Clock::now();
+  while (!Stopping()) {
+    if (batch->Complete()) break;
+    const auto now = Clock::now();
+    if (batch_started && Seconds(now - *batch_started) > iteration_deadline) {
+      c.partial = true;
+      break;
+    }
+    if (Seconds(now - last_log) > 30 && batch->size() == 0) {
+      // Nothing to train on yet: the deadline only runs from the first
+      // episode (an iteration of zero episodes is no progress), so say
+      // what is missing instead.
+      last_log = now;
+      Log()->warn("iteration {}: no episode yet after {:.0f} s (pending segments {}, unjoined "
+                  "rewards {}): are the actors and reward servers of run '{}' up? "
+                  "(lift-monitor status)",
+                  iteration.load() + 1, Seconds(now - iter_start), joiner->PendingSegments(),
+                  joiner->unjoined_rewards(), run_id);
+    } else if (Seconds(now - last_log) > 30) {
+      last_log = now;
+      Log()->info("iteration {}: {}/{} episodes (pending segments {}, unjoined rewards {}), "
+                  "waiting (deadline {:.0f} s after the first episode)",
+                  iteration.load() + 1, batch->size(), batch->num_tasks(),
+                  joiner->PendingSegments(), joiner->unjoined_rewards(), iteration_deadline);
+    }
+    batch_cv.wait_for(lock, std::chrono::milliseconds(200));
+  }
+  if (Stopping()) return std::nullopt;
+  c.joined = batch->TakeAndMarkUsed();
+  batch_started.reset();
+  for (const auto& e : c.joined) c.instructions[e.task_id] = embeddings[e.task_id];
+  lock.unlock();
+  c.joined_at = Clock::now();
+  if (c.partial) {
+    counters.Add("iterations.partial");
+    Log()->warn("iteration {}: deadline passed with {}/{} episodes; training on those",
+                iteration.load() + 1, c.joined.size(), task_ids.size());
+  }
+  return c;
+}
+
+Learner::Impl::Built Learner::Impl::BuildPpoBatch(Collected& collected, uint64_t v) {
+  Built b;
+  b.episodes.reserve(collected.joined.size());
+  for (JoinedEpisode& e : collected.joined) {
+    const double episode_lag = static_cast<double>(v - std::min(v, e.policy_version));
+    b.lag_sum += episode_lag;
+    b.lag_max = std::max(b.lag_max, episode_lag);
+    const std::string task = e.task_id;
+    ppo::Episode p = MakePpoEpisode(std::move(e), collected.instructions[task], stabilization);
+    // The arrival checks saw each segment; this sees the whole episode
+    // (lengths, instruction width, finite values). One bad episode is
+    // dropped and counted, never the end of the run.
+    if (Status s = ppo::ValidateEpisode(p, net->instruction_dim(), static_cast<int>(net->config().height()),
+                                        static_cast<int>(net->config().width()));
+        !s.ok()) {
+      counters.Add("ppo.invalid_episodes");
+      Log()->warn("iteration {}: an episode of task {} dropped before PPO: {}", iteration.load() + 1,
+                  p.task_id, s.message());
+      continue;
+    }
+    b.episodes.push_back(std::move(p));
+  }
+  if (intrinsic) intrinsic->Relabel(&b.episodes);
+  // Does "earned stabilized reward" agree with "the simulator says
+  // success"? Per setup; a diagnostic of the reward, never a reward.
+  b.agreement.resize(world::kNumSetups);
+  for (const ppo::Episode& p : b.episodes) {
+    if (auto start = tasks::ParseTaskId(p.task_id); start.ok()) {
+      b.agreement[static_cast<size_t>(start->setup)].Add(reward::EarnsReward(p.rewards), p.success);
+    }
+  }
+  for (const reward::Agreement& a : b.agreement) b.agreement_all.Merge(a);
+  for (const ppo::Episode& p : b.episodes) {
+    for (float r : p.raw_rewards) b.raw_sum += r;
+    double ret = 0;
+    for (float r : p.rewards) ret += r;
+    b.return_sum += ret;
+    b.length_sum += p.length();
+    b.steps += p.length();
+    b.successes += p.success ? 1 : 0;
+  }
+  b.built_at = Clock::now();
+  return b;
+}
+
+ppo::UpdateStats Learner::Impl::UpdatePolicy(const std::vector<ppo::Episode>& episodes) {
+  status->SetState("training iteration " + std::to_string(iteration.load() + 1));
+  ppo::UpdateStats stats;
+  if (!episodes.empty()) {
+    stats = trainer->Update(episodes);
+    if (stats.rolled_back) {
+      // The parameters are the previous version's again: publishing them
+      // as the next version keeps SYNC actors going, and nothing
+      // non-finite ever acts or reaches a checkpoint.
+      counters.Add("ppo.rolled_back");
+      Log()->error("iteration {}: the update left non-finite parameters; rolled back", iteration.load() + 1);
+    }
+  } else {
+    // Nothing valid to learn from: publish the same parameters as the
+    // next version so SYNC actors start the next round.
+    counters.Add("iterations.skipped_update");
+    Log()->warn("iteration {}: no valid episode; update skipped", iteration.load() + 1);
+  }
+  status->SetState("running");
+  return stats;
+}
+
+std::map<std::string, double> Learner::Impl::IterationMetrics(const Built& b, bool partial,
+                                                               const ppo::UpdateStats& stats,
+                                                               const IterationTimes& t,
+                                                               std::map<std::string, double> m) {
+  const double n_ep = std::max<size_t>(1, b.episodes.size());
+  const double n_steps = static_cast<double>(std::max<int64_t>(1, b.steps));
+  m["policy_version"] = static_cast<double>(version.load());
+  m["reward/raw_mean"] = b.raw_sum / n_steps;
+  if (intrinsic) {
+    const apt::RelabelStats& a = intrinsic->last_stats();
+    m["apt/mean_reward"] = a.mean_reward;
+    m["apt/mean_distance"] = a.mean_distance;
+    m["apt/running_mean"] = a.running_mean;
+    m["apt/buffer"] = static_cast<double>(a.buffer);
+    m["apt/seconds"] = a.seconds;
+  }
+  m["reward/stabilized_mean"] = b.return_sum / n_steps;
+  m["reward/stabilized_return"] = b.return_sum / n_ep;
+  m["episode/length"] = b.length_sum / n_ep;
+  m["episode/count"] = static_cast<double>(b.episodes.size());
+  m["episode/partial_batch"] = partial ? 1 : 0;
+  m["success/train"] = b.successes / n_ep;
+  const reward::Agreement& agreement_all = b.agreement_all;
+  for (int sidx = 0; sidx < world::kNumSetups; ++sidx) {
+    const reward::Agreement& a = b.agreement[static_cast<size_t>(sidx)];
+    const std::string prefix = "reward_agreement/" + world::SetupNames()[static_cast<size_t>(sidx)];
+    m[prefix + "/recall"] = a.recall();
+    m[prefix + "/precision"] = a.precision();
+  }
+  m["reward_agreement/recall"] = agreement_all.recall();
+  m["reward_agreement/precision"] = agreement_all.precision();
+  m["reward_agreement/rewarded_successes"] = agreement_all.rewarded_successes;
+  m["reward_agreement/successes"] = agreement_all.successes();
+  m["reward_agreement/rewarded"] = agreement_all.rewarded();
+  m["ppo/policy_loss"] = stats.policy_loss;
+  m["ppo/value_loss"] = stats.value_loss;
+  m["ppo/kl_old"] = stats.kl_old;
+  m["ppo/kl_prior"] = stats.kl_prior;
+  m["ppo/clip_fraction"] = stats.clip_fraction;
+  m["ppo/entropy"] = stats.entropy;
+  m["ppo/kl_coefficient"] = stats.kl_coefficient;
+  m["ppo/explained_variance"] = stats.explained_variance;
+  m["ppo/no_reward"] = stats.no_reward ? 1.0 : 0.0;
+  m["ppo/epochs"] = stats.epochs;
+  m["ppo/minibatches"] = stats.minibatches;
+  m["ppo/early_stopped"] = stats.early_stopped ? 1 : 0;
+  m["ppo/rolled_back"] = stats.rolled_back ? 1 : 0;
+  m["policy_lag/mean"] = b.lag_sum / n_ep;
+  m["policy_lag/max"] = b.lag_max;
+  m["throughput/env_steps_per_s"] = t.env_rate;
+  m["throughput/learner_samples_per_s"] = t.samples_rate;
+  m["throughput/update_seconds"] = stats.seconds;
+  m["throughput/iteration_seconds"] = t.iteration_s;
+  m["time/wait_episodes_s"] = t.wait_s;
+  m["time/batch_s"] = t.batch_s;
+  m["time/ppo_prepare_s"] = t.prepare_s;
+  m["time/ppo_epochs_s"] = t.epochs_s;
+  m["time/other_s"] = t.other_s;
+  m["time_share/wait_episodes"] = t.wait_s / t.total_s();
+  m["time_share/batch"] = t.batch_s / t.total_s();
+  m["time_share/ppo_prepare"] = t.prepare_s / t.total_s();
+  m["time_share/ppo_epochs"] = t.epochs_s / t.total_s();
+  m["time_share/other"] = t.other_s / t.total_s();
+  m["env_steps/total"] = static_cast<double>(env_steps_total);
+  return m;
+}
+
 LearnerResult Learner::Impl::Run() {
   MakeDirs(checkpoint_dir);
   MetricsWriter metrics(metrics_dir, "learner");
@@ -512,118 +724,13 @@ LearnerResult Learner::Impl::Run() {
   auto iter_start = Clock::now();
   while (iteration < total && !Stopping()) {
     // 1. Wait for one episode per training task (or the deadline).
-    std::vector<JoinedEpisode> joined;
-    std::map<std::string, std::vector<float>> instr;
-    bool partial = false;
-    {
-      std::unique_lock<std::mutex> lock(mu);
-      auto last_log = Clock::now();
-      while (!Stopping()) {
-        if (batch->Complete()) break;
-        const auto now = Clock::now();
-        if (batch_started && Seconds(now - *batch_started) > iteration_deadline) {
-          partial = true;
-          break;
-        }
-        if (Seconds(now - last_log) > 30 && batch->size() == 0) {
-          // Nothing to train on yet: the deadline only runs from the first
-          // episode (an iteration of zero episodes is no progress), so say
-          // what is missing instead.
-          last_log = now;
-          Log()->warn("iteration {}: no episode yet after {:.0f} s (pending segments {}, unjoined "
-                      "rewards {}): are the actors and reward servers of run '{}' up? "
-                      "(lift-monitor status)",
-                      iteration.load() + 1, Seconds(now - iter_start), joiner->PendingSegments(),
-                      joiner->unjoined_rewards(), run_id);
-        } else if (Seconds(now - last_log) > 30) {
-          last_log = now;
-          Log()->info("iteration {}: {}/{} episodes (pending segments {}, unjoined rewards {}), "
-                      "waiting (deadline {:.0f} s after the first episode)",
-                      iteration.load() + 1, batch->size(), batch->num_tasks(),
-                      joiner->PendingSegments(), joiner->unjoined_rewards(), iteration_deadline);
-        }
-        batch_cv.wait_for(lock, std::chrono::milliseconds(200));
-      }
-      if (Stopping()) break;
-      joined = batch->TakeAndMarkUsed();
-      batch_started.reset();
-      for (const auto& e : joined) instr[e.task_id] = embeddings[e.task_id];
-    }
-    const auto joined_at = Clock::now();
-    if (partial) {
-      counters.Add("iterations.partial");
-      Log()->warn("iteration {}: deadline passed with {}/{} episodes; training on those",
-                  iteration.load() + 1, joined.size(), task_ids.size());
-    }
-
+    std::optional<Collected> collected = CollectEpisodes(iter_start, iteration_deadline);
+    if (!collected) break;
     // 2. Stabilize and build the PPO batch.
-    std::vector<ppo::Episode> episodes;
-    episodes.reserve(joined.size());
-    double raw_sum = 0, stab_sum = 0, return_sum = 0, length_sum = 0, lag_sum = 0, lag_max = 0;
-    int successes = 0;
-    int64_t steps = 0;
     const uint64_t v = version;
-    for (JoinedEpisode& e : joined) {
-      const double episode_lag = static_cast<double>(v - std::min(v, e.policy_version));
-      lag_sum += episode_lag;
-      lag_max = std::max(lag_max, episode_lag);
-      const std::string task = e.task_id;
-      ppo::Episode p = MakePpoEpisode(std::move(e), instr[task], stabilization);
-      // The arrival checks saw each segment; this sees the whole episode
-      // (lengths, instruction width, finite values). One bad episode is
-      // dropped and counted, never the end of the run.
-      if (Status s = ppo::ValidateEpisode(p, net->instruction_dim(), static_cast<int>(net->config().height()),
-                                          static_cast<int>(net->config().width()));
-          !s.ok()) {
-        counters.Add("ppo.invalid_episodes");
-        Log()->warn("iteration {}: an episode of task {} dropped before PPO: {}", iteration.load() + 1,
-                    p.task_id, s.message());
-        continue;
-      }
-      episodes.push_back(std::move(p));
-    }
-    if (intrinsic) intrinsic->Relabel(&episodes);
-    // Does "earned stabilized reward" agree with "the simulator says
-    // success"? Per setup; a diagnostic of the reward, never a reward.
-    std::vector<reward::Agreement> agreement(world::kNumSetups);
-    for (const ppo::Episode& p : episodes) {
-      if (auto start = tasks::ParseTaskId(p.task_id); start.ok()) {
-        agreement[static_cast<size_t>(start->setup)].Add(reward::EarnsReward(p.rewards), p.success);
-      }
-    }
-    for (const ppo::Episode& p : episodes) {
-      for (float r : p.raw_rewards) raw_sum += r;
-      double ret = 0;
-      for (float r : p.rewards) ret += r;
-      stab_sum += ret;
-      return_sum += ret;
-      length_sum += p.length();
-      steps += p.length();
-      successes += p.success ? 1 : 0;
-    }
-    const double n_ep = std::max<size_t>(1, episodes.size());
-    const double n_steps = std::max<int64_t>(1, steps);
-
+    const Built built = BuildPpoBatch(*collected, v);
     // 3. PPO.
-    const auto batch_built_at = Clock::now();
-    status->SetState("training iteration " + std::to_string(iteration.load() + 1));
-    ppo::UpdateStats stats;
-    if (!episodes.empty()) {
-      stats = trainer->Update(episodes);
-      if (stats.rolled_back) {
-        // The parameters are the previous version's again: publishing them
-        // as the next version keeps SYNC actors going, and nothing
-        // non-finite ever acts or reaches a checkpoint.
-        counters.Add("ppo.rolled_back");
-        Log()->error("iteration {}: the update left non-finite parameters; rolled back", iteration.load() + 1);
-      }
-    } else {
-      // Nothing valid to learn from: publish the same parameters as the
-      // next version so SYNC actors start the next round.
-      counters.Add("iterations.skipped_update");
-      Log()->warn("iteration {}: no valid episode; update skipped", iteration.load() + 1);
-    }
-    status->SetState("running");
+    const ppo::UpdateStats stats = UpdatePolicy(built.episodes);
     const auto updated_at = Clock::now();
 
     // 4. New version.
@@ -639,105 +746,47 @@ LearnerResult Learner::Impl::Run() {
     }
     QueueWeights();
     ++iteration;
-    env_steps_total += static_cast<uint64_t>(steps);
+    env_steps_total += static_cast<uint64_t>(built.steps);
 
+    // 5. Metrics. Where the iteration's wall time went: waiting for the
+    // episodes (the actors acting and the reward servers scoring; in SYNC
+    // mode the learner idles), building the batch (stabilization), the PPO
+    // preparation (frame features, prior pass), the PPO epochs, and the rest
+    // (new version, weights queued for the publish thread).
     const auto now = Clock::now();
-    const double iter_seconds = Seconds(now - iter_start);
-    const auto iter_start_for_shares = iter_start;
+    IterationTimes times;
+    times.iteration_s = Seconds(now - iter_start);
+    times.wait_s = Seconds(collected->joined_at - iter_start);
+    times.batch_s = Seconds(built.built_at - collected->joined_at);
+    times.prepare_s = stats.encode_seconds;
+    times.epochs_s = std::max(0.0, Seconds(updated_at - built.built_at) - times.prepare_s);
+    times.other_s =
+        std::max(0.0, times.iteration_s - times.wait_s - times.batch_s - times.prepare_s - times.epochs_s);
+    times.env_rate = static_cast<double>(steps_received - steps_at_last) / std::max(1e-9, times.iteration_s);
+    times.samples_rate = stats.seconds > 0 ? stats.samples / stats.seconds : 0;
     iter_start = now;
-    const double env_rate = static_cast<double>(steps_received - steps_at_last) / std::max(1e-9, iter_seconds);
     steps_at_last = steps_received;
-    last_env_steps_per_s = env_rate;
-    const double samples_rate = stats.seconds > 0 ? stats.samples / stats.seconds : 0;
-    last_samples_per_s = samples_rate;
-
-    // 5. Metrics.
-    std::map<std::string, double> m = counts;
-    m["policy_version"] = static_cast<double>(version.load());
-    m["reward/raw_mean"] = raw_sum / n_steps;
-    if (intrinsic) {
-      const apt::RelabelStats& a = intrinsic->last_stats();
-      m["apt/mean_reward"] = a.mean_reward;
-      m["apt/mean_distance"] = a.mean_distance;
-      m["apt/running_mean"] = a.running_mean;
-      m["apt/buffer"] = static_cast<double>(a.buffer);
-      m["apt/seconds"] = a.seconds;
-    }
-    m["reward/stabilized_mean"] = stab_sum / n_steps;
-    m["reward/stabilized_return"] = return_sum / n_ep;
-    m["episode/length"] = length_sum / n_ep;
-    m["episode/count"] = static_cast<double>(episodes.size());
-    m["episode/partial_batch"] = partial ? 1 : 0;
-    m["success/train"] = successes / n_ep;
-    reward::Agreement agreement_all;
-    for (int sidx = 0; sidx < world::kNumSetups; ++sidx) {
-      const reward::Agreement& a = agreement[static_cast<size_t>(sidx)];
-      agreement_all.Merge(a);
-      const std::string prefix = "reward_agreement/" + world::SetupNames()[static_cast<size_t>(sidx)];
-      m[prefix + "/recall"] = a.recall();
-      m[prefix + "/precision"] = a.precision();
-    }
-    m["reward_agreement/recall"] = agreement_all.recall();
-    m["reward_agreement/precision"] = agreement_all.precision();
-    m["reward_agreement/rewarded_successes"] = agreement_all.rewarded_successes;
-    m["reward_agreement/successes"] = agreement_all.successes();
-    m["reward_agreement/rewarded"] = agreement_all.rewarded();
-    m["ppo/policy_loss"] = stats.policy_loss;
-    m["ppo/value_loss"] = stats.value_loss;
-    m["ppo/kl_old"] = stats.kl_old;
-    m["ppo/kl_prior"] = stats.kl_prior;
-    m["ppo/clip_fraction"] = stats.clip_fraction;
-    m["ppo/entropy"] = stats.entropy;
-    m["ppo/kl_coefficient"] = stats.kl_coefficient;
-    m["ppo/explained_variance"] = stats.explained_variance;
-    m["ppo/no_reward"] = stats.no_reward ? 1.0 : 0.0;
-    m["ppo/epochs"] = stats.epochs;
-    m["ppo/minibatches"] = stats.minibatches;
-    m["ppo/early_stopped"] = stats.early_stopped ? 1 : 0;
-    m["ppo/rolled_back"] = stats.rolled_back ? 1 : 0;
-    m["policy_lag/mean"] = lag_sum / n_ep;
-    m["policy_lag/max"] = lag_max;
-    m["throughput/env_steps_per_s"] = env_rate;
-    m["throughput/learner_samples_per_s"] = samples_rate;
-    m["throughput/update_seconds"] = stats.seconds;
-    m["throughput/iteration_seconds"] = iter_seconds;
-    // Where the iteration's wall time went (shares of iteration_seconds):
-    // waiting for the episodes (the actors acting and the reward servers
-    // scoring; in SYNC mode the learner idles), building the batch
-    // (stabilization), the PPO preparation (frame features, prior pass), the
-    // PPO epochs, and the rest (new version, weights queued for the publish
-    // thread, metrics of the previous checkpoint).
-    const double wait_s = Seconds(joined_at - iter_start_for_shares);
-    const double batch_s = Seconds(batch_built_at - joined_at);
-    const double prepare_s = stats.encode_seconds;
-    const double epochs_s = std::max(0.0, Seconds(updated_at - batch_built_at) - prepare_s);
-    const double other_s = std::max(0.0, iter_seconds - wait_s - batch_s - prepare_s - epochs_s);
-    const double total_s = std::max(iter_seconds, 1e-9);
-    m["time/wait_episodes_s"] = wait_s;
-    m["time/batch_s"] = batch_s;
-    m["time/ppo_prepare_s"] = prepare_s;
-    m["time/ppo_epochs_s"] = epochs_s;
-    m["time/other_s"] = other_s;
-    m["time_share/wait_episodes"] = wait_s / total_s;
-    m["time_share/batch"] = batch_s / total_s;
-    m["time_share/ppo_prepare"] = prepare_s / total_s;
-    m["time_share/ppo_epochs"] = epochs_s / total_s;
-    m["time_share/other"] = other_s / total_s;
-    m["env_steps/total"] = static_cast<double>(env_steps_total);
+    last_env_steps_per_s = times.env_rate;
+    last_samples_per_s = times.samples_rate;
+    const std::map<std::string, double> m = IterationMetrics(built, collected->partial, stats, times, counts);
     metrics.Write(static_cast<int64_t>(iteration.load()), m);
-    learning.Add({raw_sum / n_steps, return_sum / n_ep, successes / n_ep,
-                  agreement_all.rewarded_successes, agreement_all.successes(), agreement_all.rewarded()});
+    const double n_ep = std::max<size_t>(1, built.episodes.size());
+    const double n_steps = static_cast<double>(std::max<int64_t>(1, built.steps));
+    const reward::Agreement& agreement = built.agreement_all;
+    learning.Add({built.raw_sum / n_steps, built.return_sum / n_ep, built.successes / n_ep,
+                  agreement.rewarded_successes, agreement.successes(), agreement.rewarded()});
 
     const double elapsed = Seconds(now - run_start);
     const double per_iter = elapsed / static_cast<double>(iteration - first_iteration);
     Log()->info("iteration {}/{} v{} | env steps/s {:.1f} | reward raw {:.3f} stabilized return {:.4f} | "
-                "success (train) {:.2f} | rewarded {}/{} successes, {} failures | kl prior {:.4f} old {:.4f} | "
-                "{} eps {:.1f}s (wait {:.0f}% batch {:.0f}% prep {:.0f}% epochs {:.0f}%) | ETA {}",
-                iteration.load(), total, version.load(), env_rate, raw_sum / n_steps, return_sum / n_ep,
-                successes / n_ep, agreement_all.rewarded_successes, agreement_all.successes(),
-                agreement_all.rewarded_failures, stats.kl_prior, stats.kl_old, episodes.size(), iter_seconds,
-                100 * wait_s / total_s, 100 * batch_s / total_s, 100 * prepare_s / total_s,
-                100 * epochs_s / total_s,
+                "success (train) {:.2f} | rewarded {}/{} successes, {} failures | kl prior {:.4f} "
+                "old {:.4f} | {} eps {:.1f}s (wait {:.0f}% batch {:.0f}% prep {:.0f}% epochs {:.0f}%) | ETA {}",
+                iteration.load(), total, version.load(), times.env_rate, built.raw_sum / n_steps,
+                built.return_sum / n_ep, built.successes / n_ep, agreement.rewarded_successes,
+                agreement.successes(), agreement.rewarded_failures, stats.kl_prior,
+                stats.kl_old, built.episodes.size(), times.iteration_s, 100 * times.wait_s / times.total_s(),
+                100 * times.batch_s / times.total_s(), 100 * times.prepare_s / times.total_s(),
+                100 * times.epochs_s / times.total_s(),
                 FormatDuration(per_iter * static_cast<double>(total - iteration)));
 
     // 6. Checkpoint (a failed write is retried at the next iteration).
