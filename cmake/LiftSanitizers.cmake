@@ -44,7 +44,7 @@ function(lift_add_fuzzer)
   add_executable(${L_NAME} ${L_SOURCES})
   lift_register_target(${L_NAME})
   target_compile_options(${L_NAME} PRIVATE ${LIFT_WARNINGS})
-  target_link_libraries(${L_NAME} PRIVATE ${L_DEPS})
+  target_link_libraries(${L_NAME} PRIVATE ${L_DEPS} lift::testing)  # lift/testing/fuzz.h
   target_link_options(${L_NAME} PRIVATE -fsanitize=fuzzer)
   if(L_TORCH)
     lift_use_torch(${L_NAME})

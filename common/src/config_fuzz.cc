@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "lift/common/config.h"
+#include "lift/testing/fuzz.h"
 #include "run_config.pb.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -36,13 +37,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     lift::ParseTextConfig("printed.textproto", printed, {}, &again);
   } catch (const lift::ConfigError& e) {
-    std::fprintf(stderr, "property violated: the printed config does not parse: %s\n%s\n", e.what(),
-                 printed.c_str());
-    std::abort();
+    lift::testing::Require(false, "the printed config parses", std::string(e.what()) + "\n" + printed);
   }
-  if (lift::ConfigFingerprint(cfg) != lift::ConfigFingerprint(again)) {
-    std::fprintf(stderr, "property violated: printing changed the config's fingerprint\n");
-    std::abort();
-  }
+  lift::testing::Require(lift::ConfigFingerprint(cfg) == lift::ConfigFingerprint(again),
+                         "printing keeps the config's fingerprint", printed);
   return 0;
 }

@@ -9,17 +9,9 @@
 #include <string>
 
 #include "lift/common/model_manifest.h"
+#include "lift/testing/fuzz.h"
 
-namespace {
-
-void Require(bool ok, const char* what, const std::string& text) {
-  if (!ok) {
-    std::fprintf(stderr, "property violated: %s\nmanifest:\n%s\n", what, text.c_str());
-    std::abort();
-  }
-}
-
-}  // namespace
+using lift::testing::Require;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -20,6 +20,7 @@
 #include "lift/common/logging.h"
 #include "lift/learner/arrivals.h"
 #include "lift/learner/joiner.h"
+#include "lift/testing/fuzz.h"
 
 namespace {
 
@@ -52,6 +53,17 @@ struct Key {
   uint32_t segment_index;
 };
 
+// The key fields Trajectory and Reward share.
+template <typename Sample>
+void SetKey(const Key& k, Sample* s) {
+  s->actor_id = k.actor;
+  s->env_id = k.env;
+  s->incarnation = k.incarnation;
+  s->seq = k.seq;
+  s->episode_id = k.episode;
+  s->segment_index = k.segment_index;
+}
+
 Key AnyKey(FuzzedDataProvider& in) {
   Key k;
   k.actor = in.ConsumeIntegralInRange<uint32_t>(0, 2);
@@ -67,14 +79,9 @@ lift::wire::Trajectory AnyTrajectory(FuzzedDataProvider& in) {
   static const char* const kTasks[] = {"milk_cow/1", "shear_sheep/2", "no_such/3"};
   const Key k = AnyKey(in);
   lift::wire::Trajectory t;
-  t.actor_id = k.actor;
-  t.env_id = k.env;
+  SetKey(k, &t);
   t.run_id = in.ConsumeIntegralInRange(0, 15) == 0 ? "other" : kRun;
-  t.incarnation = k.incarnation;
-  t.seq = k.seq;
   t.task_id = in.PickValueInArray(kTasks);
-  t.episode_id = k.episode;
-  t.segment_index = k.segment_index;
   t.last_segment = in.ConsumeBool();
   t.first_step = in.ConsumeIntegralInRange<uint32_t>(0, 12);
   t.num_steps = in.ConsumeIntegralInRange<uint32_t>(0, 4);
@@ -102,13 +109,8 @@ lift::wire::Trajectory AnyTrajectory(FuzzedDataProvider& in) {
 lift::wire::Reward AnyReward(FuzzedDataProvider& in) {
   const Key k = AnyKey(in);
   lift::wire::Reward r;
-  r.actor_id = k.actor;
-  r.env_id = k.env;
+  SetKey(k, &r);
   r.run_id = in.ConsumeIntegralInRange(0, 15) == 0 ? "other" : kRun;
-  r.incarnation = k.incarnation;
-  r.seq = k.seq;
-  r.episode_id = k.episode;
-  r.segment_index = k.segment_index;
   r.reward_server_id = 0;
   r.scores.resize(in.ConsumeIntegralInRange<size_t>(0, 5));
   for (auto& s : r.scores) s = AnyFloat(in);
@@ -172,14 +174,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const uint64_t received = counters.Get(kReceived);
     const uint64_t accounted = counters.Get(kUsed) + dropped + joiner.PendingSegments() + batch.PendingSegments();
     if (received != accounted) {
-      std::fprintf(stderr,
-                   "property violated at step %d: received %llu != used %llu + dropped %llu + pending %zu + %zu\n",
-                   step, static_cast<unsigned long long>(received),
-                   static_cast<unsigned long long>(counters.Get(kUsed)), static_cast<unsigned long long>(dropped),
-                   joiner.PendingSegments(), batch.PendingSegments());
-      for (const auto& [name, n] : counters.Snapshot()) std::fprintf(stderr, "  %s = %llu\n", name.c_str(),
-                                                                       static_cast<unsigned long long>(n));
-      std::abort();
+      std::string counts = "at step " + std::to_string(step) + ":";
+      for (const auto& [name, n] : counters.Snapshot()) counts += " " + name + "=" + std::to_string(n);
+      counts += " pending=" + std::to_string(joiner.PendingSegments()) + "+" + std::to_string(batch.PendingSegments());
+      lift::testing::Require(false, "received == used + dropped + pending", counts);
     }
   }
   return 0;

@@ -14,17 +14,9 @@
 #include <google/protobuf/text_format.h>
 
 #include "lift/learner/checkpoint_manifest.h"
+#include "lift/testing/fuzz.h"
 
-namespace {
-
-void Require(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "property violated: %s\n", what);
-    std::abort();
-  }
-}
-
-}  // namespace
+using lift::testing::Require;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

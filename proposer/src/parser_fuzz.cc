@@ -12,17 +12,9 @@
 #include <string>
 
 #include "lift/proposer/parser.h"
+#include "lift/testing/fuzz.h"
 
-namespace {
-
-void Require(bool ok, const char* what, const std::string& reply) {
-  if (!ok) {
-    std::fprintf(stderr, "property violated: %s\nreply: %s\n", what, reply.c_str());
-    std::abort();
-  }
-}
-
-}  // namespace
+using lift::testing::Require;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace lift::proposer;

@@ -16,8 +16,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <algorithm>
 #include <map>
 #include <memory>
+#include <numeric>
 #include <random>
 #include <sstream>
 #include <string>
@@ -59,6 +61,24 @@ std::vector<std::map<std::string, double>> ReadCsv(const std::string& path) {
     rows.push_back(row);
   }
   return rows;
+}
+
+// Every received segment is used, dropped with a reason, or pending, in
+// every row; the dropped reasons add up. Returns the segments used.
+double ExpectRowsBalance(const std::vector<std::map<std::string, double>>& rows) {
+  double used = 0;
+  for (const auto& row : rows) {
+    EXPECT_EQ(row.at("segments/received"),
+              row.at("segments/used") + row.at("segments/dropped") + row.at("segments/pending"))
+        << "at step " << row.at("step");
+    double reasons = 0;
+    for (const auto& [k, v] : row) {
+      if (k.rfind("dropped/", 0) == 0) reasons += v;
+    }
+    EXPECT_EQ(reasons, row.at("segments/dropped")) << "at step " << row.at("step");
+    used += row.at("segments/used");
+  }
+  return used;
 }
 
 // policy_version of the latest checkpoint's manifest, -1 when none.
@@ -204,20 +224,8 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   }
   EXPECT_EQ(rows.back().at("policy_version"), resumed_from + 2);
   // Accounting: every received segment is used, dropped with a reason, or pending.
-  double used = 0;
-  for (const auto& row : rows) {
-    EXPECT_EQ(row.at("segments/received"),
-              row.at("segments/used") + row.at("segments/dropped") + row.at("segments/pending"))
-        << "at step " << row.at("step");
-    double reasons = 0;
-    for (const auto& [k, v] : row) {
-      if (k.rfind("dropped/", 0) == 0) reasons += v;
-    }
-    EXPECT_EQ(reasons, row.at("segments/dropped"));
-    EXPECT_GT(row.at("episode/count"), 0);
-    used += row.at("segments/used");
-  }
-  EXPECT_GT(used, 0);
+  EXPECT_GT(ExpectRowsBalance(rows), 0);
+  for (const auto& row : rows) EXPECT_GT(row.at("episode/count"), 0) << "at step " << row.at("step");
   // Tiny: 4 training tasks (2 setups x 2 seeds), one episode each per iteration.
   EXPECT_EQ(rows.back().at("episode/count"), 4);
 }
@@ -301,8 +309,8 @@ TEST_F(TrainingE2e, AnActorStopsCleanlyWhileWaitingForTheLearner) {
   EXPECT_EQ(actor->ExitCode(), 0) << Tail(actor->log());
 }
 
-// Chaos: a seeded schedule SIGKILLs random roles at random times while the
-// tiny run trains, and this test is the supervisor: it restarts each at
+// Chaos: a seeded schedule SIGKILLs random roles at random iterations while
+// the tiny run trains, and this test is the supervisor: it restarts each at
 // once (the learner with --resume). Afterwards the learner ends its
 // iterations with exit 0; the metrics CSV holds every step exactly once, in
 // order; every row's accounting holds; and each row's policy version is its
@@ -312,8 +320,18 @@ TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
   const std::string seed_text = Env("LIFT_CHAOS_SEED");
   const unsigned seed = seed_text.empty() ? 20261220u : static_cast<unsigned>(std::stoul(seed_text));
   std::mt19937 rng(seed);
-  constexpr int kIterations = 300;  // tiny iterations take ~0.3 s: ~90 s of training
+  // Kills happen at random iterations (not times), so the schedule holds
+  // however loaded the machine is: 8 distinct iterations in [3, 50].
+  constexpr int kIterations = 60;
   constexpr int kKills = 8;
+  std::vector<int> kill_at;
+  {
+    std::vector<int> all(48);
+    std::iota(all.begin(), all.end(), 3);
+    std::shuffle(all.begin(), all.end(), rng);
+    kill_at.assign(all.begin(), all.begin() + kKills);
+    std::sort(kill_at.begin(), kill_at.end());
+  }
   ASSERT_NO_FATAL_FAILURE(InitRewardModel());
   const std::string csv = run_dir_ + "/metrics/learner.csv";
   const std::vector<std::string> roles = {"proposer", "reward", "learner", "actor0", "actor1"};
@@ -333,51 +351,41 @@ TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
     running[role] = Start(name, binary, extra);
   };
   for (const auto& role : roles) start(role);
+  auto all_running = [&] {
+    std::vector<Child*> v;
+    for (const auto& [name, child] : running) v.push_back(child.get());
+    return v;
+  };
 
   std::map<std::string, int> kills;
-  for (int k = 0; k < kKills && running["learner"]->Running(); ++k) {
-    const int wait_ms = std::uniform_int_distribution<int>(1000, 4000)(rng);
+  for (int at : kill_at) {
     const std::string role = roles[std::uniform_int_distribution<size_t>(0, roles.size() - 1)(rng)];
-    std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
-    if (!running["learner"]->Running()) break;  // the run finished first
-    for (const auto& [name, child] : running) {
-      ASSERT_TRUE(child->Running()) << name << " exited on its own (code " << child->ExitCode() << ")";
-    }
+    ASSERT_TRUE(WaitUntil("iteration " + std::to_string(at), std::chrono::seconds(120),
+                          [&] { return ReadCsv(csv).size() >= static_cast<size_t>(at); }, all_running()));
     ASSERT_TRUE(running[role]->Stop(SIGKILL, std::chrono::seconds(10))) << role;
     ++kills[role];
-    std::fprintf(stderr, "chaos (seed %u): killed %s after %d ms\n", seed, role.c_str(), wait_ms);
+    std::fprintf(stderr, "chaos (seed %u): killed %s at iteration %d\n", seed, role.c_str(), at);
     start(role);
   }
   std::vector<Child*> others;
   for (const auto& [name, child] : running) {
     if (name != "learner") others.push_back(child.get());
   }
-  ASSERT_TRUE(WaitUntil("the learner to finish its iterations", std::chrono::seconds(300),
+  ASSERT_TRUE(WaitUntil("the learner to finish its iterations", std::chrono::seconds(150),
                         [&] { return !running["learner"]->Running(); }, others));
   EXPECT_EQ(running["learner"]->ExitCode(), 0) << Tail(running["learner"]->log());
   for (Child* c : others) {
     EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
     EXPECT_EQ(c->ExitCode(), 0) << c->name() << ": " << Tail(c->log());
   }
-  int total_kills = 0;
-  for (const auto& [role, n] : kills) total_kills += n;
-  EXPECT_GE(total_kills, 6) << "the run ended before the chaos did: lengthen kIterations";
 
   const auto rows = ReadCsv(csv);
   ASSERT_EQ(rows.size(), static_cast<size_t>(kIterations));
   for (size_t i = 0; i < rows.size(); ++i) {
     EXPECT_EQ(rows[i].at("step"), static_cast<double>(i + 1)) << "a step twice or missing";
     EXPECT_EQ(rows[i].at("policy_version"), rows[i].at("step")) << "at step " << rows[i].at("step");
-    const auto& row = rows[i];
-    EXPECT_EQ(row.at("segments/received"),
-              row.at("segments/used") + row.at("segments/dropped") + row.at("segments/pending"))
-        << "at step " << row.at("step");
-    double reasons = 0;
-    for (const auto& [k, v] : row) {
-      if (k.rfind("dropped/", 0) == 0) reasons += v;
-    }
-    EXPECT_EQ(reasons, row.at("segments/dropped")) << "at step " << row.at("step");
   }
+  EXPECT_GT(ExpectRowsBalance(rows), 0);
 }
 
 // Two processes of one role and id in one run (two actors started with one

@@ -20,9 +20,12 @@
 
 #include "lift/common/tensor_blob.h"
 #include "lift/common/tensor_set.h"
+#include "lift/testing/fuzz.h"
 #include "tensor_blob.pb.h"
 
 namespace {
+
+using lift::testing::Require;
 
 constexpr const char* kDtypeNames[] = {"float32", "float64", "float16", "bfloat16", "int64", "int32",
                                        "int16",   "int8",    "uint8",   "bool",     "complex64", ""};
@@ -46,13 +49,6 @@ std::string BuildSet(FuzzedDataProvider& in) {
   if (in.ConsumeBool()) (*set.mutable_meta())[in.ConsumeRandomLengthString(16)] = in.ConsumeRandomLengthString(16);
   set.set_content_hash(lift::TensorSetHash(set));
   return set.SerializeAsString();
-}
-
-void Require(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "property violated: %s\n", what);
-    std::abort();
-  }
 }
 
 }  // namespace
