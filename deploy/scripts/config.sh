@@ -35,7 +35,7 @@ set -euo pipefail
 
 ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
 say() { printf '\033[1mlift config:\033[0m %s\n' "$*" >&2; }
-die() { printf '\033[1;31mlift config: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+die() { printf '\033[1;31mlift config: error:\033[0m %s\n' "$1" >&2; exit "${2:-1}"; }
 
 peers="" interface="" address="" out="cyclonedds-multihost.xml" domain=0 max_pi=32
 rcvbuf="4MiB" sndbuf="2MiB" msg=65500 frag=62000 tag=""

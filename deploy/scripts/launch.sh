@@ -46,7 +46,7 @@ BUILD="${LIFT_BUILD:-$ROOT/build}"
 STATE_DIR="${LIFT_STATE_DIR:-${XDG_STATE_HOME:-$HOME/.local/state}/lift}"
 
 say() { printf '\033[1mlift launch:\033[0m %s\n' "$*" >&2; }
-die() { printf '\033[1;31mlift launch: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+die() { printf '\033[1;31mlift launch: error:\033[0m %s\n' "$1" >&2; exit "${2:-1}"; }
 now() { echo "$EPOCHSECONDS"; }  # bash builtin: no fork in the supervisor loop
 utc() { TZ=UTC printf '%(%Y-%m-%dT%H:%M:%SZ)T' -1; }
 

@@ -14,7 +14,7 @@ ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
 BUILD="${LIFT_BUILD:-$ROOT/build}"
 BIN="$BUILD/bin"
 say() { printf '\033[1mlift models:\033[0m %s\n' "$*" >&2; }
-die() { printf '\033[1;31mlift models: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+die() { printf '\033[1;31mlift models: error:\033[0m %s\n' "$1" >&2; exit "${2:-1}"; }
 
 preset=default
 config=""

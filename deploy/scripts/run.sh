@@ -21,7 +21,7 @@ BUILD="${LIFT_BUILD:-$ROOT/build}"
 BIN="$BUILD/bin"
 
 say() { printf '\033[1mlift run:\033[0m %s\n' "$*" >&2; }
-die() { printf '\033[1;31mlift run: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+die() { printf '\033[1;31mlift run: error:\033[0m %s\n' "$1" >&2; exit "${2:-1}"; }
 
 preset=default
 config=""

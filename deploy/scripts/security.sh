@@ -50,7 +50,7 @@ set -euo pipefail
 
 ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
 say() { printf '\033[1mlift config:\033[0m %s\n' "$*" >&2; }
-die() { printf '\033[1;31mlift config: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+die() { printf '\033[1;31mlift config: error:\033[0m %s\n' "$1" >&2; exit "${2:-1}"; }
 usage() { sed -n '2,48p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 
 dir="" domain="" days=365 renew=0 new_ca=0 plugin_dir="" uri_name="" base=""

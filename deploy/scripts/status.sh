@@ -17,7 +17,7 @@ set -euo pipefail
 # shellcheck source=launch.sh
 source "$(dirname "${BASH_SOURCE[0]}")/launch.sh"
 
-die() { printf '\033[1;31mlift status: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+die() { printf '\033[1;31mlift status: error:\033[0m %s\n' "$1" >&2; exit "${2:-1}"; }
 
 run_id="" run_dir="" dds=0 events=5
 while [ $# -gt 0 ]; do

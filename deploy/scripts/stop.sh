@@ -14,7 +14,7 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/launch.sh"
 
 say() { printf '\033[1mlift stop:\033[0m %s\n' "$*" >&2; }
-die() { printf '\033[1;31mlift stop: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+die() { printf '\033[1;31mlift stop: error:\033[0m %s\n' "$1" >&2; exit "${2:-1}"; }
 
 run_id="" run_dir="" all=0 timeout=20
 while [ $# -gt 0 ]; do
