@@ -62,8 +62,7 @@ Result<ModelManifest> ParseModelManifest(const std::string& text) {
       // Digits only, within 64 bits: a double cast to uint64_t is undefined
       // past 2^64 (the fuzzer's "bytes: 1.9e33").
       errno = 0;
-      char* end = nullptr;
-      const unsigned long long v = std::strtoull(value.c_str(), &end, 10);
+      const unsigned long long v = std::strtoull(value.c_str(), nullptr, 10);
       if (value.empty() || !std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; }) ||
           errno == ERANGE) {
         return Status::InvalidArgument(where + "bytes must be a whole number of bytes, not '" + value + "'");

@@ -584,9 +584,18 @@ std::string ValidUtf8(const std::string& in) {
   out.reserve(in.size());
   for (size_t i = 0; i < in.size();) {
     const auto c = static_cast<unsigned char>(in[i]);
-    size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
-    bool ok = n > 0 && i + n <= in.size() && !(n == 2 && c < 0xc2);
-    for (size_t k = 1; ok && k < n; ++k) ok = (static_cast<unsigned char>(in[i + k]) & 0xc0) == 0x80;
+    // RFC 3629: lead bytes C2-F4; the second byte's range excludes
+    // overlong forms (E0, F0), surrogates (ED) and code points past U+10FFFF
+    // (F4), as a strict JSON writer checks.
+    const size_t n = c < 0x80 ? 1 : c < 0xc2 ? 0 : c < 0xe0 ? 2 : c < 0xf0 ? 3 : c < 0xf5 ? 4 : 0;
+    bool ok = n > 0 && i + n <= in.size();
+    if (ok && n > 1) {
+      const auto second = static_cast<unsigned char>(in[i + 1]);
+      const unsigned char lo = c == 0xe0 ? 0xa0 : c == 0xf0 ? 0x90 : 0x80;
+      const unsigned char hi = c == 0xed ? 0x9f : c == 0xf4 ? 0x8f : 0xbf;
+      ok = second >= lo && second <= hi;
+    }
+    for (size_t k = 2; ok && k < n; ++k) ok = (static_cast<unsigned char>(in[i + k]) & 0xc0) == 0x80;
     if (!ok) {
       ++i;
       continue;

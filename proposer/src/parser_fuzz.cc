@@ -29,6 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   const ParsedReply& p = *parsed;
+  (void)ToJson(p);  // the JSON writer throws on invalid UTF-8: an accepted reply must print
   Require(!p.target.empty(), "an accepted reply has a target", reply);
   Require(NormalizeTask(p.target) == p.target, "the target is in normal form",
           reply + "\ntarget: " + p.target + "\nnormalized again: " + NormalizeTask(p.target));

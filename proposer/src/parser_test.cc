@@ -263,6 +263,11 @@ TEST(ParserTest, OnlyValidUtf8ReachesTheTask) {
   EXPECT_EQ(NormalizeTask("milk\xff a \x01" "cow"), "milk a cow");
   EXPECT_EQ(NormalizeTask("milk\xc3\xa9 a cow"), "milk\xc3\xa9 a cow");  // e-acute kept
   EXPECT_EQ(NormalizeTask("cut\xe2\x80 grass"), "cut grass");            // truncated sequence
+  // Surrogates, overlong forms and code points past U+10FFFF are no UTF-8.
+  EXPECT_EQ(NormalizeTask("cut\xed\xa0\x80 grass"), "cut grass");
+  EXPECT_EQ(NormalizeTask("cut\xe0\x80\xaf grass"), "cut grass");
+  EXPECT_EQ(NormalizeTask("cut\xf4\x90\x80\x80 grass"), "cut grass");
+  EXPECT_EQ(NormalizeTask("cut\xf0\x9f\x8c\xb1 grass"), "cut\xf0\x9f\x8c\xb1 grass");  // U+1F331 kept
   auto parsed = ParseReply("Target Task: shear \xff\xfe a sheep");
   ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
   EXPECT_EQ(ToJson(*parsed), "{\"target\":\"shear a sheep\",\"negatives\":[]}");
