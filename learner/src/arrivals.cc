@@ -4,6 +4,7 @@
 
 #include "lift/common/logging.h"
 #include "lift/dds/checks.h"
+#include "lift/dds/seq.h"
 
 namespace lift::learner {
 
@@ -11,6 +12,8 @@ Arrivals::Arrivals(ArrivalLimits limits, Joiner* joiner, Counters* counters)
     : limits_(std::move(limits)), joiner_(joiner), counters_(counters) {}
 
 bool Arrivals::OnTrajectory(const lift_msgs_Trajectory& t, Clock::time_point now) {
+  // A refused segment of the run still took its seq: it is received, not a gap.
+  if (dds::GetString(t.run_id) == limits_.run_id) TrackSequence(t);
   Status s = dds::CheckTrajectory(t, limits_.run_id, limits_.num_actions);
   if (s.ok() && t.context_frames < 1) s = Status::InvalidArgument("bad_size: no context frames");
   if (s.ok() && (t.height != limits_.height || t.width != limits_.width)) {
@@ -25,6 +28,25 @@ bool Arrivals::OnTrajectory(const lift_msgs_Trajectory& t, Clock::time_point now
   counters_->Add("env_steps.received", t.num_steps);
   joiner_->AddSegment(SegmentFromWire(wire::FromSample(t)), now);
   return true;
+}
+
+void Arrivals::TrackSequence(const lift_msgs_Trajectory& t) {
+  const auto stream = std::make_tuple(t.actor_id, t.env_id, t.incarnation);
+  const auto it = last_seq_.find(stream);
+  if (it == last_seq_.end()) {
+    if (t.seq > 0) counters_->Add(kSeqBeforeFirstCounter, t.seq);
+    last_seq_.emplace(stream, t.seq);
+    return;
+  }
+  // A seq at or behind the last one is a duplicate (the joiner ignores it).
+  if (t.seq <= it->second) return;
+  if (t.seq > it->second + 1) {
+    const uint64_t missing = t.seq - it->second - 1;
+    counters_->Add(kSeqGapCounter, missing);
+    Log()->warn("trajectory stream actor {} env {}: {} segment(s) missing before seq {}", t.actor_id, t.env_id,
+                missing, t.seq);
+  }
+  it->second = t.seq;
 }
 
 bool Arrivals::OnReward(const lift_msgs_Reward& r, Clock::time_point now) {

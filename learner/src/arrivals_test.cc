@@ -113,5 +113,43 @@ TEST_F(ArrivalsTest, ABadRewardIsIgnoredAndTheSegmentWaitsForAGoodOne) {
   EXPECT_EQ(joiner.TakeEpisodes().size(), 1u);
 }
 
+TEST_F(ArrivalsTest, MissingSequenceNumbersAreCountedAsGapsPerStream) {
+  EXPECT_TRUE(Offer(GoodTrajectory(0)));
+  EXPECT_TRUE(Offer(GoodTrajectory(1)));
+  EXPECT_TRUE(Offer(GoodTrajectory(4)));  // 2 and 3 never came
+  EXPECT_EQ(counters.Get(kSeqGapCounter), 2u);
+  // A refused segment was received: no gap for it, none for the next one.
+  wire::Trajectory bad = GoodTrajectory(5);
+  bad.actions[0] = kActions;
+  EXPECT_FALSE(Offer(bad));
+  EXPECT_TRUE(Offer(GoodTrajectory(6)));
+  EXPECT_EQ(counters.Get(kSeqGapCounter), 2u);
+  // A duplicate or an old seq is no gap (the joiner ignores the duplicate).
+  Offer(GoodTrajectory(6));
+  Offer(GoodTrajectory(3));
+  EXPECT_EQ(counters.Get(kSeqGapCounter), 2u);
+  EXPECT_EQ(counters.Get(kSeqBeforeFirstCounter), 0u);
+  EXPECT_EQ(counters.Get("ignored.duplicate_segment"), 1u);
+
+  // Streams are per (actor, env, incarnation): another env starting at seq 3
+  // (its first three went to a learner before this one) and a new
+  // incarnation from 0.
+  wire::Trajectory other_env = GoodTrajectory(3);
+  other_env.env_id = 1;
+  other_env.episode_id = 100;
+  EXPECT_TRUE(Offer(other_env));
+  wire::Trajectory restarted = GoodTrajectory(0);
+  restarted.incarnation = 9;
+  EXPECT_TRUE(Offer(restarted));
+  EXPECT_EQ(counters.Get(kSeqBeforeFirstCounter), 3u);
+  EXPECT_EQ(counters.Get(kSeqGapCounter), 2u);
+
+  // A sample of another run says nothing about this run's streams.
+  wire::Trajectory other_run = GoodTrajectory(50);
+  other_run.run_id = "intruder";
+  EXPECT_FALSE(Offer(other_run));
+  EXPECT_EQ(counters.Get(kSeqGapCounter), 2u);
+}
+
 }  // namespace
 }  // namespace lift::learner

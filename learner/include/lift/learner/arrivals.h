@@ -6,9 +6,21 @@
 // reason (Joiner::DropInvalid), a refused reward "ignored.bad_reward"; both
 // are logged and the caller goes on. No DDS entities, no torch: the learner
 // process and the arrival fuzzer run the same code.
+//
+// Sequence accounting: every segment an actor builds takes the next `seq` of
+// its stream (actor, env, incarnation), written or not. For each trajectory
+// of the run (refused or not: a refused one was received), a jump past the stream's last seq counts the seqs
+// in between as "segments.seq_gap" (lost on the wire, or never written:
+// the actor counts those as write drops), and a stream whose first seq seen
+// is not 0 counts the seqs before it as "segments.seq_before_first" (written
+// before this learner matched the writer, e.g. to the learner it replaced).
+// So for actors that ran through, segments built = received + seq_gap +
+// seq_before_first, less the tail written after the last one received.
 #pragma once
 
+#include <map>
 #include <string>
+#include <tuple>
 
 #include "lift.h"
 #include "lift/common/counters.h"
@@ -33,10 +45,17 @@ class Arrivals {
   bool OnReward(const lift_msgs_Reward& r, Clock::time_point now);
 
  private:
+  void TrackSequence(const lift_msgs_Trajectory& t);
+
   ArrivalLimits limits_;
   Joiner* joiner_;
   Counters* counters_;
+  // Last seq seen per stream (actor, env, incarnation).
+  std::map<std::tuple<uint32_t, uint32_t, uint64_t>, uint64_t> last_seq_;
 };
+
+inline constexpr const char* kSeqGapCounter = "segments.seq_gap";
+inline constexpr const char* kSeqBeforeFirstCounter = "segments.seq_before_first";
 
 // A checked Trajectory (wire::FromSample) as a Segment: the T policy
 // observations, not the reward context. REQUIRES: dds::CheckTrajectory
