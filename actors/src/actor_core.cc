@@ -16,6 +16,7 @@
 #include "lift/bridge/bridge.h"
 #include "lift/actors/task_scheduler.h"
 #include "lift/common/config.h"
+#include "lift/common/time.h"
 #include "lift/common/logging.h"
 #include "lift/common/tensor_blob.h"
 #include "lift/policy/policy.h"
@@ -32,11 +33,7 @@ using std::chrono::duration;
 using std::chrono::duration_cast;
 using std::chrono::milliseconds;
 
-double Seconds(Clock::duration d) { return duration<double>(d).count(); }
 
-std::chrono::nanoseconds FromSeconds(double s) {
-  return duration_cast<std::chrono::nanoseconds>(duration<double>(std::max(0.0, s)));
-}
 
 uint64_t Mix(uint64_t a, uint64_t b) {
   uint64_t x = a ^ (b + 0x9e3779b97f4a7c15ULL + (a << 6) + (a >> 2));
@@ -140,6 +137,9 @@ struct ActorCore::Impl {
   uint64_t pending_version = 0;
   uint64_t pending_incarnation = 0;
   uint64_t round_version = 0;        // sync: version of the current round
+  bool version_is_last = false;      // the applied Weights are the learner's last
+  bool pending_is_last = false;
+  bool announced_run_over = false;   // sync: the last version was logged
   uint64_t round_incarnation = 0;
 
   uint64_t next_episode_id = 0;
@@ -275,7 +275,8 @@ bool ActorCore::Impl::PollWeights(std::chrono::nanoseconds timeout) {
         w.version <= pending_version) {
       return;
     }
-    auto tensors = DecodeTensors(w.blob.data(), w.blob.size());
+    std::map<std::string, std::string> meta;
+    auto tensors = DecodeTensors(w.blob.data(), w.blob.size(), &meta);
     if (!tensors.ok()) {
       Log()->error("Weights v{} rejected: {}", w.version, tensors.status().ToString());
       counters.Add("dropped.bad_weights");
@@ -283,6 +284,7 @@ bool ActorCore::Impl::PollWeights(std::chrono::nanoseconds timeout) {
     }
     pending_weights = std::move(tensors.value());
     pending_version = w.version;
+    pending_is_last = meta.count(wire::kLastWeightsKey) > 0;
     pending_incarnation = w.learner_incarnation;
     got = true;
   };
@@ -305,6 +307,8 @@ void ActorCore::Impl::ApplyPendingWeights() {
                 pending_incarnation, pending_version, version, learner_incarnation);
   }
   version = pending_version;
+  version_is_last = pending_is_last;
+  if (!version_is_last) announced_run_over = false;
   learner_incarnation = pending_incarnation;
   status_version = version;
   have_weights = true;
@@ -491,8 +495,16 @@ ActorStats ActorCore::Impl::Run() {
       round_version = version;
       round_incarnation = learner_incarnation;
     }
+    // Sync: the Weights of the learner's last iteration say so (blob
+    // metadata "last"); a round at that version would be written for nobody.
+    // Newer weights (a learner resumed for more) get their rounds again.
+    const bool run_over = sync && version_is_last;
+    if (run_over && !announced_run_over) {
+      announced_run_over = true;
+      Log()->info("v{} is the learner's last version: no more rounds", version);
+    }
     // Hand tasks to idle environments.
-    for (int k = 0; k < num_envs; ++k) {
+    for (int k = 0; k < num_envs && !run_over; ++k) {
       if (rollout.active(k)) continue;
       if (max_episodes > 0 && episodes + rollout.num_active() >= max_episodes) break;
       auto task = scheduler->Next();
@@ -502,14 +514,15 @@ ActorStats ActorCore::Impl::Run() {
     if (AllIdle()) {
       if (max_episodes > 0 && episodes >= max_episodes) break;
       // Sync: this round is done; wait for the next version.
-      ports.set_state("waiting for weights after v" + std::to_string(version));
+      ports.set_state(run_over ? "done: v" + std::to_string(version) + " is the run's last version"
+                               : "waiting for weights after v" + std::to_string(version));
       const auto wait_start = Clock::now();
       auto wait_log = wait_start;
       while (!stop.requested() && !pending_weights) {
         PollWeights(poll_ms);
         PollTasks(std::chrono::nanoseconds(0));
         const double waited = Seconds(Clock::now() - wait_start);
-        if (waited > cfg.actor().sync_wait_s()) {
+        if (waited > cfg.actor().sync_wait_s() && !run_over) {
           Log()->warn("no weights after v{} within actor.sync_wait_s = {:.0f} s: running the tasks "
                       "again at v{}",
                       version, cfg.actor().sync_wait_s(), version);
@@ -517,7 +530,7 @@ ActorStats ActorCore::Impl::Run() {
           scheduler->NewRound();
           break;
         }
-        if (Seconds(Clock::now() - wait_log) > 30) {
+        if (!run_over && Seconds(Clock::now() - wait_log) > 30) {
           wait_log = Clock::now();
           Log()->info("waiting for weights after v{} ({:.0f} s)", version, waited);
         }

@@ -54,8 +54,10 @@ struct Harness {
     policy::testing::PerturbAdapters(net, 0.5, 3);
     return net;
   }
-  static wire::Weights Weights(uint64_t version, uint64_t learner_incarnation) {
-    const TensorBlob trainable = EncodeTensors(Net()->TrainableNamed());
+  static wire::Weights Weights(uint64_t version, uint64_t learner_incarnation, bool last = false) {
+    std::map<std::string, std::string> meta;
+    if (last) meta[wire::kLastWeightsKey] = "1";
+    const TensorBlob trainable = EncodeTensors(Net()->TrainableNamed(), meta);
     return {"policy", kRun, version, learner_incarnation, trainable.content_hash, Bytes(trainable.bytes)};
   }
   void PushModelAndWeights(uint64_t version) {
@@ -235,6 +237,45 @@ TEST(ActorCore, ANewLearnerIncarnationIsFollowedAtOnceWhateverItsVersion) {
   }
   EXPECT_GT(first_new, 0u);
   EXPECT_LT(first_new, segments.size());
+}
+
+TEST(ActorCore, SyncActsNoRoundAtTheLearnersLastVersion) {
+  config::RunConfig c = SmallRun(0);
+  c.mutable_learner()->set_mode(config::SYNC);
+  c.mutable_actor()->set_sync_wait_s(0.3);  // would re-run a round quickly
+  Harness h(c);
+  h.PushModelAndWeights(2);
+  h.PushTasks();
+  auto count_at = [&](uint64_t version) {
+    size_t n = 0;
+    for (const auto& s : h.trajectories.items()) n += s.policy_version == version && s.last_segment;
+    return n;
+  };
+  uint64_t timeouts_before_last = 0, timeouts_at_last = 0;
+  std::thread learner([&] {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    auto wait = [&](const std::function<bool()>& done) {
+      while (!done() && std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    };
+    wait([&] { return count_at(2) >= 2; });  // the round at v2: both start states
+    timeouts_before_last = h.counters.Get("sync_wait_timeouts");
+    h.weights.Push(Harness::Weights(3, kLearner, /*last=*/true));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // 5 x sync_wait_s
+    timeouts_at_last = h.counters.Get("sync_wait_timeouts");
+    h.weights.Push(Harness::Weights(4, kLearner));  // a learner resumed for more
+    wait([&] { return count_at(4) >= 2; });
+    h.stop.Request();
+  });
+  h.Run();
+  learner.join();
+  EXPECT_EQ(count_at(3), 0u);
+  EXPECT_EQ(timeouts_at_last, timeouts_before_last);  // no re-run of the round at v2 either
+  EXPECT_GE(count_at(4), 2u);
+  bool said_done = false;
+  for (const auto& st : h.states) said_done |= st.rfind("done: v3", 0) == 0;
+  EXPECT_TRUE(said_done);
 }
 
 TEST(ActorCore, AStopWhileWaitingForTheModelEndsCleanly) {

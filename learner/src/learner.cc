@@ -14,6 +14,7 @@
 #include <torch/torch.h>
 
 #include "lift/common/config.h"
+#include "lift/common/time.h"
 #include "lift/common/counters.h"
 #include "lift/common/files.h"
 #include "lift/common/logging.h"
@@ -45,10 +46,6 @@ namespace {
 using std::chrono::duration;
 using std::chrono::duration_cast;
 
-double Seconds(Clock::duration d) { return duration<double>(d).count(); }
-dds::Duration FromSeconds(double s) {
-  return duration_cast<dds::Duration>(duration<double>(std::max(0.0, s)));
-}
 
 
 }  // namespace
@@ -141,7 +138,7 @@ struct Learner::Impl {
   // Writes a checkpoint of the current state; false (logged, counted) on
   // an I/O error. `when` is appended to the log line.
   bool SaveCheckpoint(const char* when);
-  void QueueWeights();
+  void QueueWeights(bool last = false);  // last: no iteration follows
   void OnEmbedding(const lift_msgs_TaskEmbedding& e);
   void OfferCompleted(Clock::time_point now);  // REQUIRES mu
   std::map<std::string, double> CounterMetrics();  // REQUIRES mu
@@ -161,6 +158,9 @@ struct Learner::Impl {
     int successes = 0;
     int64_t steps = 0;
     Clock::time_point built_at;
+    // Means of a sum over the batch (an empty batch counts as one).
+    double PerStep(double sum) const { return sum / static_cast<double>(std::max<int64_t>(1, steps)); }
+    double PerEpisode(double sum) const { return sum / static_cast<double>(std::max<size_t>(1, episodes.size())); }
   };
   struct IterationTimes {
     double iteration_s = 0, wait_s = 0, batch_s = 0, prepare_s = 0, epochs_s = 0, other_s = 0;
@@ -472,8 +472,10 @@ bool Learner::Impl::SaveCheckpoint(const char* when) {
   }
 }
 
-void Learner::Impl::QueueWeights() {
-  TensorBlob blob = EncodeTensors(net->TrainableNamed(), {{"version", std::to_string(version.load())}});
+void Learner::Impl::QueueWeights(bool last) {
+  std::map<std::string, std::string> meta = {{"version", std::to_string(version.load())}};
+  if (last) meta[wire::kLastWeightsKey] = "1";
+  TensorBlob blob = EncodeTensors(net->TrainableNamed(), meta);
   {
     std::lock_guard<std::mutex> lock(pub_mu);
     pending_weights = std::make_pair(version.load(), std::move(blob));
@@ -495,6 +497,8 @@ std::map<std::string, double> Learner::Impl::CounterMetrics() {
   m["segments/used"] = static_cast<double>(counters.Get(kUsed));
   m["segments/dropped"] = static_cast<double>(dropped);
   m["segments/pending"] = static_cast<double>(joiner->PendingSegments() + batch->PendingSegments());
+  m["segments/seq_gaps"] = static_cast<double>(counters.Get(kSeqGapCounter));
+  m["segments/seq_before_first"] = static_cast<double>(counters.Get(kSeqBeforeFirstCounter));
   for (const char* name : {"ignored.duplicate_segment", "ignored.duplicate_reward", "ignored.late_reward",
                            "ignored.orphan_reward", "ignored.bad_reward", "ignored.bad_embedding"}) {
     std::string key = name;
@@ -620,10 +624,8 @@ std::map<std::string, double> Learner::Impl::IterationMetrics(const Built& b, bo
                                                                const ppo::UpdateStats& stats,
                                                                const IterationTimes& t,
                                                                std::map<std::string, double> m) {
-  const double n_ep = std::max<size_t>(1, b.episodes.size());
-  const double n_steps = static_cast<double>(std::max<int64_t>(1, b.steps));
   m["policy_version"] = static_cast<double>(version.load());
-  m["reward/raw_mean"] = b.raw_sum / n_steps;
+  m["reward/raw_mean"] = b.PerStep(b.raw_sum);
   if (intrinsic) {
     const apt::RelabelStats& a = intrinsic->last_stats();
     m["apt/mean_reward"] = a.mean_reward;
@@ -632,12 +634,12 @@ std::map<std::string, double> Learner::Impl::IterationMetrics(const Built& b, bo
     m["apt/buffer"] = static_cast<double>(a.buffer);
     m["apt/seconds"] = a.seconds;
   }
-  m["reward/stabilized_mean"] = b.return_sum / n_steps;
-  m["reward/stabilized_return"] = b.return_sum / n_ep;
-  m["episode/length"] = b.length_sum / n_ep;
+  m["reward/stabilized_mean"] = b.PerStep(b.return_sum);
+  m["reward/stabilized_return"] = b.PerEpisode(b.return_sum);
+  m["episode/length"] = b.PerEpisode(b.length_sum);
   m["episode/count"] = static_cast<double>(b.episodes.size());
   m["episode/partial_batch"] = partial ? 1 : 0;
-  m["success/train"] = b.successes / n_ep;
+  m["success/train"] = b.PerEpisode(b.successes);
   const reward::Agreement& agreement_all = b.agreement_all;
   for (int sidx = 0; sidx < world::kNumSetups; ++sidx) {
     const reward::Agreement& a = b.agreement[static_cast<size_t>(sidx)];
@@ -663,7 +665,7 @@ std::map<std::string, double> Learner::Impl::IterationMetrics(const Built& b, bo
   m["ppo/minibatches"] = stats.minibatches;
   m["ppo/early_stopped"] = stats.early_stopped ? 1 : 0;
   m["ppo/rolled_back"] = stats.rolled_back ? 1 : 0;
-  m["policy_lag/mean"] = b.lag_sum / n_ep;
+  m["policy_lag/mean"] = b.PerEpisode(b.lag_sum);
   m["policy_lag/max"] = b.lag_max;
   m["throughput/env_steps_per_s"] = t.env_rate;
   m["throughput/learner_samples_per_s"] = t.samples_rate;
@@ -744,7 +746,9 @@ LearnerResult Learner::Impl::Run() {
       counts = CounterMetrics();
       steps_received = counters.Get("env_steps.received");
     }
-    QueueWeights();
+    const bool stops_after = cfg.learner().stop_after() > 0 &&
+                             iteration + 1 - first_iteration >= cfg.learner().stop_after();
+    QueueWeights(iteration + 1 >= total || stops_after);
     ++iteration;
     env_steps_total += static_cast<uint64_t>(built.steps);
 
@@ -770,10 +774,8 @@ LearnerResult Learner::Impl::Run() {
     last_samples_per_s = times.samples_rate;
     const std::map<std::string, double> m = IterationMetrics(built, collected->partial, stats, times, counts);
     metrics.Write(static_cast<int64_t>(iteration.load()), m);
-    const double n_ep = std::max<size_t>(1, built.episodes.size());
-    const double n_steps = static_cast<double>(std::max<int64_t>(1, built.steps));
     const reward::Agreement& agreement = built.agreement_all;
-    learning.Add({built.raw_sum / n_steps, built.return_sum / n_ep, built.successes / n_ep,
+    learning.Add({built.PerStep(built.raw_sum), built.PerEpisode(built.return_sum), built.PerEpisode(built.successes),
                   agreement.rewarded_successes, agreement.successes(), agreement.rewarded()});
 
     const double elapsed = Seconds(now - run_start);
@@ -781,8 +783,8 @@ LearnerResult Learner::Impl::Run() {
     Log()->info("iteration {}/{} v{} | env steps/s {:.1f} | reward raw {:.3f} stabilized return {:.4f} | "
                 "success (train) {:.2f} | rewarded {}/{} successes, {} failures | kl prior {:.4f} "
                 "old {:.4f} | {} eps {:.1f}s (wait {:.0f}% batch {:.0f}% prep {:.0f}% epochs {:.0f}%) | ETA {}",
-                iteration.load(), total, version.load(), times.env_rate, built.raw_sum / n_steps,
-                built.return_sum / n_ep, built.successes / n_ep, agreement.rewarded_successes,
+                iteration.load(), total, version.load(), times.env_rate, built.PerStep(built.raw_sum),
+                built.PerEpisode(built.return_sum), built.PerEpisode(built.successes), agreement.rewarded_successes,
                 agreement.successes(), agreement.rewarded_failures, stats.kl_prior,
                 stats.kl_old, built.episodes.size(), times.iteration_s, 100 * times.wait_s / times.total_s(),
                 100 * times.batch_s / times.total_s(), 100 * times.prepare_s / times.total_s(),
@@ -806,9 +808,10 @@ LearnerResult Learner::Impl::Run() {
   {
     std::lock_guard<std::mutex> lock(mu);
     auto c = CounterMetrics();
-    Log()->info("segments: received {:.0f} used {:.0f} dropped {:.0f} pending {:.0f}",
-                c["segments/received"], c["segments/used"], c["segments/dropped"],
-                c["segments/pending"]);
+    Log()->info("segments: received {:.0f} used {:.0f} dropped {:.0f} pending {:.0f} | sequence gaps {:.0f} "
+                "before first {:.0f}",
+                c["segments/received"], c["segments/used"], c["segments/dropped"], c["segments/pending"],
+                c["segments/seq_gaps"], c["segments/seq_before_first"]);
     for (const auto& [name, value] : c) {
       if (name.rfind("dropped/", 0) == 0 && value > 0) Log()->info("  {} {:.0f}", name, value);
     }

@@ -93,6 +93,10 @@ struct Reward {
   std::vector<float> scores;
 };
 
+// The blob's metadata on the Weights of the learner's last iteration (the
+// learner.iterations-th or its stop_after): SYNC actors act no round at it.
+inline constexpr char kLastWeightsKey[] = "last";
+
 struct Weights {
   std::string model_name;
   std::string run_id;
