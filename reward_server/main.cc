@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
+#include "lift/common/time.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/stop.h"
@@ -70,8 +71,7 @@ int main(int argc, char** argv) {
     lift::InstallStopSignals();
     auto participant = lift::dds::MakeParticipant({cfg.dds().domain(), cfg.dds().cyclone_config()});
     lift::dds::RefuseIfTwin(participant, cfg.run_id(), "reward", static_cast<uint32_t>(flags.id),
-                            std::chrono::duration_cast<lift::dds::Duration>(
-                                std::chrono::duration<double>(cfg.dds().status_period_s())));
+                            lift::FromSeconds(cfg.dds().status_period_s()));
     lift::reward::RewardServer server(participant, cfg, static_cast<uint32_t>(flags.id),
                                       std::move(model));
     server.Run(lift::ProcessStop());

@@ -7,6 +7,7 @@
 
 #include "lift/actors/actor_core.h"
 #include "lift/common/config.h"
+#include "lift/common/time.h"
 #include "lift/common/counters.h"
 #include "lift/common/logging.h"
 #include "lift/dds/checks.h"
@@ -62,9 +63,6 @@ class WriterSink : public Sink<Value> {
   dds::Writer<Sample>& writer_;
 };
 
-dds::Duration FromSeconds(double s) {
-  return std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(std::max(0.0, s)));
-}
 
 }  // namespace
 

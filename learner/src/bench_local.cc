@@ -10,6 +10,7 @@
 #include "lift/actors/segments.h"
 #include "lift/tasks/tasks.h"
 #include "lift/common/logging.h"
+#include "lift/common/time.h"
 #include "lift/common/metrics.h"
 #include "lift/learner/episodes.h"
 #include "lift/learner/learner.h"
@@ -24,7 +25,6 @@ namespace lift::learner {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 }  // namespace
 
 BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOptions& options,

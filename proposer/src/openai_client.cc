@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lift/common/logging.h"
+#include "lift/common/time.h"
 
 namespace lift::proposer {
 namespace {
@@ -55,7 +56,6 @@ std::string Snippet(const std::string& s) {
   return out;
 }
 
-double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
 }  // namespace
 

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "lift/common/logging.h"
+#include "lift/common/time.h"
 #include "lift/dds/topics.h"
 #include "lift/dds/validating_reader.h"
 #include "lift/proposer/training_scenes.h"
@@ -13,7 +14,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
 }  // namespace
 
@@ -25,8 +25,7 @@ wire::Task TaskFromProposal(const Proposal& p, const std::string& run_id) {
 Service::Service(const ProposerSettings& settings, const ServiceDds& dds, const StopToken& stop)
     : settings_(settings), stop_(stop) {
   participant_ = dds::MakeParticipant({dds.domain, dds.cyclone_config});
-  const auto status_period =
-      std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(dds.status_period_s));
+  const auto status_period = FromSeconds(dds.status_period_s);
   dds::RefuseIfTwin(participant_, settings_.run_id, "proposer", dds.id, status_period);
   status_ = std::make_unique<dds::StatusPublisher>(participant_, settings_.run_id, "proposer", dds.id, status_period);
   status_->SetState("checking backend " + settings_.backend);

@@ -9,15 +9,13 @@
 #include "bridge.pb.h"
 #include "lift/bridge/transport.h"
 #include "lift/common/check.h"
+#include "lift/common/time.h"
 #include "lift/common/logging.h"
 #include "lift/world/action.h"
 
 namespace lift::bridge {
 namespace {
 
-std::chrono::nanoseconds Seconds(double s) {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
-}
 
 // The Counters field behind FlatNames()[j] (the order of Counters::Flatten).
 int32_t& CounterSlot(world::Counters& c, size_t j) {
@@ -161,7 +159,7 @@ struct BridgeEnvironments::Impl {
 };
 
 void BridgeEnvironments::Impl::Start() {
-  const auto deadline = Clock::now() + Seconds(options.start_timeout_s);
+  const auto deadline = Clock::now() + FromSeconds(options.start_timeout_s);
   child.reset();
   connection.Reset();
   if (!options.command.empty()) {
@@ -233,7 +231,7 @@ void BridgeEnvironments::Impl::Start() {
 
 Status BridgeEnvironments::Impl::Call(Request* request, Reply* reply, double timeout_s, std::string* counter) {
   request->set_seq(++seq);
-  const auto deadline = Clock::now() + Seconds(timeout_s);
+  const auto deadline = Clock::now() + FromSeconds(timeout_s);
   auto classify = [&](const Status& s) {
     std::string exit;
     const auto grace = std::chrono::milliseconds(s.IsTimeout() ? 0 : 500);

@@ -11,6 +11,15 @@
 #include "lift/dds/seq.h"
 
 namespace lift::dds {
+namespace {
+
+std::string HostName() {
+  char host[65] = {0};
+  gethostname(host, sizeof(host) - 1);
+  return host;
+}
+
+}  // namespace
 
 StatusPublisher::StatusPublisher(ParticipantPtr participant, const std::string& run_id,
                                  const std::string& role, uint32_t id, Duration period)
@@ -20,7 +29,8 @@ StatusPublisher::StatusPublisher(ParticipantPtr participant, const std::string& 
       id_(id),
       period_(period),
       writer_(std::move(participant), RunPartition(run_id)),
-      start_(std::chrono::steady_clock::now()) {
+      start_(std::chrono::steady_clock::now()),
+      host_(HostName()) {
   thread_ = std::thread([this] { Run(); });
 }
 
@@ -88,9 +98,7 @@ void StatusPublisher::Publish() {
   SetString(sample.role, role_);
   sample.id = id_;
   SetString(sample.run_id, run_id_);
-  char host[65] = {0};
-  gethostname(host, sizeof(host) - 1);
-  SetString(sample.host, host);
+  SetString(sample.host, host_);
   sample.pid = static_cast<uint32_t>(getpid());
   sample.incarnation = ProcessIncarnation();
   sample.policy_version = report.policy_version;
@@ -112,8 +120,6 @@ void StatusPublisher::Publish() {
 }
 
 std::optional<StatusTwin> StatusPublisher::FindOlderTwin(Duration window) {
-  char own_host[65] = {0};
-  gethostname(own_host, sizeof(own_host) - 1);
   const uint32_t own_pid = static_cast<uint32_t>(getpid());
   const uint64_t own_incarnation = ProcessIncarnation();
   ReaderOptions options;
@@ -127,7 +133,7 @@ std::optional<StatusTwin> StatusPublisher::FindOlderTwin(Duration window) {
         [&](const lift_msgs_Status& s, const dds_sample_info_t&) {
           if (twin || GetString(s.role) != role_ || s.id != id_) return;
           const std::string host = GetString(s.host);
-          if (host == own_host && s.pid == own_pid && s.incarnation == own_incarnation) return;  // itself
+          if (host == host_ && s.pid == own_pid && s.incarnation == own_incarnation) return;  // itself
           const double own_uptime =
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
           const bool older = std::fabs(s.uptime_s - own_uptime) > 0.5 ? s.uptime_s > own_uptime

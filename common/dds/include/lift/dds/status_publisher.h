@@ -74,6 +74,7 @@ class StatusPublisher {
   Duration period_;
   Writer<lift_msgs_Status> writer_;
   std::chrono::steady_clock::time_point start_;
+  std::string host_;  // gethostname, once
   Mutex mutex_;
   std::condition_variable_any wake_;
   std::function<void(StatusReport*)> provider_ GUARDED_BY(mutex_);
