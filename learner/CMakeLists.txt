@@ -7,9 +7,15 @@ add_subdirectory(ppo)
 add_subdirectory(apt)
 add_subdirectory(eval)
 
+# The checkpoint manifest's parse and checks: the learner's resume and the
+# evaluator's checkpoint loader share it.
+lift_add_library(NAME lift_checkpoint_manifest
+  SOURCES src/checkpoint_manifest.cc
+  DEPS lift::common lift::proto)
+
 lift_add_library(NAME lift_learner_core
-  SOURCES src/joiner.cc src/learning_summary.cc src/arrivals.cc src/checkpoint_manifest.cc
-  DEPS lift::common lift::dds)
+  SOURCES src/joiner.cc src/learning_summary.cc src/arrivals.cc
+  DEPS lift::common lift::dds lift::checkpoint_manifest)
 
 lift_add_test(NAME lift_learner_core_tests
   SOURCES src/joiner_test.cc src/learning_summary_test.cc src/arrivals_test.cc src/checkpoint_manifest_test.cc

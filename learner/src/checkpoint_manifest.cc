@@ -1,5 +1,6 @@
 #include "lift/learner/checkpoint_manifest.h"
 
+#include <iterator>
 #include <set>
 
 #include <google/protobuf/io/tokenizer.h>
@@ -20,6 +21,11 @@ class FirstError : public google::protobuf::io::ErrorCollector {
 }  // namespace
 
 Result<checkpoint::CheckpointManifest> ParseCheckpointManifest(const std::string& text) {
+  return ParseCheckpointManifest(text, {std::begin(kCheckpointFiles), std::end(kCheckpointFiles)});
+}
+
+Result<checkpoint::CheckpointManifest> ParseCheckpointManifest(const std::string& text,
+                                                               const std::vector<std::string>& required_files) {
   checkpoint::CheckpointManifest m;
   FirstError errors;
   google::protobuf::TextFormat::Parser parser;
@@ -36,8 +42,8 @@ Result<checkpoint::CheckpointManifest> ParseCheckpointManifest(const std::string
     }
     if (!paths.insert(p).second) return Status::InvalidArgument("manifest lists '" + p + "' twice");
   }
-  for (const char* required : kCheckpointFiles) {
-    if (!paths.count(required)) return Status::InvalidArgument(std::string("manifest does not list ") + required);
+  for (const std::string& required : required_files) {
+    if (!paths.count(required)) return Status::InvalidArgument("manifest does not list " + required);
   }
   return m;
 }

@@ -34,5 +34,16 @@ TEST(CheckpointManifest, RepeatedOrMissingFilesAndBadTextAreRefused) {
   EXPECT_NE(bad.status().message().find("line 1"), std::string::npos) << bad.status().ToString();
 }
 
+TEST(CheckpointManifest, TheEvaluatorRequiresOnlyThePolicy) {
+  const std::string policy_only = "iteration: 7\nfiles { path: \"policy.blob\" bytes: 1 }\n";
+  EXPECT_FALSE(ParseCheckpointManifest(policy_only).ok());
+  auto m = ParseCheckpointManifest(policy_only, {"policy.blob"});
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  EXPECT_EQ(m->iteration(), 7u);
+  // The path checks hold whatever is required.
+  EXPECT_FALSE(ParseCheckpointManifest(policy_only + "files { path: \"../x\" }\n", {"policy.blob"}).ok());
+  EXPECT_FALSE(ParseCheckpointManifest("iteration: 7\n", {"policy.blob"}).ok());
+}
+
 }  // namespace
 }  // namespace lift::learner

@@ -4,12 +4,11 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include <google/protobuf/text_format.h>
-
 #include "checkpoint.pb.h"
 #include "lift/common/files.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
+#include "lift/learner/checkpoint_manifest.h"
 #include "lift/reward/video_text_model.h"
 #include "run_config.pb.h"
 
@@ -72,10 +71,12 @@ LoadedPolicy LoadPolicyCheckpoint(const std::string& path_in) {
       throw std::runtime_error("eval: " + path.string() + " has no manifest.textproto (incomplete checkpoint)");
     }
     auto text = lift::ReadFile(manifest_path.string());
-    lift::checkpoint::CheckpointManifest manifest;
-    if (!text.ok() || !google::protobuf::TextFormat::ParseFromString(*text, &manifest)) {
-      throw std::runtime_error("eval: cannot parse " + manifest_path.string());
+    if (!text.ok()) throw std::runtime_error("eval: cannot read " + manifest_path.string());
+    auto parsed = lift::learner::ParseCheckpointManifest(*text, {"policy.blob"});
+    if (!parsed.ok()) {
+      throw std::runtime_error("eval: " + manifest_path.string() + ": " + parsed.status().ToString());
     }
+    const lift::checkpoint::CheckpointManifest& manifest = *parsed;
     out.iteration = manifest.iteration();
     for (const auto& f : manifest.files()) {
       if (f.path() != "policy.blob") continue;

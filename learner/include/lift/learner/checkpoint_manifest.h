@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "checkpoint.pb.h"
 #include "lift/common/status.h"
@@ -19,5 +20,9 @@ inline constexpr const char* kCheckpointFiles[] = {"policy.blob", "ppo_optimizer
 // file path is empty, ".", "..", holds a '/' or a NUL, or repeats, or one of
 // kCheckpointFiles is not listed.
 Result<checkpoint::CheckpointManifest> ParseCheckpointManifest(const std::string& text);
+// The same checks with only `required_files` required (the evaluator needs
+// the policy alone).
+Result<checkpoint::CheckpointManifest> ParseCheckpointManifest(const std::string& text,
+                                                               const std::vector<std::string>& required_files);
 
 }  // namespace lift::learner
