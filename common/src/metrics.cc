@@ -104,7 +104,53 @@ uint32_t MaskedCrc32c(const void* data, size_t n) {
   return ((crc >> 15) | (crc << 17)) + 0xA282EAD8u;
 }
 
-MetricsWriter::MetricsWriter(const std::string& directory, const std::string& role) {
+namespace {
+
+// TFRecord: uint64 length, masked crc32c(length), data, masked crc32c(data).
+std::string FrameRecord(const std::string& data) {
+  std::string out;
+  PutLe(&out, data.size(), 8);
+  PutLe(&out, MaskedCrc32c(out.data(), 8), 4);
+  out += data;
+  PutLe(&out, MaskedCrc32c(data.data(), data.size()), 4);
+  return out;
+}
+
+// The payloads of a TFRecord file. A damaged record throws, naming it; a
+// record cut short at the end (a process killed mid-write) throws too,
+// unless `truncated_tail` is given: then it is set and the records before
+// it are returned.
+std::vector<std::string> ReadRecords(const std::string& path, bool* truncated_tail = nullptr) {
+  Result<std::string> bytes = ReadFile(path);
+  if (!bytes.ok()) throw std::runtime_error(bytes.status().ToString());
+  const std::string& data = *bytes;
+  std::vector<std::string> out;
+  size_t pos = 0;
+  while (pos < data.size()) {
+    const std::string where = path + ": record " + std::to_string(out.size()) + " at byte " + std::to_string(pos);
+    const bool short_header = data.size() - pos < 12;
+    const uint64_t length = short_header ? 0 : GetLe(data.data() + pos, 8);
+    if (!short_header && MaskedCrc32c(data.data() + pos, 8) != static_cast<uint32_t>(GetLe(data.data() + pos + 8, 4))) {
+      throw std::runtime_error(where + ": bad length CRC");
+    }
+    if (short_header || data.size() - pos - 12 < length + 4) {
+      if (truncated_tail == nullptr) throw std::runtime_error(where + (short_header ? ": truncated header" : ": truncated data"));
+      *truncated_tail = true;
+      break;
+    }
+    const char* payload = data.data() + pos + 12;
+    if (MaskedCrc32c(payload, length) != static_cast<uint32_t>(GetLe(payload + length, 4))) {
+      throw std::runtime_error(where + ": bad data CRC");
+    }
+    out.emplace_back(payload, length);
+    pos += 12 + length + 4;
+  }
+  return out;
+}
+
+}  // namespace
+
+MetricsWriter::MetricsWriter(const std::string& directory, const std::string& role) : role_(role) {
   MakeDirs(directory);
   char host[256] = {0};
   if (gethostname(host, sizeof(host) - 1) != 0) std::strcpy(host, "localhost");
@@ -170,21 +216,50 @@ int MetricsWriter::DropRowsAfter(int64_t step) {
   if (dropped > 0) WriteFileAtomic(csv_path_, kept);
   csv_.open(csv_path_, std::ios::app);
   if (!csv_) throw std::runtime_error("cannot reopen CSV file '" + csv_path_ + "'");
+  TrimEarlierEventFiles(step);
   return dropped;
 }
 
+void MetricsWriter::TrimEarlierEventFiles(int64_t step) {
+  namespace fs = std::filesystem;
+  const fs::path own(event_path_);
+  const std::string role_suffix = "." + role_;
+  for (const auto& entry : fs::directory_iterator(own.parent_path())) {
+    const std::string name = entry.path().filename().string();
+    if (entry.path() == own || name.rfind("events.out.tfevents.", 0) != 0) continue;
+    // Only this role's files: "<base>.<role>" or a same-second "<base>.<role>.<n>".
+    const size_t at = name.rfind(role_suffix);
+    if (at == std::string::npos) continue;
+    const std::string rest = name.substr(at + role_suffix.size());
+    if (!rest.empty() && (rest[0] != '.' || rest.find_first_not_of("0123456789", 1) != std::string::npos)) continue;
+    bool truncated = false;
+    std::vector<std::string> records;
+    try {
+      records = ReadRecords(entry.path().string(), &truncated);
+    } catch (const std::exception& e) {
+      Log("metrics")->warn("{}: left as it is ({})", entry.path().string(), e.what());
+      continue;
+    }
+    std::string kept;
+    int events_dropped = 0;
+    for (const std::string& record : records) {
+      tensorboard::Event event;
+      if (event.ParseFromString(record) && event.has_summary() && event.step() > step) {
+        ++events_dropped;
+        continue;
+      }
+      kept += FrameRecord(record);
+    }
+    if (events_dropped == 0 && !truncated) continue;
+    WriteFileAtomic(entry.path().string(), kept);
+    Log("metrics")->info("{}: dropped {} event(s) after step {}{}", entry.path().string(), events_dropped, step,
+                         truncated ? " and a record cut short" : "");
+  }
+}
+
 void MetricsWriter::WriteRecord(const std::string& data) {
-  // TFRecord: uint64 length, masked crc32c(length), data, masked crc32c(data).
-  std::string header;
-  PutLe(&header, data.size(), 8);
-  std::string crc;
-  PutLe(&crc, MaskedCrc32c(header.data(), header.size()), 4);
-  std::string footer;
-  PutLe(&footer, MaskedCrc32c(data.data(), data.size()), 4);
-  events_.write(header.data(), static_cast<std::streamsize>(header.size()));
-  events_.write(crc.data(), static_cast<std::streamsize>(crc.size()));
-  events_.write(data.data(), static_cast<std::streamsize>(data.size()));
-  events_.write(footer.data(), static_cast<std::streamsize>(footer.size()));
+  const std::string record = FrameRecord(data);
+  events_.write(record.data(), static_cast<std::streamsize>(record.size()));
 }
 
 void MetricsWriter::Write(int64_t step, const std::map<std::string, double>& scalars) {
@@ -233,38 +308,19 @@ void MetricsWriter::Write(int64_t step, const std::map<std::string, double>& sca
 
 std::map<std::string, std::vector<std::pair<int64_t, double>>> ReadEventFile(
     const std::string& path) {
-  Result<std::string> bytes = ReadFile(path);
-  if (!bytes.ok()) throw std::runtime_error(bytes.status().ToString());
-  const std::string& data = *bytes;
   std::map<std::string, std::vector<std::pair<int64_t, double>>> out;
-  size_t pos = 0;
-  int record = 0;
-  while (pos < data.size()) {
-    const std::string where = path + ": record " + std::to_string(record) + " at byte " +
-                              std::to_string(pos);
-    if (data.size() - pos < 12) throw std::runtime_error(where + ": truncated header");
-    const uint64_t length = GetLe(data.data() + pos, 8);
-    const auto length_crc = static_cast<uint32_t>(GetLe(data.data() + pos + 8, 4));
-    if (MaskedCrc32c(data.data() + pos, 8) != length_crc) {
-      throw std::runtime_error(where + ": bad length CRC");
-    }
-    if (data.size() - pos - 12 < length + 4) throw std::runtime_error(where + ": truncated data");
-    const char* payload = data.data() + pos + 12;
-    const auto data_crc = static_cast<uint32_t>(GetLe(payload + length, 4));
-    if (MaskedCrc32c(payload, length) != data_crc) throw std::runtime_error(where + ": bad data CRC");
+  const std::vector<std::string> records = ReadRecords(path);
+  for (size_t i = 0; i < records.size(); ++i) {
     tensorboard::Event event;
-    if (!event.ParseFromArray(payload, static_cast<int>(length))) {
-      throw std::runtime_error(where + ": not an Event proto");
+    if (!event.ParseFromString(records[i])) {
+      throw std::runtime_error(path + ": record " + std::to_string(i) + ": not an Event proto");
     }
-    if (event.has_summary()) {
-      for (const tensorboard::SummaryValue& v : event.summary().value()) {
-        if (v.value_case() == tensorboard::SummaryValue::kSimpleValue) {
-          out[v.tag()].emplace_back(event.step(), v.simple_value());
-        }
+    if (!event.has_summary()) continue;
+    for (const tensorboard::SummaryValue& v : event.summary().value()) {
+      if (v.value_case() == tensorboard::SummaryValue::kSimpleValue) {
+        out[v.tag()].emplace_back(event.step(), v.simple_value());
       }
     }
-    pos += 12 + length + 4;
-    ++record;
   }
   return out;
 }

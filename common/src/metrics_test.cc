@@ -170,6 +170,39 @@ TEST(MetricsWriter, ResumeDropsTheRowsOfReDoneSteps) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(MetricsWriter, ResumeDropsTheReDoneStepsFromEarlierEventFilesToo) {
+  const std::string dir = TempDir("resume_events");
+  std::string first, other_role;
+  {
+    MetricsWriter writer(dir, "learner");
+    for (int step = 1; step <= 5; ++step) writer.Write(step, {{"loss", step * 1.0}});
+    first = writer.event_file();
+  }
+  {
+    MetricsWriter other(dir, "learner_bench");  // another role's file is not this run's to trim
+    other.Write(9, {{"loss", 9.0}});
+    other_role = other.event_file();
+  }
+  {
+    // The first process was killed mid-record: a partial record at the end.
+    std::ofstream cut(first, std::ios::binary | std::ios::app);
+    cut << std::string("\x20\x00\x00", 3);
+  }
+  std::string second;
+  {
+    MetricsWriter writer(dir, "learner");
+    EXPECT_EQ(writer.DropRowsAfter(3), 2);
+    writer.Write(4, {{"loss", 40.0}});
+    second = writer.event_file();
+  }
+  const auto old_loss = ReadEventFile(first).at("loss");  // throws if the cut record were still there
+  ASSERT_EQ(old_loss.size(), 3u);
+  EXPECT_EQ(old_loss.back().first, 3);
+  EXPECT_EQ(ReadEventFile(second).at("loss").at(0).second, 40.0);
+  EXPECT_EQ(ReadEventFile(other_role).at("loss").at(0).first, 9);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(MetricsWriter, UnwritableDirectoryThrows) {
   EXPECT_THROW(MetricsWriter("/proc/lift_cannot_create_here", "x"), std::runtime_error);
 }

@@ -22,15 +22,18 @@ class MetricsWriter {
   // Appends one row / one Event with all scalars at `step`; flushes.
   void Write(int64_t step, const std::map<std::string, double>& scalars);
   // A resumed run re-does the iterations after its checkpoint: drops the
-  // CSV rows with a step above `step` (rewritten atomically) so no step
-  // appears twice. Returns the number dropped. The TensorBoard file of the
-  // earlier process is left as it is (TensorBoard shows both).
+  // CSV rows with a step above `step`, and the events above it from the
+  // earlier processes' event files of this role (each rewritten
+  // atomically; a record a killed process cut short goes too), so no step
+  // appears twice in either. Returns the number of CSV rows dropped.
   int DropRowsAfter(int64_t step);
   const std::string& event_file() const { return event_path_; }
   const std::string& csv_file() const { return csv_path_; }
 
  private:
   void WriteRecord(const std::string& data);
+  void TrimEarlierEventFiles(int64_t step);
+  std::string role_;
   std::string event_path_;
   std::string csv_path_;
   std::ofstream events_;
