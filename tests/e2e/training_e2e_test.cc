@@ -15,13 +15,11 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <algorithm>
 #include <map>
 #include <memory>
 #include <numeric>
 #include <random>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -29,6 +27,7 @@
 #include <gtest/gtest.h>
 
 #include "lift/testing/process.h"
+#include "lift/testing/run_checks.h"
 
 namespace {
 
@@ -39,47 +38,9 @@ using lift::testing::Env;
 using lift::testing::ReadFile;
 using lift::testing::Tail;
 
-// The learner's metrics CSV as rows of column -> value.
-std::vector<std::map<std::string, double>> ReadCsv(const std::string& path) {
-  std::vector<std::map<std::string, double>> rows;
-  std::ifstream f(path);
-  std::string line;
-  std::vector<std::string> header;
-  while (std::getline(f, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (cells.empty()) continue;
-    if (cells[0] == "step") {
-      header = cells;
-      continue;
-    }
-    if (header.empty() || cells.size() != header.size()) continue;  // partial line
-    std::map<std::string, double> row;
-    for (size_t i = 0; i < cells.size(); ++i) row[header[i]] = std::atof(cells[i].c_str());
-    rows.push_back(row);
-  }
-  return rows;
-}
-
-// Every received segment is used, dropped with a reason, or pending, in
-// every row; the dropped reasons add up. Returns the segments used.
-double ExpectRowsBalance(const std::vector<std::map<std::string, double>>& rows) {
-  double used = 0;
-  for (const auto& row : rows) {
-    EXPECT_EQ(row.at("segments/received"),
-              row.at("segments/used") + row.at("segments/dropped") + row.at("segments/pending"))
-        << "at step " << row.at("step");
-    double reasons = 0;
-    for (const auto& [k, v] : row) {
-      if (k.rfind("dropped/", 0) == 0) reasons += v;
-    }
-    EXPECT_EQ(reasons, row.at("segments/dropped")) << "at step " << row.at("step");
-    used += row.at("segments/used");
-  }
-  return used;
-}
+using lift::testing::ExpectEveryStepOnce;
+using lift::testing::ExpectRowsBalance;
+using lift::testing::ReadMetricsCsv;
 
 // policy_version of the latest checkpoint's manifest, -1 when none.
 long LatestCheckpointVersion(const std::string& dir) {
@@ -186,7 +147,7 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
 
   // 1. Versions advance.
   ASSERT_TRUE(WaitUntil("2 learner iterations", std::chrono::seconds(100),
-                        [&] { return ReadCsv(csv).size() >= 2; }, all));
+                        [&] { return ReadMetricsCsv(csv).size() >= 2; }, all));
   ASSERT_TRUE(WaitUntil("a checkpoint", std::chrono::seconds(20),
                         [&] { return LatestCheckpointVersion(checkpoints) >= 2; }, all));
 
@@ -194,13 +155,13 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   ASSERT_TRUE(learner->Stop(SIGKILL, std::chrono::seconds(10)));
   const long resumed_from = LatestCheckpointVersion(checkpoints);
   ASSERT_GE(resumed_from, 2);
-  const size_t rows_before = ReadCsv(csv).size();
+  const size_t rows_before = ReadMetricsCsv(csv).size();
   auto learner2 = Start("learner2", "lift-learner",
                         {"--resume", "--set",
                          "learner.iterations=" + std::to_string(resumed_from + 2)});
   all[2] = learner2.get();
   ASSERT_TRUE(WaitUntil("2 iterations after --resume", std::chrono::seconds(100),
-                        [&] { return ReadCsv(csv).size() >= rows_before + 2; }, {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
+                        [&] { return ReadMetricsCsv(csv).size() >= rows_before + 2; }, {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
   ASSERT_TRUE(WaitUntil("the resumed learner to finish", std::chrono::seconds(60),
                         [&] { return !learner2->Running(); }, {}));
   EXPECT_EQ(learner2->ExitCode(), 0);
@@ -210,7 +171,7 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
     EXPECT_EQ(c->ExitCode(), 0) << c->name();
   }
 
-  const auto rows = ReadCsv(csv);
+  const auto rows = ReadMetricsCsv(csv);
   ASSERT_GE(rows.size(), rows_before + 2);
   // Versions: strictly increasing within each learner process, and the
   // resumed one continues from its checkpoint's version.
@@ -243,7 +204,7 @@ TEST_F(TrainingE2e, PoisonedSamplesAreDroppedAndTheRunGoesOn) {
   auto actor1 = Start("actor1", "lift-actor", {"--id", "1"});
   const std::vector<Child*> all = {proposer.get(), reward.get(), learner.get(), actor0.get(), actor1.get()};
   ASSERT_TRUE(WaitUntil("2 learner iterations", std::chrono::seconds(100),
-                        [&] { return ReadCsv(csv).size() >= 2; }, all));
+                        [&] { return ReadMetricsCsv(csv).size() >= 2; }, all));
 
   struct Poison {
     std::string topic;
@@ -269,12 +230,12 @@ TEST_F(TrainingE2e, PoisonedSamplesAreDroppedAndTheRunGoesOn) {
                           [&] { return !probe.Running(); }, all));
     ASSERT_EQ(probe.ExitCode(), 0) << Tail(probe.log());
   }
-  const size_t rows_after_poison = ReadCsv(csv).size();
+  const size_t rows_after_poison = ReadMetricsCsv(csv).size();
   ASSERT_TRUE(WaitUntil("3 iterations after the poison", std::chrono::seconds(100),
-                        [&] { return ReadCsv(csv).size() >= rows_after_poison + 3; }, all));
+                        [&] { return ReadMetricsCsv(csv).size() >= rows_after_poison + 3; }, all));
   for (Child* c : all) EXPECT_TRUE(c->Running()) << c->name() << " exited";
 
-  const auto rows = ReadCsv(csv);
+  const auto rows = ReadMetricsCsv(csv);
   for (size_t i = 1; i < rows.size(); ++i) {
     EXPECT_EQ(rows[i].at("policy_version"), rows[i - 1].at("policy_version") + 1);
   }
@@ -361,7 +322,7 @@ TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
   for (int at : kill_at) {
     const std::string role = roles[std::uniform_int_distribution<size_t>(0, roles.size() - 1)(rng)];
     ASSERT_TRUE(WaitUntil("iteration " + std::to_string(at), std::chrono::seconds(120),
-                          [&] { return ReadCsv(csv).size() >= static_cast<size_t>(at); }, all_running()));
+                          [&] { return ReadMetricsCsv(csv).size() >= static_cast<size_t>(at); }, all_running()));
     ASSERT_TRUE(running[role]->Stop(SIGKILL, std::chrono::seconds(10))) << role;
     ++kills[role];
     std::fprintf(stderr, "chaos (seed %u): killed %s at iteration %d\n", seed, role.c_str(), at);
@@ -379,12 +340,8 @@ TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
     EXPECT_EQ(c->ExitCode(), 0) << c->name() << ": " << Tail(c->log());
   }
 
-  const auto rows = ReadCsv(csv);
-  ASSERT_EQ(rows.size(), static_cast<size_t>(kIterations));
-  for (size_t i = 0; i < rows.size(); ++i) {
-    EXPECT_EQ(rows[i].at("step"), static_cast<double>(i + 1)) << "a step twice or missing";
-    EXPECT_EQ(rows[i].at("policy_version"), rows[i].at("step")) << "at step " << rows[i].at("step");
-  }
+  const auto rows = ReadMetricsCsv(csv);
+  ASSERT_NO_FATAL_FAILURE(ExpectEveryStepOnce(rows, kIterations));
   EXPECT_GT(ExpectRowsBalance(rows), 0);
 }
 
@@ -466,7 +423,7 @@ TEST_P(MethodPresetE2e, TheWholeSystemTrainsOneIteration) {
                         [&] { return !learner->Running(); },
                         {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
   EXPECT_EQ(learner->ExitCode(), 0) << Tail(learner->log());
-  const auto rows = ReadCsv(csv);
+  const auto rows = ReadMetricsCsv(csv);
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0].at("episode/count"), 4);  // one episode per tiny training task
   EXPECT_EQ(rows[0].count("apt/mean_reward"), method.rfind("apt", 0) == 0 ? 1u : 0u);

@@ -4,6 +4,6 @@ lift_add_test(NAME lift_netns_tests
   SOURCES netns_test.cc
   DEPS lift::testing
   NEEDS lift-actor lift-learner lift-proposer lift-reward lift-vlm lift-monitor
-  TIMEOUT 420
+  TIMEOUT 900
   LABELS netns
   SERIAL)

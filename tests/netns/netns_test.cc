@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -32,6 +33,7 @@
 #include <gtest/gtest.h>
 
 #include "lift/testing/process.h"
+#include "lift/testing/run_checks.h"
 
 namespace {
 
@@ -43,6 +45,7 @@ using lift::testing::Exists;
 using lift::testing::ReadFile;
 using lift::testing::Shell;
 using lift::testing::ShellResult;
+using lift::testing::Tail;
 
 class NetnsTest : public ::testing::Test {
  protected:
@@ -111,13 +114,42 @@ class NetnsTest : public ::testing::Test {
   }
 
   std::string In(int k, const std::string& cmd) { return "ip netns exec " + ns_[k] + " " + cmd; }
+  std::string TinyConfig() { return source_ + "/deploy/configs/tiny.textproto"; }
+  // Trains the tiny config's reward model into the test directory.
+  void TrainTinyVlm() {
+    vlm_ = dir_ + "/vlm.pt";
+    ShellResult train = Shell("cd " + dir_ + " && timeout 150 " + bin_ + "/lift-vlm --config " + TinyConfig() +
+                              " train --out " + vlm_);
+    ASSERT_EQ(train.rc, 0) << train.out.substr(train.out.size() > 3000 ? train.out.size() - 3000 : 0);
+  }
+  // Shell text, to run inside namespace k, that launches roles of the run
+  // from host k's own directory (no shared files between hosts).
+  std::string LaunchText(int k, const std::string& args) {
+    const std::string host_dir = HostDir(k);
+    return "mkdir -p " + host_dir + " && cd " + host_dir + " && env LIFT_STATE_DIR=" + dir_ +
+           "/state LIFT_BUILD_DIR=" + bin_ + "/.. " + source_ + "/deploy/lift launch --config " + TinyConfig() +
+           " --run-id " + run_id_ + " --bin-dir " + bin_ + " --set dds.cyclone_config=" + Config(k) +
+           " --set reward.model_path=" + vlm_ + " --set num_actors=2 " + args;
+  }
+  std::string HostDir(int k) { return dir_ + "/host" + std::to_string(k); }
+  std::string RunDir(int k) { return HostDir(k) + "/runs/" + run_id_; }
+  size_t LearnerRows() { return lift::testing::ReadMetricsCsv(RunDir(0) + "/metrics/learner.csv").size(); }
+  // Polls `done` every second until it holds or `limit` passes.
+  bool WaitFor(const std::function<bool()>& done, std::chrono::seconds limit) {
+    const auto until = Clock::now() + limit;
+    while (!done()) {
+      if (Clock::now() > until) return false;
+      std::this_thread::sleep_for(1s);
+    }
+    return true;
+  }
   std::string Config(int k) { return dir_ + "/cyclone-host" + std::to_string(k) + ".xml"; }
   // Background command in namespace k; its output in LOG.
   void StartIn(int k, const std::string& cmd, const std::string& log) {
     Shell(In(k, "bash -c '" + cmd + " >" + log + " 2>&1 &'"));
   }
 
-  std::string source_, bin_, run_id_, dir_, config_output_;
+  std::string source_, bin_, run_id_, dir_, config_output_, vlm_;
   std::vector<std::string> ns_;
   bool created_ = false;
 };
@@ -172,24 +204,11 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
   for (const char* b : {"lift-proposer", "lift-reward", "lift-learner", "lift-actor", "lift-vlm"}) {
     if (!Exists(bin_ + "/" + b)) GTEST_SKIP() << bin_ << "/" << b << " is not built";
   }
-  const std::string config = source_ + "/deploy/configs/tiny.textproto";
-  const std::string vlm = dir_ + "/vlm.pt";
-  ShellResult train = Shell("cd " + dir_ + " && timeout 150 " + bin_ + "/lift-vlm --config " + config +
-                          " train --out " + vlm);
-  ASSERT_EQ(train.rc, 0) << train.out.substr(train.out.size() > 3000 ? train.out.size() - 3000 : 0);
-
-  // Each host: its own run directory (no shared files between hosts).
+  ASSERT_NO_FATAL_FAILURE(TrainTinyVlm());
   auto launch = [&](int k, const std::string& role_args) {
-    const std::string host_dir = dir_ + "/host" + std::to_string(k);
-    Shell("mkdir -p " + host_dir);
-    return Shell(In(k, "env LIFT_STATE_DIR=" + dir_ + "/state LIFT_BUILD_DIR=" + bin_ + "/.. bash -c 'cd " +
-                           host_dir + " && " + source_ + "/deploy/lift launch --config " + config +
-                           " --run-id " + run_id_ + " --bin-dir " + bin_ + " --set dds.cyclone_config=" +
-                           Config(k) + " --set reward.model_path=" + vlm + " --set num_actors=2 " +
-                           // Tiny iterations take a fraction of a second: keep the
-                           // learner up while the monitor watches.
-                           "--set learner.iterations=100000 " +
-                           role_args + "'"));
+    // Tiny iterations take a fraction of a second: keep the learner up while
+    // the monitor watches.
+    return Shell(In(k, "bash -c '" + LaunchText(k, "--set learner.iterations=100000 " + role_args) + "'"));
   };
   ShellResult head = launch(0, "--role learner,proposer,reward");
   ASSERT_EQ(head.rc, 0) << head.out;
@@ -199,7 +218,7 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
   ASSERT_EQ(b.rc, 0) << b.out;
 
   // Versions advance: the learner logs "iteration I/N vV".
-  const std::string learner_log = dir_ + "/host0/runs/" + run_id_ + "/logs/learner-0.log";
+  const std::string learner_log = RunDir(0) + "/logs/learner-0.log";
   const std::regex progress("iteration ([0-9]+)/[0-9]+ v([0-9]+)");
   long version = -1;
   const auto until = Clock::now() + 240s;
@@ -227,6 +246,106 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
   EXPECT_NE(status.out.find("learner"), std::string::npos) << status.out;
   EXPECT_TRUE(std::regex_search(status.out, std::regex("\nactor +0 "))) << status.out;
   EXPECT_TRUE(std::regex_search(status.out, std::regex("\nactor +1 "))) << status.out;
+}
+
+// Faults on a running three-host training run (SYNC, real binaries, tiny
+// config): actor host A's link goes down for 20 s, twice the DDS lease, so
+// the head loses A's participant and what A wrote meanwhile; then host B's
+// packets are dropped at random (25%, both ways, nftables) for 20 s. The run
+// still ends by itself with exit 0, every step once with policy_version ==
+// step, every metrics row balanced, no process restarted, and every segment
+// the actors built is one the learner received, a sequence gap it counted,
+// or a write the actor counted as dropped.
+TEST_F(NetnsTest, LinkDownAndPacketLossAndTheRunStillAddsUp) {
+  for (const char* b : {"lift-proposer", "lift-reward", "lift-learner", "lift-actor", "lift-vlm"}) {
+    if (!Exists(bin_ + "/" + b)) GTEST_SKIP() << bin_ << "/" << b << " is not built";
+  }
+  constexpr size_t kIterations = 60;
+  ASSERT_NO_FATAL_FAILURE(TrainTinyVlm());
+  // The head's launch waits for the run's end; its exit code goes to a file.
+  const std::string head_rc = dir_ + "/head.rc";
+  {
+    std::ofstream script(dir_ + "/head.sh");
+    script << LaunchText(0, "--wait --set learner.iterations=" + std::to_string(kIterations) +
+                                " --role learner,proposer,reward")
+           << "\necho $? > " << head_rc << "\n";
+  }
+  Shell(In(0, "bash -c 'bash " + dir_ + "/head.sh > " + dir_ + "/head.log 2>&1 &'"));
+  for (int k = 1; k <= 2; ++k) {
+    ShellResult r = Shell(In(k, "bash -c '" +
+                                    LaunchText(k, "--set learner.iterations=" + std::to_string(kIterations) +
+                                                      " --role actor --actors 1 --first-id " +
+                                                      std::to_string(k - 1)) +
+                                    "'"));
+    ASSERT_EQ(r.rc, 0) << r.out;
+  }
+  const std::string learner_log = RunDir(0) + "/logs/learner-0.log";
+  auto learner_tail = [&] { return Tail(learner_log, 4000); };
+  ASSERT_TRUE(WaitFor([&] { return LearnerRows() >= 3; }, 240s)) << learner_tail();
+
+  // 1. Host A off the network for 20 s.
+  const size_t rows_at_cut = LearnerRows();
+  ASSERT_EQ(Shell(In(1, "ip link set e1 down")).rc, 0);
+  std::this_thread::sleep_for(20s);
+  ASSERT_EQ(Shell(In(1, "ip link set e1 up")).rc, 0);
+  const size_t rows_at_restore = LearnerRows();
+  std::fprintf(stderr, "link down: iterations %zu -> %zu while host A was cut off\n", rows_at_cut, rows_at_restore);
+  ASSERT_TRUE(WaitFor([&] { return LearnerRows() >= rows_at_restore + 3; }, 180s))
+      << "no progress after the link came back\n" << learner_tail();
+  ASSERT_LT(LearnerRows(), kIterations) << "the run ended before the packet-loss phase: raise kIterations";
+
+  // 2. Random loss on host B's traffic, both directions, at the receivers.
+  const std::vector<std::pair<int, std::string>> loss = {{2, ""}, {0, "ip saddr 10.213.7.3 "}};
+  bool loss_applied = true;
+  for (const auto& [k, match] : loss) {
+    ShellResult r = Shell(In(k, "sh -c \"nft add table inet liftloss && nft add chain inet liftloss in "
+                                "'{ type filter hook input priority 0; }' && nft add rule inet liftloss in " +
+                                    match + "numgen random mod 100 '<' 25 counter drop\""));
+    if (r.rc != 0) {
+      loss_applied = false;
+      std::fprintf(stderr, "NOTE: nftables random drop unavailable here (%s): packet loss not tested\n",
+                   r.out.c_str());
+      break;
+    }
+  }
+  if (loss_applied) {
+    std::this_thread::sleep_for(20s);
+    for (const auto& [k, match] : loss) {
+      ShellResult counted = Shell(In(k, "nft list table inet liftloss"));
+      std::fprintf(stderr, "packet loss in namespace %d: %s\n", k, counted.out.c_str());
+      EXPECT_NE(counted.out.find("counter packets"), std::string::npos) << counted.out;
+      EXPECT_EQ(counted.out.find("counter packets 0 "), std::string::npos) << "nothing was dropped: " << counted.out;
+    }
+  }
+  for (const auto& [k, match] : loss) Shell(In(k, "nft delete table inet liftloss"));
+
+  // 3. The run ends by itself.
+  ASSERT_TRUE(WaitFor([&] { return Exists(head_rc); }, 300s)) << learner_tail();
+  EXPECT_EQ(ReadFile(head_rc), "0\n") << ReadFile(dir_ + "/head.log") << learner_tail();
+  // The actors built nothing after the last version; stop them cleanly.
+  ShellResult stop = Shell("LIFT_STATE_DIR=" + dir_ + "/state " + source_ + "/deploy/lift stop --all --timeout 20");
+  EXPECT_EQ(stop.rc, 0) << stop.out;
+
+  const auto rows = lift::testing::ReadMetricsCsv(RunDir(0) + "/metrics/learner.csv");
+  ASSERT_NO_FATAL_FAILURE(lift::testing::ExpectEveryStepOnce(rows, kIterations));
+  EXPECT_GT(lift::testing::ExpectRowsBalance(rows), 0);
+  const std::optional<lift::testing::LearnerTotals> learner = lift::testing::ParseLearnerTotals(ReadFile(learner_log));
+  ASSERT_TRUE(learner.has_value()) << learner_tail();
+  double built = 0;
+  for (int k = 1; k <= 2; ++k) {
+    const std::string log = RunDir(k) + "/logs/actor-" + std::to_string(k - 1) + ".log";
+    const lift::testing::ActorTotals actor = lift::testing::ParseActorTotals(ReadFile(log));
+    EXPECT_EQ(actor.stops, 1) << "actor " << k - 1 << " restarted or did not stop cleanly\n" << Tail(log);
+    built += actor.segments_written + actor.segments_dropped;
+    std::fprintf(stderr, "actor %d: %.0f segments written, %.0f write drops\n", k - 1, actor.segments_written,
+                 actor.segments_dropped);
+  }
+  std::fprintf(stderr, "learner: received %.0f used %.0f dropped %.0f pending %.0f, sequence gaps %.0f, before first %.0f\n",
+               learner->received, learner->used, learner->dropped, learner->pending, learner->seq_gaps,
+               learner->before_first);
+  EXPECT_EQ(built, learner->received + learner->seq_gaps + learner->before_first)
+      << "segments the actors built vs received + counted gaps";
+  EXPECT_EQ(Shell("grep -h '^restarts=' " + RunDir(0) + "/launch/*/procs/learner-0").out, "restarts=0\n");
 }
 
 }  // namespace
