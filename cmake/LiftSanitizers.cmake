@@ -29,6 +29,11 @@ if(LIFT_SANITIZER_FLAGS)
   add_link_options(${LIFT_SANITIZER_FLAGS})
   message(STATUS "sanitizers: ${LIFT_SANITIZER_FLAGS}")
 endif()
+# malloc and operator new belong to the sanitizer's runtime (address, thread):
+# the tests that count or tune the allocator skip, saying so.
+if(LIFT_FUZZ OR LIFT_SANITIZE MATCHES "address|thread")
+  add_compile_definitions(LIFT_SANITIZED_MALLOC=1)
+endif()
 
 # lift_add_fuzzer(NAME lift_fuzz_foo SOURCES foo_fuzz.cc DEPS ... [TORCH]
 #                 [SEEDS dir ...])   (seed directories relative to the repository root)

@@ -16,12 +16,8 @@ namespace {
 size_t MmappedBlocks() { return mallinfo2().hblks; }
 
 TEST(Participant, LargeBlocksComeFromTheHeapOnceAParticipantExists) {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#ifdef LIFT_SANITIZED_MALLOC
   GTEST_SKIP() << "malloc is the sanitizer's here, not glibc's: nothing to tune";
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-  GTEST_SKIP() << "malloc is the sanitizer's here, not glibc's: nothing to tune";
-#endif
 #endif
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   const bool user_tuned = tunables != nullptr && std::strstr(tunables, "glibc.malloc.") != nullptr;

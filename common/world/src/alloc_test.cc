@@ -12,6 +12,9 @@ std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+// A sanitizer's runtime owns operator new (ThreadSanitizer's does not even
+// link a second one): no counter there.
+#ifndef LIFT_SANITIZED_MALLOC
 void* operator new(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
   void* p = std::malloc(n == 0 ? 1 : n);
@@ -20,11 +23,15 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 namespace lift::world {
 namespace {
 
 TEST(Allocation, StepAndRenderDoNotAllocate) {
+#ifdef LIFT_SANITIZED_MALLOC
+  GTEST_SKIP() << "operator new is the sanitizer's here: allocations cannot be counted";
+#endif
   for (auto [h, w] : {std::pair{64, 64}, std::pair{160, 256}}) {
     WorldOptions o;
     o.height = h;
