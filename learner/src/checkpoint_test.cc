@@ -1,11 +1,18 @@
 #include "lift/learner/checkpoint.h"
 
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
+#include <thread>
 
 #include "lift/common/files.h"
 #include "lift/policy/testing.h"
@@ -89,6 +96,54 @@ TEST_F(CheckpointTest, AWriteErrorAtAnyPointKeepsThePreviousCheckpoint) {
   }
   std::sort(dirs.begin(), dirs.end());
   EXPECT_EQ(dirs, (std::vector<std::string>{"iter_000001", "iter_000006", "iter_000007"}));
+}
+
+// The child side of the kill loop below: writes checkpoints 1, 2, ... into
+// $LIFT_CHECKPOINT_KILL_DIR until it is killed (bounded at 100000).
+TEST_F(CheckpointTest, KillLoopChild) {
+  const char* dir = std::getenv("LIFT_CHECKPOINT_KILL_DIR");
+  if (dir == nullptr) GTEST_SKIP() << "runs only as the child of KilledInsideCheckpointingTheLatestGoodOneLoads";
+  dir_ = dir;
+  auto loaded = LoadLatestCheckpoint(dir_);
+  uint64_t next = loaded.ok() ? loaded->state.iteration + 1 : 1;
+  for (int i = 0; i < 100000; ++i) Write(next++);
+  dir_.clear();  // TearDown must not remove the parent's directory
+}
+
+// SIGKILL at random moments while a process writes checkpoints back to
+// back (so nearly every kill lands inside one): after each kill the newest
+// good checkpoint loads, and it is never older than the one before the kill.
+TEST_F(CheckpointTest, KilledInsideCheckpointingTheLatestGoodOneLoads) {
+  std::mt19937 rng(20261220);
+  uint64_t last = 0;
+  int kills = 0;
+  for (int round = 0; round < 20; ++round) {
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      setenv("LIFT_CHECKPOINT_KILL_DIR", dir_.c_str(), 1);
+      execl("/proc/self/exe", "checkpoint_kill_child", "--gtest_filter=CheckpointTest.KillLoopChild", nullptr);
+      _exit(127);
+    }
+    // Some rounds kill before the first checkpoint of the child, most after.
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::uniform_int_distribution<int>(150, 900)(rng)));
+    ASSERT_EQ(kill(child, SIGKILL), 0);
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "the child ended by itself (status " << status << ")";
+    ++kills;
+    auto loaded = LoadLatestCheckpoint(dir_);
+    if (!loaded.ok()) {
+      EXPECT_EQ(last, 0u) << "no checkpoint loads after kill " << kills << ": " << loaded.status().ToString();
+      continue;
+    }
+    EXPECT_GE(loaded->state.iteration, last) << "kill " << kills;
+    last = loaded->state.iteration;
+  }
+  EXPECT_EQ(kills, 20);
+  std::fprintf(stderr, "%d kills while checkpointing; the newest good checkpoint at the end: iteration %llu\n", kills,
+               static_cast<unsigned long long>(last));
+  EXPECT_GT(last, 0u) << "no checkpoint was ever written: the kills came too early to test anything";
 }
 
 }  // namespace
