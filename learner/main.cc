@@ -16,8 +16,7 @@ int main(int argc, char** argv) {
     lift::AddCommonFlags(app, &flags);
     bool resume = false;
     app.add_flag("--resume", resume, "continue from the latest checkpoint of the run (if any)");
-    auto* bench = app.add_subcommand(
-        "bench-local", "single-process loop (worlds, policy, reward model, PPO), no DDS");
+    auto* bench = app.add_subcommand("bench-local", "single-process loop (worlds, policy, reward model, PPO), no DDS");
     lift::learner::BenchLocalOptions bench_options;
     bench->add_option("--reward-model", bench_options.reward_model_path,
                       "video-text model checkpoint (default: reward.model_path or <run_dir>/../models/vlm.pt)");

@@ -59,15 +59,14 @@ int Precompute(const lift::proposer::ProposerSettings& settings) {
       std::cout << scenes[i].start_state << "\tfailed\t" << r.status.ToString() << "\n";
       continue;
     }
-    std::cout << scenes[i].start_state << "\t" << OutcomeName(r.outcome) << "\trev "
-              << r.proposal.revision << "\t" << r.proposal.backend
-              << (r.proposal.fallback ? " (fallback)" : "") << "\t" << r.proposal.instruction
+    std::cout << scenes[i].start_state << "\t" << OutcomeName(r.outcome) << "\trev " << r.proposal.revision << "\t"
+              << r.proposal.backend << (r.proposal.fallback ? " (fallback)" : "") << "\t" << r.proposal.instruction
               << "\t[" << SceneSpec(scenes[i].scene) << "]\n";
   }
-  std::cout << scenes.size() << " start states, " << counters.Get("requests")
-            << " backend requests, " << counters.Get("cache_hits") << " cache hits, "
-            << counters.Get("unchanged") << " unchanged, " << counters.Get("fallbacks")
-            << " fallbacks, " << failed << " failed; cache " << settings.cache_path << "\n";
+  std::cout << scenes.size() << " start states, " << counters.Get("requests") << " backend requests, "
+            << counters.Get("cache_hits") << " cache hits, " << counters.Get("unchanged") << " unchanged, "
+            << counters.Get("fallbacks") << " fallbacks, " << failed << " failed; cache " << settings.cache_path
+            << "\n";
   return failed == 0 ? lift::kExitOk : lift::kExitFailure;
 }
 
@@ -80,17 +79,14 @@ int main(int argc, char** argv) {
     lift::AddCommonFlags(app, &flags);
     app.require_subcommand(0, 1);
     CLI::App* serve = app.add_subcommand("serve", "Scene -> Task over DDS (the default)");
-    CLI::App* precompute =
-        app.add_subcommand("precompute", "fill the proposal cache for all training start states");
+    CLI::App* precompute = app.add_subcommand("precompute", "fill the proposal cache for all training start states");
     CLI::App* parse = app.add_subcommand("parse", "parse one raw reply from stdin, print JSON");
     int max_words = 8;
     parse->add_option("--max-words", max_words, "longest accepted task in words");
     CLI::App* prompt = app.add_subcommand("prompt", "print the exact prompt for a scene");
     std::string scene_spec;
-    prompt->add_option("--scene", scene_spec, "e.g. \"objects=grass,wheat;entities=cow;item=bucket\"")
-        ->required();
-    CLI::App* oracle = app.add_subcommand(
-        "oracle", "print the paper's human task descriptions as a file-backend CSV");
+    prompt->add_option("--scene", scene_spec, "e.g. \"objects=grass,wheat;entities=cow;item=bucket\"")->required();
+    CLI::App* oracle = app.add_subcommand("oracle", "print the paper's human task descriptions as a file-backend CSV");
     for (CLI::App* sub : {serve, precompute, parse, prompt, oracle}) sub->fallthrough();
     LIFT_PARSE_CLI(app, argc, argv);
     if (flags.help_config) {
@@ -99,8 +95,7 @@ int main(int argc, char** argv) {
     }
 
     if (parse->parsed()) {
-      const std::string reply((std::istreambuf_iterator<char>(std::cin)),
-                              std::istreambuf_iterator<char>());
+      const std::string reply((std::istreambuf_iterator<char>(std::cin)), std::istreambuf_iterator<char>());
       lift::proposer::ParseOptions options;
       options.max_words = max_words;
       lift::Result<lift::proposer::ParsedReply> r = lift::proposer::ParseReply(reply, options);
@@ -122,8 +117,7 @@ int main(int argc, char** argv) {
     if (oracle->parsed()) {
       std::cout << "task,instruction\n";
       for (const auto setup : lift::world::AllSetups()) {
-        std::cout << lift::world::SetupName(setup) << ","
-                  << CsvField(lift::world::HumanInstruction(setup)) << "\n";
+        std::cout << lift::world::SetupName(setup) << "," << CsvField(lift::world::HumanInstruction(setup)) << "\n";
       }
       return lift::kExitOk;
     }
@@ -131,8 +125,7 @@ int main(int argc, char** argv) {
     lift::config::RunConfig cfg;
     const lift::ConfigSource source = lift::LoadRunConfig(flags, &cfg);
     lift::InitLogging({"proposer", flags.id, flags.log_level, ""});
-    const lift::proposer::ProposerSettings settings =
-        lift::proposer::SettingsFromConfig(cfg, source);
+    const lift::proposer::ProposerSettings settings = lift::proposer::SettingsFromConfig(cfg, source);
     for (const std::string& setup : settings.setups) {
       try {
         (void)lift::world::ParseSetup(setup);
@@ -140,8 +133,7 @@ int main(int argc, char** argv) {
         throw lift::ConfigError(source.Where("world.setups"), e.what());
       }
     }
-    lift::Log()->info("backend {}, cache {}, run '{}'", settings.backend, settings.cache_path,
-                      settings.run_id);
+    lift::Log()->info("backend {}, cache {}, run '{}'", settings.backend, settings.cache_path, settings.run_id);
     lift::InstallStopSignals();
     if (precompute->parsed()) return Precompute(settings);
 

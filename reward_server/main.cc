@@ -5,10 +5,10 @@
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
-#include "lift/common/time.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/stop.h"
+#include "lift/common/time.h"
 #include "lift/dds/participant.h"
 #include "lift/dds/status_publisher.h"
 #include "lift/reward/mineclip.h"
@@ -47,8 +47,7 @@ int main(int argc, char** argv) {
     }
     if (flags.id < 0 || static_cast<uint32_t>(flags.id) >= cfg.reward_shards()) {
       throw lift::ConfigError("--id", "shard " + std::to_string(flags.id) + " outside 0.." +
-                                          std::to_string(cfg.reward_shards() - 1) +
-                                          " (reward_shards)");
+                                          std::to_string(cfg.reward_shards() - 1) + " (reward_shards)");
     }
     lift::InitLogging({"reward", flags.id, flags.log_level, ""});
     lift::reward::ValidateRewardModelConfig(cfg, source);
@@ -58,22 +57,20 @@ int main(int argc, char** argv) {
       model_path = (std::filesystem::path(cfg.run_dir()).parent_path() / "models" / "vlm.pt").string();
     }
     if (!std::filesystem::exists(model_path)) {
-      throw std::runtime_error("no video-text model at '" + model_path +
-                               "': train one with `lift-vlm train --out " + model_path +
-                               "` or set reward.model_path");
+      throw std::runtime_error("no video-text model at '" + model_path + "': train one with `lift-vlm train --out " +
+                               model_path + "` or set reward.model_path");
     }
     const auto t0 = std::chrono::steady_clock::now();
     auto model = lift::reward::LoadRewardModel(model_path, cfg.reward(), mineclip ? device : "cpu");
-    lift::Log()->info("loaded {} from {} on {} in {:.1f} s (logit scale {:.2f}, hash {})", model->name(),
-                      model_path, mineclip ? device : "cpu",
-                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-                      model->LogitScale(), lift::HashHex(model->content_hash()));
+    lift::Log()->info("loaded {} from {} on {} in {:.1f} s (logit scale {:.2f}, hash {})", model->name(), model_path,
+                      mineclip ? device : "cpu",
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), model->LogitScale(),
+                      lift::HashHex(model->content_hash()));
     lift::InstallStopSignals();
     auto participant = lift::dds::MakeParticipant({cfg.dds().domain(), cfg.dds().cyclone_config()});
     lift::dds::RefuseIfTwin(participant, cfg.run_id(), "reward", static_cast<uint32_t>(flags.id),
                             lift::FromSeconds(cfg.dds().status_period_s()));
-    lift::reward::RewardServer server(participant, cfg, static_cast<uint32_t>(flags.id),
-                                      std::move(model));
+    lift::reward::RewardServer server(participant, cfg, static_cast<uint32_t>(flags.id), std::move(model));
     server.Run(lift::ProcessStop());
     return lift::kExitOk;
   });

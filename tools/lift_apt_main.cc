@@ -46,8 +46,8 @@ torch::Tensor CollectPriorFrames(const lift::apt::RolloutOptions& ro, const std:
   const auto result =
       lift::policy::EvaluateInWorld(net, eo, [d](lift::world::Setup) { return std::vector<float>(size_t(d), 0.0f); });
   lift::Log()->info("prior rollouts: {} episodes, {} env steps in {:.1f} s ({} torch threads), mean success {:.2f}",
-                    eo.episodes_per_setup * lift::world::kNumSetups, result.env_steps, result.seconds,
-                    torch_threads, result.mean_success);
+                    eo.episodes_per_setup * lift::world::kNumSetups, result.env_steps, result.seconds, torch_threads,
+                    result.mean_success);
   return lift::apt::StackFrames(kept, ro.height, ro.width);
 }
 
@@ -89,14 +89,13 @@ int main(int argc, char** argv) {
     ro.max_steps = static_cast<int>(cfg.world().max_steps());
     ro.training_seed = static_cast<int>(cfg.world().training_seed());
     ro.seed = v.seed();
-    lift::Log()->info("collecting {} {} rollouts ({}x{}, every {}th frame)", ro.rollouts, v.rollout_policy(),
-                      ro.height, ro.width, ro.frame_stride);
+    lift::Log()->info("collecting {} {} rollouts ({}x{}, every {}th frame)", ro.rollouts, v.rollout_policy(), ro.height,
+                      ro.width, ro.frame_stride);
     auto frames = v.rollout_policy() == "prior"
                       ? CollectPriorFrames(ro, v.prior_path(), static_cast<int>(cfg.torch_threads()))
                       : lift::apt::CollectPlayFrames(ro);
     lift::Log()->info("{} frames; training VAE (base {} latent {}x{}x{}) for {} epochs", frames.size(0),
-                      v.base_channels(), v.latent_channels(), v.input_size() / 16, v.input_size() / 16,
-                      v.epochs());
+                      v.base_channels(), v.latent_channels(), v.input_size() / 16, v.input_size() / 16, v.epochs());
     lift::apt::Vae vae(v);
     lift::Progress progress("vae", v.epochs(), "epoch", std::chrono::milliseconds(0));
     auto stats = lift::apt::TrainVae(vae, frames, [&](int epoch, const lift::apt::VaeTrainStats& s) {
@@ -106,8 +105,8 @@ int main(int argc, char** argv) {
     const auto parent = std::filesystem::path(out).parent_path();
     if (!parent.empty()) lift::MakeDirs(parent.string());
     lift::apt::SaveVae(vae, out);
-    lift::Log()->info("VAE written to {}: loss {:.5f} -> {:.5f} in {:.1f} s", out, stats.initial_loss,
-                      stats.final_loss, stats.seconds);
+    lift::Log()->info("VAE written to {}: loss {:.5f} -> {:.5f} in {:.1f} s", out, stats.initial_loss, stats.final_loss,
+                      stats.seconds);
     return lift::kExitOk;
   });
 }

@@ -76,10 +76,8 @@ int main(int argc, char** argv) {
     lift::InitLogging({"bench-ppo", flags.id, flags.log_level, ""});
     lift::config::RunConfig cfg;
     auto source = lift::LoadRunConfig(flags, &cfg);
-    lift::policy::ThrowIfInvalid(lift::policy::ValidatePolicyConfig(cfg.learner().policy()), source,
-                                 "learner.policy");
-    lift::policy::ThrowIfInvalid(lift::ppo::ValidatePpoConfig(cfg.learner().ppo()), source,
-                                 "learner.ppo");
+    lift::policy::ThrowIfInvalid(lift::policy::ValidatePolicyConfig(cfg.learner().policy()), source, "learner.policy");
+    lift::policy::ThrowIfInvalid(lift::ppo::ValidatePpoConfig(cfg.learner().ppo()), source, "learner.ppo");
     if (episodes < 1 || steps < 1 || repeats < 1) throw std::invalid_argument("counts must be >= 1");
     torch::set_num_threads(int(cfg.torch_threads()));
     lift::policy::PolicyNet net(cfg.learner().policy());
@@ -102,15 +100,16 @@ int main(int argc, char** argv) {
       raw_rate.push_back(samples / seconds);
     }
     const auto& pc = cfg.learner().policy();
-    std::printf("PPO learner benchmark: %d episodes x %d steps, %d epochs, minibatch %u (segment %u), "
-                "policy hidden %u layers %u context %u, %d torch threads\n",
-                episodes, steps, passes, ppo_cfg.minibatch(), ppo_cfg.segment(), pc.hidden(),
-                pc.layers(), pc.context(), torch::get_num_threads());
+    std::printf(
+        "PPO learner benchmark: %d episodes x %d steps, %d epochs, minibatch %u (segment %u), "
+        "policy hidden %u layers %u context %u, %d torch threads\n",
+        episodes, steps, passes, ppo_cfg.minibatch(), ppo_cfg.segment(), pc.hidden(), pc.layers(), pc.context(),
+        torch::get_num_threads());
     const double u = Median(update_rate), l = Median(loop_rate), w = Median(raw_rate);
     std::printf("raw forward+backward      %10.0f samples/s\n", w);
     std::printf("PPO epochs (no encode)    %10.0f samples/s   ratio %.3f\n", l, l / w);
-    std::printf("PPO Update (all included) %10.0f samples/s   ratio %.3f   (encode+prior pass %.2f s)\n",
-                u, u / w, Median(encode_s));
+    std::printf("PPO Update (all included) %10.0f samples/s   ratio %.3f   (encode+prior pass %.2f s)\n", u, u / w,
+                Median(encode_s));
     return 0;
   });
 }

@@ -16,16 +16,16 @@
 
 #include <torch/torch.h>
 
+#include "lift/apt/intrinsic_reward.h"
 #include "lift/common/cli.h"
 #include "lift/common/files.h"
 #include "lift/common/logging.h"
+#include "lift/eval/calibrate.h"
 #include "lift/eval/config.h"
 #include "lift/eval/evaluator.h"
+#include "lift/eval/net_policy.h"
 #include "lift/eval/report.h"
 #include "lift/eval/tasks.h"
-#include "lift/eval/calibrate.h"
-#include "lift/eval/net_policy.h"
-#include "lift/apt/intrinsic_reward.h"
 #include "run_config.pb.h"
 
 namespace {
@@ -100,29 +100,28 @@ int main(int argc, char** argv) {
     calibrate->add_option("--prior", cal.prior_path, "behaviour prior blob (lift-prior train)")->required();
     calibrate->add_option("--prior-episodes", cal.prior_episodes_per_setup, "prior rollouts per setup")
         ->capture_default_str();
-    calibrate->add_option("--scripted-episodes", cal.scripted_episodes_per_setup,
-                          "demo, near-miss and play episodes per setup (each)")
+    calibrate
+        ->add_option("--scripted-episodes", cal.scripted_episodes_per_setup,
+                     "demo, near-miss and play episodes per setup (each)")
         ->capture_default_str();
     calibrate->add_option("--calibration-seed", cal.seed, "seed of the episodes")->capture_default_str();
     calibrate->add_option("--out", cal.out_dir, "output directory (default <run_dir>/calibration)");
     std::string cmp_baseline, cmp_candidate, cmp_baseline_name = "prior", cmp_candidate_name = "trained";
     double cmp_min_rate = 0.35, cmp_min_ratio = 2.0;
-    auto* compare = app.add_subcommand(
-        "compare", "did the candidate beat the baseline? (two lift-eval output directories)");
+    auto* compare =
+        app.add_subcommand("compare", "did the candidate beat the baseline? (two lift-eval output directories)");
     compare->add_option("--baseline", cmp_baseline, "lift-eval --out directory of the baseline")->required();
     compare->add_option("--candidate", cmp_candidate, "lift-eval --out directory of the candidate")->required();
     compare->add_option("--baseline-name", cmp_baseline_name)->capture_default_str();
     compare->add_option("--candidate-name", cmp_candidate_name)->capture_default_str();
     compare->add_option("--min-rate", cmp_min_rate, "success the candidate must reach")->capture_default_str();
-    compare->add_option("--min-ratio", cmp_min_ratio, "multiple of the baseline it must reach")
-        ->capture_default_str();
+    compare->add_option("--min-ratio", cmp_min_ratio, "multiple of the baseline it must reach")->capture_default_str();
     LIFT_PARSE_CLI(app, argc, argv);
     lift::InitLogging({"eval", flags.id, flags.log_level, ""});
     if (compose->parsed()) return Compose(c_base, c_method, c_sets, c_out);
     if (compare->parsed()) {
       const auto c = lift::eval::CompareEvaluations(cmp_baseline, cmp_candidate);
-      std::cout << lift::eval::FormatComparison(c, cmp_baseline_name, cmp_candidate_name, cmp_min_rate,
-                                                cmp_min_ratio);
+      std::cout << lift::eval::FormatComparison(c, cmp_baseline_name, cmp_candidate_name, cmp_min_rate, cmp_min_ratio);
       return lift::kExitOk;
     }
     if (flags.help_config) {

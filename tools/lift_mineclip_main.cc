@@ -4,8 +4,8 @@
 //   lift-mineclip bench --model attn.pth --vocabulary ... [--frames N] [--reps R]
 // (--config FILE takes both paths from reward.model_path /
 // reward.mineclip.vocabulary instead.)
-#include <algorithm>
 #include <time.h>
+#include <algorithm>
 
 #include <chrono>
 #include <cstdio>
@@ -78,17 +78,29 @@ int Bench(lift::reward::MineClip& m, int frames, int reps, bool sync_cuda) {
               m.device().str().c_str(), torch::get_num_threads(), frames, reps);
   auto line = [](const char* what, const Stats& st, int n_frames) {
     std::printf("  %-34s %8.4f s [%.4f, %.4f] wall, %8.4f s CPU", what, st.median, st.lo, st.hi, st.cpu);
-    if (n_frames > 0) std::printf("  = %6.2f frames/s wall, %6.2f frames per CPU-s", n_frames / st.median,
-                                  n_frames / st.cpu);
+    if (n_frames > 0)
+      std::printf("  = %6.2f frames/s wall, %6.2f frames per CPU-s", n_frames / st.median, n_frames / st.cpu);
     std::printf("\n");
   };
-  const Stats f = Time(reps, [&] { m.EncodeFrames(batch); sync(); });
+  const Stats f = Time(reps, [&] {
+    m.EncodeFrames(batch);
+    sync();
+  });
   line(("EncodeFrames, " + std::to_string(frames) + " frames").c_str(), f, frames);
-  const Stats f1 = Time(reps, [&] { m.EncodeFrames(one); sync(); });
+  const Stats f1 = Time(reps, [&] {
+    m.EncodeFrames(one);
+    sync();
+  });
   line("EncodeFrames, 1 frame", f1, 1);
-  const Stats v = Time(reps, [&] { m.EncodeVideo(feats); sync(); });
+  const Stats v = Time(reps, [&] {
+    m.EncodeVideo(feats);
+    sync();
+  });
   line(("EncodeVideo, 1 window of " + std::to_string(h)).c_str(), v, 0);
-  const Stats t = Time(reps, [&] { m.EncodeText({"shear a sheep and get some wool"}); sync(); });
+  const Stats t = Time(reps, [&] {
+    m.EncodeText({"shear a sheep and get some wool"});
+    sync();
+  });
   line("EncodeText, 1 instruction", t, 0);
   const Stats w = Time(reps, [&] {
     const torch::Tensor video = m.EncodeVideo(m.EncodeFrames(window).unsqueeze(0));
@@ -142,8 +154,9 @@ int main(int argc, char** argv) {
     o.window = static_cast<int>(cfg.reward().window());
     o.frame_batch = *bench ? frames : static_cast<int>(cfg.reward().mineclip().frame_batch());
     if (o.checkpoint.empty() || o.vocabulary.empty()) {
-      throw std::invalid_argument("--model and --vocabulary (or a config with reward.model_path and "
-                                  "reward.mineclip.vocabulary) are required");
+      throw std::invalid_argument(
+          "--model and --vocabulary (or a config with reward.model_path and "
+          "reward.mineclip.vocabulary) are required");
     }
     const auto t0 = Clock::now();
     lift::reward::MineClip m(o);
@@ -163,8 +176,7 @@ int main(int argc, char** argv) {
     std::printf("  window %d, frames %dx%d, embedding %d, exp(logit_scale) %.4f, hash %s\n", m.window(),
                 m.frame_height(), m.frame_width(), m.embed_dim(), m.LogitScale(),
                 lift::HashHex(m.content_hash()).c_str());
-    std::printf("  \"%s\" -> ids%s -> embedding norm %.4f\n", text.c_str(), id_text.c_str(),
-                e.norm().item<double>());
+    std::printf("  \"%s\" -> ids%s -> embedding norm %.4f\n", text.c_str(), id_text.c_str(), e.norm().item<double>());
     return lift::kExitOk;
   });
 }

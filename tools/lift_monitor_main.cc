@@ -67,19 +67,20 @@ int main(int argc, char** argv) {
                    "run configuration: run_id, dds.domain and dds.cyclone_config come from it");
     app.add_option("--set", overrides, "override a config field (repeatable)")
         ->allow_extra_args(false);  // one value per --set: positionals may follow
-    app.add_option("--run-id", run_id, "only this run's partitions (default: the config's run_id, "
-                                       "else every run)");
+    app.add_option("--run-id", run_id,
+                   "only this run's partitions (default: the config's run_id, "
+                   "else every run)");
     app.add_option("--domain", domain, "DDS domain (default: the config's dds.domain, else 0)");
     app.add_option("--cyclone-config", cyclone_config,
                    "Cyclone DDS XML (default: dds.cyclone_config, $CYCLONEDDS_URI, or localhost)");
-    app.add_option("--duration", duration_s,
-                   "seconds to observe (list/status 3, hz 5, echo 10; 0 = until Ctrl-C)");
+    app.add_option("--duration", duration_s, "seconds to observe (list/status 3, hz 5, echo 10; 0 = until Ctrl-C)");
     app.add_option("--log-level", log_level, "trace|debug|info|warn|error");
     bool help_config = false;
     app.add_flag("--help-config", help_config, "list every run config field with its default");
 
-    auto* list = app.add_subcommand("list", "participants (host, process, role) and topics (types, "
-                                            "writers, readers, partitions, QoS)");
+    auto* list = app.add_subcommand("list",
+                                    "participants (host, process, role) and topics (types, "
+                                    "writers, readers, partitions, QoS)");
     auto* hz = app.add_subcommand("hz", "samples/s and bytes/s per topic and writer");
     std::string hz_topic;
     hz->add_option("topic", hz_topic, "topic name (default: every topic of the run)");
@@ -91,8 +92,8 @@ int main(int argc, char** argv) {
     echo->add_option("--max-elements", max_elements,
                      "print sequences up to this length; longer: size and hash (default 16)");
     auto* status = app.add_subcommand("status", "one table of every process from Status heartbeats");
-    auto* resolve = app.add_subcommand(
-        "config", "print fields of the resolved run config, one per line (for deploy scripts)");
+    auto* resolve =
+        app.add_subcommand("config", "print fields of the resolved run config, one per line (for deploy scripts)");
     std::vector<std::string> fields;
     resolve->add_option("field", fields, "dotted field paths, e.g. run_id dds.domain")->required();
     LIFT_PARSE_CLI(app, argc, argv);

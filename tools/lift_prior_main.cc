@@ -3,9 +3,9 @@
 // "prior only" success table), `bench-act` measures acting cost per env-step.
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
-#include <cstdio>
 #include <iostream>
 #include <random>
 
@@ -36,9 +36,8 @@ void CheckSizes(const lift::config::RunConfig& cfg, const lift::ConfigSource& so
   const auto& p = cfg.learner().policy();
   if (p.height() != cfg.world().height() || p.width() != cfg.world().width()) {
     throw lift::ConfigError(source.Where("learner.policy.height"),
-                            "policy input " + std::to_string(p.height()) + "x" +
-                                std::to_string(p.width()) + " must equal world frames " +
-                                std::to_string(cfg.world().height()) + "x" +
+                            "policy input " + std::to_string(p.height()) + "x" + std::to_string(p.width()) +
+                                " must equal world frames " + std::to_string(cfg.world().height()) + "x" +
                                 std::to_string(cfg.world().width()));
   }
 }
@@ -81,16 +80,16 @@ int Train(const lift::config::RunConfig& cfg, const std::string& out) {
     mean_entropy += entropy[h] / double(entropy.size());
     per_head += fmt::format("{}{} {:.3f}", h ? ", " : "", lift::world::ActionHeadNames()[h], entropy[h]);
   }
-  log->info("marginal action entropy (the loss of a prior blind to its frames): mean {:.4f} ({})",
-            mean_entropy, per_head);
+  log->info("marginal action entropy (the loss of a prior blind to its frames): mean {:.4f} ({})", mean_entropy,
+            per_head);
   const std::string state_dir = out + ".train";
   auto stats = lift::policy::TrainPrior(net, data, pc, &metrics, state_dir, PriorFingerprint(cfg));
-  log->info("behaviour cloning: {} steps{} in {:.1f} s, loss {:.4f} -> {:.4f} ({:.2f}x the marginal "
-            "entropy {:.4f}), accuracy {:.3f}{}",
-            stats.steps, stats.resumed_at ? fmt::format(" (resumed at {})", stats.resumed_at) : "",
-            stats.seconds, stats.first_loss, stats.last_loss,
-            stats.last_loss / std::max(mean_entropy, 1e-9), mean_entropy, stats.last_accuracy,
-            stats.budget_stopped ? " (time budget)" : "");
+  log->info(
+      "behaviour cloning: {} steps{} in {:.1f} s, loss {:.4f} -> {:.4f} ({:.2f}x the marginal "
+      "entropy {:.4f}), accuracy {:.3f}{}",
+      stats.steps, stats.resumed_at ? fmt::format(" (resumed at {})", stats.resumed_at) : "", stats.seconds,
+      stats.first_loss, stats.last_loss, stats.last_loss / std::max(mean_entropy, 1e-9), mean_entropy,
+      stats.last_accuracy, stats.budget_stopped ? " (time budget)" : "");
   char buf[64];
   std::map<std::string, std::string> meta;
   meta["trained_by"] = "lift-prior train";
@@ -110,8 +109,7 @@ int Train(const lift::config::RunConfig& cfg, const std::string& out) {
   return 0;
 }
 
-int Eval(const lift::config::RunConfig& cfg, const std::string& model, int episodes, int envs,
-         bool argmax) {
+int Eval(const lift::config::RunConfig& cfg, const std::string& model, int episodes, int envs, bool argmax) {
   auto net = lift::policy::LoadPolicy(model);
   if (!net.ok()) throw std::runtime_error(net.status().ToString());
   lift::policy::EvalOptions o;
@@ -124,17 +122,16 @@ int Eval(const lift::config::RunConfig& cfg, const std::string& model, int episo
   lift::Log()->info("evaluating {} on 8 setups x {} episodes ({} envs, {})", model, episodes, envs,
                     argmax ? "argmax" : "sampled");
   // The bare prior ignores the instruction; with adapters it would need one.
-  auto result = lift::policy::EvaluateInWorld(*net, o, [d](lift::world::Setup) {
-    return std::vector<float>(size_t(d), 0.f);
-  });
+  auto result =
+      lift::policy::EvaluateInWorld(*net, o, [d](lift::world::Setup) { return std::vector<float>(size_t(d), 0.f); });
   std::cout << lift::policy::FormatEvalTable(result);
-  std::printf("%lld env steps in %.1f s (%.0f steps/s)\n", (long long)result.env_steps,
-              result.seconds, result.env_steps / std::max(result.seconds, 1e-9));
+  std::printf("%lld env steps in %.1f s (%.0f steps/s)\n", (long long)result.env_steps, result.seconds,
+              result.env_steps / std::max(result.seconds, 1e-9));
   return 0;
 }
 
-int BenchAct(const lift::config::RunConfig& cfg, const std::string& model,
-             const std::vector<int>& env_counts, int steps) {
+int BenchAct(const lift::config::RunConfig& cfg, const std::string& model, const std::vector<int>& env_counts,
+             int steps) {
   lift::policy::PolicyNet net(cfg.learner().policy());
   if (!model.empty()) {
     auto loaded = lift::policy::LoadPolicy(model);
@@ -150,7 +147,8 @@ int BenchAct(const lift::config::RunConfig& cfg, const std::string& model,
   for (int k : env_counts) {
     lift::policy::ActingPolicy acting(net, k);
     std::vector<std::vector<uint8_t>> frames(k, std::vector<uint8_t>(size_t(pc.height()) * pc.width() * 3));
-    for (auto& f : frames) for (auto& b : f) b = uint8_t(rng());
+    for (auto& f : frames)
+      for (auto& b : f) b = uint8_t(rng());
     std::vector<const uint8_t*> ptrs;
     for (auto& f : frames) ptrs.push_back(f.data());
     auto tau = torch::zeros({k, net->instruction_dim()});
@@ -197,7 +195,8 @@ int main(int argc, char** argv) {
     bench->add_option("--envs", env_counts, "env counts to measure");
     bench->add_option("--steps", steps, "steps per measurement");
     auto* fingerprint = app.add_subcommand(
-        "fingerprint", "print the cache key of the prior the config defines (learner.policy, learner.prior, world size)");
+        "fingerprint",
+        "print the cache key of the prior the config defines (learner.policy, learner.prior, world size)");
     app.require_subcommand(0, 1);
     LIFT_PARSE_CLI(app, argc, argv);
     if (flags.help_config) {
@@ -211,10 +210,8 @@ int main(int argc, char** argv) {
     lift::InitLogging({"prior", flags.id, flags.log_level, ""});
     lift::config::RunConfig cfg;
     auto source = lift::LoadRunConfig(flags, &cfg);
-    lift::policy::ThrowIfInvalid(lift::policy::ValidatePolicyConfig(cfg.learner().policy()), source,
-                                 "learner.policy");
-    lift::policy::ThrowIfInvalid(lift::policy::ValidatePriorConfig(cfg.learner().prior()), source,
-                                 "learner.prior");
+    lift::policy::ThrowIfInvalid(lift::policy::ValidatePolicyConfig(cfg.learner().policy()), source, "learner.policy");
+    lift::policy::ThrowIfInvalid(lift::policy::ValidatePriorConfig(cfg.learner().prior()), source, "learner.prior");
     CheckSizes(cfg, source);
     if (*fingerprint) {
       std::printf("%s\n", PriorFingerprint(cfg).c_str());

@@ -106,9 +106,10 @@ int main(int argc, char** argv) {
       }
       lift::Status acks = writer.WaitForAcks(std::chrono::seconds(30));
       const double secs = Since(t0);
-      std::printf("{\"role\":\"publish\",\"actor_id\":%u,\"written\":%d,\"not_written\":%d,\"seconds\":%.3f,"
-                  "\"segments_per_s\":%.1f,\"acked\":%s}\n",
-                  actor_id, written, timeouts, secs, written / std::max(secs, 1e-9), acks.ok() ? "true" : "false");
+      std::printf(
+          "{\"role\":\"publish\",\"actor_id\":%u,\"written\":%d,\"not_written\":%d,\"seconds\":%.3f,"
+          "\"segments_per_s\":%.1f,\"acked\":%s}\n",
+          actor_id, written, timeouts, secs, written / std::max(secs, 1e-9), acks.ok() ? "true" : "false");
       return timeouts == 0 ? 0 : 1;
     }
 
@@ -137,10 +138,10 @@ int main(int argc, char** argv) {
       if (!n.ok()) throw std::runtime_error("taking rewards: " + n.status().ToString());
     }
     const double span = std::chrono::duration<double>(last - first).count();
-    std::printf("{\"role\":\"sink\",\"rewards\":%zu,\"duplicates\":%d,\"steps\":%llu,\"span_s\":%.3f,"
-                "\"steps_per_s\":%.1f,\"per_server\":{",
-                seen.size(), duplicates, static_cast<unsigned long long>(steps_seen), span,
-                span > 0 ? steps_seen / span : 0.0);
+    std::printf(
+        "{\"role\":\"sink\",\"rewards\":%zu,\"duplicates\":%d,\"steps\":%llu,\"span_s\":%.3f,"
+        "\"steps_per_s\":%.1f,\"per_server\":{",
+        seen.size(), duplicates, static_cast<unsigned long long>(steps_seen), span, span > 0 ? steps_seen / span : 0.0);
     bool comma = false;
     for (const auto& [k, v] : per_server) {
       std::printf("%s\"%u\":%d", comma ? "," : "", k, v);

@@ -28,8 +28,7 @@ double Median3(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batch, int reps,
-          bool frame_once_only) {
+int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batch, int reps, bool frame_once_only) {
   torch::NoGradGuard no_grad;
   const int h = model.window();
   const size_t fb = static_cast<size_t>(model.frame_height()) * model.frame_width() * 3;
@@ -46,8 +45,7 @@ int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batc
     for (int r = 0; r < reps; ++r) {
       const auto t0 = Clock::now();
       for (int i = 0; i < segments; i += batch) {
-        std::vector<lift::reward::SegmentView> b(views.begin() + i,
-                                                 views.begin() + std::min(segments, i + batch));
+        std::vector<lift::reward::SegmentView> b(views.begin() + i, views.begin() + std::min(segments, i + batch));
         fn(b);
       }
       const double s = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -63,12 +61,11 @@ int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batc
   const double naive = run([&](const auto& b) { lift::reward::EncodeSegmentWindowsNaive(model, b, 64); });
   double naive_used = 0;
   if (auto* tiny = dynamic_cast<lift::reward::TinyClip*>(&model)) {
-    naive_used = run([&](const auto& b) {
-      lift::reward::EncodeSegmentWindowsNaive(model, b, 64, tiny->temporal_indices());
-    });
+    naive_used =
+        run([&](const auto& b) { lift::reward::EncodeSegmentWindowsNaive(model, b, 64, tiny->temporal_indices()); });
   }
-  std::printf("  naive, all H frames re-encoded:       %9.0f scored steps/s  (frame-once is %.1fx faster)\n",
-              naive, frame_once / naive);
+  std::printf("  naive, all H frames re-encoded:       %9.0f scored steps/s  (frame-once is %.1fx faster)\n", naive,
+              frame_once / naive);
   if (naive_used > 0) {
     std::printf("  naive, only the frames the model reads:%8.0f scored steps/s  (frame-once is %.1fx faster)\n",
                 naive_used, frame_once / naive_used);
@@ -166,8 +163,8 @@ int main(int argc, char** argv) {
       o.steps_override = steps;
       const auto r = lift::reward::TrainVlm(cfg.reward(), o);
       std::printf("trained %s: %d steps in %.0f s (+%.0f s data), %.0f clips/s, %.3f CPU s/step, loss %.3f, hash %s\n",
-                  out.c_str(), r.steps, r.seconds, r.data_seconds, r.clips_per_s,
-                  r.cpu_seconds / std::max(1, r.steps), r.final_loss, lift::HashHex(r.content_hash).c_str());
+                  out.c_str(), r.steps, r.seconds, r.data_seconds, r.clips_per_s, r.cpu_seconds / std::max(1, r.steps),
+                  r.final_loss, lift::HashHex(r.content_hash).c_str());
       return lift::kExitOk;
     }
     if (*report) {
@@ -189,8 +186,8 @@ int main(int argc, char** argv) {
     }
     std::unique_ptr<lift::reward::VideoTextModel> m;
     if (bench_model.empty()) {
-      m = std::make_unique<lift::reward::TinyClip>(cfg.reward().architecture(),
-                                                   static_cast<int>(cfg.reward().window()), 1);
+      m = std::make_unique<lift::reward::TinyClip>(cfg.reward().architecture(), static_cast<int>(cfg.reward().window()),
+                                                   1);
     } else {
       m = lift::reward::LoadRewardModel(bench_model, cfg.reward());
     }

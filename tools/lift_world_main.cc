@@ -2,8 +2,8 @@
 // descriptions and benchmark the embedded world. See docs/world.md.
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -76,16 +76,16 @@ int CmdRender(const std::string& setup_name, uint32_t seed, uint64_t episode_see
     if (!r.ok()) throw std::runtime_error(r.status().ToString());
   }
   if (scale < 1 || scale > 16) throw std::invalid_argument("--scale must be in [1, 16]");
-  lift::image::WritePng(out, Upscale(world.RenderFrame(), world.height(), world.width(), scale),
-                        world.height() * scale, world.width() * scale);
-  std::cout << "wrote " << out << " (" << world.height() << "x" << world.width() << ", setup "
-            << setup_name << ", seed " << seed << ", step " << world.step() << ")\n";
+  lift::image::WritePng(out, Upscale(world.RenderFrame(), world.height(), world.width(), scale), world.height() * scale,
+                        world.width() * scale);
+  std::cout << "wrote " << out << " (" << world.height() << "x" << world.width() << ", setup " << setup_name
+            << ", seed " << seed << ", step " << world.step() << ")\n";
   return 0;
 }
 
 // Frames in a grid (10 per row), every `every`-th frame, upscaled by `scale`.
-void WriteStrip(const std::string& path, const std::vector<std::vector<uint8_t>>& frames, int h, int w,
-                int every, int scale) {
+void WriteStrip(const std::string& path, const std::vector<std::vector<uint8_t>>& frames, int h, int w, int every,
+                int scale) {
   std::vector<const std::vector<uint8_t>*> picked;
   for (size_t i = 0; i < frames.size(); i += static_cast<size_t>(every)) picked.push_back(&frames[i]);
   const int per_row = 10, gap = 2;
@@ -145,8 +145,8 @@ int CmdDemo(const std::string& task_name, uint32_t seed, uint64_t episode_seed, 
 }
 
 // All 8 setups side by side (2 rows of 4), after `steps` policy steps.
-int CmdSheet(uint32_t seed, uint64_t episode_seed, const std::string& size, const std::string& policy,
-             int steps, int scale, const std::string& out) {
+int CmdSheet(uint32_t seed, uint64_t episode_seed, const std::string& size, const std::string& policy, int steps,
+             int scale, const std::string& out) {
   const AgentKind kind = ParseAgentKind(policy);
   if (scale < 1 || scale > 16) throw std::invalid_argument("--scale must be in [1, 16]");
   const WorldOptions o = MakeOptions(size, std::max(steps + 1, 200));
@@ -170,7 +170,7 @@ int CmdSheet(uint32_t seed, uint64_t episode_seed, const std::string& size, cons
     }
   }
   lift::image::WritePng(out, sheet, sh, sw);
-  std::cout << "wrote " << out << " (8 setups: " ;
+  std::cout << "wrote " << out << " (8 setups: ";
   for (int i = 0; i < kNumSetups; ++i) std::cout << (i ? ", " : "") << SetupNames()[i];
   std::cout << ")\n";
   return 0;
@@ -203,7 +203,9 @@ int CmdZoo(int scale, const std::string& out) {
     }
   }
   lift::image::WritePng(out, sheet, sh, sw);
-  std::cout << "wrote " << out << " (columns cow, sheep, chicken, pig, horse, spider, zombie; rows day side, day front, night side, night front)\n";
+  std::cout << "wrote " << out
+            << " (columns cow, sheep, chicken, pig, horse, spider, zombie; rows day side, day front, night side, night "
+               "front)\n";
   return 0;
 }
 
@@ -215,7 +217,8 @@ int CmdScene(const std::string& setup_name, uint32_t seed, uint64_t episode_seed
   std::cout << d.ToPrompt() << "\n";
   std::cout << "(" << (d.night ? "night" : "day") << ", biome " << BiomeName(SetupBiome(setup)) << "; ";
   for (size_t i = 0; i < d.entities_faced.size(); ++i) {
-    std::cout << (i ? ", " : "") << d.entities_faced[i] << " at " << static_cast<int>(d.entity_distances[i] * 10) / 10.0;
+    std::cout << (i ? ", " : "") << d.entities_faced[i] << " at "
+              << static_cast<int>(d.entity_distances[i] * 10) / 10.0;
   }
   std::cout << ")\n";
   return 0;
@@ -229,8 +232,7 @@ double ThreadCpuSeconds() {
 
 // Steps per second of thread CPU time (robust on a loaded machine); the wall
 // clock rate goes to *wall_rate.
-double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64_t* steps_out,
-                 double* wall_rate) {
+double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64_t* steps_out, double* wall_rate) {
   const int k = static_cast<int>(worlds.size());
   std::vector<uint8_t> frame(static_cast<size_t>(worlds[0].height()) * worlds[0].width() * 3);
   uint64_t rng = 12345;
@@ -321,12 +323,12 @@ int CmdBench(const std::string& size, int envs, double seconds, bool no_hud) {
   double wall1 = 0, wall2 = 0;
   const double with = BenchOnce(worlds, true, seconds, &n1, &wall1);
   const double without = BenchOnce(worlds, false, seconds, &n2, &wall2);
-  std::printf("lift-world bench: size %dx%d (HxW), %d env(s), 1 thread, random actions, resets included%s\n",
-              o.height, o.width, envs, no_hud ? ", no HUD" : "");
-  std::printf("  with rendering:    %10.0f steps/s per core (thread CPU time; wall %.0f/s, %llu steps)\n",
-              with, wall1, static_cast<unsigned long long>(n1));
-  std::printf("  without rendering: %10.0f steps/s per core (thread CPU time; wall %.0f/s, %llu steps)\n",
-              without, wall2, static_cast<unsigned long long>(n2));
+  std::printf("lift-world bench: size %dx%d (HxW), %d env(s), 1 thread, random actions, resets included%s\n", o.height,
+              o.width, envs, no_hud ? ", no HUD" : "");
+  std::printf("  with rendering:    %10.0f steps/s per core (thread CPU time; wall %.0f/s, %llu steps)\n", with, wall1,
+              static_cast<unsigned long long>(n1));
+  std::printf("  without rendering: %10.0f steps/s per core (thread CPU time; wall %.0f/s, %llu steps)\n", without,
+              wall2, static_cast<unsigned long long>(n2));
   return 0;
 }
 

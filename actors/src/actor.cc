@@ -7,9 +7,9 @@
 
 #include "lift/actors/actor_core.h"
 #include "lift/common/config.h"
-#include "lift/common/time.h"
 #include "lift/common/counters.h"
 #include "lift/common/logging.h"
+#include "lift/common/time.h"
 #include "lift/dds/checks.h"
 #include "lift/dds/endpoint.h"
 #include "lift/dds/status_publisher.h"
@@ -24,8 +24,7 @@ namespace {
 template <typename Sample, typename Value>
 class ReaderSource : public Source<Value> {
  public:
-  ReaderSource(dds::Reader<Sample>& reader, Counters& counters,
-               std::function<Status(const Sample&)> check = {})
+  ReaderSource(dds::Reader<Sample>& reader, Counters& counters, std::function<Status(const Sample&)> check = {})
       : reader_(reader), counters_(counters), check_(std::move(check)) {}
   Result<int> Take(const std::function<void(Value&&)>& on_item, std::chrono::nanoseconds timeout,
                    int max_items) override {
@@ -55,14 +54,12 @@ class WriterSink : public Sink<Value> {
   explicit WriterSink(dds::Writer<Sample>& writer) : writer_(writer) {}
   Status Write(const Value& item, std::chrono::nanoseconds deadline) override {
     const auto encoded = wire::ToSample(item);  // borrows item's buffers
-    return deadline.count() > 0 ? writer_.WriteWithRetry(encoded.sample, deadline)
-                                : writer_.Write(encoded.sample);
+    return deadline.count() > 0 ? writer_.WriteWithRetry(encoded.sample, deadline) : writer_.Write(encoded.sample);
   }
 
  private:
   dds::Writer<Sample>& writer_;
 };
-
 
 }  // namespace
 
@@ -91,11 +88,9 @@ struct Actor::Impl {
         core(c, id, dds::ProcessIncarnation(),
              ActorPorts{models, weights, tasks, embeddings, scenes, trajectories,
                         [this] { return trajectory_writer.MatchedReaders() >= 2; },
-                        [this](const std::string& state) { status->SetState(state); },
-                        [this] { Flush(); }, counters},
+                        [this](const std::string& state) { status->SetState(state); }, [this] { Flush(); }, counters},
              stop) {
-    status = std::make_unique<dds::StatusPublisher>(pp, run_id, "actor", id,
-                                                    FromSeconds(c.dds().status_period_s()));
+    status = std::make_unique<dds::StatusPublisher>(pp, run_id, "actor", id, FromSeconds(c.dds().status_period_s()));
     status->SetProvider([this](dds::StatusReport* r) {
       r->policy_version = core.policy_version();
       for (const auto& [name, v] : core.StatusValues()) r->values[name] = v;

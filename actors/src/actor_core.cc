@@ -13,12 +13,12 @@
 #include <torch/torch.h>
 
 #include "lift/actors/segments.h"
-#include "lift/bridge/bridge.h"
 #include "lift/actors/task_scheduler.h"
+#include "lift/bridge/bridge.h"
 #include "lift/common/config.h"
-#include "lift/common/time.h"
 #include "lift/common/logging.h"
 #include "lift/common/tensor_blob.h"
+#include "lift/common/time.h"
 #include "lift/policy/policy.h"
 #include "lift/policy/rollout.h"
 #include "lift/tasks/tasks.h"
@@ -32,8 +32,6 @@ using Clock = std::chrono::steady_clock;
 using std::chrono::duration;
 using std::chrono::duration_cast;
 using std::chrono::milliseconds;
-
-
 
 uint64_t Mix(uint64_t a, uint64_t b) {
   uint64_t x = a ^ (b + 0x9e3779b97f4a7c15ULL + (a << 6) + (a >> 2));
@@ -54,8 +52,7 @@ world::WorldOptions ActorWorldOptions(const config::RunConfig& c) {
 
 // The actor's K environments: the embedded worlds, or the environment
 // bridge when actor.bridge is set.
-std::unique_ptr<world::Environments> ActorEnvironments(const config::RunConfig& c, int num_envs,
-                                                       Counters* counters) {
+std::unique_ptr<world::Environments> ActorEnvironments(const config::RunConfig& c, int num_envs, Counters* counters) {
   const world::WorldOptions wo = ActorWorldOptions(c);
   if (!c.actor().has_bridge()) return std::make_unique<world::EmbeddedEnvironments>(num_envs, wo);
   const config::BridgeConfig& b = c.actor().bridge();
@@ -75,16 +72,15 @@ std::unique_ptr<world::Environments> ActorEnvironments(const config::RunConfig& 
 struct TaskInfo {
   world::StartState start;
   std::string task_id;
-  std::string instruction;          // from Task
-  std::vector<float> embedding;     // from TaskEmbedding
+  std::string instruction;           // from Task
+  std::vector<float> embedding;      // from TaskEmbedding
   std::string embedded_instruction;  // the text the embedding is of
 };
 
 }  // namespace
 
 struct ActorCore::Impl {
-  Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnation, ActorPorts ports,
-       StopToken& stop_token);
+  Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnation, ActorPorts ports, StopToken& stop_token);
   ActorStats Run();
 
   // Source polling (never blocks longer than `timeout`).
@@ -115,8 +111,8 @@ struct ActorCore::Impl {
   ActorPorts ports;
   Counters& counters;
 
-  std::vector<TaskInfo> tasks;               // this actor's share
-  std::map<std::string, int> task_index;     // task_id -> index
+  std::vector<TaskInfo> tasks;            // this actor's share
+  std::map<std::string, int> task_index;  // task_id -> index
   // The K worlds and the acting policy (no net until the first Model).
   policy::BatchedRollout rollout;
   std::vector<SegmentBuilder> builders;  // one per env
@@ -136,10 +132,10 @@ struct ActorCore::Impl {
   std::optional<NamedTensors> pending_weights;
   uint64_t pending_version = 0;
   uint64_t pending_incarnation = 0;
-  uint64_t round_version = 0;        // sync: version of the current round
-  bool version_is_last = false;      // the applied Weights are the learner's last
+  uint64_t round_version = 0;    // sync: version of the current round
+  bool version_is_last = false;  // the applied Weights are the learner's last
   bool pending_is_last = false;
-  bool announced_run_over = false;   // sync: the last version was logged
+  bool announced_run_over = false;  // sync: the last version was logged
   uint64_t round_incarnation = 0;
 
   uint64_t next_episode_id = 0;
@@ -152,8 +148,8 @@ struct ActorCore::Impl {
   std::atomic<double> steps_per_s{0};
 };
 
-ActorCore::Impl::Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnation_in,
-                      ActorPorts ports_in, StopToken& stop_token)
+ActorCore::Impl::Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnation_in, ActorPorts ports_in,
+                      StopToken& stop_token)
     : stop(stop_token),
       cfg(c),
       actor_id(id),
@@ -179,8 +175,8 @@ ActorCore::Impl::Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnat
     tasks.push_back(std::move(t));
   }
   if (tasks.empty()) {
-    throw std::invalid_argument("actor " + std::to_string(id) + " has no start states: " +
-                                std::to_string(starts.size()) + " start states for " +
+    throw std::invalid_argument("actor " + std::to_string(id) +
+                                " has no start states: " + std::to_string(starts.size()) + " start states for " +
                                 std::to_string(c.num_actors()) + " actors");
   }
   const world::Environments& envs = rollout.environments();
@@ -190,8 +186,8 @@ ActorCore::Impl::Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnat
   }
   env_task.assign(static_cast<size_t>(num_envs), -1);
   scheduler = std::make_unique<TaskScheduler>(tasks.size(), sync);
-  Log()->info("actor {} of {}: {} {} envs, {} start states ({}), shard {}, mode {}, incarnation {:016x}",
-              id, c.num_actors(), num_envs, envs.Name(), tasks.size(), tasks.front().task_id,
+  Log()->info("actor {} of {}: {} {} envs, {} start states ({}), shard {}, mode {}, incarnation {:016x}", id,
+              c.num_actors(), num_envs, envs.Name(), tasks.size(), tasks.front().task_id,
               id % std::max(1u, c.reward_shards()), sync ? "sync" : "async", incarnation);
 }
 
@@ -254,9 +250,9 @@ void ActorCore::Impl::RebuildPolicy() {
   // 1), not a configuration error: checked here before the rollout would.
   const world::Environments& w = rollout.environments();
   if (static_cast<int>(pc.height()) != w.height() || static_cast<int>(pc.width()) != w.width()) {
-    throw std::runtime_error("Model frame size " + std::to_string(pc.height()) + "x" +
-                             std::to_string(pc.width()) + " differs from world size " +
-                             std::to_string(w.height()) + "x" + std::to_string(w.width()));
+    throw std::runtime_error("Model frame size " + std::to_string(pc.height()) + "x" + std::to_string(pc.width()) +
+                             " differs from world size " + std::to_string(w.height()) + "x" +
+                             std::to_string(w.width()));
   }
   // Episodes in flight ran another network: every env goes idle and starts again.
   rollout.SetNet(*net);
@@ -271,8 +267,7 @@ bool ActorCore::Impl::PollWeights(std::chrono::nanoseconds timeout) {
     // Header fields first: only a newer version is worth decoding.
     const bool new_learner = w.learner_incarnation != learner_incarnation;
     if (!new_learner && have_weights && w.version <= version) return;
-    if (pending_weights && w.learner_incarnation == pending_incarnation &&
-        w.version <= pending_version) {
+    if (pending_weights && w.learner_incarnation == pending_incarnation && w.version <= pending_version) {
       return;
     }
     std::map<std::string, std::string> meta;
@@ -303,8 +298,8 @@ void ActorCore::Impl::ApplyPendingWeights() {
     return;
   }
   if (pending_incarnation != learner_incarnation && learner_incarnation != 0) {
-    Log()->warn("new learner incarnation {:016x} at version {} (was {} of {:016x})",
-                pending_incarnation, pending_version, version, learner_incarnation);
+    Log()->warn("new learner incarnation {:016x} at version {} (was {} of {:016x})", pending_incarnation,
+                pending_version, version, learner_incarnation);
   }
   version = pending_version;
   version_is_last = pending_is_last;
@@ -317,8 +312,7 @@ void ActorCore::Impl::ApplyPendingWeights() {
 }
 
 template <typename Ready>
-bool ActorCore::Impl::WaitFor(const std::string& what, Ready ready,
-                          const std::function<void()>& poll) {
+bool ActorCore::Impl::WaitFor(const std::string& what, Ready ready, const std::function<void()>& poll) {
   const auto start = Clock::now();
   const double deadline = cfg.dds().startup_deadline_s();
   auto last_log = start;
@@ -328,9 +322,9 @@ bool ActorCore::Impl::WaitFor(const std::string& what, Ready ready,
     if (stop.requested()) return false;
     if (Seconds(Clock::now() - start) > deadline) {
       const bool from_reward = what.find("Task") != std::string::npos;
-      throw std::runtime_error(fmt::format(
-          "no {} within dds.startup_deadline_s = {:.0f} s (is the {} of run '{}' up?)", what,
-          deadline, from_reward ? "proposer / reward server" : "learner", run_id));
+      throw std::runtime_error(fmt::format("no {} within dds.startup_deadline_s = {:.0f} s (is the {} of run '{}' up?)",
+                                           what, deadline, from_reward ? "proposer / reward server" : "learner",
+                                           run_id));
     }
     poll();
     if (Seconds(Clock::now() - last_log) > 10) {
@@ -380,8 +374,7 @@ void ActorCore::Impl::Publish(SegmentData s, const world::Counters& world_counte
   }
   ++dropped;
   counters.Add(st.IsTimeout() ? "dropped.write_timeout" : "dropped.write_error");
-  Log()->warn("segment {} of episode {} not written: {}", s.segment_index, s.episode_id,
-              st.ToString());
+  Log()->warn("segment {} of episode {} not written: {}", s.segment_index, s.episode_id, st.ToString());
 }
 
 void ActorCore::Impl::StepAll() {
@@ -399,8 +392,7 @@ void ActorCore::Impl::StepAll() {
       continue;
     }
     if (!s.stepped) continue;
-    for (auto& segment : builders[k].Step(s.action, s.log_prob, s.value, version, s.done_flag(),
-                                          rollout.frame(k))) {
+    for (auto& segment : builders[k].Step(s.action, s.log_prob, s.value, version, s.done_flag(), rollout.frame(k))) {
       Publish(std::move(segment), rollout.counters(k));
     }
     ++env_steps;
@@ -422,8 +414,11 @@ ActorStats ActorCore::Impl::Run() {
     PublishScene(rollout.environments().DescribeStartState(task.start.setup, task.start.world_seed), task);
   }
   const auto poll_ms = FromSeconds(0.2);
-  if (!WaitFor("Model", [&] { return net.has_value(); }, [&] { PollModel(poll_ms); })) return {};
-  if (!WaitFor("Weights", [&] { return pending_weights.has_value(); }, [&] { PollWeights(poll_ms); })) {
+  if (!WaitFor(
+          "Model", [&] { return net.has_value(); }, [&] { PollModel(poll_ms); }))
+    return {};
+  if (!WaitFor(
+          "Weights", [&] { return pending_weights.has_value(); }, [&] { PollWeights(poll_ms); })) {
     return {};
   }
   ApplyPendingWeights();
@@ -434,25 +429,24 @@ ActorStats ActorCore::Impl::Run() {
       return !t.instruction.empty() && static_cast<int>(t.embedding.size()) == dim;
     });
   };
-  const bool have_tasks = WaitFor(
-      "Tasks and TaskEmbeddings of " + std::to_string(tasks.size()) + " start states", tasks_ready, [&] {
-            PollTasks(poll_ms);
-            for (const auto& t : tasks) {
-              if (!t.embedding.empty() && static_cast<int>(t.embedding.size()) != dim) {
-                throw std::runtime_error("TaskEmbedding of " + t.task_id + " has " +
-                                         std::to_string(t.embedding.size()) +
-                                         " dims, the policy expects " + std::to_string(dim));
-              }
-            }
-          });
+  const bool have_tasks =
+      WaitFor("Tasks and TaskEmbeddings of " + std::to_string(tasks.size()) + " start states", tasks_ready, [&] {
+        PollTasks(poll_ms);
+        for (const auto& t : tasks) {
+          if (!t.embedding.empty() && static_cast<int>(t.embedding.size()) != dim) {
+            throw std::runtime_error("TaskEmbedding of " + t.task_id + " has " + std::to_string(t.embedding.size()) +
+                                     " dims, the policy expects " + std::to_string(dim));
+          }
+        }
+      });
   // Trajectory is volatile: segments written before the learner and this
   // shard's reward server are matched would be lost (and a SYNC round with
   // them). Both are needed for any useful work anyway.
-  if (!have_tasks ||
-      !WaitFor("Trajectory readers (the learner and the reward server of shard " +
-                   std::to_string(actor_id % std::max(1u, cfg.reward_shards())) + ")",
-               [&] { return ports.trajectory_readers_ready(); },
-               [&] { std::this_thread::sleep_for(std::chrono::milliseconds(100)); })) {
+  if (!have_tasks || !WaitFor(
+                         "Trajectory readers (the learner and the reward server of shard " +
+                             std::to_string(actor_id % std::max(1u, cfg.reward_shards())) + ")",
+                         [&] { return ports.trajectory_readers_ready(); },
+                         [&] { std::this_thread::sleep_for(std::chrono::milliseconds(100)); })) {
     return {};
   }
   ports.set_state("running");
@@ -471,8 +465,9 @@ ActorStats ActorCore::Impl::Run() {
     PollTasks(std::chrono::nanoseconds(0));
     if (PollModel(std::chrono::nanoseconds(0))) {
       // New prior: wait for weights that fit it.
-      if (!WaitFor("Weights for the new Model", [&] { return pending_weights.has_value(); },
-                   [&] { PollWeights(poll_ms); })) {
+      if (!WaitFor(
+              "Weights for the new Model", [&] { return pending_weights.has_value(); },
+              [&] { PollWeights(poll_ms); })) {
         break;
       }
       ApplyPendingWeights();
@@ -523,9 +518,10 @@ ActorStats ActorCore::Impl::Run() {
         PollTasks(std::chrono::nanoseconds(0));
         const double waited = Seconds(Clock::now() - wait_start);
         if (waited > cfg.actor().sync_wait_s() && !run_over) {
-          Log()->warn("no weights after v{} within actor.sync_wait_s = {:.0f} s: running the tasks "
-                      "again at v{}",
-                      version, cfg.actor().sync_wait_s(), version);
+          Log()->warn(
+              "no weights after v{} within actor.sync_wait_s = {:.0f} s: running the tasks "
+              "again at v{}",
+              version, cfg.actor().sync_wait_s(), version);
           counters.Add("sync_wait_timeouts");
           scheduler->NewRound();
           break;
@@ -547,9 +543,8 @@ ActorStats ActorCore::Impl::Run() {
     }
     if (Seconds(now - last_log) >= cfg.actor().log_every_s()) {
       last_log = now;
-      Log()->info("v{} steps {} ({:.1f}/s) episodes {} segments {} dropped {}", version,
-                  env_steps.load(), steps_per_s.load(), episodes.load(), written.load(),
-                  dropped.load());
+      Log()->info("v{} steps {} ({:.1f}/s) episodes {} segments {} dropped {}", version, env_steps.load(),
+                  steps_per_s.load(), episodes.load(), written.load(), dropped.load());
     }
   }
   ports.flush();
@@ -559,14 +554,14 @@ ActorStats ActorCore::Impl::Run() {
   stats.segments_written = written;
   stats.segments_dropped = dropped;
   stats.seconds = Seconds(Clock::now() - start);
-  Log()->info("stopped: {} env steps in {:.1f} s ({:.1f}/s), {} episodes, {} segments, {} dropped",
-              stats.env_steps, stats.seconds, stats.seconds > 0 ? stats.env_steps / stats.seconds : 0.0,
-              stats.episodes, stats.segments_written, stats.segments_dropped);
+  Log()->info("stopped: {} env steps in {:.1f} s ({:.1f}/s), {} episodes, {} segments, {} dropped", stats.env_steps,
+              stats.seconds, stats.seconds > 0 ? stats.env_steps / stats.seconds : 0.0, stats.episodes,
+              stats.segments_written, stats.segments_dropped);
   return stats;
 }
 
-ActorCore::ActorCore(const config::RunConfig& cfg, uint32_t actor_id, uint64_t incarnation,
-                     ActorPorts ports, StopToken& stop)
+ActorCore::ActorCore(const config::RunConfig& cfg, uint32_t actor_id, uint64_t incarnation, ActorPorts ports,
+                     StopToken& stop)
     : impl_(std::make_unique<Impl>(cfg, actor_id, incarnation, std::move(ports), stop)) {}
 ActorCore::~ActorCore() = default;
 ActorStats ActorCore::Run() { return impl_->Run(); }

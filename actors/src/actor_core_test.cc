@@ -63,8 +63,7 @@ struct Harness {
   void PushModelAndWeights(uint64_t version) {
     policy::PolicyNet net = Net();
     const TensorBlob frozen = EncodeTensors(net->FrozenNamed());
-    models.Push({"policy", kRun, policy::PolicyConfigToText(net->config()), frozen.content_hash,
-                 Bytes(frozen.bytes)});
+    models.Push({"policy", kRun, policy::PolicyConfigToText(net->config()), frozen.content_hash, Bytes(frozen.bytes)});
     weights.Push(Weights(version, kLearner));
   }
   void PushTasks() {
@@ -122,7 +121,7 @@ TEST(ActorCore, WritesEveryEpisodeAsNumberedSegmentsOfOneVersion) {
   const auto segments = h.trajectories.items();
   ASSERT_FALSE(segments.empty());
   EXPECT_EQ(stats.segments_written, static_cast<int64_t>(segments.size()));
-  std::map<uint32_t, uint64_t> next_seq;                       // per env
+  std::map<uint32_t, uint64_t> next_seq;                         // per env
   std::map<std::pair<uint32_t, uint64_t>, uint32_t> next_index;  // per (env, episode)
   int64_t steps = 0;
   int last_segments = 0;

@@ -6,8 +6,7 @@
 
 namespace lift::actors {
 
-SegmentBuilder::SegmentBuilder(uint32_t env_id, int height, int width, int window_h,
-                               int segment_steps)
+SegmentBuilder::SegmentBuilder(uint32_t env_id, int height, int width, int window_h, int segment_steps)
     : env_id_(env_id),
       height_(height),
       width_(width),
@@ -18,8 +17,7 @@ SegmentBuilder::SegmentBuilder(uint32_t env_id, int height, int width, int windo
   LIFT_CHECK_MSG(segment_steps >= 1, "segment_steps=" << segment_steps);
 }
 
-void SegmentBuilder::BeginEpisode(uint64_t episode_id, const std::string& task_id,
-                                  const uint8_t* first_frame) {
+void SegmentBuilder::BeginEpisode(uint64_t episode_id, const std::string& task_id, const uint8_t* first_frame) {
   episode_id_ = episode_id;
   task_id_ = task_id;
   in_episode_ = true;
@@ -62,8 +60,7 @@ SegmentData SegmentBuilder::Cut(bool last, float bootstrap_value) {
   const size_t num_frames = s.num_steps + s.context_frames;
   s.frames.resize(num_frames * frame_bytes_);
   for (size_t i = 0; i < num_frames; ++i) {
-    std::memcpy(s.frames.data() + i * frame_bytes_, FrameAt(first_frame + static_cast<int64_t>(i)),
-                frame_bytes_);
+    std::memcpy(s.frames.data() + i * frame_bytes_, FrameAt(first_frame + static_cast<int64_t>(i)), frame_bytes_);
   }
   s.actions.swap(actions_);
   s.log_probs.swap(log_probs_);
@@ -83,9 +80,8 @@ SegmentData SegmentBuilder::Cut(bool last, float bootstrap_value) {
   return s;
 }
 
-std::vector<SegmentData> SegmentBuilder::Step(uint16_t action, float log_prob, float value,
-                                              uint64_t policy_version, uint8_t done,
-                                              const uint8_t* next_frame) {
+std::vector<SegmentData> SegmentBuilder::Step(uint16_t action, float log_prob, float value, uint64_t policy_version,
+                                              uint8_t done, const uint8_t* next_frame) {
   LIFT_CHECK_MSG(in_episode_ && !awaiting_end_, "Step outside an episode");
   std::vector<SegmentData> out;
   if (!actions_.empty() && policy_version != segment_version_) out.push_back(Cut(false, value));

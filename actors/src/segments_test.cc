@@ -21,8 +21,7 @@ Recorded RunEpisode(SegmentBuilder& b, int steps, uint8_t flag, uint64_t (*versi
   b.BeginEpisode(7, "milk_cow/1", Frame(0).data());
   for (int t = 0; t < steps; ++t) {
     const uint8_t done = t + 1 == steps ? flag : 0;
-    auto out = b.Step(static_cast<uint16_t>(t), -0.5f * t, 0.1f * t, version(t), done,
-                      Frame(t + 1).data());
+    auto out = b.Step(static_cast<uint16_t>(t), -0.5f * t, 0.1f * t, version(t), done, Frame(t + 1).data());
     for (auto& s : out) run.segments.push_back(std::move(s));
   }
   EXPECT_TRUE(b.awaiting_end());

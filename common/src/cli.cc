@@ -15,11 +15,9 @@ namespace lift {
 void AddCommonFlags(CLI::App& app, CommonFlags* flags) {
   app.add_option("--config", flags->config_path, "run configuration (protobuf text format)");
   // One value per --set, so positional arguments after it stay positional.
-  app.add_option("--set", flags->overrides,
-                 "override a config field, e.g. --set learner.iterations=3 (repeatable)")
+  app.add_option("--set", flags->overrides, "override a config field, e.g. --set learner.iterations=3 (repeatable)")
       ->allow_extra_args(false);
-  app.add_option("--log-level", flags->log_level,
-                 "trace|debug|info|warn|error (default: $LIFT_LOG_LEVEL or info)");
+  app.add_option("--log-level", flags->log_level, "trace|debug|info|warn|error (default: $LIFT_LOG_LEVEL or info)");
   app.add_option("--id", flags->id, "instance id (actor id, reward shard)");
   app.add_flag("--help-config", flags->help_config, "list every config field with its default");
   app.set_version_flag("--version", std::string("lift ") + LIFT_VERSION);
@@ -28,8 +26,7 @@ void AddCommonFlags(CLI::App& app, CommonFlags* flags) {
 void ValidateRunConfigCommon(const config::RunConfig& cfg, const ConfigSource& source) {
   static const std::regex kRunId("[A-Za-z0-9_-]{1,48}");
   if (!std::regex_match(cfg.run_id(), kRunId)) {
-    throw ConfigError(source.Where("run_id"),
-                      "run_id '" + cfg.run_id() + "' must match [A-Za-z0-9_-]{1,48}");
+    throw ConfigError(source.Where("run_id"), "run_id '" + cfg.run_id() + "' must match [A-Za-z0-9_-]{1,48}");
   }
   if (cfg.reward_shards() < 1 || cfg.reward_shards() > 64) {
     throw ConfigError(source.Where("reward_shards"), "reward_shards must be in 1..64");

@@ -44,8 +44,8 @@ class FirstErrorCollector : public google::protobuf::io::ErrorCollector {
   std::string reason_;
 };
 
-void CollectLines(const Message& message, const TextFormat::ParseInfoTree& tree,
-                  const std::string& prefix, std::map<std::string, int>* lines) {
+void CollectLines(const Message& message, const TextFormat::ParseInfoTree& tree, const std::string& prefix,
+                  std::map<std::string, int>* lines) {
   const Reflection* reflection = message.GetReflection();
   std::vector<const FieldDescriptor*> fields;
   reflection->ListFields(message, &fields);
@@ -58,8 +58,7 @@ void CollectLines(const Message& message, const TextFormat::ParseInfoTree& tree,
       if (field->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
         const Message& child = field->is_repeated() ? reflection->GetRepeatedMessage(message, field, i)
                                                     : reflection->GetMessage(message, field);
-        const TextFormat::ParseInfoTree* subtree =
-            tree.GetTreeForNested(field, field->is_repeated() ? i : -1);
+        const TextFormat::ParseInfoTree* subtree = tree.GetTreeForNested(field, field->is_repeated() ? i : -1);
         if (subtree != nullptr) CollectLines(child, *subtree, path, lines);
       }
     }
@@ -125,8 +124,8 @@ void ApplyOverride(const std::string& override_text, Message* message) {
   Message* target = at->message;
   const FieldDescriptor* field = at->field;
   const Reflection* reflection = target->GetReflection();
-  if (field->cpp_type() == FieldDescriptor::CPPTYPE_STRING && !value.empty() &&
-      value.front() != '"' && value.front() != '\'') {
+  if (field->cpp_type() == FieldDescriptor::CPPTYPE_STRING && !value.empty() && value.front() != '"' &&
+      value.front() != '\'') {
     // Bare strings are convenient on a command line: quote them.
     std::string quoted = "\"";
     for (char c : value) {
@@ -159,8 +158,7 @@ void ApplyOverride(const std::string& override_text, Message* message) {
   FirstErrorCollector errors(where);
   parser.RecordErrorsTo(&errors);
   if (!parser.ParseFieldValueFromString(value, field, target)) {
-    throw ConfigError(where, "bad value '" + value + "' for " + field->full_name() + " (" +
-                                 field->type_name() + ")");
+    throw ConfigError(where, "bad value '" + value + "' for " + field->full_name() + " (" + field->type_name() + ")");
   }
 }
 
@@ -189,8 +187,7 @@ ConfigSource ParseTextConfig(const std::string& name, const std::string& text,
   return source;
 }
 
-ConfigSource LoadTextConfig(const std::string& path, const std::vector<std::string>& overrides,
-                            Message* message) {
+ConfigSource LoadTextConfig(const std::string& path, const std::vector<std::string>& overrides, Message* message) {
   std::string text;
   if (!path.empty()) {
     std::ifstream in(path);
@@ -217,13 +214,21 @@ void MaterializeDefaults(Message* message) {
     switch (f->cpp_type()) {
       case FieldDescriptor::CPPTYPE_INT32: reflection->SetInt32(message, f, reflection->GetInt32(*message, f)); break;
       case FieldDescriptor::CPPTYPE_INT64: reflection->SetInt64(message, f, reflection->GetInt64(*message, f)); break;
-      case FieldDescriptor::CPPTYPE_UINT32: reflection->SetUInt32(message, f, reflection->GetUInt32(*message, f)); break;
-      case FieldDescriptor::CPPTYPE_UINT64: reflection->SetUInt64(message, f, reflection->GetUInt64(*message, f)); break;
-      case FieldDescriptor::CPPTYPE_DOUBLE: reflection->SetDouble(message, f, reflection->GetDouble(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_UINT32:
+        reflection->SetUInt32(message, f, reflection->GetUInt32(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_UINT64:
+        reflection->SetUInt64(message, f, reflection->GetUInt64(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_DOUBLE:
+        reflection->SetDouble(message, f, reflection->GetDouble(*message, f));
+        break;
       case FieldDescriptor::CPPTYPE_FLOAT: reflection->SetFloat(message, f, reflection->GetFloat(*message, f)); break;
       case FieldDescriptor::CPPTYPE_BOOL: reflection->SetBool(message, f, reflection->GetBool(*message, f)); break;
       case FieldDescriptor::CPPTYPE_ENUM: reflection->SetEnum(message, f, reflection->GetEnum(*message, f)); break;
-      case FieldDescriptor::CPPTYPE_STRING: reflection->SetString(message, f, reflection->GetString(*message, f)); break;
+      case FieldDescriptor::CPPTYPE_STRING:
+        reflection->SetString(message, f, reflection->GetString(*message, f));
+        break;
       default: break;
     }
   }
@@ -258,10 +263,8 @@ std::string ConfigFingerprint(const Message& message, const std::vector<std::str
   return HashHex(Hash64(MaterializedText(message, excluded_fields)));
 }
 
-
 namespace {
-void ListFields(const Descriptor* descriptor, const std::string& prefix, int depth,
-                std::vector<std::string>* out) {
+void ListFields(const Descriptor* descriptor, const std::string& prefix, int depth, std::vector<std::string>* out) {
   if (depth > 6) return;
   for (int i = 0; i < descriptor->field_count(); ++i) {
     const FieldDescriptor* field = descriptor->field(i);

@@ -25,8 +25,7 @@ ConfigError ParseError(const std::string& text, const std::vector<std::string>& 
 TEST(Config, ParsesAndRecordsLinesOfNestedFields) {
   RunConfig cfg;
   const ConfigSource source = ParseTextConfig(
-      "run.textproto", "# comment\nrun_id: \"exp1\"\ndds {\n  domain: 3\n}\nreward_shards: 2\n", {},
-      &cfg);
+      "run.textproto", "# comment\nrun_id: \"exp1\"\ndds {\n  domain: 3\n}\nreward_shards: 2\n", {}, &cfg);
   EXPECT_EQ(cfg.run_id(), "exp1");
   EXPECT_EQ(cfg.dds().domain(), 3u);
   EXPECT_EQ(cfg.reward_shards(), 2u);
@@ -65,10 +64,9 @@ TEST(Config, SemanticCheckPointsAtTheLine) {
 
 TEST(Config, SetOverridesFileAndIsNamedInErrors) {
   RunConfig cfg;
-  const ConfigSource source = ParseTextConfig(
-      "run.textproto", "reward_shards: 2\n", {"reward_shards=3", "run_id=bare-string",
-                                               "dds.startup_deadline_s=1.5"},
-      &cfg);
+  const ConfigSource source =
+      ParseTextConfig("run.textproto", "reward_shards: 2\n",
+                      {"reward_shards=3", "run_id=bare-string", "dds.startup_deadline_s=1.5"}, &cfg);
   EXPECT_EQ(cfg.reward_shards(), 3u);
   EXPECT_EQ(cfg.run_id(), "bare-string");
   EXPECT_DOUBLE_EQ(cfg.dds().startup_deadline_s(), 1.5);
@@ -83,8 +81,7 @@ TEST(Config, BadSetIsAConfigError) {
   EXPECT_NE(unknown.reason().find("nope"), std::string::npos);
   const ConfigError bad = ParseError("", {"dds.domain=abc"});
   EXPECT_NE(bad.reason().find("abc"), std::string::npos);
-  EXPECT_NE(ParseError("", {"run_id.x=1"}).reason().find("not a nested message"),
-            std::string::npos);
+  EXPECT_NE(ParseError("", {"run_id.x=1"}).reason().find("not a nested message"), std::string::npos);
 }
 
 TEST(Config, MissingFileIsAConfigError) {

@@ -9,8 +9,8 @@ namespace lift {
 namespace {
 
 std::string TempDir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("lift_files_test_" + std::to_string(getpid()) + "_" + name);
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("lift_files_test_" + std::to_string(getpid()) + "_" + name);
   std::filesystem::remove_all(dir);
   return dir.string();
 }

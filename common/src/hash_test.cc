@@ -16,8 +16,7 @@ TEST(Hash64, MatchesXxh64Vectors) {
   EXPECT_EQ(Hash64(std::string_view("abc")), 0x44BC2CF5AD770999ULL);
   EXPECT_EQ(Hash64(std::string_view("xxhash")), 0x32DD38952C4BC720ULL);
   // 43 bytes: the 32-byte stripes plus the 8-byte and 1-byte tails.
-  EXPECT_EQ(Hash64(std::string_view("The quick brown fox jumps over the lazy dog")),
-            0x0B242D361FDA71BCULL);
+  EXPECT_EQ(Hash64(std::string_view("The quick brown fox jumps over the lazy dog")), 0x0B242D361FDA71BCULL);
   // xxhsum's sanity buffer (byte i = top byte of PRIME32 * PRIME64^i).
   std::vector<unsigned char> sanity(222);
   uint64_t generator = 2654435761ULL;
@@ -33,8 +32,8 @@ TEST(Hash64, StreamingEqualsOneShotForAnyChunking) {
   std::mt19937_64 rng(7);
   std::vector<unsigned char> data(5000);
   for (auto& b : data) b = static_cast<unsigned char>(rng());
-  for (size_t n : {size_t{0}, size_t{1}, size_t{7}, size_t{31}, size_t{32}, size_t{33},
-                   size_t{64}, size_t{100}, size_t{5000}}) {
+  for (size_t n :
+       {size_t{0}, size_t{1}, size_t{7}, size_t{31}, size_t{32}, size_t{33}, size_t{64}, size_t{100}, size_t{5000}}) {
     const uint64_t expected = Hash64(data.data(), n);
     for (int trial = 0; trial < 20; ++trial) {
       Hasher hasher;

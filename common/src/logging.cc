@@ -20,8 +20,7 @@ spdlog::level::level_enum ParseLevel(const std::string& name) {
   auto level = spdlog::level::from_str(name);
   // from_str maps unknown names to "off"; only accept "off" when asked.
   if (level == spdlog::level::off && name != "off") {
-    throw std::invalid_argument("unknown log level '" + name +
-                                "' (trace, debug, info, warn, error, critical, off)");
+    throw std::invalid_argument("unknown log level '" + name + "' (trace, debug, info, warn, error, critical, off)");
   }
   return level;
 }
@@ -58,8 +57,7 @@ std::shared_ptr<spdlog::logger> Log(const std::string& component) {
   const std::string name = g_name + "/" + component;
   if (auto existing = spdlog::get(name)) return existing;
   auto parent = spdlog::default_logger();
-  auto child = std::make_shared<spdlog::logger>(name, parent->sinks().begin(),
-                                                parent->sinks().end());
+  auto child = std::make_shared<spdlog::logger>(name, parent->sinks().begin(), parent->sinks().end());
   child->set_pattern("%Y-%m-%d %H:%M:%S.%e %^%L%$ [%n] pid=%P tid=%t %v");
   child->set_level(parent->level());
   child->flush_on(spdlog::level::warn);
@@ -68,8 +66,7 @@ std::shared_ptr<spdlog::logger> Log(const std::string& component) {
 }
 
 namespace internal {
-void CheckFailed(const char* condition, const char* file, int line,
-                 const std::string& message) {
+void CheckFailed(const char* condition, const char* file, int line, const std::string& message) {
   Log()->critical("CHECK failed: {} at {}:{} {}", condition, file, line, message);
   Log()->flush();
   std::abort();

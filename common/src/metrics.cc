@@ -28,10 +28,7 @@ std::array<uint32_t, 256> MakeCrcTable() {
   return table;
 }
 
-double WallTime() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+double WallTime() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 void PutLe(std::string* out, uint64_t v, int bytes) {
   for (int i = 0; i < bytes; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
@@ -134,7 +131,8 @@ std::vector<std::string> ReadRecords(const std::string& path, bool* truncated_ta
       throw std::runtime_error(where + ": bad length CRC");
     }
     if (short_header || data.size() - pos - 12 < length + 4) {
-      if (truncated_tail == nullptr) throw std::runtime_error(where + (short_header ? ": truncated header" : ": truncated data"));
+      if (truncated_tail == nullptr)
+        throw std::runtime_error(where + (short_header ? ": truncated header" : ": truncated data"));
       *truncated_tail = true;
       break;
     }
@@ -156,8 +154,7 @@ MetricsWriter::MetricsWriter(const std::string& directory, const std::string& ro
   if (gethostname(host, sizeof(host) - 1) != 0) std::strcpy(host, "localhost");
   const auto seconds = static_cast<long long>(WallTime());
   // A restarted process in the same second must not overwrite the old file.
-  const std::string base = directory + "/events.out.tfevents." + std::to_string(seconds) + "." +
-                           host + "." + role;
+  const std::string base = directory + "/events.out.tfevents." + std::to_string(seconds) + "." + host + "." + role;
   event_path_ = base;
   for (int i = 1; std::filesystem::exists(event_path_); ++i) {
     event_path_ = base + "." + std::to_string(i);
@@ -287,8 +284,10 @@ void MetricsWriter::Write(int64_t step, const std::map<std::string, double>& sca
   if (!warned_new_tag_) {
     for (const auto& [tag, value] : scalars) {
       if (std::find(csv_columns_.begin(), csv_columns_.end(), tag) == csv_columns_.end()) {
-        Log("metrics")->warn("metric '{}' is not a column of {} (columns are fixed by the first "
-                             "row); it goes to TensorBoard only", tag, csv_path_);
+        Log("metrics")->warn(
+            "metric '{}' is not a column of {} (columns are fixed by the first "
+            "row); it goes to TensorBoard only",
+            tag, csv_path_);
         warned_new_tag_ = true;
         break;
       }
@@ -306,8 +305,7 @@ void MetricsWriter::Write(int64_t step, const std::map<std::string, double>& sca
   if (!csv_) throw std::runtime_error("cannot write CSV file '" + csv_path_ + "'");
 }
 
-std::map<std::string, std::vector<std::pair<int64_t, double>>> ReadEventFile(
-    const std::string& path) {
+std::map<std::string, std::vector<std::pair<int64_t, double>>> ReadEventFile(const std::string& path) {
   std::map<std::string, std::vector<std::pair<int64_t, double>>> out;
   const std::vector<std::string> records = ReadRecords(path);
   for (size_t i = 0; i < records.size(); ++i) {

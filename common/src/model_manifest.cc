@@ -18,7 +18,7 @@ namespace lift {
 namespace {
 
 const std::set<std::string>& RequiredKeys() {
-  static const std::set<std::string> keys = {"kind", "file", "fingerprint", "bytes",
+  static const std::set<std::string> keys = {"kind",         "file",    "fingerprint", "bytes",
                                              "content_hash", "command", "commit"};
   return keys;
 }

@@ -23,9 +23,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const lift::ModelManifest& a = *m;
   const lift::ModelManifest& b = *again;
   Require(a.kind == b.kind && a.file == b.file && a.fingerprint == b.fingerprint && a.bytes == b.bytes &&
-              a.content_hash == b.content_hash && a.command == b.command && a.commit == b.commit &&
-              a.data == b.data && a.training_seconds == b.training_seconds && a.quality == b.quality &&
-              a.created == b.created,
+              a.content_hash == b.content_hash && a.command == b.command && a.commit == b.commit && a.data == b.data &&
+              a.training_seconds == b.training_seconds && a.quality == b.quality && a.created == b.created,
           "formatting keeps every value", printed);
   return 0;
 }

@@ -66,11 +66,9 @@ TEST(ModelManifest, AChangedFileOrAnotherConfigIsRefused) {
 TEST(ModelManifest, MalformedManifestsNameTheLineOrKey) {
   const std::string ok = FormatModelManifest(Written(TempDir() + "/m.blob", "x"));
   EXPECT_NE(ParseModelManifest(ok + "no colon here\n").status().message().find("line"), std::string::npos);
-  EXPECT_NE(ParseModelManifest(ok + "kind: vlm\n").status().message().find("repeated key 'kind'"),
-            std::string::npos);
+  EXPECT_NE(ParseModelManifest(ok + "kind: vlm\n").status().message().find("repeated key 'kind'"), std::string::npos);
   EXPECT_NE(ParseModelManifest(ok + "colour: blue\n").status().message().find("unknown key"), std::string::npos);
-  EXPECT_NE(ParseModelManifest("kind: prior\n").status().message().find("missing required key"),
-            std::string::npos);
+  EXPECT_NE(ParseModelManifest("kind: prior\n").status().message().find("missing required key"), std::string::npos);
   std::string bad_bytes = ok;
   bad_bytes.replace(bad_bytes.find("bytes: 1"), 8, "bytes: -1");
   EXPECT_NE(ParseModelManifest(bad_bytes).status().message().find("bytes must be a whole number"), std::string::npos);

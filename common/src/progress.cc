@@ -11,13 +11,11 @@ std::string FormatDuration(double seconds) {
   if (!(seconds >= 0) || !std::isfinite(seconds)) return "?";
   const auto total = static_cast<long long>(std::llround(seconds));
   char buffer[48];
-  std::snprintf(buffer, sizeof(buffer), "%lld:%02lld:%02lld", total / 3600, (total / 60) % 60,
-                total % 60);
+  std::snprintf(buffer, sizeof(buffer), "%lld:%02lld:%02lld", total / 3600, (total / 60) % 60, total % 60);
   return buffer;
 }
 
-Progress::Progress(std::string label, int64_t total, std::string unit,
-                   std::chrono::milliseconds min_interval)
+Progress::Progress(std::string label, int64_t total, std::string unit, std::chrono::milliseconds min_interval)
     : label_(std::move(label)),
       total_(total),
       unit_(std::move(unit)),
@@ -35,8 +33,7 @@ void Progress::Update(int64_t done, const std::string& extra) {
 }
 
 double Progress::Rate() const {
-  const double elapsed =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   if (elapsed <= 0) return 0;
   return static_cast<double>(done_) / elapsed;
 }

@@ -29,8 +29,8 @@ uint64_t TensorSetHash(const blob::TensorSet& set) {
   return hasher.Digest();
 }
 
-std::string ForgedTensorSet(const std::string& name, const std::string& dtype,
-                            const std::vector<int64_t>& shape, const std::string& data) {
+std::string ForgedTensorSet(const std::string& name, const std::string& dtype, const std::vector<int64_t>& shape,
+                            const std::string& data) {
   blob::TensorSet set;
   blob::TensorRecord* record = set.add_tensors();
   record->set_name(name);

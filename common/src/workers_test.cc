@@ -84,7 +84,7 @@ TEST(RunOnThreads, RunsEveryWorkerAndRethrows) {
                               if (w == 1) throw std::out_of_range("worker 1");
                             }),
                std::out_of_range);
-  EXPECT_EQ(ran.load(), 3);  // the others still ran to the end
+  EXPECT_EQ(ran.load(), 3);                          // the others still ran to the end
   RunOnThreads(0, [&](int w) { EXPECT_EQ(w, 0); });  // at least one
 }
 

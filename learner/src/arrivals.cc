@@ -43,8 +43,8 @@ void Arrivals::TrackSequence(const lift_msgs_Trajectory& t) {
   if (t.seq > it->second + 1) {
     const uint64_t missing = t.seq - it->second - 1;
     counters_->Add(kSeqGapCounter, missing);
-    Log()->warn("trajectory stream actor {} env {}: {} segment(s) missing before seq {}", t.actor_id, t.env_id,
-                missing, t.seq);
+    Log()->warn("trajectory stream actor {} env {}: {} segment(s) missing before seq {}", t.actor_id, t.env_id, missing,
+                t.seq);
   }
   it->second = t.seq;
 }

@@ -32,8 +32,15 @@ constexpr int kActions = 12;
 const char* const kRun = "fuzz";
 
 float AnyFloat(FuzzedDataProvider& in) {
-  static const float kValues[] = {0.0f,  -0.5f, 0.25f, -3.0f,   1e5f, -1e7f, 2e4f,
-                                  1.0f, std::numeric_limits<float>::quiet_NaN(),
+  static const float kValues[] = {0.0f,
+                                  -0.5f,
+                                  0.25f,
+                                  -3.0f,
+                                  1e5f,
+                                  -1e7f,
+                                  2e4f,
+                                  1.0f,
+                                  std::numeric_limits<float>::quiet_NaN(),
                                   std::numeric_limits<float>::infinity()};
   return in.PickValueInArray(kValues);
 }
@@ -89,8 +96,7 @@ lift::wire::Trajectory AnyTrajectory(FuzzedDataProvider& in) {
   t.height = static_cast<uint16_t>(in.ConsumeIntegralInRange(0, 7) == 0 ? 3 : kHeight);
   t.width = static_cast<uint16_t>(in.ConsumeIntegralInRange(0, 7) == 0 ? 0 : kWidth);
   const size_t steps = t.num_steps;
-  t.frames.resize(SizeNear(in, (steps + t.context_frames) * t.height * t.width * 3),
-                  in.ConsumeIntegral<uint8_t>());
+  t.frames.resize(SizeNear(in, (steps + t.context_frames) * t.height * t.width * 3), in.ConsumeIntegral<uint8_t>());
   t.actions.resize(SizeNear(in, steps));
   for (auto& a : t.actions) a = in.ConsumeIntegralInRange<uint16_t>(0, kActions);
   t.log_probs.resize(SizeNear(in, steps));

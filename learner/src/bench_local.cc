@@ -8,10 +8,9 @@
 #include <torch/torch.h>
 
 #include "lift/actors/segments.h"
-#include "lift/tasks/tasks.h"
 #include "lift/common/logging.h"
-#include "lift/common/time.h"
 #include "lift/common/metrics.h"
+#include "lift/common/time.h"
 #include "lift/learner/episodes.h"
 #include "lift/learner/learner.h"
 #include "lift/policy/policy.h"
@@ -19,6 +18,7 @@
 #include "lift/ppo/ppo.h"
 #include "lift/reward/scoring.h"
 #include "lift/reward/video_text_model.h"
+#include "lift/tasks/tasks.h"
 #include "lift/world/world.h"
 
 namespace lift::learner {
@@ -27,17 +27,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 }  // namespace
 
-BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOptions& options,
-                               const StopToken& stop) {
+BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOptions& options, const StopToken& stop) {
   const auto starts = tasks::TrainingStartStates(cfg);
-  const int num_envs = options.num_envs > 0
-                           ? options.num_envs
-                           : static_cast<int>(cfg.num_actors() * cfg.actor().envs_per_actor());
+  const int num_envs =
+      options.num_envs > 0 ? options.num_envs : static_cast<int>(cfg.num_actors() * cfg.actor().envs_per_actor());
   const int window = static_cast<int>(cfg.reward().window());
-  const std::string vlm_path = !options.reward_model_path.empty() ? options.reward_model_path
-                               : !cfg.reward().model_path().empty()
-                                   ? cfg.reward().model_path()
-                                   : cfg.run_dir() + "/../models/vlm.pt";
+  const std::string vlm_path = !options.reward_model_path.empty()   ? options.reward_model_path
+                               : !cfg.reward().model_path().empty() ? cfg.reward().model_path()
+                                                                    : cfg.run_dir() + "/../models/vlm.pt";
   std::unique_ptr<reward::VideoTextModel> vlm = reward::LoadRewardModel(vlm_path, cfg.reward());
   policy::PolicyNet net = LoadPrior(cfg);
   ppo::PpoTrainer trainer(net, cfg.learner().ppo());
@@ -50,8 +47,7 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
     torch::NoGradGuard no_grad;
     for (size_t j = 0; j < starts.size(); ++j) {
       text[j] = vlm->EncodeText({world::HumanInstruction(starts[j].setup)})[0].contiguous();
-      embedding[j] = std::vector<float>(text[j].data_ptr<float>(),
-                                        text[j].data_ptr<float>() + text[j].numel());
+      embedding[j] = std::vector<float>(text[j].data_ptr<float>(), text[j].data_ptr<float>() + text[j].numel());
     }
   }
   if (static_cast<int>(embedding[0].size()) != net->instruction_dim()) {
@@ -76,8 +72,8 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
   BenchLocalResult result;
   const auto start = Clock::now();
   uint64_t episode_id = 0, step_seed = 0;
-  Log()->info("bench-local: {} envs, {} tasks, {} iterations, reward model {}", num_envs,
-              starts.size(), cfg.learner().iterations(), vlm_path);
+  Log()->info("bench-local: {} envs, {} tasks, {} iterations, reward model {}", num_envs, starts.size(),
+              cfg.learner().iterations(), vlm_path);
   for (uint32_t it = 0; it < cfg.learner().iterations() && !stop.requested(); ++it) {
     const auto it_start = Clock::now();
     std::vector<int> task(static_cast<size_t>(num_envs), -1);
@@ -127,11 +123,11 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
         for (size_t b = 0; b < segs.size(); b += static_cast<size_t>(max_batch)) {
           std::vector<reward::SegmentView> views;
           for (size_t i = b; i < segs.size() && i < b + static_cast<size_t>(max_batch); ++i) {
-            views.push_back({segs[i].frames.data(), static_cast<int>(segs[i].num_steps),
-                             segs[i].height, segs[i].width});
+            views.push_back(
+                {segs[i].frames.data(), static_cast<int>(segs[i].num_steps), segs[i].height, segs[i].width});
           }
-          torch::Tensor video = reward::EncodeSegmentWindows(*vlm, views,
-                                                             static_cast<int>(cfg.reward().server().frame_chunk()));
+          torch::Tensor video =
+              reward::EncodeSegmentWindows(*vlm, views, static_cast<int>(cfg.reward().server().frame_chunk()));
           torch::Tensor scores = reward::LogitScores(video, text[j], vlm->LogitScale()).contiguous();
           raw.insert(raw.end(), scores.data_ptr<float>(), scores.data_ptr<float>() + scores.numel());
         }
@@ -179,18 +175,20 @@ BenchLocalResult RunBenchLocal(const config::RunConfig& cfg, const BenchLocalOpt
                            {"throughput/reward_seconds", reward_s},
                            {"throughput/update_seconds", stats.seconds},
                            {"reward/stabilized_return", ret / std::max<size_t>(1, episodes.size())}});
-    Log()->info("bench-local iteration {}: {:.1f}s (act {:.1f}s reward {:.1f}s update {:.1f}s), "
-                "env steps/s {:.1f} (cumulative {:.1f}), stabilized return {:.4f}",
-                it + 1, Seconds(Clock::now() - it_start), act_s, reward_s, stats.seconds,
-                stats.steps / Seconds(Clock::now() - it_start), result.env_steps / elapsed,
-                ret / std::max<size_t>(1, episodes.size()));
+    Log()->info(
+        "bench-local iteration {}: {:.1f}s (act {:.1f}s reward {:.1f}s update {:.1f}s), "
+        "env steps/s {:.1f} (cumulative {:.1f}), stabilized return {:.4f}",
+        it + 1, Seconds(Clock::now() - it_start), act_s, reward_s, stats.seconds,
+        stats.steps / Seconds(Clock::now() - it_start), result.env_steps / elapsed,
+        ret / std::max<size_t>(1, episodes.size()));
   }
   result.seconds = Seconds(Clock::now() - start);
   result.env_steps_per_s = result.seconds > 0 ? result.env_steps / result.seconds : 0;
-  Log()->info("bench-local: {} env steps in {:.1f} s = {:.1f} env steps/s (act {:.1f}s, reward {:.1f}s, "
-              "update {:.1f}s)",
-              result.env_steps, result.seconds, result.env_steps_per_s, result.act_seconds,
-              result.reward_seconds, result.update_seconds);
+  Log()->info(
+      "bench-local: {} env steps in {:.1f} s = {:.1f} env steps/s (act {:.1f}s, reward {:.1f}s, "
+      "update {:.1f}s)",
+      result.env_steps, result.seconds, result.env_steps_per_s, result.act_seconds, result.reward_seconds,
+      result.update_seconds);
   return result;
 }
 

@@ -46,14 +46,13 @@ void AddFile(const std::string& dir, const std::string& role, const std::string&
 
 }  // namespace
 
-std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state,
-                            policy::PolicyNet& net, const ppo::PpoTrainer& trainer, int keep) {
+std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state, policy::PolicyNet& net,
+                            const ppo::PpoTrainer& trainer, int keep) {
   const std::string sub = IterName(state.iteration);
   const std::string path = dir + "/" + sub;
   MakeDirs(path);
   policy::SavePolicy(net, path + "/policy.blob",
-                     {{"policy_version", std::to_string(state.policy_version)},
-                      {"run_id", state.run_id}});
+                     {{"policy_version", std::to_string(state.policy_version)}, {"run_id", state.run_id}});
   trainer.Save(path);
   lift::checkpoint::CheckpointManifest m;
   m.set_run_id(state.run_id);
@@ -120,8 +119,7 @@ Result<LoadedCheckpoint> LoadCheckpointAt(const std::string& path) {
     auto bytes = ReadFile(path + "/" + f.path());
     if (!bytes.ok()) return bytes.status();
     if (Hash64(*bytes) != f.content_hash() || bytes->size() != f.bytes()) {
-      return Status::InvalidArgument("checkpoint file " + path + "/" + f.path() +
-                                     " does not match its manifest hash");
+      return Status::InvalidArgument("checkpoint file " + path + "/" + f.path() + " does not match its manifest hash");
     }
   }
   auto net = policy::LoadPolicy(path + "/policy.blob");
@@ -161,8 +159,8 @@ Result<LoadedCheckpoint> LoadLatestCheckpoint(const std::string& dir) {
     if (latest.ok() && c == *latest) continue;
     auto loaded = LoadCheckpointAt(c);
     if (loaded.ok()) {
-      Log()->warn("latest checkpoint unusable ({}); resuming from the newest good one, {}",
-                  first_failure.ToString(), c);
+      Log()->warn("latest checkpoint unusable ({}); resuming from the newest good one, {}", first_failure.ToString(),
+                  c);
       return loaded;
     }
     Log()->warn("checkpoint {} unusable too: {}", c, loaded.status().ToString());

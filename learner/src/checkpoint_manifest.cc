@@ -36,8 +36,7 @@ Result<checkpoint::CheckpointManifest> ParseCheckpointManifest(const std::string
   std::set<std::string> paths;
   for (const auto& f : m.files()) {
     const std::string& p = f.path();
-    if (p.empty() || p == "." || p == ".." || p.find('/') != std::string::npos ||
-        p.find('\0') != std::string::npos) {
+    if (p.empty() || p == "." || p == ".." || p.find('/') != std::string::npos || p.find('\0') != std::string::npos) {
       return Status::InvalidArgument("manifest names a file outside its directory: '" + p + "'");
     }
     if (!paths.insert(p).second) return Status::InvalidArgument("manifest lists '" + p + "' twice");

@@ -24,8 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!parsed.ok()) return 0;
   std::set<std::string> paths;
   for (const auto& f : parsed->files()) {
-    Require(!f.path().empty() && f.path().find('/') == std::string::npos && f.path() != "..",
-            "only plain file names");
+    Require(!f.path().empty() && f.path().find('/') == std::string::npos && f.path() != "..", "only plain file names");
     Require(paths.insert(f.path()).second, "distinct file names");
   }
   for (const char* required : lift::learner::kCheckpointFiles) Require(paths.count(required) == 1, "required files");

@@ -23,9 +23,8 @@ namespace {
 class CheckpointTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = (std::filesystem::temp_directory_path() /
-            ("lift_checkpoint_test_" + std::to_string(getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
+    dir_ = (std::filesystem::temp_directory_path() / ("lift_checkpoint_test_" + std::to_string(getpid()) + "_" +
+                                                      ::testing::UnitTest::GetInstance()->current_test_info()->name()))
                .string();
     std::filesystem::remove_all(dir_);
   }
@@ -86,7 +85,7 @@ TEST_F(CheckpointTest, AWriteErrorAtAnyPointKeepsThePreviousCheckpoint) {
     ++points;
     EXPECT_EQ(LatestIteration(), 1u) << "failure at write " << n;
   }
-  EXPECT_EQ(points, 5);  // policy, optimizer, PPO state, manifest, latest
+  EXPECT_EQ(points, 5);              // policy, optimizer, PPO state, manifest, latest
   EXPECT_EQ(LatestIteration(), 7u);  // the loop's last checkpoint succeeded
   // Retention (keep 3) removed the four incomplete attempts and kept iter 1,
   // iter 6 (complete: only its `latest` write failed) and iter 7.

@@ -19,8 +19,8 @@ reward::StabilizationOptions StabilizationFromConfig(const config::Stabilization
 Result<world::Counters> CountersFromFlat(const std::vector<int32_t>& flat) {
   const auto& names = world::Counters::FlatNames();
   if (flat.size() != names.size()) {
-    return Status::InvalidArgument("success_counters has " + std::to_string(flat.size()) +
-                                   " entries, expected " + std::to_string(names.size()));
+    return Status::InvalidArgument("success_counters has " + std::to_string(flat.size()) + " entries, expected " +
+                                   std::to_string(names.size()));
   }
   world::Counters c;
   for (size_t i = 0; i < names.size(); ++i) {

@@ -21,18 +21,14 @@ std::string DroppedCounter(const std::string& reason) { return "dropped." + reas
 
 const std::vector<std::string>& AllDropReasons() {
   static const std::vector<std::string> reasons = {
-      "no_reward",    "stale",         "version_ahead", "episode_gap",  "episode_timeout",
-      "actor_restarted", "bad_episode", "unknown_task",  "surplus",      "superseded",
-      "overflow",     "bad_size",      "bad_value",     "wrong_run"};
+      "no_reward",    "stale",   "version_ahead", "episode_gap", "episode_timeout", "actor_restarted", "bad_episode",
+      "unknown_task", "surplus", "superseded",    "overflow",    "bad_size",        "bad_value",       "wrong_run"};
   return reasons;
 }
 
-Joiner::Joiner(const JoinerOptions& options, Counters* counters)
-    : options_(options), counters_(counters) {}
+Joiner::Joiner(const JoinerOptions& options, Counters* counters) : options_(options), counters_(counters) {}
 
-bool Joiner::Stale(uint64_t version) const {
-  return version + options_.max_policy_lag < version_;
-}
+bool Joiner::Stale(uint64_t version) const { return version + options_.max_policy_lag < version_; }
 
 void Joiner::Drop(const std::string& reason, uint64_t n) {
   if (n > 0) counters_->Add(DroppedCounter(reason), n);
@@ -43,9 +39,7 @@ void Joiner::DropInvalid(const std::string& reason) {
   Drop(reason);
 }
 
-void Joiner::Finish(const SegmentKey& key, Finished how, Clock::time_point now) {
-  finished_[key] = {how, now};
-}
+void Joiner::Finish(const SegmentKey& key, Finished how, Clock::time_point now) { finished_[key] = {how, now}; }
 
 void Joiner::NoteIncarnation(uint32_t actor_id, uint64_t incarnation, Clock::time_point now) {
   auto it = incarnation_.find(actor_id);
@@ -53,8 +47,7 @@ void Joiner::NoteIncarnation(uint32_t actor_id, uint64_t incarnation, Clock::tim
   const bool restarted = it != incarnation_.end();
   incarnation_[actor_id] = incarnation;
   if (!restarted) return;
-  Log()->warn("actor {} restarted (incarnation {:016x}): dropping its unfinished work", actor_id,
-              incarnation);
+  Log()->warn("actor {} restarted (incarnation {:016x}): dropping its unfinished work", actor_id, incarnation);
   // The old process is gone: what it left half-done never completes.
   for (auto e = episodes_.begin(); e != episodes_.end();) {
     if (e->first.actor_id == actor_id && e->first.incarnation != incarnation) {
@@ -121,8 +114,7 @@ void Joiner::AddReward(SegmentReward reward, Clock::time_point now) {
   const SegmentKey key = reward.key;
   auto f = finished_.find(key);
   if (f != finished_.end()) {
-    counters_->Add(f->second.first == Finished::kJoined ? "ignored.duplicate_reward"
-                                                        : "ignored.late_reward");
+    counters_->Add(f->second.first == Finished::kJoined ? "ignored.duplicate_reward" : "ignored.late_reward");
     return;
   }
   if (rewards_.count(key)) {
@@ -186,8 +178,8 @@ void Joiner::TryComplete(const EpisodeKey& ekey, Clock::time_point now) {
     Segment& s = joined.segment;
     const bool last = static_cast<int64_t>(index) == ep.last_index;
     const size_t frame = static_cast<size_t>(s.height) * s.width * 3;
-    if (s.first_step != step || s.task_id != out.task_id || s.height != out.height ||
-        s.width != out.width || s.observations.size() != frame * s.num_steps) {
+    if (s.first_step != step || s.task_id != out.task_id || s.height != out.height || s.width != out.width ||
+        s.observations.size() != frame * s.num_steps) {
       consistent = false;
       break;
     }
@@ -224,8 +216,7 @@ void Joiner::TryComplete(const EpisodeKey& ekey, Clock::time_point now) {
   complete_.push_back(std::move(out));
 }
 
-void Joiner::DropEpisode(const EpisodeKey& ekey, const std::string& reason,
-                         Clock::time_point now) {
+void Joiner::DropEpisode(const EpisodeKey& ekey, const std::string& reason, Clock::time_point now) {
   broken_[ekey] = now;
   auto it = episodes_.find(ekey);
   if (it != episodes_.end()) {
@@ -302,13 +293,9 @@ size_t Joiner::PendingSegments() const {
 }
 
 IterationBatch::IterationBatch(std::vector<std::string> task_ids, bool async, Counters* counters)
-    : task_ids_(std::move(task_ids)),
-      known_(task_ids_.begin(), task_ids_.end()),
-      async_(async),
-      counters_(counters) {}
+    : task_ids_(std::move(task_ids)), known_(task_ids_.begin(), task_ids_.end()), async_(async), counters_(counters) {}
 
-void IterationBatch::Offer(JoinedEpisode episode, uint64_t current_version,
-                           uint32_t max_policy_lag) {
+void IterationBatch::Offer(JoinedEpisode episode, uint64_t current_version, uint32_t max_policy_lag) {
   const uint64_t n = episode.num_segments;
   if (!known_.count(episode.task_id)) {
     counters_->Add(DroppedCounter("unknown_task"), n);

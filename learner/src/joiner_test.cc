@@ -13,9 +13,9 @@ constexpr int kH = 4, kW = 4;
 constexpr size_t kFrame = kH * kW * 3;
 
 // Segment `index` of an episode of `lengths` steps per segment.
-Segment MakeSegment(uint32_t actor, uint32_t env, uint64_t inc, uint64_t seq, uint64_t episode,
-                    uint32_t index, const std::vector<uint32_t>& lengths, uint64_t version = 0,
-                    const std::string& task = "milk_cow/1", uint8_t final_flag = 2) {
+Segment MakeSegment(uint32_t actor, uint32_t env, uint64_t inc, uint64_t seq, uint64_t episode, uint32_t index,
+                    const std::vector<uint32_t>& lengths, uint64_t version = 0, const std::string& task = "milk_cow/1",
+                    uint8_t final_flag = 2) {
   Segment s;
   s.key = {actor, env, inc, seq};
   s.task_id = task;
@@ -146,13 +146,13 @@ TEST(Joiner, DuplicatesAreIgnored) {
   auto t0 = Clock::now();
   Segment s0 = MakeSegment(0, 0, 1, 0, 1, 0, lengths);
   j.AddSegment(s0, t0);
-  j.AddSegment(s0, t0);              // duplicate while pending
+  j.AddSegment(s0, t0);  // duplicate while pending
   j.AddReward(MakeReward(s0), t0);
-  j.AddReward(MakeReward(s0), t0);   // duplicate after the join
-  j.AddSegment(s0, t0);              // duplicate after the join
+  j.AddReward(MakeReward(s0), t0);  // duplicate after the join
+  j.AddSegment(s0, t0);             // duplicate after the join
   Segment s1 = MakeSegment(0, 0, 1, 1, 1, 1, lengths);
   j.AddReward(MakeReward(s1), t0);
-  j.AddReward(MakeReward(s1), t0);   // duplicate while pending (two reward servers)
+  j.AddReward(MakeReward(s1), t0);  // duplicate while pending (two reward servers)
   j.AddSegment(s1, t0);
   auto eps = j.TakeEpisodes();
   ASSERT_EQ(eps.size(), 1u);
@@ -206,7 +206,7 @@ TEST(Joiner, ActorRestartDropsTheOldIncarnation) {
   const std::vector<uint32_t> lengths = {2, 2};
   Segment a = MakeSegment(4, 0, 111, 0, 1, 0, lengths);
   j.AddReward(MakeReward(a), t0);
-  j.AddSegment(a, t0);                                   // joined, waits for segment 1
+  j.AddSegment(a, t0);                                         // joined, waits for segment 1
   j.AddSegment(MakeSegment(4, 1, 111, 0, 2, 0, lengths), t0);  // unjoined
   EXPECT_EQ(j.PendingSegments(), 2u);
   j.AddSegment(MakeSegment(4, 0, 222, 0, 1, 0, lengths), t0);  // new process

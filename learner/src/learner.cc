@@ -1,5 +1,5 @@
-#include "lift/apt/intrinsic_reward.h"
 #include "lift/learner/learner.h"
+#include "lift/apt/intrinsic_reward.h"
 
 #include <algorithm>
 #include <atomic>
@@ -14,13 +14,13 @@
 #include <torch/torch.h>
 
 #include "lift/common/config.h"
-#include "lift/common/time.h"
 #include "lift/common/counters.h"
 #include "lift/common/files.h"
 #include "lift/common/logging.h"
 #include "lift/common/metrics.h"
 #include "lift/common/progress.h"
 #include "lift/common/tensor_blob.h"
+#include "lift/common/time.h"
 #include "lift/common/workers.h"
 #include "lift/dds/checks.h"
 #include "lift/dds/endpoint.h"
@@ -42,11 +42,8 @@ namespace lift::learner {
 
 namespace {
 
-
 using std::chrono::duration;
 using std::chrono::duration_cast;
-
-
 
 }  // namespace
 
@@ -75,8 +72,7 @@ void ValidateLearnerConfig(const config::RunConfig& cfg, const ConfigSource& sou
   if (cfg.reward().window() < 2) {
     throw ConfigError(source.Where("reward.window"), "must be >= 2");
   }
-  if (const std::string why = reward::ValidateStabilization(
-          StabilizationFromConfig(cfg.reward().stabilization()));
+  if (const std::string why = reward::ValidateStabilization(StabilizationFromConfig(cfg.reward().stabilization()));
       !why.empty()) {
     throw ConfigError(source.Where("reward.stabilization"), why);
   }
@@ -98,9 +94,8 @@ policy::PolicyNet LoadPrior(const config::RunConfig& cfg) {
                 cfg.learner().policy().init_seed());
     return policy::PolicyNet(cfg.learner().policy());
   }
-  const std::string path = cfg.learner().prior_path().empty()
-                               ? cfg.run_dir() + "/../models/prior.blob"
-                               : cfg.learner().prior_path();
+  const std::string path =
+      cfg.learner().prior_path().empty() ? cfg.run_dir() + "/../models/prior.blob" : cfg.learner().prior_path();
   auto loaded = policy::LoadPolicy(path);
   if (!loaded.ok()) {
     throw std::runtime_error("behaviour prior " + path + ": " + loaded.status().ToString() +
@@ -140,14 +135,14 @@ struct Learner::Impl {
   bool SaveCheckpoint(const char* when);
   void QueueWeights(bool last = false);  // last: no iteration follows
   void OnEmbedding(const lift_msgs_TaskEmbedding& e);
-  void OfferCompleted(Clock::time_point now);  // REQUIRES mu
+  void OfferCompleted(Clock::time_point now);      // REQUIRES mu
   std::map<std::string, double> CounterMetrics();  // REQUIRES mu
 
   // Run's steps, one iteration at a time.
   struct Collected {
     std::vector<JoinedEpisode> joined;
     std::map<std::string, std::vector<float>> instructions;  // task_id -> phi_T
-    bool partial = false;                                     // the deadline came first
+    bool partial = false;                                    // the deadline came first
     Clock::time_point joined_at;
   };
   struct Built {
@@ -212,7 +207,7 @@ struct Learner::Impl {
   std::unique_ptr<Arrivals> arrivals;  // feeds `joiner`
   std::unique_ptr<IterationBatch> batch;
   std::map<std::string, std::vector<float>> embeddings;  // task_id -> phi_T
-  std::optional<Clock::time_point> batch_started;         // first episode of the iteration
+  std::optional<Clock::time_point> batch_started;        // first episode of the iteration
 
   // Publishing.
   std::mutex pub_mu;
@@ -241,8 +236,7 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
       lag(sync ? 0 : c.learner().max_policy_lag()),
       checkpoint_dir(c.learner().checkpoint_dir().empty() ? c.run_dir() + "/checkpoints"
                                                           : c.learner().checkpoint_dir()),
-      metrics_dir(c.learner().metrics_dir().empty() ? c.run_dir() + "/metrics"
-                                                    : c.learner().metrics_dir()),
+      metrics_dir(c.learner().metrics_dir().empty() ? c.run_dir() + "/metrics" : c.learner().metrics_dir()),
       incarnation(dds::ProcessIncarnation()) {
   task_ids = tasks::TrainingTaskIds(cfg);
   stabilization = StabilizationFromConfig(cfg.reward().stabilization());
@@ -270,9 +264,8 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
   }
   const auto& pc = net->config();
   if (pc.height() != cfg.world().height() || pc.width() != cfg.world().width()) {
-    throw std::runtime_error("policy frame size " + std::to_string(pc.height()) + "x" +
-                             std::to_string(pc.width()) + " differs from world " +
-                             std::to_string(cfg.world().height()) + "x" +
+    throw std::runtime_error("policy frame size " + std::to_string(pc.height()) + "x" + std::to_string(pc.width()) +
+                             " differs from world " + std::to_string(cfg.world().height()) + "x" +
                              std::to_string(cfg.world().width()));
   }
   trainer = std::make_unique<ppo::PpoTrainer>(net, cfg.learner().ppo());
@@ -282,8 +275,8 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
     start_version = resumed->state.policy_version;
     start_iteration = resumed->state.iteration;
     env_steps_total = resumed->state.env_steps;
-    Log()->info("resumed {}: iteration {}, version {}, KL coefficient {:.5f}", resumed->path,
-                start_iteration, start_version, trainer->kl_coefficient());
+    Log()->info("resumed {}: iteration {}, version {}, KL coefficient {:.5f}", resumed->path, start_iteration,
+                start_version, trainer->kl_coefficient());
   }
   version = start_version;
   iteration = start_iteration;
@@ -294,10 +287,10 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
   jo.max_policy_lag = lag;
   jo.max_pending_segments = cfg.learner().max_pending_segments();
   joiner = std::make_unique<Joiner>(jo, &counters);
-  arrivals = std::make_unique<Arrivals>(
-      ArrivalLimits{run_id, world::NumActions(), static_cast<int>(net->config().height()),
-                    static_cast<int>(net->config().width())},
-      joiner.get(), &counters);
+  arrivals =
+      std::make_unique<Arrivals>(ArrivalLimits{run_id, world::NumActions(), static_cast<int>(net->config().height()),
+                                               static_cast<int>(net->config().width())},
+                                 joiner.get(), &counters);
   joiner->SetPolicyVersion(start_version);
   batch = std::make_unique<IterationBatch>(task_ids, !sync, &counters);
 
@@ -310,8 +303,7 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
   embeddings_reader = std::make_unique<dds::Reader<lift_msgs_TaskEmbedding>>(pp, dds::RunPartition(run_id));
   model_writer = std::make_unique<dds::Writer<lift_msgs_Model>>(pp, dds::RunPartition(run_id));
   weights_writer = std::make_unique<dds::Writer<lift_msgs_Weights>>(pp, dds::RunPartition(run_id));
-  status = std::make_unique<dds::StatusPublisher>(pp, run_id, "learner", 0,
-                                                  FromSeconds(cfg.dds().status_period_s()));
+  status = std::make_unique<dds::StatusPublisher>(pp, run_id, "learner", 0, FromSeconds(cfg.dds().status_period_s()));
   status->SetProvider([this](dds::StatusReport* r) {
     r->policy_version = version.load();
     r->values["iteration"] = static_cast<double>(iteration.load());
@@ -324,9 +316,8 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
       if (r->values.size() < 60) r->values[name] = static_cast<double>(v);
     }
   });
-  Log()->info("learner: run '{}', {} training tasks, mode {}{}, {} iterations, incarnation {:016x}",
-              run_id, task_ids.size(), sync ? "sync" : "async",
-              sync ? "" : " (max_policy_lag " + std::to_string(lag) + ")",
+  Log()->info("learner: run '{}', {} training tasks, mode {}{}, {} iterations, incarnation {:016x}", run_id,
+              task_ids.size(), sync ? "sync" : "async", sync ? "" : " (max_policy_lag " + std::to_string(lag) + ")",
               cfg.learner().iterations(), incarnation);
 }
 
@@ -387,15 +378,11 @@ void Learner::Impl::ReceiveLoop() {
         if (*n == 0) return;
       }
     };
-    take_all(*embeddings_reader, [&](const lift_msgs_TaskEmbedding& e, const dds_sample_info_t&) {
-      OnEmbedding(e);
-    });
-    take_all(*rewards, [&](const lift_msgs_Reward& r, const dds_sample_info_t&) {
-      arrivals->OnReward(r, Clock::now());
-    });
-    take_all(*trajectories, [&](const lift_msgs_Trajectory& t, const dds_sample_info_t&) {
-      arrivals->OnTrajectory(t, Clock::now());
-    });
+    take_all(*embeddings_reader, [&](const lift_msgs_TaskEmbedding& e, const dds_sample_info_t&) { OnEmbedding(e); });
+    take_all(*rewards,
+             [&](const lift_msgs_Reward& r, const dds_sample_info_t&) { arrivals->OnReward(r, Clock::now()); });
+    take_all(*trajectories,
+             [&](const lift_msgs_Trajectory& t, const dds_sample_info_t&) { arrivals->OnTrajectory(t, Clock::now()); });
     const auto now = Clock::now();
     joiner->Expire(now);
     OfferCompleted(now);
@@ -431,14 +418,17 @@ void Learner::Impl::PublishLoop() {
       }
     }
     if (weights) {
-      const wire::Weights w{"policy", run_id, weights->first, incarnation, weights->second.content_hash,
+      const wire::Weights w{"policy",
+                            run_id,
+                            weights->first,
+                            incarnation,
+                            weights->second.content_hash,
                             std::vector<uint8_t>(weights->second.bytes.begin(), weights->second.bytes.end())};
       if (Status s = weights_writer->Write(wire::ToSample(w).sample); !s.ok()) {
         Log()->error("Weights v{} write failed: {}", w.version, s.ToString());
         counters.Add("weights_write_errors");
       } else {
-        Log()->debug("Weights v{} published ({:.2f} MB)", w.version,
-                     weights->second.bytes.size() / 1e6);
+        Log()->debug("Weights v{} published ({:.2f} MB)", w.version, weights->second.bytes.size() / 1e6);
       }
     }
     {
@@ -458,8 +448,8 @@ bool Learner::Impl::SaveCheckpoint(const char* when) {
   st.kl_coefficient = trainer->kl_coefficient();
   st.config_textproto = ConfigToText(cfg);
   try {
-    const std::string path = WriteCheckpoint(checkpoint_dir, st, net, *trainer,
-                                             static_cast<int>(cfg.learner().keep_checkpoints()));
+    const std::string path =
+        WriteCheckpoint(checkpoint_dir, st, net, *trainer, static_cast<int>(cfg.learner().keep_checkpoints()));
     Log()->info("checkpoint {}{}", path, when);
     return true;
   } catch (const std::exception& e) {
@@ -509,7 +499,7 @@ std::map<std::string, double> Learner::Impl::CounterMetrics() {
 }
 
 std::optional<Learner::Impl::Collected> Learner::Impl::CollectEpisodes(Clock::time_point iter_start,
-                                                                      double iteration_deadline) {
+                                                                       double iteration_deadline) {
   Collected c;
   std::unique_lock<std::mutex> lock(mu);
   auto last_log = Clock::now();
@@ -525,17 +515,19 @@ std::optional<Learner::Impl::Collected> Learner::Impl::CollectEpisodes(Clock::ti
       // episode (an iteration of zero episodes is no progress), so say
       // what is missing instead.
       last_log = now;
-      Log()->warn("iteration {}: no episode yet after {:.0f} s (pending segments {}, unjoined "
-                  "rewards {}): are the actors and reward servers of run '{}' up? "
-                  "(lift-monitor status)",
-                  iteration.load() + 1, Seconds(now - iter_start), joiner->PendingSegments(),
-                  joiner->unjoined_rewards(), run_id);
+      Log()->warn(
+          "iteration {}: no episode yet after {:.0f} s (pending segments {}, unjoined "
+          "rewards {}): are the actors and reward servers of run '{}' up? "
+          "(lift-monitor status)",
+          iteration.load() + 1, Seconds(now - iter_start), joiner->PendingSegments(), joiner->unjoined_rewards(),
+          run_id);
     } else if (Seconds(now - last_log) > 30) {
       last_log = now;
-      Log()->info("iteration {}: {}/{} episodes (pending segments {}, unjoined rewards {}), "
-                  "waiting (deadline {:.0f} s after the first episode)",
-                  iteration.load() + 1, batch->size(), batch->num_tasks(),
-                  joiner->PendingSegments(), joiner->unjoined_rewards(), iteration_deadline);
+      Log()->info(
+          "iteration {}: {}/{} episodes (pending segments {}, unjoined rewards {}), "
+          "waiting (deadline {:.0f} s after the first episode)",
+          iteration.load() + 1, batch->size(), batch->num_tasks(), joiner->PendingSegments(),
+          joiner->unjoined_rewards(), iteration_deadline);
     }
     batch_cv.wait_for(lock, std::chrono::milliseconds(200));
   }
@@ -547,8 +539,8 @@ std::optional<Learner::Impl::Collected> Learner::Impl::CollectEpisodes(Clock::ti
   c.joined_at = Clock::now();
   if (c.partial) {
     counters.Add("iterations.partial");
-    Log()->warn("iteration {}: deadline passed with {}/{} episodes; training on those",
-                iteration.load() + 1, c.joined.size(), task_ids.size());
+    Log()->warn("iteration {}: deadline passed with {}/{} episodes; training on those", iteration.load() + 1,
+                c.joined.size(), task_ids.size());
   }
   return c;
 }
@@ -569,8 +561,8 @@ Learner::Impl::Built Learner::Impl::BuildPpoBatch(Collected& collected, uint64_t
                                         static_cast<int>(net->config().width()));
         !s.ok()) {
       counters.Add("ppo.invalid_episodes");
-      Log()->warn("iteration {}: an episode of task {} dropped before PPO: {}", iteration.load() + 1,
-                  p.task_id, s.message());
+      Log()->warn("iteration {}: an episode of task {} dropped before PPO: {}", iteration.load() + 1, p.task_id,
+                  s.message());
       continue;
     }
     b.episodes.push_back(std::move(p));
@@ -621,9 +613,8 @@ ppo::UpdateStats Learner::Impl::UpdatePolicy(const std::vector<ppo::Episode>& ep
 }
 
 std::map<std::string, double> Learner::Impl::IterationMetrics(const Built& b, bool partial,
-                                                               const ppo::UpdateStats& stats,
-                                                               const IterationTimes& t,
-                                                               std::map<std::string, double> m) {
+                                                              const ppo::UpdateStats& stats, const IterationTimes& t,
+                                                              std::map<std::string, double> m) {
   m["policy_version"] = static_cast<double>(version.load());
   m["reward/raw_mean"] = b.PerStep(b.raw_sum);
   if (intrinsic) {
@@ -699,8 +690,7 @@ LearnerResult Learner::Impl::Run() {
     pending_model = EncodeTensors(net->FrozenNamed(), {{"kind", "lift.policy.prior"}});
   }
   workers.Spawn("publish", [this] { PublishLoop(); });
-  if (Status s = weights_writer->WaitForReaders(1, FromSeconds(cfg.learner().weights_match_wait_s()));
-      !s.ok()) {
+  if (Status s = weights_writer->WaitForReaders(1, FromSeconds(cfg.learner().weights_match_wait_s())); !s.ok()) {
     Log()->info("no actor matched yet; Model and Weights wait for them (transient-local)");
   }
   QueueWeights();
@@ -746,8 +736,8 @@ LearnerResult Learner::Impl::Run() {
       counts = CounterMetrics();
       steps_received = counters.Get("env_steps.received");
     }
-    const bool stops_after = cfg.learner().stop_after() > 0 &&
-                             iteration + 1 - first_iteration >= cfg.learner().stop_after();
+    const bool stops_after =
+        cfg.learner().stop_after() > 0 && iteration + 1 - first_iteration >= cfg.learner().stop_after();
     QueueWeights(iteration + 1 >= total || stops_after);
     ++iteration;
     env_steps_total += static_cast<uint64_t>(built.steps);
@@ -764,8 +754,7 @@ LearnerResult Learner::Impl::Run() {
     times.batch_s = Seconds(built.built_at - collected->joined_at);
     times.prepare_s = stats.encode_seconds;
     times.epochs_s = std::max(0.0, Seconds(updated_at - built.built_at) - times.prepare_s);
-    times.other_s =
-        std::max(0.0, times.iteration_s - times.wait_s - times.batch_s - times.prepare_s - times.epochs_s);
+    times.other_s = std::max(0.0, times.iteration_s - times.wait_s - times.batch_s - times.prepare_s - times.epochs_s);
     times.env_rate = static_cast<double>(steps_received - steps_at_last) / std::max(1e-9, times.iteration_s);
     times.samples_rate = stats.seconds > 0 ? stats.samples / stats.seconds : 0;
     iter_start = now;
@@ -780,16 +769,16 @@ LearnerResult Learner::Impl::Run() {
 
     const double elapsed = Seconds(now - run_start);
     const double per_iter = elapsed / static_cast<double>(iteration - first_iteration);
-    Log()->info("iteration {}/{} v{} | env steps/s {:.1f} | reward raw {:.3f} stabilized return {:.4f} | "
-                "success (train) {:.2f} | rewarded {}/{} successes, {} failures | kl prior {:.4f} "
-                "old {:.4f} | {} eps {:.1f}s (wait {:.0f}% batch {:.0f}% prep {:.0f}% epochs {:.0f}%) | ETA {}",
-                iteration.load(), total, version.load(), times.env_rate, built.PerStep(built.raw_sum),
-                built.PerEpisode(built.return_sum), built.PerEpisode(built.successes), agreement.rewarded_successes,
-                agreement.successes(), agreement.rewarded_failures, stats.kl_prior,
-                stats.kl_old, built.episodes.size(), times.iteration_s, 100 * times.wait_s / times.total_s(),
-                100 * times.batch_s / times.total_s(), 100 * times.prepare_s / times.total_s(),
-                100 * times.epochs_s / times.total_s(),
-                FormatDuration(per_iter * static_cast<double>(total - iteration)));
+    Log()->info(
+        "iteration {}/{} v{} | env steps/s {:.1f} | reward raw {:.3f} stabilized return {:.4f} | "
+        "success (train) {:.2f} | rewarded {}/{} successes, {} failures | kl prior {:.4f} "
+        "old {:.4f} | {} eps {:.1f}s (wait {:.0f}% batch {:.0f}% prep {:.0f}% epochs {:.0f}%) | ETA {}",
+        iteration.load(), total, version.load(), times.env_rate, built.PerStep(built.raw_sum),
+        built.PerEpisode(built.return_sum), built.PerEpisode(built.successes), agreement.rewarded_successes,
+        agreement.successes(), agreement.rewarded_failures, stats.kl_prior, stats.kl_old, built.episodes.size(),
+        times.iteration_s, 100 * times.wait_s / times.total_s(), 100 * times.batch_s / times.total_s(),
+        100 * times.prepare_s / times.total_s(), 100 * times.epochs_s / times.total_s(),
+        FormatDuration(per_iter * static_cast<double>(total - iteration)));
 
     // 6. Checkpoint (a failed write is retried at the next iteration).
     const uint32_t every = cfg.learner().checkpoint_every();
@@ -808,10 +797,11 @@ LearnerResult Learner::Impl::Run() {
   {
     std::lock_guard<std::mutex> lock(mu);
     auto c = CounterMetrics();
-    Log()->info("segments: received {:.0f} used {:.0f} dropped {:.0f} pending {:.0f} | sequence gaps {:.0f} "
-                "before first {:.0f}",
-                c["segments/received"], c["segments/used"], c["segments/dropped"], c["segments/pending"],
-                c["segments/seq_gaps"], c["segments/seq_before_first"]);
+    Log()->info(
+        "segments: received {:.0f} used {:.0f} dropped {:.0f} pending {:.0f} | sequence gaps {:.0f} "
+        "before first {:.0f}",
+        c["segments/received"], c["segments/used"], c["segments/dropped"], c["segments/pending"],
+        c["segments/seq_gaps"], c["segments/seq_before_first"]);
     for (const auto& [name, value] : c) {
       if (name.rfind("dropped/", 0) == 0 && value > 0) Log()->info("  {} {:.0f}", name, value);
     }

@@ -6,9 +6,7 @@
 
 namespace lift::learner {
 
-size_t LearningSummary::Window() const {
-  return std::clamp<size_t>(outcomes_.size() / 4, 1, 10);
-}
+size_t LearningSummary::Window() const { return std::clamp<size_t>(outcomes_.size() / 4, 1, 10); }
 
 IterationOutcome LearningSummary::Mean(size_t begin, size_t end) const {
   IterationOutcome m;
@@ -28,9 +26,7 @@ IterationOutcome LearningSummary::Mean(size_t begin, size_t end) const {
   return m;
 }
 
-IterationOutcome LearningSummary::First() const {
-  return Mean(0, std::min(Window(), outcomes_.size()));
-}
+IterationOutcome LearningSummary::First() const { return Mean(0, std::min(Window(), outcomes_.size())); }
 
 IterationOutcome LearningSummary::Last() const {
   const size_t w = std::min(Window(), outcomes_.size());
@@ -43,14 +39,12 @@ std::string LearningSummary::ToString() const {
   const uint64_t n = outcomes_.size();
   const IterationOutcome a = First();
   const IterationOutcome b = Last();
-  auto ratio = [](int num, int den) {
-    return den > 0 ? fmt::format("{:.2f}", double(num) / den) : std::string("n/a");
-  };
+  auto ratio = [](int num, int den) { return den > 0 ? fmt::format("{:.2f}", double(num) / den) : std::string("n/a"); };
   return fmt::format(
       "learning: iterations {}-{} vs {}-{} | reward raw {:.3f} -> {:.3f} | stabilized return {:.4f} -> {:.4f} | "
       "success (train) {:.3f} -> {:.3f} | reward recall {} -> {} precision {} -> {}",
-      first_iteration_, first_iteration_ + w - 1, first_iteration_ + n - w, first_iteration_ + n - 1,
-      a.raw_reward, b.raw_reward, a.stabilized_return, b.stabilized_return, a.success, b.success,
+      first_iteration_, first_iteration_ + w - 1, first_iteration_ + n - w, first_iteration_ + n - 1, a.raw_reward,
+      b.raw_reward, a.stabilized_return, b.stabilized_return, a.success, b.success,
       ratio(a.rewarded_successes, a.successes), ratio(b.rewarded_successes, b.successes),
       ratio(a.rewarded_successes, a.rewarded), ratio(b.rewarded_successes, b.rewarded));
 }

@@ -93,12 +93,12 @@ FileBackend::FileBackend(const std::string& path) : path_(path) {
         key_column = f[0];
         continue;
       }
-      throw std::runtime_error(where + ": expected a header line 'task,instruction' or "
+      throw std::runtime_error(where +
+                               ": expected a header line 'task,instruction' or "
                                "'start_state,instruction' (optional third column 'negatives')");
     }
     if (f.size() < 2 || f.size() > 3 || f[0].empty() || f[1].empty()) {
-      throw std::runtime_error(where + ": expected " + key_column +
-                               ",instruction[,negatives] with non-empty fields");
+      throw std::runtime_error(where + ": expected " + key_column + ",instruction[,negatives] with non-empty fields");
     }
     ParsedReply reply;
     reply.target = f[1];
@@ -129,8 +129,8 @@ Result<BackendReply> FileBackend::Ask(const ProposalRequest& request) {
     found = &t->second;
   }
   if (found == nullptr) {
-    return Status::NotFound("no proposal for '" + request.start_state + "' (setup '" +
-                            request.setup + "') in " + path_);
+    return Status::NotFound("no proposal for '" + request.start_state + "' (setup '" + request.setup + "') in " +
+                            path_);
   }
   BackendReply reply;
   reply.text = "Target Task: " + found->target + ".";

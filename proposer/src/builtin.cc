@@ -82,12 +82,10 @@ const std::map<std::string, std::vector<EntityRule>>& ObjectRules() {
       {"water",
        {{"bucket", 75, {"fill the bucket with water", "collect water", "scoop up water"}},
         {"", 30, {"drink water", "swim in the water", "walk to the water"}}}},
-      {"wood",
-       {{"", 45, {"chop a tree", "collect logs", "collect wood", "cut down a tree"}}}},
+      {"wood", {{"", 45, {"chop a tree", "collect logs", "collect wood", "cut down a tree"}}}},
       {"log", {{"", 45, {"collect logs", "chop a tree"}}}},
       {"leaves",
-       {{"shears", 70, {"shear the leaves", "collect leaves"}},
-        {"", 30, {"break the leaves", "clear the leaves"}}}},
+       {{"shears", 70, {"shear the leaves", "collect leaves"}}, {"", 30, {"break the leaves", "clear the leaves"}}}},
       {"flower",
        {{"water bucket", 70, {"water the flower"}},
         {"bucket", 50, {"water the flower"}},
@@ -203,8 +201,7 @@ std::vector<Affordance> BuiltinProposer::Affordances(const SceneText& scene) con
   return unique;
 }
 
-std::string BuiltinProposer::Reply(const SceneText& scene, const std::string& key,
-                                   int attempt) const {
+std::string BuiltinProposer::Reply(const SceneText& scene, const std::string& key, int attempt) const {
   Rng rng(Mix(options_.seed) ^ Mix(Hash64(key + "|" + SceneSpec(scene))) ^
           Mix(0x51ed + static_cast<uint64_t>(attempt)));
   const std::vector<Affordance> all = Affordances(scene);
@@ -228,8 +225,7 @@ std::string BuiltinProposer::Reply(const SceneText& scene, const std::string& ke
     next = 1;
   }
   std::vector<std::string> negatives;
-  for (size_t i = next; i < all.size() && static_cast<int>(negatives.size()) < options_.num_negatives;
-       ++i) {
+  for (size_t i = next; i < all.size() && static_cast<int>(negatives.size()) < options_.num_negatives; ++i) {
     const std::string n = wording(all[i]);
     if (n != target) negatives.push_back(n);
   }

@@ -9,13 +9,11 @@
 namespace lift::proposer {
 namespace {
 
-SceneText Scene(std::vector<std::string> objects, std::vector<std::string> entities,
-                std::string item) {
+SceneText Scene(std::vector<std::string> objects, std::vector<std::string> entities, std::string item) {
   return SceneText{std::move(objects), std::move(entities), std::move(item)};
 }
 
-std::string Target(const BuiltinProposer& b, const SceneText& s, const std::string& key = "k",
-                   int attempt = 0) {
+std::string Target(const BuiltinProposer& b, const SceneText& s, const std::string& key = "k", int attempt = 0) {
   Result<ParsedReply> r = ParseReply(b.Reply(s, key, attempt));
   EXPECT_TRUE(r.ok()) << r.status().ToString();
   return r.ok() ? r->target : "";

@@ -28,13 +28,11 @@ struct MockResponse {
 };
 
 inline std::string ChatBody(const std::string& text) {
-  nlohmann::json j = {{"id", "chatcmpl-1"},
-                      {"object", "chat.completion"},
-                      {"choices",
-                       {{{"index", 0},
-                         {"message", {{"role", "assistant"}, {"content", text}}},
-                         {"finish_reason", "stop"}}}},
-                      {"usage", {{"prompt_tokens", 10}, {"completion_tokens", 5}}}};
+  nlohmann::json j = {
+      {"id", "chatcmpl-1"},
+      {"object", "chat.completion"},
+      {"choices", {{{"index", 0}, {"message", {{"role", "assistant"}, {"content", text}}}, {"finish_reason", "stop"}}}},
+      {"usage", {{"prompt_tokens", 10}, {"completion_tokens", 5}}}};
   return j.dump();
 }
 
@@ -65,8 +63,7 @@ class MockOpenAiServer {
         }
       }
       if (r.body.empty() && r.status == 200) {
-        r.body = req.path == "/v1/completions" ? CompletionBody(" milk a cow.")
-                                               : ChatBody("Target Task: milk a cow.");
+        r.body = req.path == "/v1/completions" ? CompletionBody(" milk a cow.") : ChatBody("Target Task: milk a cow.");
       }
       if (r.delay_s > 0) {
         std::this_thread::sleep_for(std::chrono::duration<double>(r.delay_s));
@@ -88,9 +85,7 @@ class MockOpenAiServer {
         res.set_content(r.body, "application/json");
         return;
       }
-      res.set_content(nlohmann::json{{"object", "list"},
-                                     {"data", {{{"id", model_}, {"object", "model"}}}}}
-                          .dump(),
+      res.set_content(nlohmann::json{{"object", "list"}, {"data", {{{"id", model_}, {"object", "model"}}}}}.dump(),
                       "application/json");
     });
     server_.Get("/health", [](const httplib::Request&, httplib::Response& res) {

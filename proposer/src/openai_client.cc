@@ -56,17 +56,14 @@ std::string Snippet(const std::string& s) {
   return out;
 }
 
-
 }  // namespace
 
 void ValidateOpenAiOptions(const OpenAiOptions& o) {
   if (o.base_url.rfind("http://", 0) != 0 && o.base_url.rfind("https://", 0) != 0) {
-    throw std::invalid_argument("openai.base_url '" + o.base_url +
-                                "' must start with http:// or https://");
+    throw std::invalid_argument("openai.base_url '" + o.base_url + "' must start with http:// or https://");
   }
   if (o.endpoint != "chat" && o.endpoint != "completions") {
-    throw std::invalid_argument("openai.endpoint '" + o.endpoint +
-                                "' must be \"chat\" or \"completions\"");
+    throw std::invalid_argument("openai.endpoint '" + o.endpoint + "' must be \"chat\" or \"completions\"");
   }
   if (o.request_timeout_s <= 0) throw std::invalid_argument("openai.request_timeout_s must be > 0");
   if (o.connect_timeout_s <= 0) throw std::invalid_argument("openai.connect_timeout_s must be > 0");
@@ -83,8 +80,7 @@ void ValidateOpenAiOptions(const OpenAiOptions& o) {
   if (o.max_tokens < 1 || o.max_tokens > 8192) {
     throw std::invalid_argument("openai.max_tokens must be in 1..8192");
   }
-  if (o.temperature < 0 || o.temperature > 2 || o.retry_temperature < 0 ||
-      o.retry_temperature > 2) {
+  if (o.temperature < 0 || o.temperature > 2 || o.retry_temperature < 0 || o.retry_temperature > 2) {
     throw std::invalid_argument("openai.temperature and retry_temperature must be in 0..2");
   }
   if (o.stop.size() > 4) throw std::invalid_argument("openai.stop holds at most 4 strings");
@@ -92,8 +88,7 @@ void ValidateOpenAiOptions(const OpenAiOptions& o) {
   if (!o.extra_body_json.empty()) {
     const auto j = nlohmann::json::parse(o.extra_body_json, nullptr, false);
     if (j.is_discarded() || !j.is_object()) {
-      throw std::invalid_argument("openai.extra_body_json must be a JSON object, got '" +
-                                  o.extra_body_json + "'");
+      throw std::invalid_argument("openai.extra_body_json must be a JSON object, got '" + o.extra_body_json + "'");
     }
   }
 }
@@ -116,9 +111,10 @@ OpenAiClient::OpenAiClient(const OpenAiOptions& options, Counters* counters)
   ValidateOpenAiOptions(options_);
   while (!options_.base_url.empty() && options_.base_url.back() == '/') options_.base_url.pop_back();
   if (SendsApiKeyInTheClear(options_)) {
-    Log("openai")->warn("the API key is sent unencrypted to {} (plain http:// to a host that is not "
-                        "loopback): use https://, or reach the server over loopback or an SSH tunnel",
-                        options_.base_url);
+    Log("openai")->warn(
+        "the API key is sent unencrypted to {} (plain http:// to a host that is not "
+        "loopback): use https://, or reach the server over loopback or an SSH tunnel",
+        options_.base_url);
   }
   GlobalInit();
 }
@@ -144,8 +140,8 @@ std::string OpenAiClient::Url(const std::string& path) const {
   return options_.base_url + "/" + path;
 }
 
-OpenAiClient::HttpResult OpenAiClient::Http(const std::string& method, const std::string& url,
-                                            const std::string& body, double timeout_s) {
+OpenAiClient::HttpResult OpenAiClient::Http(const std::string& method, const std::string& url, const std::string& body,
+                                            double timeout_s) {
   HttpResult result;
   CURL* curl = curl_easy_init();
   if (curl == nullptr) {
@@ -194,9 +190,8 @@ OpenAiClient::HttpResult OpenAiClient::Http(const std::string& method, const std
 
 bool OpenAiClient::AcquireSlot(Clock::time_point until) {
   std::unique_lock<std::mutex> lock(mutex_);
-  const bool got = wake_.wait_until(lock, until, [this] {
-    return cancelled_.load() || in_flight_ < options_.max_concurrent_requests;
-  });
+  const bool got = wake_.wait_until(
+      lock, until, [this] { return cancelled_.load() || in_flight_ < options_.max_concurrent_requests; });
   if (!got || cancelled_) return false;
   ++in_flight_;
   return true;
@@ -233,19 +228,16 @@ Status OpenAiClient::CheckHealth(const StopToken* stop) {
         if (j.is_object() && j.contains("data") && j["data"].is_array() && !j["data"].empty() &&
             j["data"][0].contains("id") && j["data"][0]["id"].is_string()) {
           model_ = j["data"][0]["id"].get<std::string>();
-          Log("openai")->info("model not configured: using '{}', the first listed by {}", model_,
-                              url);
+          Log("openai")->info("model not configured: using '{}', the first listed by {}", model_, url);
         } else if (path == "models") {
           return Status::Unavailable("LLM server at " + options_.base_url + ": GET " + url +
-                                     " lists no model (body: '" + Snippet(r.body) +
-                                     "'); set proposer.openai.model");
+                                     " lists no model (body: '" + Snippet(r.body) + "'); set proposer.openai.model");
         } else {
           return Status::Unavailable("proposer.openai.model is empty and " + url +
                                      " does not list models; set proposer.openai.model");
         }
       }
-      Log("openai")->info("LLM server {} is up (GET {} -> {}, model '{}')", options_.base_url, url,
-                          r.status, model_);
+      Log("openai")->info("LLM server {} is up (GET {} -> {}, model '{}')", options_.base_url, url, r.status, model_);
       return Status::Ok();
     }
     if (r.status == 0) {
@@ -257,8 +249,8 @@ Status OpenAiClient::CheckHealth(const StopToken* stop) {
     }
     if (Clock::now() >= until) break;
     if (polls == 1) {
-      Log("openai")->warn("LLM server {} not ready ({}); polling for up to {:.1f} s",
-                          options_.base_url, last, options_.health_timeout_s);
+      Log("openai")->warn("LLM server {} not ready ({}); polling for up to {:.1f} s", options_.base_url, last,
+                          options_.health_timeout_s);
     }
     // Short sleeps so a stop request is seen within 0.1 s.
     const auto next = Clock::now() + std::chrono::seconds(1);
@@ -267,10 +259,10 @@ Status OpenAiClient::CheckHealth(const StopToken* stop) {
     }
   }
   if (stopped()) return Status::Closed("health check stopped");
-  return Status::Unavailable("LLM server unreachable: GET " + url + " failed after " +
-                             std::to_string(polls) + " tries within " +
-                             std::to_string(static_cast<int>(options_.health_timeout_s)) +
-                             " s: " + last + ". Is the server running (e.g. llama-server --port "
+  return Status::Unavailable("LLM server unreachable: GET " + url + " failed after " + std::to_string(polls) +
+                             " tries within " + std::to_string(static_cast<int>(options_.health_timeout_s)) +
+                             " s: " + last +
+                             ". Is the server running (e.g. llama-server --port "
                              "8080, vllm serve, ollama serve) and proposer.openai.base_url right?");
 }
 
@@ -299,8 +291,8 @@ std::string OpenAiClient::RequestBody(const std::string& prompt, int attempt) co
 
 Result<std::string> OpenAiClient::Complete(const std::string& prompt, int attempt) {
   const auto start = Clock::now();
-  const auto until = start + std::chrono::duration_cast<Clock::duration>(
-                                 std::chrono::duration<double>(options_.deadline_s));
+  const auto until =
+      start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.deadline_s));
   if (cancelled_) return Status::Closed("client cancelled");
   if (!AcquireSlot(until)) {
     if (cancelled_) return Status::Closed("client cancelled");
@@ -329,13 +321,15 @@ Result<std::string> OpenAiClient::Complete(const std::string& prompt, int attemp
       const auto j = nlohmann::json::parse(r.body, nullptr, false);
       if (j.is_discarded() || !j.is_object()) {
         Count("http.error.bad_json");
-        return Status::InvalidArgument("bad_json: " + url + " answered 200 with a body that is "
-                                       "not a JSON object: '" + Snippet(r.body) + "'");
+        return Status::InvalidArgument("bad_json: " + url +
+                                       " answered 200 with a body that is "
+                                       "not a JSON object: '" +
+                                       Snippet(r.body) + "'");
       }
       if (!j.contains("choices") || !j["choices"].is_array()) {
         Count("http.error.bad_json");
-        return Status::InvalidArgument("bad_json: no 'choices' array in the reply of " + url +
-                                       ": '" + Snippet(r.body) + "'");
+        return Status::InvalidArgument("bad_json: no 'choices' array in the reply of " + url + ": '" + Snippet(r.body) +
+                                       "'");
       }
       if (j["choices"].empty()) {
         Count("http.error.empty_choices");
@@ -343,15 +337,14 @@ Result<std::string> OpenAiClient::Complete(const std::string& prompt, int attemp
       }
       const auto& c = j["choices"][0];
       std::string text;
-      if (c.is_object() && c.contains("message") && c["message"].is_object() &&
-          c["message"].contains("content") && c["message"]["content"].is_string()) {
+      if (c.is_object() && c.contains("message") && c["message"].is_object() && c["message"].contains("content") &&
+          c["message"]["content"].is_string()) {
         text = c["message"]["content"].get<std::string>();
       } else if (c.is_object() && c.contains("text") && c["text"].is_string()) {
         text = c["text"].get<std::string>();
       } else {
         Count("http.error.empty_choices");
-        return Status::InvalidArgument("empty_choices: choices[0] of " + url +
-                                       " has no text or message.content");
+        return Status::InvalidArgument("empty_choices: choices[0] of " + url + " has no text or message.content");
       }
       Count("http.ok");
       return text;
@@ -374,8 +367,8 @@ Result<std::string> OpenAiClient::Complete(const std::string& prompt, int attemp
       if (r.retry_after_s >= 0) wait = r.retry_after_s;
     } else {
       Count("http.error.http_4xx");
-      return Status::InvalidArgument("http_4xx: POST " + url + " -> HTTP " +
-                                     std::to_string(r.status) + " '" + Snippet(r.body) + "'");
+      return Status::InvalidArgument("http_4xx: POST " + url + " -> HTTP " + std::to_string(r.status) + " '" +
+                                     Snippet(r.body) + "'");
     }
     if (retry == options_.max_retries) break;
     const double remaining = Seconds(until - Clock::now());
@@ -386,11 +379,11 @@ Result<std::string> OpenAiClient::Complete(const std::string& prompt, int attemp
     backoff = std::min(backoff * 2, options_.backoff_max_s);
   }
   if (Clock::now() >= until) {
-    return Status::Timeout("deadline of " + std::to_string(options_.deadline_s) + " s passed for " +
-                           url + ": " + last_error);
+    return Status::Timeout("deadline of " + std::to_string(options_.deadline_s) + " s passed for " + url + ": " +
+                           last_error);
   }
-  return Status::Unavailable("POST " + url + " failed after " +
-                             std::to_string(options_.max_retries) + " retries: " + last_error);
+  return Status::Unavailable("POST " + url + " failed after " + std::to_string(options_.max_retries) +
+                             " retries: " + last_error);
 }
 
 OpenAiBackend::OpenAiBackend(const OpenAiOptions& options, Counters* counters)
@@ -399,8 +392,7 @@ OpenAiBackend::OpenAiBackend(const OpenAiOptions& options, Counters* counters)
 std::string OpenAiBackend::Key() const {
   std::ostringstream os;
   os << "openai:" << client_.model() << "@" << options_.base_url << ":" << options_.endpoint
-     << ":t=" << options_.temperature << ":seed=" << options_.seed
-     << ":max=" << options_.max_tokens;
+     << ":t=" << options_.temperature << ":seed=" << options_.seed << ":max=" << options_.max_tokens;
   return os.str();
 }
 

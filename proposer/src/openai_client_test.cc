@@ -21,9 +21,7 @@ using testing::MockOpenAiServer;
 using testing::MockResponse;
 using Clock = std::chrono::steady_clock;
 
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 OpenAiOptions FastOptions(const MockOpenAiServer& server) {
   OpenAiOptions o;
@@ -298,8 +296,8 @@ TEST(OpenAiClientTest, AKeyOverPlainHttpToAnotherHostIsFlagged) {
     o.base_url = url;
     EXPECT_TRUE(SendsApiKeyInTheClear(o)) << url;
   }
-  for (const char* url : {"https://10.0.0.5:8080/v1", "http://localhost:8080/v1", "http://127.0.0.1:8080",
-                          "http://[::1]:8080/v1"}) {
+  for (const char* url :
+       {"https://10.0.0.5:8080/v1", "http://localhost:8080/v1", "http://127.0.0.1:8080", "http://[::1]:8080/v1"}) {
     o.base_url = url;
     EXPECT_FALSE(SendsApiKeyInTheClear(o)) << url;
   }

@@ -16,8 +16,7 @@ ProposerSettings SettingsFromConfig(const config::RunConfig& cfg, const ConfigSo
   s.run_dir = cfg.run_dir();
   s.backend = pc.backend();
   if (s.backend != "builtin" && s.backend != "openai" && s.backend != "file") {
-    throw ConfigError(where("backend"),
-                      "backend '" + s.backend + "' must be \"builtin\", \"openai\" or \"file\"");
+    throw ConfigError(where("backend"), "backend '" + s.backend + "' must be \"builtin\", \"openai\" or \"file\"");
   }
   if (pc.cache_file().empty()) throw ConfigError(where("cache_file"), "must not be empty");
   s.cache_path = pc.cache_file()[0] == '/' ? pc.cache_file() : s.run_dir + "/" + pc.cache_file();
@@ -112,8 +111,7 @@ ProposerSettings SettingsFromConfig(const config::RunConfig& cfg, const ConfigSo
   return s;
 }
 
-std::unique_ptr<Backend> MakeBackend(const ProposerSettings& s, Counters* counters,
-                                     const StopToken* stop) {
+std::unique_ptr<Backend> MakeBackend(const ProposerSettings& s, Counters* counters, const StopToken* stop) {
   if (s.backend == "file") {
     auto backend = std::make_unique<FileBackend>(s.file_path);
     Log()->info("file backend: {} proposals from {}", backend->size(), s.file_path);
@@ -131,9 +129,10 @@ std::unique_ptr<Backend> MakeBackend(const ProposerSettings& s, Counters* counte
     if (s.on_unreachable == "exit") {
       throw std::runtime_error(health.message() + " (proposer.openai.on_unreachable=exit)");
     }
-    Log()->error("{} -- using the builtin proposer for this run "
-                 "(proposer.openai.on_unreachable=fallback)",
-                 health.message());
+    Log()->error(
+        "{} -- using the builtin proposer for this run "
+        "(proposer.openai.on_unreachable=fallback)",
+        health.message());
     return std::make_unique<BuiltinBackend>(s.builtin);
   }
   return std::make_unique<BuiltinBackend>(s.builtin);

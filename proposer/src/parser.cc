@@ -15,7 +15,7 @@ enum class Kind { kNone, kTarget, kNegatives, kResponse, kInput };
 struct Segment {
   Kind kind = Kind::kNone;
   std::string text;
-  bool bulleted = false;  // the line started with a bullet or a number
+  bool bulleted = false;     // the line started with a bullet or a number
   bool after_blank = false;  // an empty line came before this one
 };
 
@@ -43,11 +43,11 @@ void ReplaceAll(std::string* s, const std::string& from, const std::string& to) 
 
 // What a chat-template or end-of-sequence token means for the reply around it.
 enum class TokenEffect {
-  kSeparator,      // <s>, <|begin_of_text|>, <|end_header_id|>: a space
-  kEndOfTurn,      // </s>, <|eot_id|>, <|im_end|>: the answer ends here
-  kAnswerTurn,     // [/INST], <|assistant|>, <|im_start|>assistant: the answer follows
-  kPromptTurn,     // [INST], <|user|>, <|im_start|>system: prompt text follows
-  kRoleFollows,    // <|im_start|>, <start_of_turn>: the role is the next word
+  kSeparator,    // <s>, <|begin_of_text|>, <|end_header_id|>: a space
+  kEndOfTurn,    // </s>, <|eot_id|>, <|im_end|>: the answer ends here
+  kAnswerTurn,   // [/INST], <|assistant|>, <|im_start|>assistant: the answer follows
+  kPromptTurn,   // [INST], <|user|>, <|im_start|>system: prompt text follows
+  kRoleFollows,  // <|im_start|>, <start_of_turn>: the role is the next word
 };
 
 struct BareToken {
@@ -57,12 +57,18 @@ struct BareToken {
 // Tokens without "<|...|>" pipes, as llama.cpp prints them (Llama 2,
 // Mistral, Gemma, SentencePiece models).
 const BareToken kBareTokens[] = {
-    {"</s>", TokenEffect::kEndOfTurn},        {"<eos>", TokenEffect::kEndOfTurn},
-    {"<eot>", TokenEffect::kEndOfTurn},       {"<end_of_turn>", TokenEffect::kEndOfTurn},
-    {"<s>", TokenEffect::kSeparator},         {"<bos>", TokenEffect::kSeparator},
-    {"<pad>", TokenEffect::kSeparator},       {"<unk>", TokenEffect::kSeparator},
-    {"<start_of_turn>", TokenEffect::kRoleFollows}, {"[INST]", TokenEffect::kPromptTurn},
-    {"[/INST]", TokenEffect::kAnswerTurn},    {"<<SYS>>", TokenEffect::kPromptTurn},
+    {"</s>", TokenEffect::kEndOfTurn},
+    {"<eos>", TokenEffect::kEndOfTurn},
+    {"<eot>", TokenEffect::kEndOfTurn},
+    {"<end_of_turn>", TokenEffect::kEndOfTurn},
+    {"<s>", TokenEffect::kSeparator},
+    {"<bos>", TokenEffect::kSeparator},
+    {"<pad>", TokenEffect::kSeparator},
+    {"<unk>", TokenEffect::kSeparator},
+    {"<start_of_turn>", TokenEffect::kRoleFollows},
+    {"[INST]", TokenEffect::kPromptTurn},
+    {"[/INST]", TokenEffect::kAnswerTurn},
+    {"<<SYS>>", TokenEffect::kPromptTurn},
     {"<</SYS>>", TokenEffect::kPromptTurn},
 };
 
@@ -74,15 +80,13 @@ const std::string kFullWidthBar = "\xef\xbd\x9c";  // DeepSeek writes <｜end▁
 // classified by their shape, so that templates not listed here still end the
 // answer ("<end_of_utterance>", "<|eos_id|>") or open a turn ("<|user_token|>").
 TokenEffect PipedTokenEffect(std::string name) {
-  static const std::set<std::string> kEnd = {"eot_id", "im_end", "end", "endoftext", "end_of_text",
-                                             "eos", "eot", "eom_id", "return", "end_of_sentence",
-                                             "end_of_turn", "endofturn", "stop", "eom"};
-  static const std::set<std::string> kRole = {"im_start", "start_header_id", "start",
-                                              "start_of_turn"};
-  static const std::set<std::string> kPrompt = {"user", "system", "human", "tool", "developer",
-                                                "prompter", "instruction", "inst", "sys"};
-  static const std::set<std::string> kAnswer = {"assistant", "chatbot", "bot", "model", "gpt",
-                                                "response", "answer"};
+  static const std::set<std::string> kEnd = {"eot_id",      "im_end",    "end",    "endoftext", "end_of_text",
+                                             "eos",         "eot",       "eom_id", "return",    "end_of_sentence",
+                                             "end_of_turn", "endofturn", "stop",   "eom"};
+  static const std::set<std::string> kRole = {"im_start", "start_header_id", "start", "start_of_turn"};
+  static const std::set<std::string> kPrompt = {"user",     "system",      "human", "tool", "developer",
+                                                "prompter", "instruction", "inst",  "sys"};
+  static const std::set<std::string> kAnswer = {"assistant", "chatbot", "bot", "model", "gpt", "response", "answer"};
   constexpr const char* kSuffix = "_token";
   if (name.size() > 6 && name.compare(name.size() - 6, 6, kSuffix) == 0) name.resize(name.size() - 6);
   if (kEnd.count(name)) return TokenEffect::kEndOfTurn;
@@ -116,8 +120,7 @@ bool MatchGenericTag(const std::string& s, size_t pos, size_t* end, TokenEffect*
   *end = i + 1;
   *effect = closing ? TokenEffect::kSeparator : PipedTokenEffect(name);
   if (*effect == TokenEffect::kRoleFollows) *effect = TokenEffect::kSeparator;
-  return closing || *effect != TokenEffect::kSeparator || kHtml.count(name) ||
-         name.find('_') != std::string::npos;
+  return closing || *effect != TokenEffect::kSeparator || kHtml.count(name) || name.find('_') != std::string::npos;
 }
 
 // A chat token starting at s[pos]: its length and effect (a role word after
@@ -186,8 +189,7 @@ size_t TruncatedTokenStart(const std::string& s) {
     return start;
   }
   // "<end_of_utt", "</answ": a task has no '<', so any unclosed tag is a cut token.
-  if (fragment[0] == '<' && fragment.size() > 1 &&
-      std::all_of(fragment.begin() + 1, fragment.end(), [](char c) {
+  if (fragment[0] == '<' && fragment.size() > 1 && std::all_of(fragment.begin() + 1, fragment.end(), [](char c) {
         return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/';
       })) {
     return start;
@@ -251,14 +253,13 @@ std::string Asciify(std::string s) {
   ReplaceAll(&s, "\xe2\x80\x94", " - ");  // em dash
   ReplaceAll(&s, "\xe2\x80\xa2", "-");    // bullet
   ReplaceAll(&s, "\xef\xbc\x9a", ":");    // full-width colon
-  for (const char* quote : {"\xc2\xab", "\xc2\xbb", "\xe2\x80\x9e", "\xe2\x80\xb9", "\xe2\x80\xba",
-                            "\xe3\x80\x8c", "\xe3\x80\x8d"}) {
+  for (const char* quote :
+       {"\xc2\xab", "\xc2\xbb", "\xe2\x80\x9e", "\xe2\x80\xb9", "\xe2\x80\xba", "\xe3\x80\x8c", "\xe3\x80\x8d"}) {
     ReplaceAll(&s, quote, "\"");  // guillemets, low-9 and CJK corner quotes
   }
   ReplaceAll(&s, "__", "");  // markdown bold as "__Target Task__"
   ReplaceAll(&s, "~~", "");
-  s.erase(std::remove_if(s.begin(), s.end(), [](char c) { return c == '*' || c == '`' || c == '#'; }),
-          s.end());
+  s.erase(std::remove_if(s.begin(), s.end(), [](char c) { return c == '*' || c == '`' || c == '#'; }), s.end());
   return s;
 }
 
@@ -284,8 +285,7 @@ bool StripBullet(std::string* line) {
     } else {
       break;
     }
-    if (i < s.size() && !std::isspace(static_cast<unsigned char>(s[i])) && s[i - 1] != ')' &&
-        s[i - 1] != '.') {
+    if (i < s.size() && !std::isspace(static_cast<unsigned char>(s[i])) && s[i - 1] != ')' && s[i - 1] != '.') {
       break;  // "-5" or "3rd": not a bullet
     }
     s = Trim(s.substr(i));
@@ -301,16 +301,26 @@ struct Label {
 };
 // Longest first, so "target task" wins over "task".
 const Label kLabels[] = {
-    {"negative tasks", Kind::kNegatives}, {"negative task", Kind::kNegatives},
-    {"negative skills", Kind::kNegatives}, {"negative skill", Kind::kNegatives},
-    {"negatives", Kind::kNegatives},      {"target tasks", Kind::kTarget},
-    {"target task", Kind::kTarget},       {"target skills", Kind::kTarget},
-    {"target skill", Kind::kTarget},      {"proposed task", Kind::kTarget},
-    {"interesting task", Kind::kTarget},  {"assistant", Kind::kResponse},
-    {"target", Kind::kTarget},            {"option", Kind::kTarget},
-    {"task", Kind::kTarget},              {"skill", Kind::kTarget},
-    {"answer", Kind::kTarget},            {"response", Kind::kResponse},
-    {"input", Kind::kInput},              {"user", Kind::kInput},
+    {"negative tasks", Kind::kNegatives},
+    {"negative task", Kind::kNegatives},
+    {"negative skills", Kind::kNegatives},
+    {"negative skill", Kind::kNegatives},
+    {"negatives", Kind::kNegatives},
+    {"target tasks", Kind::kTarget},
+    {"target task", Kind::kTarget},
+    {"target skills", Kind::kTarget},
+    {"target skill", Kind::kTarget},
+    {"proposed task", Kind::kTarget},
+    {"interesting task", Kind::kTarget},
+    {"assistant", Kind::kResponse},
+    {"target", Kind::kTarget},
+    {"option", Kind::kTarget},
+    {"task", Kind::kTarget},
+    {"skill", Kind::kTarget},
+    {"answer", Kind::kTarget},
+    {"response", Kind::kResponse},
+    {"input", Kind::kInput},
+    {"user", Kind::kInput},
     {"human", Kind::kInput},  // a new prompt turn the server did not stop at ("USER: thanks")
 };
 
@@ -411,8 +421,8 @@ std::string CutExplanation(const std::string& text) {
   }
   if (cut != std::string::npos) s = s.substr(0, cut);
   const std::string low = Lower(s);
-  for (const char* marker : {" - ", " because ", " since ", " as it ", " as this ", " which ",
-                             " so that ", " in order to "}) {
+  for (const char* marker :
+       {" - ", " because ", " since ", " as it ", " as this ", " which ", " so that ", " in order to "}) {
     const size_t pos = low.find(marker);
     if (pos != std::string::npos && pos > 0) {
       s = s.substr(0, pos);
@@ -459,14 +469,12 @@ bool CouldStartAction(const std::string& word);  // below, with the word lists
 std::vector<std::string> SplitAlternatives(const std::string& part) {
   std::vector<std::string> out;
   std::string rest = part;
-  for (size_t pos = Lower(rest).find(" or "); pos != std::string::npos;
-       pos = Lower(rest).find(" or ", pos + 1)) {
+  for (size_t pos = Lower(rest).find(" or "); pos != std::string::npos; pos = Lower(rest).find(" or ", pos + 1)) {
     const std::string left = Trim(rest.substr(0, pos));
     const std::string right = Trim(rest.substr(pos + 4));
     const size_t space = right.find(' ');
     const std::string next = Lower(right.substr(0, space));
-    if (left.find(' ') == std::string::npos || space == std::string::npos ||
-        !CouldStartAction(next)) {
+    if (left.find(' ') == std::string::npos || space == std::string::npos || !CouldStartAction(next)) {
       continue;
     }
     out.push_back(left);
@@ -507,8 +515,8 @@ std::vector<std::string> Candidates(const std::string& text, bool prefer_quoted)
 bool IsIntro(const std::string& line) {
   const std::string low = Lower(Trim(line));
   if (!low.empty() && low.back() == ':') return true;
-  for (const char* p : {"sure", "here", "okay", "ok,", "certainly", "of course", "great",
-                        "i propose", "i suggest", "i would", "based on", "given"}) {
+  for (const char* p : {"sure", "here", "okay", "ok,", "certainly", "of course", "great", "i propose", "i suggest",
+                        "i would", "based on", "given"}) {
     if (low.rfind(p, 0) == 0) return true;
   }
   return false;
@@ -539,8 +547,7 @@ std::vector<std::string> JsonStrings(const nlohmann::json& v) {
 }
 
 // {"target": ..., "negatives": [...]} or {"tasks": [...]} somewhere in text.
-bool ParseJson(const std::string& text, std::vector<std::string>* targets,
-               std::vector<std::string>* negatives) {
+bool ParseJson(const std::string& text, std::vector<std::string>* targets, std::vector<std::string>* negatives) {
   const size_t a = text.find('{');
   const size_t b = text.rfind('}');
   if (a == std::string::npos || b == std::string::npos || b < a) return false;
@@ -625,9 +632,8 @@ std::string NormalizeTask(const std::string& text) {
   }
   s = collapsed;
   auto strip_char = [](char c) {
-    return c == ' ' || c == '"' || c == '\'' || c == '.' || c == ',' || c == ';' || c == ':' ||
-           c == '!' || c == '?' || c == '(' || c == ')' || c == '[' || c == ']' || c == '-' ||
-           c == '_' || c == '<' || c == '>';
+    return c == ' ' || c == '"' || c == '\'' || c == '.' || c == ',' || c == ';' || c == ':' || c == '!' || c == '?' ||
+           c == '(' || c == ')' || c == '[' || c == ']' || c == '-' || c == '_' || c == '<' || c == '>';
   };
   // Strip and drop a leading "to " until neither changes anything: what is
   // left after "to " may start with punctuation again ("to 'cut' grass"),
@@ -646,8 +652,8 @@ Status CheckTask(const std::string& task, const ParseOptions& options) {
   if (task.empty() || std::none_of(task.begin(), task.end(), IsAlpha)) {
     return Status::InvalidArgument("empty: no task text");
   }
-  static const std::set<std::string> kNothing = {"nothing", "none", "n/a", "na", "null",
-                                                 "no task", "nil", "empty", "unknown"};
+  static const std::set<std::string> kNothing = {"nothing", "none", "n/a",   "na",     "null",
+                                                 "no task", "nil",  "empty", "unknown"};
   if (kNothing.count(task)) return Status::InvalidArgument("nothing: '" + task + "'");
   int words = 0;
   bool in_word = false;
@@ -661,9 +667,8 @@ Status CheckTask(const std::string& task, const ParseOptions& options) {
                                    std::to_string(options.max_words) + "): '" + task + "'");
   }
   if (static_cast<int>(task.size()) > options.max_chars) {
-    return Status::InvalidArgument("too_long: " + std::to_string(task.size()) +
-                                   " characters (max " + std::to_string(options.max_chars) +
-                                   "): '" + task + "'");
+    return Status::InvalidArgument("too_long: " + std::to_string(task.size()) + " characters (max " +
+                                   std::to_string(options.max_chars) + "): '" + task + "'");
   }
   return Status::Ok();
 }
@@ -697,51 +702,83 @@ bool HasPhrase(const std::vector<std::string>& words, const std::string& phrase)
 
 // What models say when they decline ("I'm sorry, I cannot help with that.",
 // "As an AI language model, ...").
-const char* const kRefusalPhrases[] = {
-    "sorry", "apologize", "apologise", "apologies", "i cannot", "i can't", "i cant", "i can not",
-    "i'm unable", "i am unable", "unable to", "i'm not able", "i am not able", "as an ai",
-    "language model", "cannot help", "can't help", "cannot assist", "can't assist",
-    "cannot comply", "can't comply", "i won't", "i will not", "i'm afraid", "i don't know",
-    "i do not know", "i'm not sure", "i am not sure", "not enough information",
-    "insufficient information", "cannot determine", "can't determine", "cannot provide",
-    "can't provide", "i refuse"};
+const char* const kRefusalPhrases[] = {"sorry",
+                                       "apologize",
+                                       "apologise",
+                                       "apologies",
+                                       "i cannot",
+                                       "i can't",
+                                       "i cant",
+                                       "i can not",
+                                       "i'm unable",
+                                       "i am unable",
+                                       "unable to",
+                                       "i'm not able",
+                                       "i am not able",
+                                       "as an ai",
+                                       "language model",
+                                       "cannot help",
+                                       "can't help",
+                                       "cannot assist",
+                                       "can't assist",
+                                       "cannot comply",
+                                       "can't comply",
+                                       "i won't",
+                                       "i will not",
+                                       "i'm afraid",
+                                       "i don't know",
+                                       "i do not know",
+                                       "i'm not sure",
+                                       "i am not sure",
+                                       "not enough information",
+                                       "insufficient information",
+                                       "cannot determine",
+                                       "can't determine",
+                                       "cannot provide",
+                                       "can't provide",
+                                       "i refuse"};
 
 // Asking back instead of answering.
 const char* const kQuestionPhrases[] = {
-    "clarify", "clarification", "more details", "more detail", "more information",
-    "more info", "more context", "please specify", "please provide", "please explain",
-    "let me know", "elaborate", "could you", "can you", "would you", "do you", "did you",
-    "should i", "shall i", "may i", "is there", "are there"};
-const std::set<std::string> kInterrogatives = {"what", "which", "how", "why", "where",
-                                               "when", "who", "whom", "whose"};
+    "clarify",      "clarification",  "more details",   "more detail",    "more information", "more info",
+    "more context", "please specify", "please provide", "please explain", "let me know",      "elaborate",
+    "could you",    "can you",        "would you",      "do you",         "did you",          "should i",
+    "shall i",      "may i",          "is there",       "are there"};
+const std::set<std::string> kInterrogatives = {"what", "which", "how", "why", "where", "when", "who", "whom", "whose"};
 
 // First words that cannot start an instruction: articles, pronouns,
 // auxiliaries, conjunctions, prepositions, interjections, sentence adverbs.
 // An instruction starts with its action ("milk a cow", "watering plants").
 const std::set<std::string> kNotAnAction = {
-    "a", "an", "the", "this", "that", "these", "those", "my", "your", "our", "their", "his",
-    "her", "its", "some", "any", "every", "each", "all", "no", "another", "such",
-    "i", "i'm", "i'd", "i'll", "i've", "me", "you", "you're", "you'll", "we", "we're", "they",
-    "he", "she", "it", "it's", "there", "there's", "here", "here's", "that's", "what's",
-    "is", "are", "am", "was", "were", "be", "been", "can", "could", "would", "will", "should",
-    "shall", "may", "might", "must", "does", "did", "cannot", "can't", "won't", "don't",
-    "doesn't", "isn't", "aren't", "as", "at", "in", "on", "of", "for", "with", "without", "by",
-    "from", "into", "about", "but", "and", "or", "so", "because", "if", "then", "than", "while",
-    "although", "though", "however", "therefore", "not", "yes", "ok", "okay", "sure", "hello",
-    "hi", "hey", "thanks", "thank", "unfortunately", "probably", "maybe", "perhaps",
-    "actually", "basically", "honestly", "well", "hmm", "um", "uh", "oh", "certainly",
-    "absolutely", "indeed", "also", "very", "really", "none", "nothing", "something",
-    "anything", "everything", "nobody", "either", "neither", "let's", "lets"};
+    "a",          "an",      "the",       "this",     "that",      "these",      "those",
+    "my",         "your",    "our",       "their",    "his",       "her",        "its",
+    "some",       "any",     "every",     "each",     "all",       "no",         "another",
+    "such",       "i",       "i'm",       "i'd",      "i'll",      "i've",       "me",
+    "you",        "you're",  "you'll",    "we",       "we're",     "they",       "he",
+    "she",        "it",      "it's",      "there",    "there's",   "here",       "here's",
+    "that's",     "what's",  "is",        "are",      "am",        "was",        "were",
+    "be",         "been",    "can",       "could",    "would",     "will",       "should",
+    "shall",      "may",     "might",     "must",     "does",      "did",        "cannot",
+    "can't",      "won't",   "don't",     "doesn't",  "isn't",     "aren't",     "as",
+    "at",         "in",      "on",        "of",       "for",       "with",       "without",
+    "by",         "from",    "into",      "about",    "but",       "and",        "or",
+    "so",         "because", "if",        "then",     "than",      "while",      "although",
+    "though",     "however", "therefore", "not",      "yes",       "ok",         "okay",
+    "sure",       "hello",   "hi",        "hey",      "thanks",    "thank",      "unfortunately",
+    "probably",   "maybe",   "perhaps",   "actually", "basically", "honestly",   "well",
+    "hmm",        "um",      "uh",        "oh",       "certainly", "absolutely", "indeed",
+    "also",       "very",    "really",    "none",     "nothing",   "something",  "anything",
+    "everything", "nobody",  "either",    "neither",  "let's",     "lets"};
 
 // Actions that are a task without an object (the paper's table has
 // "explore" and "observe"); any other single word is no instruction.
 const std::set<std::string> kStandaloneActions = {
-    "explore", "observe", "swim", "jump", "run", "walk", "wander", "sleep", "hide", "fish",
-    "mine", "farm", "build", "craft", "fight", "hunt", "survive", "dig", "sprint", "sneak",
-    "climb", "rest", "eat", "drink", "wait", "gather", "harvest", "attack", "defend", "escape",
-    "flee", "patrol", "scout", "forage", "exploring", "observing", "swimming", "fishing",
-    "mining", "farming", "building", "crafting", "fighting", "hunting", "digging", "gathering",
-    "harvesting"};
+    "explore",  "observe",  "swim",      "jump",      "run",      "walk",      "wander",    "sleep",
+    "hide",     "fish",     "mine",      "farm",      "build",    "craft",     "fight",     "hunt",
+    "survive",  "dig",      "sprint",    "sneak",     "climb",    "rest",      "eat",       "drink",
+    "wait",     "gather",   "harvest",   "attack",    "defend",   "escape",    "flee",      "patrol",
+    "scout",    "forage",   "exploring", "observing", "swimming", "fishing",   "mining",    "farming",
+    "building", "crafting", "fighting",  "hunting",   "digging",  "gathering", "harvesting"};
 
 // A copula right after the subject makes a statement ("milking cows is
 // fun", "cows are animals"); later it is a clause of an instruction ("milk
@@ -786,8 +823,8 @@ std::string StripLeadIn(const std::string& task) {
     bool hedged = false;
     if (is(i, {"i", "we", "i'd", "we'd", "i'll", "we'll"})) {
       size_t j = i + 1;
-      while (is(j, {"think", "believe", "guess", "feel", "would", "will", "strongly", "really",
-                    "personally", "definitely", "then", "that"})) {
+      while (is(j, {"think", "believe", "guess", "feel", "would", "will", "strongly", "really", "personally",
+                    "definitely", "then", "that"})) {
         ++j;
       }
       if (is(j, {"suggest", "recommend", "propose", "advise"})) {
@@ -913,8 +950,8 @@ Status CheckCandidate(const std::string& raw, const ParseOptions& options, std::
 
 Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& options) {
   if (reply.size() > kMaxReplyBytes) {
-    return Status::InvalidArgument("too_long: the reply has " + std::to_string(reply.size()) +
-                                   " bytes (max " + std::to_string(kMaxReplyBytes) + ")");
+    return Status::InvalidArgument("too_long: the reply has " + std::to_string(reply.size()) + " bytes (max " +
+                                   std::to_string(kMaxReplyBytes) + ")");
   }
   std::string text = reply;
   text.erase(std::remove(text.begin(), text.end(), '\r'), text.end());
@@ -953,11 +990,10 @@ Result<ParsedReply> ParseReply(const std::string& reply, const ParseOptions& opt
       for (Segment& s : line_segments) segments.push_back(std::move(s));
     }
     const bool has_target_label =
-        std::any_of(segments.begin(), segments.end(),
-                    [](const Segment& s) { return s.kind == Kind::kTarget; });
+        std::any_of(segments.begin(), segments.end(), [](const Segment& s) { return s.kind == Kind::kTarget; });
     Kind mode = Kind::kNone;
     bool unlabeled_taken = false;
-    bool target_label_open = false;  // "Target Task:" with the answer on the next line
+    bool target_label_open = false;         // "Target Task:" with the answer on the next line
     bool negatives_label_had_text = false;  // "Negative Tasks: a, b" (not a list below it)
     int negatives_in_block = 0;
     for (const Segment& seg : segments) {
@@ -1058,8 +1094,7 @@ std::string RejectReason(const Status& status) {
   const std::string& m = status.message();
   const size_t colon = m.find(':');
   const std::string key = colon == std::string::npos ? m : m.substr(0, colon);
-  for (const char* k : {"empty", "nothing", "too_long", "refusal", "question", "no_action",
-                        "no_target"}) {
+  for (const char* k : {"empty", "nothing", "too_long", "refusal", "question", "no_action", "no_target"}) {
     if (key == k) return key;
   }
   return "other";

@@ -22,10 +22,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const ParseOptions options;
   lift::Result<ParsedReply> parsed = ParseReply(reply, options);
   if (!parsed.ok()) {
-    static const std::set<std::string> kReasons = {"empty",    "nothing",  "too_long", "refusal",
+    static const std::set<std::string> kReasons = {"empty",    "nothing",   "too_long", "refusal",
                                                    "question", "no_action", "no_target"};
-    Require(kReasons.count(RejectReason(parsed.status())) == 1, "a rejection has a documented reason",
-            reply);
+    Require(kReasons.count(RejectReason(parsed.status())) == 1, "a rejection has a documented reason", reply);
     return 0;
   }
   const ParsedReply& p = *parsed;
@@ -33,8 +32,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   Require(!p.target.empty(), "an accepted reply has a target", reply);
   Require(NormalizeTask(p.target) == p.target, "the target is in normal form",
           reply + "\ntarget: " + p.target + "\nnormalized again: " + NormalizeTask(p.target));
-  Require(CheckTask(p.target, options).ok() && CheckTaskShape(p.target).ok(), "the target passes the checks",
-          reply);
+  Require(CheckTask(p.target, options).ok() && CheckTaskShape(p.target).ok(), "the target passes the checks", reply);
   Require(static_cast<int>(p.negatives.size()) <= options.max_negatives, "at most max_negatives", reply);
   std::set<std::string> seen;
   for (const std::string& n : p.negatives) {

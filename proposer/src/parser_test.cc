@@ -65,8 +65,7 @@ const std::vector<std::pair<std::string, std::string>>& PaperAnswers() {
 TEST(ParserTest, PaperAnswersAsLabelledReplies) {
   ASSERT_EQ(PaperAnswers().size(), 40u);
   for (const auto& [answer, expected] : PaperAnswers()) {
-    const std::string reply =
-        "Target Task: " + answer + ".\nNegative Tasks: dig the ground, pick a flower.";
+    const std::string reply = "Target Task: " + answer + ".\nNegative Tasks: dig the ground, pick a flower.";
     Result<ParsedReply> r = ParseReply(reply);
     if (expected.empty()) {
       ASSERT_FALSE(r.ok()) << answer;
@@ -108,54 +107,61 @@ TEST(ParserTest, MessyReplies) {
       {"Sure! Here is my proposal:\n\n**Target Task:** \"Milk a cow\" - because you hold a "
        "bucket and face a cow.\n**Negative Tasks:**\n1. Dig the ground\n2. Pick a flower\n3. "
        "Explore\n",
-       "milk a cow", {"dig the ground", "pick a flower", "explore"}},
+       "milk a cow",
+       {"dig the ground", "pick a flower", "explore"}},
       {"1. Target Task: kill a zombie\n2. Negative Tasks: dig dirt; pick a flower",
-       "kill a zombie", {"dig dirt", "pick a flower"}},
+       "kill a zombie",
+       {"dig dirt", "pick a flower"}},
       {"target skill: Chop a Tree!", "chop a tree", {}},
       {"TARGET TASK:   hunt   a   CHICKEN  ", "hunt a chicken", {}},
       {"Response: Target Task: kill a spider (it is night).", "kill a spider", {}},
       {"Target Task: \xe2\x80\x9cShear the sheep\xe2\x80\x9d.", "shear the sheep", {}},
       {"Target Task: 'kill a cow'", "kill a cow", {}},
       {"I suggest: hunt a chicken.", "hunt a chicken", {}},
-      {"Here are my suggestions:\n- kill a zombie\n- dig the ground", "kill a zombie",
-       {}},
+      {"Here are my suggestions:\n- kill a zombie\n- dig the ground", "kill a zombie", {}},
       {"Target Task: (nothing), kill a cow", "kill a cow", {}},
-      {"Target Tasks:\n- milk a cow\n- kill a cow\nNegative Tasks:\n- explore", "milk a cow",
-       {"explore"}},
-      {"Target Task: milk a cow, which uses the bucket.\nNegative Tasks: milk a cow, dig, dig",
-       "milk a cow", {"dig"}},
+      {"Target Tasks:\n- milk a cow\n- kill a cow\nNegative Tasks:\n- explore", "milk a cow", {"explore"}},
+      {"Target Task: milk a cow, which uses the bucket.\nNegative Tasks: milk a cow, dig, dig", "milk a cow", {"dig"}},
       {"```json\n{\"target\": \"Hunt a chicken\", \"negatives\": [\"pick a flower\", "
        "\"explore\"]}\n```",
-       "hunt a chicken", {"pick a flower", "explore"}},
+       "hunt a chicken",
+       {"pick a flower", "explore"}},
       {"{\"tasks\": [\"kill a sheep\", \"shear a sheep\"]}", "kill a sheep", {"shear a sheep"}},
       {"Target Task: milk a cow.\nNegative Tasks: dig.\n\n"
        "----------------------------------------------------------\nInput:\nYou see objects of "
        "grass.\nResponse:\nTarget Task: kill zombie",
-       "milk a cow", {"dig"}},
+       "milk a cow",
+       {"dig"}},
       {"Target Task: to collect logs", "collect logs", {}},
-      {"Target Task: Milk a cow. Negative Tasks: Kill a cow, Explore.", "milk a cow",
-       {"kill a cow", "explore"}},
+      {"Target Task: Milk a cow. Negative Tasks: Kill a cow, Explore.", "milk a cow", {"kill a cow", "explore"}},
       {"Target Task:\nShear a sheep\nThis uses the shears you hold.", "shear a sheep", {}},
-      {"**Target Task:**\n\n\"Kill a zombie\"\n\n**Negative Tasks:**\n- dig dirt", "kill a zombie",
-       {"dig dirt"}},
+      {"**Target Task:**\n\n\"Kill a zombie\"\n\n**Negative Tasks:**\n- dig dirt", "kill a zombie", {"dig dirt"}},
       {"<think>\nThe agent holds a bucket. Target Task: maybe kill a cow? No.\n</think>\n\n"
        "Target Task: milk a cow.",
-       "milk a cow", {}},
+       "milk a cow",
+       {}},
       // Negatives as real models write them.
-      {"Target Task: milk the cow\nNegative Tasks: 1) chop a tree; 2) kill the sheep", "milk the cow",
+      {"Target Task: milk the cow\nNegative Tasks: 1) chop a tree; 2) kill the sheep",
+       "milk the cow",
        {"chop a tree", "kill the sheep"}},
-      {"**Target Task:** \"Milk the cow.\"\nNegative Tasks: 1. chop a tree 2. kill the sheep", "milk the cow",
+      {"**Target Task:** \"Milk the cow.\"\nNegative Tasks: 1. chop a tree 2. kill the sheep",
+       "milk the cow",
        {"chop a tree", "kill the sheep"}},
       {"Target Task: milk the cow\nNegative Tasks: chop a tree, kill the sheep, and shear the sheep.",
-       "milk the cow", {"chop a tree", "kill the sheep", "shear the sheep"}},
+       "milk the cow",
+       {"chop a tree", "kill the sheep", "shear the sheep"}},
       {"Target Task: milk the cow\nNegative Tasks:\n1. chop a tree\n2. kill the sheep\n\n"
        "These are wrong because the agent holds a bucket.",
-       "milk the cow", {"chop a tree", "kill the sheep"}},
-      {"Target Task: milk the cow\nNegative Tasks: chop a tree, kill the sheep\nBoth ignore the bucket.",
-       "milk the cow", {"chop a tree", "kill the sheep"}},
-      {"Target Task: milk the cow\nNegative Tasks:\nchop a tree\nkill the sheep", "milk the cow",
+       "milk the cow",
        {"chop a tree", "kill the sheep"}},
-      {"Target Task: milk the cow\nNegative Tasks:\n\n- chop a tree\n- kill the sheep", "milk the cow",
+      {"Target Task: milk the cow\nNegative Tasks: chop a tree, kill the sheep\nBoth ignore the bucket.",
+       "milk the cow",
+       {"chop a tree", "kill the sheep"}},
+      {"Target Task: milk the cow\nNegative Tasks:\nchop a tree\nkill the sheep",
+       "milk the cow",
+       {"chop a tree", "kill the sheep"}},
+      {"Target Task: milk the cow\nNegative Tasks:\n\n- chop a tree\n- kill the sheep",
+       "milk the cow",
        {"chop a tree", "kill the sheep"}},
       {"Target Task: 1. milk the cow 2. kill the cow", "milk the cow", {}},
       // Rejections.
@@ -163,8 +169,7 @@ TEST(ParserTest, MessyReplies) {
       {"   \n\n  ", "", {}, "empty"},
       {"Target Task: (nothing)\n", "", {}, "nothing"},
       {"Target Task: None.", "", {}, "nothing"},
-      {"Target Task: collect as many logs from the biggest tree in the forest as you can", "",
-       {}, "too_long"},
+      {"Target Task: collect as many logs from the biggest tree in the forest as you can", "", {}, "too_long"},
       {"Negative Tasks: dig the ground", "", {}, "no_target"},
       {"Target Task: ...", "", {}, "empty"},
       {"<think>I am not sure what to propose.", "", {}, "empty"},
@@ -212,16 +217,15 @@ TEST(ParserTest, ReplyCorpus) {
     ++replies;
     kinds.insert(c.at("kind").get<std::string>());
     const std::string reply = c.at("reply").get<std::string>();
-    const std::string where = "replies.jsonl:" + std::to_string(line_number) + " (" +
-                              c.at("kind").get<std::string>() + "): " + reply;
+    const std::string where =
+        "replies.jsonl:" + std::to_string(line_number) + " (" + c.at("kind").get<std::string>() + "): " + reply;
     const Result<ParsedReply> r = ParseReply(reply);
     if (c.contains("reason")) {
       if (r.ok()) {
         ADD_FAILURE() << where << "\n  accepted as '" << r->target << "'";
         continue;
       }
-      EXPECT_EQ(RejectReason(r.status()), c["reason"].get<std::string>())
-          << where << "\n  " << r.status().message();
+      EXPECT_EQ(RejectReason(r.status()), c["reason"].get<std::string>()) << where << "\n  " << r.status().message();
       continue;
     }
     if (!r.ok()) {
@@ -234,9 +238,9 @@ TEST(ParserTest, ReplyCorpus) {
     }
   }
   EXPECT_GE(replies, 40);
-  for (const char* kind : {"plain", "eos_token", "chat_template", "separator", "list", "quotes",
-                           "explanation", "several", "intro", "json", "refusal", "question",
-                           "empty", "over_long", "no_action", "no_target", "lead_in"}) {
+  for (const char* kind :
+       {"plain", "eos_token", "chat_template", "separator", "list", "quotes", "explanation", "several", "intro", "json",
+        "refusal", "question", "empty", "over_long", "no_action", "no_target", "lead_in"}) {
     EXPECT_EQ(kinds.count(kind), 1u) << "no reply of kind " << kind;
   }
 }
@@ -260,7 +264,9 @@ TEST(ParserTest, NormalFormIsAFixedPoint) {
 // which throws on invalid UTF-8. Invalid bytes and control characters go;
 // valid UTF-8 stays.
 TEST(ParserTest, OnlyValidUtf8ReachesTheTask) {
-  EXPECT_EQ(NormalizeTask("milk\xff a \x01" "cow"), "milk a cow");
+  EXPECT_EQ(NormalizeTask("milk\xff a \x01"
+                          "cow"),
+            "milk a cow");
   EXPECT_EQ(NormalizeTask("milk\xc3\xa9 a cow"), "milk\xc3\xa9 a cow");  // e-acute kept
   EXPECT_EQ(NormalizeTask("cut\xe2\x80 grass"), "cut grass");            // truncated sequence
   // Surrogates, overlong forms and code points past U+10FFFF are no UTF-8.
@@ -275,9 +281,8 @@ TEST(ParserTest, OnlyValidUtf8ReachesTheTask) {
 
 TEST(ParserTest, ChatTokensAreNotPartOfTheTask) {
   // Every way a token can end the paper's completion form.
-  for (const char* token : {"</s>", "</s", "</", "<", "<|eot_id|>", "<|eot_id", "<|im_end|>",
-                            "<|im_end", "<|end|>", "<|endoftext|>", "<end_of_turn>",
-                            "<end_of_turn", "<eos>", "[/INST", "<|end_of_text|>"}) {
+  for (const char* token : {"</s>", "</s", "</", "<", "<|eot_id|>", "<|eot_id", "<|im_end|>", "<|im_end", "<|end|>",
+                            "<|endoftext|>", "<end_of_turn>", "<end_of_turn", "<eos>", "[/INST", "<|end_of_text|>"}) {
     Result<ParsedReply> r = ParseReply(std::string(" milk a cow") + token);
     ASSERT_TRUE(r.ok()) << token << ": " << r.status().ToString();
     EXPECT_EQ(r->target, "milk a cow") << token;
@@ -306,17 +311,21 @@ TEST(ParserTest, HugeRepliesAreRejectedUnread) {
 }
 
 TEST(ParserTest, TaskShape) {
-  for (const char* task : {"milk a cow", "explore", "observe", "watering plants",
-                           "water the cow/sheep", "walk towards nearest object", "fish",
-                           "find a mob to fight", "escape from the spider"}) {
+  for (const char* task : {"milk a cow", "explore", "observe", "watering plants", "water the cow/sheep",
+                           "walk towards nearest object", "fish", "find a mob to fight", "escape from the spider"}) {
     EXPECT_TRUE(CheckTaskShape(task).ok()) << task << ": " << CheckTaskShape(task).ToString();
   }
   const std::vector<std::pair<const char*, const char*>> rejected = {
-      {"i'm sorry", "refusal"},         {"as an ai language model", "refusal"},
-      {"i cannot help with that", "refusal"}, {"could you clarify the scene", "question"},
-      {"how many cows are there", "question"}, {"cow", "no_action"},
-      {"a cow", "no_action"},           {"it depends", "no_action"},
-      {"milking is fun", "no_action"},  {"42 cows", "no_action"},
+      {"i'm sorry", "refusal"},
+      {"as an ai language model", "refusal"},
+      {"i cannot help with that", "refusal"},
+      {"could you clarify the scene", "question"},
+      {"how many cows are there", "question"},
+      {"cow", "no_action"},
+      {"a cow", "no_action"},
+      {"it depends", "no_action"},
+      {"milking is fun", "no_action"},
+      {"42 cows", "no_action"},
   };
   for (const auto& [task, reason] : rejected) {
     EXPECT_EQ(RejectReason(CheckTaskShape(task)), reason) << task;
@@ -343,8 +352,7 @@ TEST(ParserTest, NegativesAreBounded) {
   ParseOptions o;
   o.max_negatives = 2;
   // Negatives must read as tasks too: "a b" starts with an article and is dropped.
-  Result<ParsedReply> r =
-      ParseReply("Target Task: explore\nNegative Tasks: dig b, chop d, cut f, pick h", o);
+  Result<ParsedReply> r = ParseReply("Target Task: explore\nNegative Tasks: dig b, chop d, cut f, pick h", o);
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->negatives, (std::vector<std::string>{"dig b", "chop d"}));
 }

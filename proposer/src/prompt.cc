@@ -86,7 +86,8 @@ SceneText ParseSceneSpec(const std::string& spec) {
     if (part.empty()) continue;
     const size_t eq = part.find('=');
     if (eq == std::string::npos) {
-      throw std::invalid_argument("scene part '" + part + "' is not key=value (keys: objects, "
+      throw std::invalid_argument("scene part '" + part +
+                                  "' is not key=value (keys: objects, "
                                   "entities, item)");
     }
     std::string key = Trim(part.substr(0, eq));
@@ -103,8 +104,7 @@ SceneText ParseSceneSpec(const std::string& spec) {
       scene.item = Readable(value);
       if (scene.item == "nothing" || scene.item == "none") scene.item.clear();
     } else {
-      throw std::invalid_argument("unknown scene key '" + key +
-                                  "' (keys: objects, entities, item)");
+      throw std::invalid_argument("unknown scene key '" + key + "' (keys: objects, entities, item)");
     }
   }
   return scene;
@@ -116,8 +116,7 @@ std::string SceneSpec(const SceneText& scene) {
     for (const auto& s : v) out += (out.empty() ? "" : ",") + s;
     return out;
   };
-  return "objects=" + join(scene.objects) + ";entities=" + join(scene.entities) +
-         ";item=" + scene.item;
+  return "objects=" + join(scene.objects) + ";entities=" + join(scene.entities) + ";item=" + scene.item;
 }
 
 std::string ItemPhrase(const std::string& item) {
@@ -128,9 +127,8 @@ std::string ItemPhrase(const std::string& item) {
   }
   // Plural and mass nouns of the world (and common Minecraft ones).
   static const std::set<std::string> kNoArticle = {
-      "shears",   "wool",       "beef",   "leather",     "mutton", "raw chicken",
-      "string",   "rotten flesh", "dirt", "sand",        "wheat",  "wheat seeds",
-      "seeds",    "water",      "milk",   "cooked beef", "nothing"};
+      "shears", "wool",  "beef",        "leather", "mutton", "raw chicken", "string",      "rotten flesh", "dirt",
+      "sand",   "wheat", "wheat seeds", "seeds",   "water",  "milk",        "cooked beef", "nothing"};
   if (kNoArticle.count(s)) return s;
   const char c = static_cast<char>(std::tolower(static_cast<unsigned char>(s[0])));
   const bool vowel = c == 'a' || c == 'e' || c == 'i' || c == 'o' || c == 'u';

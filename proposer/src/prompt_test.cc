@@ -8,7 +8,8 @@ namespace lift::proposer {
 namespace {
 
 // The paper's appendix "Full Prompt", typed out independently of prompt.cc.
-const char* kExpectedCowBucket = R"(Below is an instruction that describes a task, paired with an input that provides further context. Write a response that appropriately completes the request.
+const char* kExpectedCowBucket =
+    R"(Below is an instruction that describes a task, paired with an input that provides further context. Write a response that appropriately completes the request.
 
 Instruction:
 You are proposing basic skills that a Minecraft agent can learn.

@@ -7,16 +7,13 @@
 namespace lift::proposer {
 namespace {
 
-double UnixNow() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+double UnixNow() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 std::string ErrorReason(const Status& s) {
   // Messages of the openai client start with a reason key ("bad_json: ...").
   const std::string& m = s.message();
   const size_t colon = m.find(':');
-  if (s.IsInvalidArgument() && colon != std::string::npos && colon < 20 &&
-      m.find(' ') > colon) {
+  if (s.IsInvalidArgument() && colon != std::string::npos && colon < 20 && m.find(' ') > colon) {
     return m.substr(0, colon);
   }
   switch (s.code()) {
@@ -62,13 +59,9 @@ const char* OutcomeName(Resolution::Outcome outcome) {
   return "?";
 }
 
-Proposer::Proposer(std::unique_ptr<Backend> backend, const BuiltinOptions& fallback,
-                   const ProposerOptions& options, ProposalStore* store, Counters* counters)
-    : backend_(std::move(backend)),
-      fallback_(fallback),
-      options_(options),
-      store_(store),
-      counters_(counters) {}
+Proposer::Proposer(std::unique_ptr<Backend> backend, const BuiltinOptions& fallback, const ProposerOptions& options,
+                   ProposalStore* store, Counters* counters)
+    : backend_(std::move(backend)), fallback_(fallback), options_(options), store_(store), counters_(counters) {}
 
 Result<Proposal> Proposer::Propose(const StartStateScene& r) {
   ProposalRequest request;
@@ -97,8 +90,8 @@ Result<Proposal> Proposer::Propose(const StartStateScene& r) {
     if (!reply.ok()) {
       last = reply.status();
       counters_->Add("backend_error." + ErrorReason(last));
-      Log()->warn("{}: {} backend failed (attempt {}): {}", r.start_state, backend_->Name(),
-                  attempt + 1, last.ToString());
+      Log()->warn("{}: {} backend failed (attempt {}): {}", r.start_state, backend_->Name(), attempt + 1,
+                  last.ToString());
       if (last.IsClosed()) return last;
       continue;
     }
@@ -115,9 +108,8 @@ Result<Proposal> Proposer::Propose(const StartStateScene& r) {
     if (!parsed.ok()) {
       last = parsed.status();
       counters_->Add("rejected." + RejectReason(last));
-      Log()->warn("{}: rejected {} reply (attempt {}): {} | reply: '{}'", r.start_state,
-                  backend_->Name(), attempt + 1, last.message(),
-                  ReplyExcerpt(reply->text, kLoggedReplyBytes));
+      Log()->warn("{}: rejected {} reply (attempt {}): {} | reply: '{}'", r.start_state, backend_->Name(), attempt + 1,
+                  last.message(), ReplyExcerpt(reply->text, kLoggedReplyBytes));
       continue;
     }
     counters_->Add("successes");
@@ -129,8 +121,8 @@ Result<Proposal> Proposer::Propose(const StartStateScene& r) {
   }
   if (!options_.fallback_to_builtin) {
     counters_->Add("failed");
-    return Status::Unavailable("no valid proposal for " + r.start_state + " after " +
-                               std::to_string(p.attempts) + " attempts: " + last.ToString());
+    return Status::Unavailable("no valid proposal for " + r.start_state + " after " + std::to_string(p.attempts) +
+                               " attempts: " + last.ToString());
   }
   counters_->Add("fallbacks");
   request.attempt = 0;

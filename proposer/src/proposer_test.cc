@@ -7,9 +7,9 @@
 #include <fstream>
 #include <sstream>
 
-#include <nlohmann/json.hpp>
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "lift/proposer/openai_client.h"
 #include "mock_openai_server.h"
@@ -19,8 +19,8 @@ namespace {
 
 std::string TempPath() {
   static int counter = 0;
-  return ::testing::TempDir() + "/proposer_test_" + std::to_string(getpid()) + "_" +
-         std::to_string(counter++) + "/proposals.jsonl";
+  return ::testing::TempDir() + "/proposer_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++) +
+         "/proposals.jsonl";
 }
 
 // Replies from a script; counts asks.
@@ -69,8 +69,7 @@ TEST(ProposerTest, ResolveUsesTheCacheAndBumpsRevisions) {
   ProposalStore store(path, BuiltinProposer(Canonical()).Key());
   ProposerOptions options;
   options.max_reproposals = 5;
-  Proposer proposer(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store,
-                    &counters);
+  Proposer proposer(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store, &counters);
   Resolution r = proposer.Resolve(Cow());
   ASSERT_EQ(r.outcome, Resolution::Outcome::kProposed);
   EXPECT_EQ(r.proposal.instruction, "milk a cow");
@@ -104,8 +103,7 @@ TEST(ProposerTest, ReproposalsAreBoundedOverRestarts) {
   {
     Counters counters;
     ProposalStore store(path, BuiltinProposer(Canonical()).Key());
-    Proposer p(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store,
-               &counters);
+    Proposer p(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store, &counters);
     EXPECT_EQ(p.Resolve(a).outcome, Resolution::Outcome::kProposed);
     Resolution r = p.Resolve(b);
     EXPECT_EQ(r.outcome, Resolution::Outcome::kProposed);
@@ -117,13 +115,11 @@ TEST(ProposerTest, ReproposalsAreBoundedOverRestarts) {
   }
   Counters counters;
   ProposalStore store(path, BuiltinProposer(Canonical()).Key());
-  Proposer p(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store,
-             &counters);
+  Proposer p(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store, &counters);
   EXPECT_EQ(p.Resolve(c).outcome, Resolution::Outcome::kUnchanged);  // still bounded
   EXPECT_EQ(counters.Get("requests"), 0u);
   options.repropose_changed_scenes = false;
-  Proposer off(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store,
-               &counters);
+  Proposer off(std::make_unique<BuiltinBackend>(Canonical()), Canonical(), options, &store, &counters);
   EXPECT_EQ(off.Resolve(a).outcome, Resolution::Outcome::kUnchanged);
 }
 
@@ -142,8 +138,8 @@ TEST(ProposerTest, RestartDoesNotAskTheBackendAgain) {
   Counters counters;
   ProposalStore store(path, "scripted");
   ASSERT_EQ(store.Current().size(), 1u);
-  Proposer p(std::make_unique<ScriptedBackend>(std::deque<Result<std::string>>{}, &asks),
-             Canonical(), {}, &store, &counters);
+  Proposer p(std::make_unique<ScriptedBackend>(std::deque<Result<std::string>>{}, &asks), Canonical(), {}, &store,
+             &counters);
   Resolution r = p.Resolve(Cow());
   EXPECT_EQ(r.outcome, Resolution::Outcome::kUnchanged);
   EXPECT_EQ(r.proposal.instruction, "milk a cow");
@@ -156,8 +152,7 @@ TEST(ProposerTest, RejectedRepliesAreRetriedThenFallBackToBuiltin) {
   Counters counters;
   ProposalStore store(TempPath(), "scripted");
   auto backend = std::make_unique<ScriptedBackend>(
-      std::deque<Result<std::string>>{std::string("Target Task: (nothing)"),
-                                      Status::Timeout("slow"),
+      std::deque<Result<std::string>>{std::string("Target Task: (nothing)"), Status::Timeout("slow"),
                                       std::string("Target Task: collect every single block in "
                                                   "the whole world right now")},
       &asks);
@@ -205,8 +200,7 @@ TEST(ProposerTest, RepliesThatAreNoTaskAreLoggedCountedAndFallBack) {
   const std::string rambling = "the cow " + std::string(400, 'o') + "\xc3\xa9";
   ProposerOptions o;
   o.reply_retries = 2;
-  Proposer p(std::make_unique<ScriptedBackend>(
-                 std::deque<Result<std::string>>{refusal, question, rambling}, &asks),
+  Proposer p(std::make_unique<ScriptedBackend>(std::deque<Result<std::string>>{refusal, question, rambling}, &asks),
              Canonical(), o, &store, &counters);
   LogCapture log;
   Resolution r = p.Resolve(Cow());
@@ -222,11 +216,8 @@ TEST(ProposerTest, RepliesThatAreNoTaskAreLoggedCountedAndFallBack) {
   // Each rejection names its reason and shows the raw reply on one line.
   EXPECT_NE(text.find("refusal: "), std::string::npos) << text;
   EXPECT_NE(text.find("reply: '" + refusal + "'"), std::string::npos) << text;
-  EXPECT_NE(text.find("reply: 'Could you clarify what objects\\nare nearby?<|eot_id|>'"),
-            std::string::npos)
-      << text;
-  EXPECT_NE(text.find("... (" + std::to_string(rambling.size()) + " bytes)"), std::string::npos)
-      << text;
+  EXPECT_NE(text.find("reply: 'Could you clarify what objects\\nare nearby?<|eot_id|>'"), std::string::npos) << text;
+  EXPECT_NE(text.find("... (" + std::to_string(rambling.size()) + " bytes)"), std::string::npos) << text;
   EXPECT_NE(text.find("falling back to the builtin proposer"), std::string::npos) << text;
 }
 
@@ -234,13 +225,13 @@ TEST(ProposerTest, ARealServerReplyIsAcceptedOnRetry) {
   int asks = 0;
   Counters counters;
   ProposalStore store(TempPath(), "scripted");
-  Proposer p(std::make_unique<ScriptedBackend>(
-                 std::deque<Result<std::string>>{std::string("As an AI language model, I "
-                                                             "cannot see your game.<|im_end|>"),
-                                                 std::string("<|im_start|>assistant\nTarget "
-                                                             "task - milk the cow<|im_end")},
-                 &asks),
-             Canonical(), {}, &store, &counters);
+  Proposer p(
+      std::make_unique<ScriptedBackend>(std::deque<Result<std::string>>{std::string("As an AI language model, I "
+                                                                                    "cannot see your game.<|im_end|>"),
+                                                                        std::string("<|im_start|>assistant\nTarget "
+                                                                                    "task - milk the cow<|im_end")},
+                                        &asks),
+      Canonical(), {}, &store, &counters);
   Resolution r = p.Resolve(Cow());
   ASSERT_EQ(r.outcome, Resolution::Outcome::kProposed);
   EXPECT_FALSE(r.proposal.fallback);
@@ -255,7 +246,10 @@ TEST(ProposerTest, ReplyExcerptIsOneLineAndBounded) {
   EXPECT_EQ(ReplyExcerpt("a\nb", 10), "a\\nb");
   EXPECT_EQ(ReplyExcerpt("abcdef", 3), "abc... (6 bytes)");
   // "\xc3\xa9" is one character: it is cut whole.
-  EXPECT_EQ(ReplyExcerpt("ab\xc3\xa9" "cd", 3), "ab... (6 bytes)");
+  EXPECT_EQ(ReplyExcerpt("ab\xc3\xa9"
+                         "cd",
+                         3),
+            "ab... (6 bytes)");
 }
 
 TEST(ProposerTest, WithoutFallbackTheStartStateFails) {
@@ -265,8 +259,8 @@ TEST(ProposerTest, WithoutFallbackTheStartStateFails) {
   ProposerOptions o;
   o.reply_retries = 1;
   o.fallback_to_builtin = false;
-  Proposer p(std::make_unique<ScriptedBackend>(std::deque<Result<std::string>>{}, &asks),
-             Canonical(), o, &store, &counters);
+  Proposer p(std::make_unique<ScriptedBackend>(std::deque<Result<std::string>>{}, &asks), Canonical(), o, &store,
+             &counters);
   Resolution r = p.Resolve(Cow());
   EXPECT_EQ(r.outcome, Resolution::Outcome::kFailed);
   EXPECT_TRUE(r.status.IsUnavailable());
@@ -278,8 +272,9 @@ TEST(ProposerTest, WithoutFallbackTheStartStateFails) {
 TEST(ProposerTest, OpenAiBackendEndToEnd) {
   testing::MockOpenAiServer server;
   server.Push({200, testing::ChatBody("Target Task: (nothing)"), 0, ""});
-  server.Push({200, testing::ChatBody("Sure!\nTarget Task: **Milk the cow**\nNegative Tasks: "
-                                      "dig the ground, pick a flower"),
+  server.Push({200,
+               testing::ChatBody("Sure!\nTarget Task: **Milk the cow**\nNegative Tasks: "
+                                 "dig the ground, pick a flower"),
                0, ""});
   OpenAiOptions o;
   o.base_url = server.base_url();

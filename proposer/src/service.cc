@@ -14,11 +14,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-
 }  // namespace
 
 wire::Task TaskFromProposal(const Proposal& p, const std::string& run_id) {
-  return wire::Task{p.start_state, run_id,   p.setup,       p.world_seed, p.instruction,
+  return wire::Task{p.start_state, run_id,    p.setup,       p.world_seed, p.instruction,
                     p.negatives,   p.backend, p.prompt_hash, p.revision};
 }
 
@@ -31,13 +30,11 @@ Service::Service(const ProposerSettings& settings, const ServiceDds& dds, const 
   status_->SetState("checking backend " + settings_.backend);
   std::unique_ptr<Backend> backend = MakeBackend(settings_, &counters_, &stop_);
   store_ = std::make_unique<ProposalStore>(settings_.cache_path, backend->Key());
-  Log()->info("backend {} ({}); cache {}: {} current proposals, {} lines of other backends",
-              backend->Name(), backend->Key(), settings_.cache_path, store_->Current().size(),
-              store_->other_backend_lines());
-  proposer_ = std::make_unique<Proposer>(std::move(backend), settings_.builtin, settings_.proposer,
-                                         store_.get(), &counters_);
-  writer_ = std::make_unique<dds::Writer<lift_msgs_Task>>(participant_,
-                                                          dds::RunPartition(settings_.run_id));
+  Log()->info("backend {} ({}); cache {}: {} current proposals, {} lines of other backends", backend->Name(),
+              backend->Key(), settings_.cache_path, store_->Current().size(), store_->other_backend_lines());
+  proposer_ =
+      std::make_unique<Proposer>(std::move(backend), settings_.builtin, settings_.proposer, store_.get(), &counters_);
+  writer_ = std::make_unique<dds::Writer<lift_msgs_Task>>(participant_, dds::RunPartition(settings_.run_id));
   // Installed last: the provider reads members built above.
   status_->SetProvider([this](dds::StatusReport* r) { Provide(r); });
 }
@@ -78,8 +75,8 @@ void Service::Publish(const Proposal& p) {
     return;
   }
   counters_.Add("published");
-  Log()->info("task {} rev {} [{}{}]: '{}'", p.start_state, p.revision, p.backend,
-              p.fallback ? ", fallback" : "", p.instruction);
+  Log()->info("task {} rev {} [{}{}]: '{}'", p.start_state, p.revision, p.backend, p.fallback ? ", fallback" : "",
+              p.instruction);
 }
 
 void Service::Enqueue(StartStateScene scene, bool count_scene) {
@@ -129,12 +126,9 @@ void Service::Worker() {
     }
     const Resolution r = proposer_->Resolve(job);
     switch (r.outcome) {
-      case Resolution::Outcome::kUnchanged:
-        break;
+      case Resolution::Outcome::kUnchanged: break;
       case Resolution::Outcome::kCached:
-      case Resolution::Outcome::kProposed:
-        Publish(r.proposal);
-        break;
+      case Resolution::Outcome::kProposed: Publish(r.proposal); break;
       case Resolution::Outcome::kFailed:
         if (!r.status.IsClosed()) {
           Log()->error("{}: no task: {}", job.start_state, r.status.ToString());
@@ -162,16 +156,14 @@ int Service::Run() {
   dds::ValidatingReaderOptions ro;
   ro.run_id = settings_.run_id;
   ro.counters = &counters_;
-  dds::ValidatingReader<lift_msgs_Scene> scenes(participant_, dds::RunPartition(settings_.run_id),
-                                                ro);
+  dds::ValidatingReader<lift_msgs_Scene> scenes(participant_, dds::RunPartition(settings_.run_id), ro);
   for (int i = 0; i < settings_.workers; ++i) workers_.Spawn("worker " + std::to_string(i), [this] { Worker(); });
 
   if (settings_.prepublish) {
     status_->SetState("prepublishing training start states");
     const auto t0 = Clock::now();
     const std::vector<StartStateScene> training = TrainingScenes(settings_);
-    Log()->info("described {} training start states in {:.2f} s", training.size(),
-                Seconds(Clock::now() - t0));
+    Log()->info("described {} training start states in {:.2f} s", training.size(), Seconds(Clock::now() - t0));
     for (const auto& s : training) Enqueue(s, false);
   }
   status_->SetState("running");
@@ -187,12 +179,12 @@ int Service::Run() {
           job.scene.objects = std::move(s.blocks_seen);
           job.scene.entities = std::move(s.entities_faced);
           job.scene.item = std::move(s.item_in_hand);
-          if (job.start_state.empty() ||
-              job.start_state != tasks::TaskId(job.setup, job.world_seed)) {
+          if (job.start_state.empty() || job.start_state != tasks::TaskId(job.setup, job.world_seed)) {
             counters_.Add("dropped.bad_key");
-            Log()->warn("scene with start_state '{}' for setup '{}' seed {} dropped (expected "
-                        "'<setup>/<world_seed>')",
-                        job.start_state, job.setup, job.world_seed);
+            Log()->warn(
+                "scene with start_state '{}' for setup '{}' seed {} dropped (expected "
+                "'<setup>/<world_seed>')",
+                job.start_state, job.setup, job.world_seed);
             return;
           }
           counters_.Add("scenes");

@@ -71,16 +71,15 @@ struct TaskSeen {
 
 // Collects Tasks (new reader: transient-local history included) until n
 // distinct task ids or the deadline.
-std::map<std::string, TaskSeen> CollectTasks(const dds::ParticipantPtr& pp, const std::string& run,
-                                             size_t n, std::chrono::seconds deadline) {
+std::map<std::string, TaskSeen> CollectTasks(const dds::ParticipantPtr& pp, const std::string& run, size_t n,
+                                             std::chrono::seconds deadline) {
   dds::Reader<lift_msgs_Task> reader(pp, dds::RunPartition(run));
   std::map<std::string, TaskSeen> out;
   const auto until = Clock::now() + deadline;
   while (out.size() < n && Clock::now() < until) {
     (void)reader.Take(
         [&](const lift_msgs_Task& t, const dds_sample_info_t&) {
-          out[dds::GetString(t.task_id)] = {dds::GetString(t.instruction), t.revision,
-                                            dds::GetString(t.backend)};
+          out[dds::GetString(t.task_id)] = {dds::GetString(t.instruction), t.revision, dds::GetString(t.backend)};
         },
         std::chrono::milliseconds(100));
   }
@@ -89,10 +88,10 @@ std::map<std::string, TaskSeen> CollectTasks(const dds::ParticipantPtr& pp, cons
 
 // The newest Status values of the proposer whose values satisfy `done`, or
 // the last seen when the deadline passes.
-std::map<std::string, double> WaitStatus(
-    const dds::ParticipantPtr& pp, const std::string& run, uint64_t not_incarnation,
-    const std::function<bool(const std::map<std::string, double>&)>& done,
-    std::chrono::seconds deadline, uint64_t* incarnation) {
+std::map<std::string, double> WaitStatus(const dds::ParticipantPtr& pp, const std::string& run,
+                                         uint64_t not_incarnation,
+                                         const std::function<bool(const std::map<std::string, double>&)>& done,
+                                         std::chrono::seconds deadline, uint64_t* incarnation) {
   dds::Reader<lift_msgs_Status> reader(pp, dds::RunPartition(run));
   std::map<std::string, double> last;
   const auto until = Clock::now() + deadline;
@@ -119,10 +118,9 @@ double Get(const std::map<std::string, double>& v, const std::string& k) {
   return it == v.end() ? 0 : it->second;
 }
 
-void PublishScene(dds::Writer<lift_msgs_Scene>* w, const std::string& run, const std::string& setup,
-                  uint32_t seed, const std::vector<std::string>& blocks,
-                  const std::vector<std::string>& entities, const std::string& item,
-                  uint64_t incarnation = 7) {
+void PublishScene(dds::Writer<lift_msgs_Scene>* w, const std::string& run, const std::string& setup, uint32_t seed,
+                  const std::vector<std::string>& blocks, const std::vector<std::string>& entities,
+                  const std::string& item, uint64_t incarnation = 7) {
   lift_msgs_Scene s{};
   dds::SetString(s.start_state, setup + "/" + std::to_string(seed));
   dds::SetString(s.run_id, run);
@@ -150,7 +148,8 @@ class ServiceTest : public ::testing::Test {
     const std::string path = dir_ + "/run.textproto";
     std::ofstream out(path);
     out << "run_id: \"" << run_ << "\"\nrun_dir: \"" << dir_ << "/run\"\n"
-        << "dds { status_period_s: 0.2 }\nproposer {\n" << proposer_body << "\n}\n";
+        << "dds { status_period_s: 0.2 }\nproposer {\n"
+        << proposer_body << "\n}\n";
     return path;
   }
   std::string bin_, run_, dir_;
@@ -160,7 +159,8 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
   testing::MockOpenAiServer llm;
   const std::string config = WriteConfig(
       "backend: \"openai\"\nprepublish_training_states: false\n"
-      "openai { base_url: \"" + llm.base_url() + "\" health_timeout_s: 5 }");
+      "openai { base_url: \"" +
+      llm.base_url() + "\" health_timeout_s: 5 }");
   auto pp = dds::MakeParticipant({});
   dds::Writer<lift_msgs_Scene> scenes(pp, dds::RunPartition(run_));
   PublishScene(&scenes, run_, "milk_cow", 171529, {"grass", "grass block"}, {"cow"}, "bucket");
@@ -179,8 +179,8 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
       EXPECT_EQ(t.revision, 0u);
     }
     const auto status = WaitStatus(
-        pp, run_, 0, [](const auto& v) { return Get(v, "successes") >= 3; },
-        std::chrono::seconds(10), &first_incarnation);
+        pp, run_, 0, [](const auto& v) { return Get(v, "successes") >= 3; }, std::chrono::seconds(10),
+        &first_incarnation);
     EXPECT_EQ(Get(status, "requests"), 3) << proposer.LogText();
     EXPECT_EQ(Get(status, "scenes"), 3);
     EXPECT_EQ(StopAndExitCode(proposer, SIGTERM, std::chrono::seconds(10)), 0) << proposer.LogText();
@@ -201,8 +201,7 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
   }
   uint64_t second_incarnation = 0;
   const auto status = WaitStatus(
-      pp, run_, first_incarnation,
-      [](const auto& v) { return Get(v, "republished") >= 3 && Get(v, "unchanged") >= 3; },
+      pp, run_, first_incarnation, [](const auto& v) { return Get(v, "republished") >= 3 && Get(v, "unchanged") >= 3; },
       std::chrono::seconds(15), &second_incarnation);
   EXPECT_NE(second_incarnation, first_incarnation);
   EXPECT_EQ(Get(status, "republished"), 3) << proposer.LogText();
@@ -214,8 +213,8 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
   // change the task.
   PublishScene(&scenes, run_, "milk_cow", 171529, {"water"}, {}, "bucket");
   const auto repeat = WaitStatus(
-      pp, run_, first_incarnation, [](const auto& v) { return Get(v, "changed_kept") >= 1; },
-      std::chrono::seconds(15), &second_incarnation);
+      pp, run_, first_incarnation, [](const auto& v) { return Get(v, "changed_kept") >= 1; }, std::chrono::seconds(15),
+      &second_incarnation);
   EXPECT_EQ(Get(repeat, "changed_kept"), 1) << proposer.LogText();
   EXPECT_EQ(Get(repeat, "scenes.repeat"), 1) << proposer.LogText();
   EXPECT_EQ(Get(repeat, "requests"), 0) << proposer.LogText();
@@ -223,8 +222,8 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
   // proposed again (revision 1).
   PublishScene(&scenes, run_, "milk_cow", 171529, {"water"}, {}, "bucket", 8);
   const auto changed = WaitStatus(
-      pp, run_, first_incarnation, [](const auto& v) { return Get(v, "successes") >= 1; },
-      std::chrono::seconds(15), &second_incarnation);
+      pp, run_, first_incarnation, [](const auto& v) { return Get(v, "successes") >= 1; }, std::chrono::seconds(15),
+      &second_incarnation);
   EXPECT_EQ(Get(changed, "requests"), 1) << proposer.LogText();
   const auto third = CollectTasks(pp, run_, 3, std::chrono::seconds(10));
   ASSERT_EQ(third.count("milk_cow/171529"), 1u);
@@ -235,7 +234,8 @@ TEST_F(ServiceTest, RestartRepublishesFromTheCacheWithoutAskingTheLlm) {
 TEST_F(ServiceTest, UnreachableLlmFallsBackToBuiltinOrExits) {
   const std::string config = WriteConfig(
       "backend: \"openai\"\nprepublish_training_states: false\n"
-      "openai { base_url: \"http://127.0.0.1:" + std::to_string(ClosedPort()) +
+      "openai { base_url: \"http://127.0.0.1:" +
+      std::to_string(ClosedPort()) +
       "/v1\" health_timeout_s: 0.5 connect_timeout_s: 0.2 "
       "on_unreachable: \"exit\" }");
   Child exits("exits", {bin_ + "/lift-proposer", "--config", config}, dir_ + "/exit.log");
@@ -247,14 +247,13 @@ TEST_F(ServiceTest, UnreachableLlmFallsBackToBuiltinOrExits) {
   auto pp = dds::MakeParticipant({});
   dds::Writer<lift_msgs_Scene> scenes(pp, dds::RunPartition(run_));
   PublishScene(&scenes, run_, "shear_sheep", 171529, {"grass"}, {"sheep"}, "shears");
-  Child falls_back("falls_back", {bin_ + "/lift-proposer", "--config", config, "--set",
-                    "proposer.openai.on_unreachable=fallback"},
+  Child falls_back("falls_back",
+                   {bin_ + "/lift-proposer", "--config", config, "--set", "proposer.openai.on_unreachable=fallback"},
                    dir_ + "/fallback.log");
   const auto tasks = CollectTasks(pp, run_, 1, std::chrono::seconds(30));
   ASSERT_EQ(tasks.size(), 1u) << falls_back.LogText();
   EXPECT_EQ(tasks.begin()->second.backend, "builtin");
-  EXPECT_NE(falls_back.LogText().find("using the builtin proposer"), std::string::npos)
-      << falls_back.LogText();
+  EXPECT_NE(falls_back.LogText().find("using the builtin proposer"), std::string::npos) << falls_back.LogText();
   EXPECT_EQ(StopAndExitCode(falls_back, SIGTERM, std::chrono::seconds(10)), 0) << falls_back.LogText();
 }
 
@@ -279,8 +278,7 @@ TEST_F(ServiceTest, PrecomputeFillsTheCacheOnce) {
   EXPECT_EQ(tasks.size(), 40u) << proposer.LogText();
   uint64_t incarnation = 0;
   const auto status = WaitStatus(
-      pp, run_, 0, [](const auto& v) { return Get(v, "unchanged") >= 40; },
-      std::chrono::seconds(15), &incarnation);
+      pp, run_, 0, [](const auto& v) { return Get(v, "unchanged") >= 40; }, std::chrono::seconds(15), &incarnation);
   EXPECT_EQ(Get(status, "republished"), 40) << proposer.LogText();
   EXPECT_EQ(Get(status, "unchanged"), 40) << proposer.LogText();
   EXPECT_EQ(Get(status, "requests"), 0) << proposer.LogText();
@@ -302,24 +300,25 @@ TEST_F(ServiceTest, PrepublishesTrainingStartStatesWithoutScenes) {
 }
 
 TEST_F(ServiceTest, ParsePromptAndOracleCommands) {
-  auto [rc, out] = Stdout("printf 'Sure!\\nTarget Task: **Milk a cow**.\\nNegative Tasks: dig, "
-                         "explore' | " + bin_ + "/lift-proposer parse");
+  auto [rc, out] = Stdout(
+      "printf 'Sure!\\nTarget Task: **Milk a cow**.\\nNegative Tasks: dig, "
+      "explore' | " +
+      bin_ + "/lift-proposer parse");
   EXPECT_EQ(rc, 0);
   EXPECT_EQ(out, "{\"target\":\"milk a cow\",\"negatives\":[\"dig\",\"explore\"]}\n");
-  auto [rc2, out2] = Stdout("printf 'Target Task: (nothing)' | " + bin_ +
-                           "/lift-proposer parse 2>&1");
+  auto [rc2, out2] = Stdout("printf 'Target Task: (nothing)' | " + bin_ + "/lift-proposer parse 2>&1");
   EXPECT_EQ(rc2, 1);
   EXPECT_NE(out2.find("nothing"), std::string::npos) << out2;
-  auto [rc_refusal, out_refusal] = Stdout("printf 'Sorry, I cannot help with that.</s>' | " +
-                                          bin_ + "/lift-proposer parse 2>&1");
+  auto [rc_refusal, out_refusal] =
+      Stdout("printf 'Sorry, I cannot help with that.</s>' | " + bin_ + "/lift-proposer parse 2>&1");
   EXPECT_EQ(rc_refusal, 1);
   EXPECT_NE(out_refusal.find("rejected: refusal ("), std::string::npos) << out_refusal;
-  auto [rc_token, out_token] =
-      Stdout("printf 'Target task - milk a cow</s' | " + bin_ + "/lift-proposer parse");
+  auto [rc_token, out_token] = Stdout("printf 'Target task - milk a cow</s' | " + bin_ + "/lift-proposer parse");
   EXPECT_EQ(rc_token, 0);
   EXPECT_EQ(out_token, "{\"target\":\"milk a cow\",\"negatives\":[]}\n");
-  auto [rc3, out3] = Stdout(bin_ + "/lift-proposer prompt --scene "
-                           "'objects=grass,wheat;entities=cow;item=bucket'");
+  auto [rc3, out3] = Stdout(bin_ +
+                            "/lift-proposer prompt --scene "
+                            "'objects=grass,wheat;entities=cow;item=bucket'");
   EXPECT_EQ(rc3, 0);
   EXPECT_EQ(out3, BuildPrompt(ParseSceneSpec("objects=grass,wheat;entities=cow;item=bucket")));
   auto [rc4, out4] = Stdout(bin_ + "/lift-proposer oracle");

@@ -21,8 +21,7 @@ std::string ProposalToJson(const Proposal& p) {
   j["start_state"] = p.start_state;
   j["setup"] = p.setup;
   j["world_seed"] = p.world_seed;
-  j["scene"] = {{"objects", p.scene.objects}, {"entities", p.scene.entities},
-                {"item", p.scene.item}};
+  j["scene"] = {{"objects", p.scene.objects}, {"entities", p.scene.entities}, {"item", p.scene.item}};
   j["instruction"] = p.instruction;
   j["negatives"] = p.negatives;
   j["backend"] = p.backend;
@@ -81,8 +80,7 @@ std::vector<Proposal> ReadProposalFile(const std::string& path, int* bad_lines) 
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     Result<Proposal> p = ProposalFromJson(line);
     if (!p.ok()) {
-      Log("store")->warn("{}:{}: skipping a bad cache line ({})", path, number,
-                         p.status().message());
+      Log("store")->warn("{}:{}: skipping a bad cache line ({})", path, number, p.status().message());
       if (bad_lines != nullptr) ++*bad_lines;
       continue;
     }
@@ -106,8 +104,7 @@ ProposalStore::ProposalStore(const std::string& path, const std::string& backend
   }
 }
 
-std::string ProposalStore::SceneKey(const std::string& start_state, const SceneText& scene,
-                                    uint64_t prompt_hash) {
+std::string ProposalStore::SceneKey(const std::string& start_state, const SceneText& scene, uint64_t prompt_hash) {
   return start_state + "|" + SceneSpec(scene) + "|" + std::to_string(prompt_hash);
 }
 

@@ -12,13 +12,12 @@ namespace {
 
 std::string TempDir() {
   static int counter = 0;
-  const std::string dir = ::testing::TempDir() + "/proposer_store_" + std::to_string(getpid()) +
-                          "_" + std::to_string(counter++);
+  const std::string dir =
+      ::testing::TempDir() + "/proposer_store_" + std::to_string(getpid()) + "_" + std::to_string(counter++);
   return dir;
 }
 
-Proposal Make(const std::string& state, const std::string& instruction, const std::string& key,
-              uint32_t revision) {
+Proposal Make(const std::string& state, const std::string& instruction, const std::string& key, uint32_t revision) {
   Proposal p;
   p.start_state = state;
   p.setup = state.substr(0, state.find('/'));

@@ -35,14 +35,14 @@ std::string TestEnvCommand(const std::string& flags = "") {
     root = __FILE__;
     for (int i = 0; i < 3; ++i) root = root.substr(0, root.rfind('/'));
   }
-  return "PYTHONPATH=" + testing::BinDir() + "/../python /usr/bin/python3 " + root +
-         "/tests/bridge/test_env.py " + flags;
+  return "PYTHONPATH=" + testing::BinDir() + "/../python /usr/bin/python3 " + root + "/tests/bridge/test_env.py " +
+         flags;
 }
 
 std::string TempFile(const std::string& name) {
   static int counter = 0;
-  const std::string path = ::testing::TempDir() + "/bridge_test_" + std::to_string(getpid()) + "_" +
-                           std::to_string(counter++) + "_" + name;
+  const std::string path =
+      ::testing::TempDir() + "/bridge_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++) + "_" + name;
   std::remove(path.c_str());
   return path;
 }
@@ -231,10 +231,8 @@ std::string HandshakeError(const BridgeOptions& o) {
 }
 
 TEST(Bridge, HandshakesTheActorCannotAcceptAreRefusedNamingTheCause) {
-  EXPECT_NE(HandshakeError(Options("--version 2")).find("protocol version 2, this actor speaks 1"),
-            std::string::npos);
-  EXPECT_NE(HandshakeError(Options("--bad-mapping")).find("yaw is set by two heads (yaw and pitch)"),
-            std::string::npos)
+  EXPECT_NE(HandshakeError(Options("--version 2")).find("protocol version 2, this actor speaks 1"), std::string::npos);
+  EXPECT_NE(HandshakeError(Options("--bad-mapping")).find("yaw is set by two heads (yaw and pitch)"), std::string::npos)
       << HandshakeError(Options("--bad-mapping"));
   EXPECT_NE(HandshakeError(Options("--frame 32x32")).find("frames 32x32, world.height x width is 16x16"),
             std::string::npos);
@@ -253,8 +251,7 @@ TEST(Bridge, BatchedRolloutStepsBridgedEnvironments) {
   ro.num_envs = 2;
   ro.world.height = 16;
   ro.world.width = 16;
-  policy::BatchedRollout rollout(policy::PolicyNet(nullptr), ro,
-                                 std::make_unique<BridgeEnvironments>(o, &counters));
+  policy::BatchedRollout rollout(policy::PolicyNet(nullptr), ro, std::make_unique<BridgeEnvironments>(o, &counters));
   rollout.Begin(0, world::Setup::kMilkCow, 1, 1, {});
   rollout.Begin(1, world::Setup::kMilkCow, 1, 2, {});
   const auto& steps = rollout.Step(std::vector<uint16_t>{Use(), 0});
@@ -264,9 +261,9 @@ TEST(Bridge, BatchedRolloutStepsBridgedEnvironments) {
   EXPECT_EQ(rollout.frame(0)[5], world::kFunctionalUse);
   // A size that is not the environments' is refused.
   ro.world.height = 32;
-  EXPECT_THROW(policy::BatchedRollout(policy::PolicyNet(nullptr), ro,
-                                      std::make_unique<BridgeEnvironments>(o, &counters)),
-               std::invalid_argument);
+  EXPECT_THROW(
+      policy::BatchedRollout(policy::PolicyNet(nullptr), ro, std::make_unique<BridgeEnvironments>(o, &counters)),
+      std::invalid_argument);
 }
 
 // Steps per second of K envs, the embedded world against the bridge, with
@@ -301,22 +298,24 @@ TEST(Bridge, ThroughputAgainstTheEmbeddedWorld) {
   o.max_steps = 200;
   BridgeEnvironments bridged(o, &counters);
   const double e = run(embedded), b = run(bridged);
-  std::printf("[ figures  ] %d envs of 64x64, random actions: embedded %.0f env steps/s, bridge to "
-              "tests/bridge/test_env.py %.0f env steps/s\n", kEnvs, e, b);
+  std::printf(
+      "[ figures  ] %d envs of 64x64, random actions: embedded %.0f env steps/s, bridge to "
+      "tests/bridge/test_env.py %.0f env steps/s\n",
+      kEnvs, e, b);
   EXPECT_GT(e, 0);
   EXPECT_GT(b, 0);
   EXPECT_EQ(counters.Get("bridge.restarts"), 0u);
 }
-
 
 // socket mode: an environment server started on its own (here by the test),
 // the actor connects, and after garbage reconnects to the same server.
 TEST(Bridge, ASocketServerIsReconnectedAfterAFailure) {
   const std::string path = TempFile("env.sock");
   const std::string marker = TempFile("socket_fault");
-  testing::Child server("test_env", {"/bin/sh", "-c", "exec env " + TestEnvCommand("--socket " + path +
-                                                       " --garbage-after 1 --fault-once " + marker)},
-                        TempFile("server.log"));
+  testing::Child server(
+      "test_env",
+      {"/bin/sh", "-c", "exec env " + TestEnvCommand("--socket " + path + " --garbage-after 1 --fault-once " + marker)},
+      TempFile("server.log"));
   Counters counters;
   BridgeOptions o = Options();
   o.command.clear();
@@ -347,8 +346,10 @@ TEST(Bridge, TheMineDojoAdapterMapsLiftActionsOntoMineDojosNnActionSpace) {
     for (int i = 0; i < 3; ++i) root = root.substr(0, root.rfind('/'));
   }
   const testing::ShellResult r = testing::Shell(
-      "PYTHONPATH=" + testing::BinDir() + "/../python:" + root + "/tools/bridge /usr/bin/python3 -c "
-      "'import minedojo_bridge as m, sys; open(sys.argv[1], \"wb\").write(m.action_space().SerializeToString())' " + out);
+      "PYTHONPATH=" + testing::BinDir() + "/../python:" + root +
+      "/tools/bridge /usr/bin/python3 -c "
+      "'import minedojo_bridge as m, sys; open(sys.argv[1], \"wb\").write(m.action_space().SerializeToString())' " +
+      out);
   ASSERT_EQ(r.rc, 0) << r.out;
   const ActionTable t = ActionTable::FromActionSpace(testing::ReadFile(out));
   ASSERT_EQ(t.components(), 8u);
@@ -418,8 +419,9 @@ struct Harness {
     }
   }
   actors::ActorStats Run() {
-    actors::ActorPorts ports{models, weights, tasks, embeddings, scenes, trajectories,
-                             [] { return true; }, [](const std::string&) {}, [] {}, counters};
+    actors::ActorPorts ports{
+        models, weights, tasks, embeddings, scenes, trajectories, [] { return true; }, [](const std::string&) {},
+        [] {},  counters};
     actors::ActorCore core(cfg, 0, 42, ports, stop);
     return core.Run();
   }

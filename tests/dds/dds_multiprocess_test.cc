@@ -20,8 +20,8 @@
 namespace lift::dds {
 namespace {
 
-using nlohmann::json;
 using lift::testing::BinDir;
+using nlohmann::json;
 using probe::Subprocess;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
@@ -29,9 +29,7 @@ using std::chrono::seconds;
 std::string Probe() { return BinDir() + "/lift-dds-probe"; }
 
 std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("lift_dds_mp_" + std::to_string(getpid()) + "_" + name))
-      .string();
+  return (std::filesystem::temp_directory_path() / ("lift_dds_mp_" + std::to_string(getpid()) + "_" + name)).string();
 }
 
 std::string RunId(const std::string& tag) { return "t" + std::to_string(getpid()) + tag; }
@@ -45,11 +43,9 @@ std::string ReadAll(const std::string& path) {
 
 // A probe process; stderr goes to a file for the assertions on logs.
 struct ProbeProcess {
-  explicit ProbeProcess(const std::string& name, std::vector<std::string> args)
-      : stderr_path(TempPath(name + ".err")) {
+  explicit ProbeProcess(const std::string& name, std::vector<std::string> args) : stderr_path(TempPath(name + ".err")) {
     args.insert(args.begin(), Probe());
-    process = std::make_unique<Subprocess>(args, std::map<std::string, std::string>{},
-                                           stderr_path);
+    process = std::make_unique<Subprocess>(args, std::map<std::string, std::string>{}, stderr_path);
   }
   ~ProbeProcess() { std::filesystem::remove(stderr_path); }
   std::vector<json> Events(const std::string& event) const {
@@ -92,12 +88,11 @@ class ExchangeTest : public ::testing::TestWithParam<TopicCase> {};
 TEST_P(ExchangeTest, TwoProcessesExchangeValuesExactly) {
   const TopicCase& c = GetParam();
   const std::string run = RunId("x" + c.topic);
-  ProbeProcess sub("sub_" + c.topic, {"sub", "--topic", c.topic, "--run", run, "--count", "3",
-                                      "--timeout-s", "40"});
+  ProbeProcess sub("sub_" + c.topic, {"sub", "--topic", c.topic, "--run", run, "--count", "3", "--timeout-s", "40"});
   ASSERT_TRUE(sub.process->WaitForLine("\"ready\"", seconds(20))) << sub.Stderr();
-  ProbeProcess pub("pub_" + c.topic, {"pub", "--topic", c.topic, "--run", run, "--count", "3",
-                                      "--size", std::to_string(c.size), "--wait-readers", "1",
-                                      "--wait-s", "30", "--rate-hz", "20"});
+  ProbeProcess pub("pub_" + c.topic,
+                   {"pub", "--topic", c.topic, "--run", run, "--count", "3", "--size", std::to_string(c.size),
+                    "--wait-readers", "1", "--wait-s", "30", "--rate-hz", "20"});
   EXPECT_EQ(pub.process->Wait(seconds(60)), 0) << pub.Stderr();
   EXPECT_EQ(sub.process->Wait(seconds(60)), 0) << sub.Stderr();
   // Paced (20 Hz): Status is best-effort, and a burst of 3 back-to-back
@@ -110,32 +105,29 @@ TEST_P(ExchangeTest, TwoProcessesExchangeValuesExactly) {
   for (const json& s : got) EXPECT_EQ(s["run_id"], run);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    EveryTopic, ExchangeTest,
-    ::testing::Values(TopicCase{"scene", 100}, TopicCase{"task", 100},
-                      TopicCase{"task_embedding", 2048}, TopicCase{"trajectory", 200000},
-                      TopicCase{"reward", 256}, TopicCase{"weights", 1000000},
-                      TopicCase{"model", 1000000}, TopicCase{"status", 1000}),
-    [](const ::testing::TestParamInfo<TopicCase>& info) { return info.param.topic; });
+INSTANTIATE_TEST_SUITE_P(EveryTopic, ExchangeTest,
+                         ::testing::Values(TopicCase{"scene", 100}, TopicCase{"task", 100},
+                                           TopicCase{"task_embedding", 2048}, TopicCase{"trajectory", 200000},
+                                           TopicCase{"reward", 256}, TopicCase{"weights", 1000000},
+                                           TopicCase{"model", 1000000}, TopicCase{"status", 1000}),
+                         [](const ::testing::TestParamInfo<TopicCase>& info) { return info.param.topic; });
 
 // Transient-local: a reader that joins after the writes gets the newest
 // sample of every instance and nothing older.
 TEST(DdsMultiProcess, LateJoinerGetsLatestTaskAndWeights) {
   const std::string run = RunId("late");
   // 9 tasks over 3 task ids: revisions 1..9, the newest per id are 7, 8, 9.
-  ProbeProcess tasks("late_tasks", {"pub", "--topic", "task", "--run", run, "--count", "9",
-                                    "--keys", "3", "--linger-s", "60"});
+  ProbeProcess tasks("late_tasks",
+                     {"pub", "--topic", "task", "--run", run, "--count", "9", "--keys", "3", "--linger-s", "60"});
   // 3 versions of one Weights instance.
-  ProbeProcess weights("late_weights", {"pub", "--topic", "weights", "--run", run, "--count",
-                                        "3", "--keys", "1", "--size", "300000", "--linger-s",
-                                        "60"});
+  ProbeProcess weights("late_weights", {"pub", "--topic", "weights", "--run", run, "--count", "3", "--keys", "1",
+                                        "--size", "300000", "--linger-s", "60"});
   ASSERT_TRUE(tasks.process->WaitForLine("\"done\"", seconds(20))) << tasks.Stderr();
   ASSERT_TRUE(weights.process->WaitForLine("\"done\"", seconds(20))) << weights.Stderr();
-  ProbeProcess task_sub("late_task_sub", {"sub", "--topic", "task", "--run", run, "--count", "3",
-                                          "--timeout-s", "20", "--linger-s", "1"});
-  ProbeProcess weights_sub("late_weights_sub", {"sub", "--topic", "weights", "--run", run,
-                                                "--count", "1", "--timeout-s", "20",
-                                                "--linger-s", "1"});
+  ProbeProcess task_sub("late_task_sub", {"sub", "--topic", "task", "--run", run, "--count", "3", "--timeout-s", "20",
+                                          "--linger-s", "1"});
+  ProbeProcess weights_sub("late_weights_sub", {"sub", "--topic", "weights", "--run", run, "--count", "1",
+                                                "--timeout-s", "20", "--linger-s", "1"});
   EXPECT_EQ(task_sub.process->Wait(seconds(40)), 0) << task_sub.Stderr();
   EXPECT_EQ(weights_sub.process->Wait(seconds(40)), 0) << weights_sub.Stderr();
   json versions = task_sub.Summary()["versions"];
@@ -154,19 +146,17 @@ TEST(DdsMultiProcess, LateJoinerGetsLatestTaskAndWeights) {
 // Weights reader does not get the stale transient-local history.
 TEST(DdsMultiProcess, VolatileReaderGetsNoStaleSamples) {
   const std::string run = RunId("vol");
-  ProbeProcess traj("vol_traj", {"pub", "--topic", "trajectory", "--run", run, "--pre-count", "5",
-                                 "--count", "5", "--size", "50000", "--wait-readers", "1",
-                                 "--wait-s", "30", "--linger-s", "2"});
-  ProbeProcess weights("vol_weights", {"pub", "--topic", "weights", "--run", run, "--pre-count",
-                                       "2", "--count", "1", "--keys", "1", "--size", "10000",
-                                       "--wait-readers", "1", "--wait-s", "30", "--linger-s", "2"});
+  ProbeProcess traj("vol_traj", {"pub", "--topic", "trajectory", "--run", run, "--pre-count", "5", "--count", "5",
+                                 "--size", "50000", "--wait-readers", "1", "--wait-s", "30", "--linger-s", "2"});
+  ProbeProcess weights("vol_weights",
+                       {"pub", "--topic", "weights", "--run", run, "--pre-count", "2", "--count", "1", "--keys", "1",
+                        "--size", "10000", "--wait-readers", "1", "--wait-s", "30", "--linger-s", "2"});
   ASSERT_TRUE(traj.process->WaitForLine("\"pre_done\"", seconds(20))) << traj.Stderr();
   ASSERT_TRUE(weights.process->WaitForLine("\"pre_done\"", seconds(20))) << weights.Stderr();
-  ProbeProcess traj_sub("vol_traj_sub", {"sub", "--topic", "trajectory", "--run", run, "--count",
-                                         "5", "--timeout-s", "30", "--linger-s", "1"});
-  ProbeProcess weights_sub("vol_weights_sub", {"sub", "--topic", "weights", "--run", run,
-                                               "--volatile", "--count", "1", "--timeout-s", "30",
-                                               "--linger-s", "1"});
+  ProbeProcess traj_sub("vol_traj_sub", {"sub", "--topic", "trajectory", "--run", run, "--count", "5", "--timeout-s",
+                                         "30", "--linger-s", "1"});
+  ProbeProcess weights_sub("vol_weights_sub", {"sub", "--topic", "weights", "--run", run, "--volatile", "--count", "1",
+                                               "--timeout-s", "30", "--linger-s", "1"});
   EXPECT_EQ(traj_sub.process->Wait(seconds(45)), 0) << traj_sub.Stderr();
   EXPECT_EQ(weights_sub.process->Wait(seconds(45)), 0) << weights_sub.Stderr();
   EXPECT_EQ(traj_sub.Summary()["versions"], json::array({6, 7, 8, 9, 10}));
@@ -178,22 +168,20 @@ TEST(DdsMultiProcess, VolatileReaderGetsNoStaleSamples) {
 TEST(DdsMultiProcess, TwoRunsNeverSeeEachOther) {
   const std::string a = RunId("isoA");
   const std::string b = RunId("isoB");
-  ProbeProcess b_tasks("iso_b_tasks", {"pub", "--topic", "task", "--run", b, "--count", "3",
-                                       "--linger-s", "60"});
-  ProbeProcess b_traj("iso_b_traj", {"pub", "--topic", "trajectory", "--run", b, "--count", "40",
-                                     "--size", "20000", "--rate-hz", "20"});
+  ProbeProcess b_tasks("iso_b_tasks", {"pub", "--topic", "task", "--run", b, "--count", "3", "--linger-s", "60"});
+  ProbeProcess b_traj("iso_b_traj", {"pub", "--topic", "trajectory", "--run", b, "--count", "40", "--size", "20000",
+                                     "--rate-hz", "20"});
   ASSERT_TRUE(b_tasks.process->WaitForLine("\"done\"", seconds(20))) << b_tasks.Stderr();
-  ProbeProcess a_task_sub("iso_a_task_sub", {"sub", "--topic", "task", "--run", a, "--count",
-                                             "3", "--timeout-s", "30", "--linger-s", "1"});
-  ProbeProcess a_traj_sub("iso_a_traj_sub", {"sub", "--topic", "trajectory", "--run", a,
-                                             "--partition", a + ".shard.*", "--count", "3",
-                                             "--timeout-s", "30", "--linger-s", "1"});
+  ProbeProcess a_task_sub(
+      "iso_a_task_sub", {"sub", "--topic", "task", "--run", a, "--count", "3", "--timeout-s", "30", "--linger-s", "1"});
+  ProbeProcess a_traj_sub("iso_a_traj_sub", {"sub", "--topic", "trajectory", "--run", a, "--partition", a + ".shard.*",
+                                             "--count", "3", "--timeout-s", "30", "--linger-s", "1"});
   ASSERT_TRUE(a_task_sub.process->WaitForLine("\"ready\"", seconds(20)));
   ASSERT_TRUE(a_traj_sub.process->WaitForLine("\"ready\"", seconds(20)));
-  ProbeProcess a_tasks("iso_a_tasks", {"pub", "--topic", "task", "--run", a, "--count", "3",
-                                       "--wait-readers", "1", "--wait-s", "30"});
-  ProbeProcess a_traj("iso_a_traj", {"pub", "--topic", "trajectory", "--run", a, "--count", "3",
-                                     "--size", "20000", "--wait-readers", "1", "--wait-s", "30"});
+  ProbeProcess a_tasks("iso_a_tasks",
+                       {"pub", "--topic", "task", "--run", a, "--count", "3", "--wait-readers", "1", "--wait-s", "30"});
+  ProbeProcess a_traj("iso_a_traj", {"pub", "--topic", "trajectory", "--run", a, "--count", "3", "--size", "20000",
+                                     "--wait-readers", "1", "--wait-s", "30"});
   EXPECT_EQ(a_tasks.process->Wait(seconds(45)), 0) << a_tasks.Stderr();
   EXPECT_EQ(a_traj.process->Wait(seconds(45)), 0) << a_traj.Stderr();
   EXPECT_EQ(a_task_sub.process->Wait(seconds(45)), 0) << a_task_sub.Stderr();
@@ -210,12 +198,11 @@ TEST(DdsMultiProcess, TwoRunsNeverSeeEachOther) {
 TEST(DdsMultiProcess, LargeSamplesArriveIntact) {
   for (const std::string size : {"4000000", "32000000"}) {
     const std::string run = RunId("big" + size);
-    ProbeProcess sub("big_sub" + size, {"sub", "--topic", "weights", "--run", run, "--count", "2",
-                                        "--timeout-s", "60"});
+    ProbeProcess sub("big_sub" + size,
+                     {"sub", "--topic", "weights", "--run", run, "--count", "2", "--timeout-s", "60"});
     ASSERT_TRUE(sub.process->WaitForLine("\"ready\"", seconds(20))) << sub.Stderr();
-    ProbeProcess pub("big_pub" + size, {"pub", "--topic", "weights", "--run", run, "--count",
-                                        "2", "--size", size, "--wait-readers", "1", "--wait-s",
-                                        "30", "--acks-s", "30"});
+    ProbeProcess pub("big_pub" + size, {"pub", "--topic", "weights", "--run", run, "--count", "2", "--size", size,
+                                        "--wait-readers", "1", "--wait-s", "30", "--acks-s", "30"});
     EXPECT_EQ(pub.process->Wait(seconds(90)), 0) << pub.Stderr();
     EXPECT_EQ(sub.process->Wait(seconds(90)), 0) << sub.Stderr();
     const std::vector<json> got = sub.Samples("sample");
@@ -232,12 +219,12 @@ TEST(DdsMultiProcess, LargeSamplesArriveIntact) {
 // logged and counted; the process keeps receiving and exits normally.
 TEST(DdsMultiProcess, MalformedTrajectoryIsRejectedAndCounted) {
   const std::string run = RunId("bad");
-  ProbeProcess sub("bad_sub", {"sub", "--topic", "trajectory", "--run", run, "--validate",
-                               "--count", "2", "--timeout-s", "30", "--linger-s", "0.5"});
+  ProbeProcess sub("bad_sub", {"sub", "--topic", "trajectory", "--run", run, "--validate", "--count", "2",
+                               "--timeout-s", "30", "--linger-s", "0.5"});
   ASSERT_TRUE(sub.process->WaitForLine("\"ready\"", seconds(20))) << sub.Stderr();
-  ProbeProcess pub("bad_pub", {"pub", "--topic", "trajectory", "--run", run, "--count", "4",
-                               "--size", "60000", "--corrupt", "1=frames", "--corrupt",
-                               "2=actions", "--wait-readers", "1", "--wait-s", "30"});
+  ProbeProcess pub("bad_pub",
+                   {"pub", "--topic", "trajectory", "--run", run, "--count", "4", "--size", "60000", "--corrupt",
+                    "1=frames", "--corrupt", "2=actions", "--wait-readers", "1", "--wait-s", "30"});
   EXPECT_EQ(pub.process->Wait(seconds(45)), 0) << pub.Stderr();
   EXPECT_EQ(sub.process->Wait(seconds(45)), 0) << sub.Stderr();
   const json summary = sub.Summary();
@@ -264,8 +251,7 @@ struct ConfigRun {
   std::string err;
 };
 
-ConfigRun RunWithConfig(const std::string& name, const std::string& text,
-                        const std::vector<std::string>& extra = {}) {
+ConfigRun RunWithConfig(const std::string& name, const std::string& text, const std::vector<std::string>& extra = {}) {
   const std::string path = TempPath(name + ".textproto");
   {
     std::ofstream out(path);
@@ -288,23 +274,19 @@ TEST(DdsMultiProcess, MalformedConfigFailsWithFileLineReasonAndExitCode2) {
 
   ConfigRun bad_value = RunWithConfig("badvalue", "dds {\n  domain: \"zero\"\n}\n");
   EXPECT_EQ(bad_value.rc, 2) << bad_value.err;
-  EXPECT_NE(bad_value.err.find(TempPath("badvalue.textproto") + ":2: "), std::string::npos)
-      << bad_value.err;
+  EXPECT_NE(bad_value.err.find(TempPath("badvalue.textproto") + ":2: "), std::string::npos) << bad_value.err;
 
   ConfigRun semantic = RunWithConfig("semantic", "run_id: \"ok\"\nreward_shards: 0\n");
   EXPECT_EQ(semantic.rc, 2) << semantic.err;
-  EXPECT_NE(semantic.err.find(TempPath("semantic.textproto") + ":2: reward_shards must be in"),
-            std::string::npos)
+  EXPECT_NE(semantic.err.find(TempPath("semantic.textproto") + ":2: reward_shards must be in"), std::string::npos)
       << semantic.err;
 
   ConfigRun bad_set = RunWithConfig("badset", "", {"--set", "dds.nope=1"});
   EXPECT_EQ(bad_set.rc, 2) << bad_set.err;
-  EXPECT_NE(bad_set.err.find("--set dds.nope=1: no field 'nope'"), std::string::npos)
-      << bad_set.err;
+  EXPECT_NE(bad_set.err.find("--set dds.nope=1: no field 'nope'"), std::string::npos) << bad_set.err;
   ConfigRun bad_set_value = RunWithConfig("badsetvalue", "", {"--set", "reward_shards=many"});
   EXPECT_EQ(bad_set_value.rc, 2) << bad_set_value.err;
-  EXPECT_NE(bad_set_value.err.find("--set reward_shards=many: bad value"), std::string::npos)
-      << bad_set_value.err;
+  EXPECT_NE(bad_set_value.err.find("--set reward_shards=many: bad value"), std::string::npos) << bad_set_value.err;
 
   ConfigRun ok = RunWithConfig("ok", "run_id: \"fine\"\nreward_shards: 2\n");
   EXPECT_EQ(ok.rc, 0) << ok.err;

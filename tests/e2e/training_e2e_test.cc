@@ -12,10 +12,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
-#include <algorithm>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -68,13 +68,14 @@ class TrainingE2e : public ::testing::Test {
     run_dir_ = root_ + "/run";
     ASSERT_EQ(std::system(("rm -rf '" + root_ + "' && mkdir -p '" + run_dir_ + "'").c_str()), 0);
     config_ = src_ + "/deploy/configs/tiny.textproto";
-    sets_ = {"--set", "run_id=" + run_id_, "--set", "run_dir=" + run_dir_, "--set",
-             "reward.model_path=" + root_ + "/vlm.pt"};
+    sets_ = {"--set", "run_id=" + run_id_,
+             "--set", "run_dir=" + run_dir_,
+             "--set", "reward.model_path=" + root_ + "/vlm.pt"};
   }
   void TearDown() override {
     if (HasFailure()) {
-      for (const char* name : {"vlm", "compose", "vae", "proposer", "reward", "learner", "learner2", "actor0",
-                               "actor1", "actor0-twin", "reward-twin", "probe-trajectory", "probe-reward", "probe-task_embedding",
+      for (const char* name : {"vlm", "compose", "vae", "proposer", "reward", "learner", "learner2", "actor0", "actor1",
+                               "actor0-twin", "reward-twin", "probe-trajectory", "probe-reward", "probe-task_embedding",
                                "probe-weights", "probe-model"}) {
         extra_logs_.push_back(name);
       }
@@ -94,8 +95,7 @@ class TrainingE2e : public ::testing::Test {
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   }
-  std::unique_ptr<Child> Start(const std::string& name, const std::string& binary,
-                               std::vector<std::string> extra) {
+  std::unique_ptr<Child> Start(const std::string& name, const std::string& binary, std::vector<std::string> extra) {
     return std::make_unique<Child>(name, Args(binary, std::move(extra)), root_ + "/" + name + ".log");
   }
   // A tiny randomly initialised video-text model (the config sizes it) at
@@ -114,8 +114,7 @@ class TrainingE2e : public ::testing::Test {
       if (pred()) return true;
       for (Child* c : must_run) {
         if (!c->Running()) {
-          ADD_FAILURE() << c->name() << " exited (code " << c->ExitCode() << ") while waiting for "
-                        << what;
+          ADD_FAILURE() << c->name() << " exited (code " << c->ExitCode() << ") while waiting for " << what;
           return false;
         }
       }
@@ -146,10 +145,10 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   std::vector<Child*> all = {proposer.get(), reward.get(), learner.get(), actor0.get(), actor1.get()};
 
   // 1. Versions advance.
-  ASSERT_TRUE(WaitUntil("2 learner iterations", std::chrono::seconds(100),
-                        [&] { return ReadMetricsCsv(csv).size() >= 2; }, all));
-  ASSERT_TRUE(WaitUntil("a checkpoint", std::chrono::seconds(20),
-                        [&] { return LatestCheckpointVersion(checkpoints) >= 2; }, all));
+  ASSERT_TRUE(WaitUntil(
+      "2 learner iterations", std::chrono::seconds(100), [&] { return ReadMetricsCsv(csv).size() >= 2; }, all));
+  ASSERT_TRUE(WaitUntil(
+      "a checkpoint", std::chrono::seconds(20), [&] { return LatestCheckpointVersion(checkpoints) >= 2; }, all));
 
   // 2. Kill the learner hard, restart with --resume.
   ASSERT_TRUE(learner->Stop(SIGKILL, std::chrono::seconds(10)));
@@ -157,13 +156,13 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   ASSERT_GE(resumed_from, 2);
   const size_t rows_before = ReadMetricsCsv(csv).size();
   auto learner2 = Start("learner2", "lift-learner",
-                        {"--resume", "--set",
-                         "learner.iterations=" + std::to_string(resumed_from + 2)});
+                        {"--resume", "--set", "learner.iterations=" + std::to_string(resumed_from + 2)});
   all[2] = learner2.get();
   ASSERT_TRUE(WaitUntil("2 iterations after --resume", std::chrono::seconds(100),
-                        [&] { return ReadMetricsCsv(csv).size() >= rows_before + 2; }, {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
-  ASSERT_TRUE(WaitUntil("the resumed learner to finish", std::chrono::seconds(60),
-                        [&] { return !learner2->Running(); }, {}));
+                        [&] { return ReadMetricsCsv(csv).size() >= rows_before + 2; },
+                        {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
+  ASSERT_TRUE(
+      WaitUntil("the resumed learner to finish", std::chrono::seconds(60), [&] { return !learner2->Running(); }, {}));
   EXPECT_EQ(learner2->ExitCode(), 0);
 
   for (Child* c : {actor0.get(), actor1.get(), reward.get(), proposer.get()}) {
@@ -203,8 +202,8 @@ TEST_F(TrainingE2e, PoisonedSamplesAreDroppedAndTheRunGoesOn) {
   auto actor0 = Start("actor0", "lift-actor", {"--id", "0"});
   auto actor1 = Start("actor1", "lift-actor", {"--id", "1"});
   const std::vector<Child*> all = {proposer.get(), reward.get(), learner.get(), actor0.get(), actor1.get()};
-  ASSERT_TRUE(WaitUntil("2 learner iterations", std::chrono::seconds(100),
-                        [&] { return ReadMetricsCsv(csv).size() >= 2; }, all));
+  ASSERT_TRUE(WaitUntil(
+      "2 learner iterations", std::chrono::seconds(100), [&] { return ReadMetricsCsv(csv).size() >= 2; }, all));
 
   struct Poison {
     std::string topic;
@@ -218,21 +217,34 @@ TEST_F(TrainingE2e, PoisonedSamplesAreDroppedAndTheRunGoesOn) {
       {"model", {"overflow_shape"}},
   };
   for (const Poison& p : poisons) {
-    std::vector<std::string> extra = {"pub", "--topic", p.topic, "--count", std::to_string(p.kinds.size()),
-                                      "--seed", "999", "--wait-readers", "1", "--wait-s", "30",
-                                      "--settle-ms", "500", "--acks-s", "10"};
+    std::vector<std::string> extra = {"pub",
+                                      "--topic",
+                                      p.topic,
+                                      "--count",
+                                      std::to_string(p.kinds.size()),
+                                      "--seed",
+                                      "999",
+                                      "--wait-readers",
+                                      "1",
+                                      "--wait-s",
+                                      "30",
+                                      "--settle-ms",
+                                      "500",
+                                      "--acks-s",
+                                      "10"};
     for (size_t i = 0; i < p.kinds.size(); ++i) {
       extra.push_back("--corrupt");
       extra.push_back(std::to_string(i) + "=" + p.kinds[i]);
     }
     Child probe("probe-" + p.topic, Args("lift-dds-probe", extra), root_ + "/probe-" + p.topic + ".log");
-    ASSERT_TRUE(WaitUntil("the " + p.topic + " poison probe", std::chrono::seconds(60),
-                          [&] { return !probe.Running(); }, all));
+    ASSERT_TRUE(WaitUntil(
+        "the " + p.topic + " poison probe", std::chrono::seconds(60), [&] { return !probe.Running(); }, all));
     ASSERT_EQ(probe.ExitCode(), 0) << Tail(probe.log());
   }
   const size_t rows_after_poison = ReadMetricsCsv(csv).size();
-  ASSERT_TRUE(WaitUntil("3 iterations after the poison", std::chrono::seconds(100),
-                        [&] { return ReadMetricsCsv(csv).size() >= rows_after_poison + 3; }, all));
+  ASSERT_TRUE(WaitUntil(
+      "3 iterations after the poison", std::chrono::seconds(100),
+      [&] { return ReadMetricsCsv(csv).size() >= rows_after_poison + 3; }, all));
   for (Child* c : all) EXPECT_TRUE(c->Running()) << c->name() << " exited";
 
   const auto rows = ReadMetricsCsv(csv);
@@ -307,8 +319,9 @@ TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
     if (role == "reward") extra.insert(extra.end(), {"--id", "0"});
     if (role == "actor0") extra.insert(extra.end(), {"--id", "0"});
     if (role == "actor1") extra.insert(extra.end(), {"--id", "1"});
-    const std::string binary = role == "reward" ? "lift-reward" : role.rfind("actor", 0) == 0 ? "lift-actor"
-                                                                                               : "lift-" + role;
+    const std::string binary = role == "reward"              ? "lift-reward"
+                               : role.rfind("actor", 0) == 0 ? "lift-actor"
+                                                             : "lift-" + role;
     running[role] = Start(name, binary, extra);
   };
   for (const auto& role : roles) start(role);
@@ -321,8 +334,9 @@ TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
   std::map<std::string, int> kills;
   for (int at : kill_at) {
     const std::string role = roles[std::uniform_int_distribution<size_t>(0, roles.size() - 1)(rng)];
-    ASSERT_TRUE(WaitUntil("iteration " + std::to_string(at), std::chrono::seconds(120),
-                          [&] { return ReadMetricsCsv(csv).size() >= static_cast<size_t>(at); }, all_running()));
+    ASSERT_TRUE(WaitUntil(
+        "iteration " + std::to_string(at), std::chrono::seconds(120),
+        [&] { return ReadMetricsCsv(csv).size() >= static_cast<size_t>(at); }, all_running()));
     ASSERT_TRUE(running[role]->Stop(SIGKILL, std::chrono::seconds(10))) << role;
     ++kills[role];
     std::fprintf(stderr, "chaos (seed %u): killed %s at iteration %d\n", seed, role.c_str(), at);
@@ -332,8 +346,9 @@ TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
   for (const auto& [name, child] : running) {
     if (name != "learner") others.push_back(child.get());
   }
-  ASSERT_TRUE(WaitUntil("the learner to finish its iterations", std::chrono::seconds(150),
-                        [&] { return !running["learner"]->Running(); }, others));
+  ASSERT_TRUE(WaitUntil(
+      "the learner to finish its iterations", std::chrono::seconds(150), [&] { return !running["learner"]->Running(); },
+      others));
   EXPECT_EQ(running["learner"]->ExitCode(), 0) << Tail(running["learner"]->log());
   for (Child* c : others) {
     EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
@@ -355,27 +370,28 @@ TEST_F(TrainingE2e, ATwinOfARunningProcessRefusesToStart) {
   auto actor = Start("actor0", "lift-actor", {"--id", "0"});
   auto reward = Start("reward", "lift-reward", {"--id", "0"});
   const std::vector<Child*> first = {learner.get(), actor.get(), reward.get()};
-  ASSERT_TRUE(WaitUntil("the first learner, actor and reward server past their twin check",
-                        std::chrono::seconds(90),
-                        [&] {
-                          for (Child* c : {learner.get(), actor.get(), reward.get()}) {
-                            if (c->LogText().find("twin check: no other") == std::string::npos) return false;
-                          }
-                          return true;
-                        },
-                        first));
+  ASSERT_TRUE(WaitUntil(
+      "the first learner, actor and reward server past their twin check", std::chrono::seconds(90),
+      [&] {
+        for (Child* c : {learner.get(), actor.get(), reward.get()}) {
+          if (c->LogText().find("twin check: no other") == std::string::npos) return false;
+        }
+        return true;
+      },
+      first));
   auto twin_actor = Start("actor0-twin", "lift-actor", {"--id", "0"});
   auto twin_learner = Start("learner2", "lift-learner", {"--resume"});
   auto twin_reward = Start("reward-twin", "lift-reward", {"--id", "0"});
   const std::vector<Child*> twins = {twin_actor.get(), twin_learner.get(), twin_reward.get()};
-  ASSERT_TRUE(WaitUntil("every twin to exit", std::chrono::seconds(60),
-                        [&] {
-                          for (Child* c : twins) {
-                            if (c->Running()) return false;
-                          }
-                          return true;
-                        },
-                        first));
+  ASSERT_TRUE(WaitUntil(
+      "every twin to exit", std::chrono::seconds(60),
+      [&] {
+        for (Child* c : twins) {
+          if (c->Running()) return false;
+        }
+        return true;
+      },
+      first));
   for (Child* c : twins) {
     EXPECT_EQ(c->ExitCode(), 2) << c->name() << ": " << Tail(c->log());
     EXPECT_NE(c->LogText().find("is already running"), std::string::npos) << c->name() << ": " << Tail(c->log());
@@ -398,11 +414,28 @@ TEST_P(MethodPresetE2e, TheWholeSystemTrainsOneIteration) {
   const std::string vae = root_ + "/vae.blob";
   {
     Child compose("compose",
-                  {bin_ + "/lift-eval", "compose", "--base", config_, "--method", presets + method + ".textproto",
-                   "--set", "proposer.file.path=" + presets + "oracle_tasks.csv", "--set", "apt.vae_path=" + vae,
-                   "--set", "apt.vae.input_size=32", "--set", "apt.vae.base_channels=4", "--set",
-                   "apt.vae.latent_channels=4", "--set", "apt.vae.rollouts=2", "--set", "apt.vae.epochs=1",
-                   "--out", composed},
+                  {bin_ + "/lift-eval",
+                   "compose",
+                   "--base",
+                   config_,
+                   "--method",
+                   presets + method + ".textproto",
+                   "--set",
+                   "proposer.file.path=" + presets + "oracle_tasks.csv",
+                   "--set",
+                   "apt.vae_path=" + vae,
+                   "--set",
+                   "apt.vae.input_size=32",
+                   "--set",
+                   "apt.vae.base_channels=4",
+                   "--set",
+                   "apt.vae.latent_channels=4",
+                   "--set",
+                   "apt.vae.rollouts=2",
+                   "--set",
+                   "apt.vae.epochs=1",
+                   "--out",
+                   composed},
                   root_ + "/compose.log");
     ASSERT_TRUE(WaitUntil("lift-eval compose", std::chrono::seconds(30), [&] { return !compose.Running(); }, {}));
     ASSERT_EQ(compose.ExitCode(), 0) << Tail(compose.log());

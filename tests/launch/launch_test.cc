@@ -11,10 +11,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <dirent.h>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <dirent.h>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -70,7 +70,8 @@ std::vector<std::string> ProcessesMentioning(const std::string& needle) {
     const pid_t pid = std::atoi(e->d_name);
     if (pid == getpid() || !Alive(pid)) continue;
     std::string cmd = ReadFile(std::string("/proc/") + e->d_name + "/cmdline");
-    for (char& c : cmd) if (c == '\0') c = ' ';
+    for (char& c : cmd)
+      if (c == '\0') c = ' ';
     if (cmd.find(needle) != std::string::npos) found.push_back(std::string(e->d_name) + ": " + cmd);
   }
   closedir(d);
@@ -139,13 +140,10 @@ class LaunchTest : public ::testing::Test {
     return env_ + extra_env + " " + source_ + "/deploy/lift " + args;
   }
   std::string LaunchArgs(const std::string& more = "") {
-    return "launch --config " + config_ + " --run-id " + run_id_ + " --bin-dir " + dir_ +
-           "/standin " + more;
+    return "launch --config " + config_ + " --run-id " + run_id_ + " --bin-dir " + dir_ + "/standin " + more;
   }
   std::string LaunchDir() { return dir_ + "/runs/" + run_id_ + "/launch/" + run_id_; }
-  std::map<std::string, std::string> Proc(const std::string& name) {
-    return ReadKv(LaunchDir() + "/procs/" + name);
-  }
+  std::map<std::string, std::string> Proc(const std::string& name) { return ReadKv(LaunchDir() + "/procs/" + name); }
   pid_t Pid(const std::string& name) { return std::atoi(Proc(name)["pid"].c_str()); }
   bool AllRunning(const std::vector<std::string>& names) {
     for (const auto& n : names) {
@@ -186,7 +184,7 @@ class LaunchTest : public ::testing::Test {
 };
 
 const std::vector<std::string> kAll = {"proposer-0", "reward-0", "reward-1", "learner-0",
-                                       "actor-0", "actor-1", "actor-2"};
+                                       "actor-0",    "actor-1",  "actor-2"};
 
 TEST_F(LaunchTest, LaunchSuperviseStatusStop) {
   ShellResult launch = Shell(Lift(LaunchArgs("--actors 3 --reward-servers 2")));
@@ -209,12 +207,11 @@ TEST_F(LaunchTest, LaunchSuperviseStatusStop) {
   const pid_t actor1 = Pid("actor-1");
   ASSERT_EQ(kill(actor1, SIGKILL), 0);
   ASSERT_TRUE(WaitFor(15s, [&] {
-    return Proc("actor-1")["restarts"] == "1" && Proc("actor-1")["state"] == "running" &&
-           Pid("actor-1") != actor1 && Alive(Pid("actor-1"));
+    return Proc("actor-1")["restarts"] == "1" && Proc("actor-1")["state"] == "running" && Pid("actor-1") != actor1 &&
+           Alive(Pid("actor-1"));
   })) << ReadFile(LaunchDir() + "/supervisor.log");
   EXPECT_EQ(Proc("actor-1")["last_exit"], "137");
-  EXPECT_NE(ReadFile(LaunchDir() + "/supervisor.log").find("actor-1 crashed (exit 137"),
-            std::string::npos);
+  EXPECT_NE(ReadFile(LaunchDir() + "/supervisor.log").find("actor-1 crashed (exit 137"), std::string::npos);
   seen.insert(Pid("actor-1"));
 
   // A crashed learner comes back with --resume.
@@ -251,10 +248,10 @@ TEST_F(LaunchTest, LaunchSuperviseStatusStop) {
 
 TEST_F(LaunchTest, WaitReturnsWhenTheLearnerFinishes) {
   const std::string finish = dir_ + "/finish";
-  const pid_t launch = Spawn(Lift(LaunchArgs("--actors 2 --wait"), "STANDIN_FINISH=" + finish),
-                             dir_ + "/wait.log");
-  ASSERT_TRUE(WaitFor(15s, [&] { return AllRunning({"learner-0", "actor-0", "actor-1"}); }))
-      << ReadFile(dir_ + "/wait.log");
+  const pid_t launch = Spawn(Lift(LaunchArgs("--actors 2 --wait"), "STANDIN_FINISH=" + finish), dir_ + "/wait.log");
+  ASSERT_TRUE(WaitFor(15s, [&] {
+    return AllRunning({"learner-0", "actor-0", "actor-1"});
+  })) << ReadFile(dir_ + "/wait.log");
   EXPECT_TRUE(Alive(launch));  // still in the foreground
   std::ofstream(finish) << "done";
   EXPECT_EQ(WaitExit(launch, 30s), 0) << ReadFile(dir_ + "/wait.log");
@@ -266,10 +263,10 @@ TEST_F(LaunchTest, WaitReturnsWhenTheLearnerFinishes) {
 
 TEST_F(LaunchTest, CtrlCStopsEverything) {
   const pid_t launch = Spawn(Lift(LaunchArgs("--actors 2 --wait")), dir_ + "/wait.log");
-  ASSERT_TRUE(WaitFor(15s, [&] { return AllRunning({"proposer-0", "learner-0", "actor-1"}); }))
-      << ReadFile(dir_ + "/wait.log");
-  std::vector<pid_t> children = {Pid("proposer-0"), Pid("reward-0"), Pid("learner-0"),
-                                 Pid("actor-0"), Pid("actor-1")};
+  ASSERT_TRUE(WaitFor(15s, [&] {
+    return AllRunning({"proposer-0", "learner-0", "actor-1"});
+  })) << ReadFile(dir_ + "/wait.log");
+  std::vector<pid_t> children = {Pid("proposer-0"), Pid("reward-0"), Pid("learner-0"), Pid("actor-0"), Pid("actor-1")};
   Interrupt(launch);
   EXPECT_EQ(WaitExit(launch, 30s), 130) << ReadFile(dir_ + "/wait.log");
   for (pid_t p : children) EXPECT_FALSE(Alive(p)) << p;
@@ -280,8 +277,7 @@ TEST_F(LaunchTest, CtrlCStopsEverything) {
 }
 
 TEST_F(LaunchTest, BadConfigExitIsNotRetriedAndStopsTheRun) {
-  const pid_t launch = Spawn(Lift(LaunchArgs("--actors 1 --wait"), "STANDIN_ACTOR_EXIT=2"),
-                             dir_ + "/wait.log");
+  const pid_t launch = Spawn(Lift(LaunchArgs("--actors 1 --wait"), "STANDIN_ACTOR_EXIT=2"), dir_ + "/wait.log");
   EXPECT_EQ(WaitExit(launch, 30s), 2) << ReadFile(dir_ + "/wait.log");
   EXPECT_EQ(Proc("actor-0")["state"], "failed");
   EXPECT_EQ(Proc("actor-0")["restarts"], "0");
@@ -323,10 +319,10 @@ TEST_F(LaunchTest, ActorOnlyLaunchOnAnExtraMachine) {
 }
 
 TEST_F(LaunchTest, RejectsBadArguments) {
-  EXPECT_EQ(Shell(Lift("launch --run-id x")).rc, 2);                      // no --config
+  EXPECT_EQ(Shell(Lift("launch --run-id x")).rc, 2);  // no --config
   EXPECT_EQ(Shell(Lift(LaunchArgs("--actors many"))).rc, 2);
   EXPECT_EQ(Shell(Lift(LaunchArgs("--role janitor"))).rc, 2);
-  EXPECT_EQ(Shell(Lift(LaunchArgs("--set no_such_field=1"))).rc, 2);      // checked by the schema
+  EXPECT_EQ(Shell(Lift(LaunchArgs("--set no_such_field=1"))).rc, 2);  // checked by the schema
   EXPECT_EQ(Shell(Lift("launch --config " + config_ + " --run-id 'bad id'")).rc, 2);
   EXPECT_EQ(Shell(Lift("stop --run-id nothing-" + run_id_)).rc, 2);
 }
@@ -338,11 +334,11 @@ TEST_F(LaunchTest, RealBinariesRestartAndStopCleanly) {
     if (!Exists(bin_ + "/" + b)) GTEST_SKIP() << bin_ << "/" << b << " is not built";
   }
   const std::string vlm = dir_ + "/vlm.pt";
-  ShellResult train = Shell("cd " + dir_ + " && timeout 120 " + bin_ + "/lift-vlm --config " + config_ +
-                        " train --out " + vlm);
+  ShellResult train =
+      Shell("cd " + dir_ + " && timeout 120 " + bin_ + "/lift-vlm --config " + config_ + " train --out " + vlm);
   ASSERT_EQ(train.rc, 0) << train.out.substr(train.out.size() > 3000 ? train.out.size() - 3000 : 0);
-  const std::string real = "launch --config " + config_ + " --run-id " + run_id_ + " --set reward.model_path=" +
-                           vlm + " --actors 2 --stop-timeout 20" +
+  const std::string real = "launch --config " + config_ + " --run-id " + run_id_ + " --set reward.model_path=" + vlm +
+                           " --actors 2 --stop-timeout 20" +
                            // Tiny iterations take a fraction of a second: keep the
                            // learner running until the test stops the run.
                            " --set learner.iterations=100000";

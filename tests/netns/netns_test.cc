@@ -66,16 +66,19 @@ class NetnsTest : public ::testing::Test {
     if (probe.rc != 0) GTEST_SKIP() << "cannot create a network namespace: " << probe.out;
     created_ = true;
     const std::string br = "br" + tag.substr(0, 8);
-    std::vector<std::string> setup = {
-        "ip netns add " + ns_[1], "ip netns add " + ns_[2],
-        In(0, "ip link set lo up"), In(1, "ip link set lo up"), In(2, "ip link set lo up"),
-        In(0, "ip link add br0 type bridge"), In(0, "ip addr add 10.213.7.1/24 dev br0"),
-        In(0, "ip link set br0 up")};
+    std::vector<std::string> setup = {"ip netns add " + ns_[1],
+                                      "ip netns add " + ns_[2],
+                                      In(0, "ip link set lo up"),
+                                      In(1, "ip link set lo up"),
+                                      In(2, "ip link set lo up"),
+                                      In(0, "ip link add br0 type bridge"),
+                                      In(0, "ip addr add 10.213.7.1/24 dev br0"),
+                                      In(0, "ip link set br0 up")};
     for (int k = 1; k <= 2; ++k) {
       const std::string head_end = "h" + std::to_string(k), host_end = "e" + std::to_string(k);
       // One veth pair per actor host: one end on the head's bridge.
-      setup.push_back("ip link add " + head_end + " netns " + ns_[0] + " type veth peer name " +
-                      host_end + " netns " + ns_[k]);
+      setup.push_back("ip link add " + head_end + " netns " + ns_[0] + " type veth peer name " + host_end + " netns " +
+                      ns_[k]);
       setup.push_back(In(0, "ip link set " + head_end + " master br0 up"));
       setup.push_back(In(k, "ip addr add 10.213.7." + std::to_string(k + 1) + "/24 dev " + host_end));
       setup.push_back(In(k, "ip link set " + host_end + " up"));
@@ -93,8 +96,8 @@ class NetnsTest : public ::testing::Test {
     // One Cyclone config per host, written by the deploy tool.
     for (int k = 0; k < 3; ++k) {
       ShellResult cfg = Shell("cd " + dir_ + " && " + source_ +
-                            "/deploy/lift config --peers 10.213.7.1,10.213.7.2,10.213.7.3 --address 10.213.7." +
-                            std::to_string(k + 1) + " --max-participants 16 --out " + Config(k));
+                              "/deploy/lift config --peers 10.213.7.1,10.213.7.2,10.213.7.3 --address 10.213.7." +
+                              std::to_string(k + 1) + " --max-participants 16 --out " + Config(k));
       ASSERT_EQ(cfg.rc, 0) << cfg.out;
       if (k == 0) config_output_ = cfg.out;
     }
@@ -118,8 +121,8 @@ class NetnsTest : public ::testing::Test {
   // Trains the tiny config's reward model into the test directory.
   void TrainTinyVlm() {
     vlm_ = dir_ + "/vlm.pt";
-    ShellResult train = Shell("cd " + dir_ + " && timeout 150 " + bin_ + "/lift-vlm --config " + TinyConfig() +
-                              " train --out " + vlm_);
+    ShellResult train =
+        Shell("cd " + dir_ + " && timeout 150 " + bin_ + "/lift-vlm --config " + TinyConfig() + " train --out " + vlm_);
     ASSERT_EQ(train.rc, 0) << train.out.substr(train.out.size() > 3000 ? train.out.size() - 3000 : 0);
   }
   // Shell text, to run inside namespace k, that launches roles of the run
@@ -180,12 +183,13 @@ TEST_F(NetnsTest, DiscoveryAndDataAcrossNamespacesWithUnicastPeers) {
 
   ASSERT_TRUE(Exists(bin_ + "/lift_monitor_testpub") && Exists(bin_ + "/lift-monitor"));
   for (int k = 1; k <= 2; ++k) {
-    StartIn(k, "CYCLONEDDS_URI=file://" + Config(k) + " " + bin_ + "/lift_monitor_testpub --run " +
-                   run_id_ + " --topic trajectory --period-ms 50 --frames 100000 --duration 25",
+    StartIn(k,
+            "CYCLONEDDS_URI=file://" + Config(k) + " " + bin_ + "/lift_monitor_testpub --run " + run_id_ +
+                " --topic trajectory --period-ms 50 --frames 100000 --duration 25",
             dir_ + "/pub" + std::to_string(k) + ".log");
   }
   ShellResult hz = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
-                                 " --duration 8 hz lift_trajectory"));
+                                   " --duration 8 hz lift_trajectory"));
   ASSERT_EQ(hz.rc, 0) << hz.out << ReadFile(dir_ + "/pub1.log") << ReadFile(dir_ + "/pub2.log");
   const auto writers = HzWriters(hz.out);
   ASSERT_EQ(writers.size(), 2u) << hz.out;
@@ -194,8 +198,8 @@ TEST_F(NetnsTest, DiscoveryAndDataAcrossNamespacesWithUnicastPeers) {
   EXPECT_NE(hz.out.find("100.1 kB"), std::string::npos) << hz.out;
 
   // The head's participant list shows both remote hosts' processes.
-  ShellResult list = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
-                                   " --duration 2 list"));
+  ShellResult list = Shell(
+      In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ + " --duration 2 list"));
   EXPECT_EQ(list.rc, 0) << list.out;
   EXPECT_NE(list.out.find("participants (2)"), std::string::npos) << list.out;
 }
@@ -231,7 +235,7 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
     std::this_thread::sleep_for(2s);
   }
   ShellResult hz = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
-                                 " --duration 10 hz lift_trajectory"));
+                                   " --duration 10 hz lift_trajectory"));
   EXPECT_GE(version, 2) << ReadFile(learner_log).substr(0, 6000);
   const auto writers = HzWriters(hz.out);
   bool actor0 = false, actor1 = false;
@@ -241,8 +245,8 @@ TEST_F(NetnsTest, TrainingRunAcrossThreeHosts) {
   }
   EXPECT_TRUE(actor0 && actor1) << hz.out;
   // Every process of the three hosts reports Status to the head.
-  ShellResult status = Shell(In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ +
-                                     " --duration 3 status"));
+  ShellResult status = Shell(
+      In(0, bin_ + "/lift-monitor --cyclone-config " + Config(0) + " --run-id " + run_id_ + " --duration 3 status"));
   EXPECT_NE(status.out.find("learner"), std::string::npos) << status.out;
   EXPECT_TRUE(std::regex_search(status.out, std::regex("\nactor +0 "))) << status.out;
   EXPECT_TRUE(std::regex_search(status.out, std::regex("\nactor +1 "))) << status.out;
@@ -274,8 +278,7 @@ TEST_F(NetnsTest, LinkDownAndPacketLossAndTheRunStillAddsUp) {
   for (int k = 1; k <= 2; ++k) {
     ShellResult r = Shell(In(k, "bash -c '" +
                                     LaunchText(k, "--set learner.iterations=" + std::to_string(kIterations) +
-                                                      " --role actor --actors 1 --first-id " +
-                                                      std::to_string(k - 1)) +
+                                                      " --role actor --actors 1 --first-id " + std::to_string(k - 1)) +
                                     "'"));
     ASSERT_EQ(r.rc, 0) << r.out;
   }
@@ -291,20 +294,21 @@ TEST_F(NetnsTest, LinkDownAndPacketLossAndTheRunStillAddsUp) {
   const size_t rows_at_restore = LearnerRows();
   std::fprintf(stderr, "link down: iterations %zu -> %zu while host A was cut off\n", rows_at_cut, rows_at_restore);
   ASSERT_TRUE(WaitFor([&] { return LearnerRows() >= rows_at_restore + 3; }, 180s))
-      << "no progress after the link came back\n" << learner_tail();
+      << "no progress after the link came back\n"
+      << learner_tail();
   ASSERT_LT(LearnerRows(), kIterations) << "the run ended before the packet-loss phase: raise kIterations";
 
   // 2. Random loss on host B's traffic, both directions, at the receivers.
   const std::vector<std::pair<int, std::string>> loss = {{2, ""}, {0, "ip saddr 10.213.7.3 "}};
   bool loss_applied = true;
   for (const auto& [k, match] : loss) {
-    ShellResult r = Shell(In(k, "sh -c \"nft add table inet liftloss && nft add chain inet liftloss in "
-                                "'{ type filter hook input priority 0; }' && nft add rule inet liftloss in " +
-                                    match + "numgen random mod 100 '<' 25 counter drop\""));
+    ShellResult r = Shell(In(k,
+                             "sh -c \"nft add table inet liftloss && nft add chain inet liftloss in "
+                             "'{ type filter hook input priority 0; }' && nft add rule inet liftloss in " +
+                                 match + "numgen random mod 100 '<' 25 counter drop\""));
     if (r.rc != 0) {
       loss_applied = false;
-      std::fprintf(stderr, "NOTE: nftables random drop unavailable here (%s): packet loss not tested\n",
-                   r.out.c_str());
+      std::fprintf(stderr, "NOTE: nftables random drop unavailable here (%s): packet loss not tested\n", r.out.c_str());
       break;
     }
   }
@@ -340,9 +344,9 @@ TEST_F(NetnsTest, LinkDownAndPacketLossAndTheRunStillAddsUp) {
     std::fprintf(stderr, "actor %d: %.0f segments written, %.0f write drops\n", k - 1, actor.segments_written,
                  actor.segments_dropped);
   }
-  std::fprintf(stderr, "learner: received %.0f used %.0f dropped %.0f pending %.0f, sequence gaps %.0f, before first %.0f\n",
-               learner->received, learner->used, learner->dropped, learner->pending, learner->seq_gaps,
-               learner->before_first);
+  std::fprintf(
+      stderr, "learner: received %.0f used %.0f dropped %.0f pending %.0f, sequence gaps %.0f, before first %.0f\n",
+      learner->received, learner->used, learner->dropped, learner->pending, learner->seq_gaps, learner->before_first);
   EXPECT_EQ(built, learner->received + learner->seq_gaps + learner->before_first)
       << "segments the actors built vs received + counted gaps";
   EXPECT_EQ(Shell("grep -h '^restarts=' " + RunDir(0) + "/launch/*/procs/learner-0").out, "restarts=0\n");

@@ -36,8 +36,7 @@ using std::chrono::seconds;
 constexpr int kWindow = 8;
 
 std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("lift_reward_mp_" + std::to_string(getpid()) + "_" + name))
+  return (std::filesystem::temp_directory_path() / ("lift_reward_mp_" + std::to_string(getpid()) + "_" + name))
       .string();
 }
 
@@ -90,15 +89,13 @@ struct Fixture {
   }
 
   std::unique_ptr<Subprocess> StartServer(int shard) const {
-    return std::make_unique<Subprocess>(
-        std::vector<std::string>{BinDir() + "/lift-reward", "--config", config_path, "--id",
-                                 std::to_string(shard), "--log-level", "info"},
-        std::map<std::string, std::string>{{"OPENBLAS_NUM_THREADS", "1"}},
-        TempPath(run + "_server" + std::to_string(shard) + ".err"));
+    return std::make_unique<Subprocess>(std::vector<std::string>{BinDir() + "/lift-reward", "--config", config_path,
+                                                                 "--id", std::to_string(shard), "--log-level", "info"},
+                                        std::map<std::string, std::string>{{"OPENBLAS_NUM_THREADS", "1"}},
+                                        TempPath(run + "_server" + std::to_string(shard) + ".err"));
   }
 
-  SyntheticSegment Segment(uint32_t actor, uint32_t env, uint64_t seq, int steps,
-                           const std::string& task) const {
+  SyntheticSegment Segment(uint32_t actor, uint32_t env, uint64_t seq, int steps, const std::string& task) const {
     SyntheticSegment s;
     s.run_id = run;
     s.task_id = task;
@@ -117,8 +114,7 @@ struct Fixture {
 using Key = std::tuple<uint32_t, uint32_t, uint64_t>;  // actor, env, seq
 
 struct RewardSink {
-  explicit RewardSink(const dds::ParticipantPtr& pp, const std::string& run)
-      : reader(pp, dds::AllShardsPattern(run)) {}
+  explicit RewardSink(const dds::ParticipantPtr& pp, const std::string& run) : reader(pp, dds::AllShardsPattern(run)) {}
   // Takes rewards until `n` distinct keys are known or the deadline passes.
   void WaitFor(size_t n, Clock::duration deadline) {
     const auto until = Clock::now() + deadline;
@@ -144,8 +140,7 @@ struct RewardSink {
 };
 
 // Latest Status values of reward server `id`.
-std::map<std::string, double> ReadStatus(dds::Reader<lift_msgs_Status>& reader, uint32_t id,
-                                         milliseconds timeout) {
+std::map<std::string, double> ReadStatus(dds::Reader<lift_msgs_Status>& reader, uint32_t id, milliseconds timeout) {
   std::map<std::string, double> values;
   const auto until = Clock::now() + timeout;
   while (values.empty() && Clock::now() < until) {
@@ -180,11 +175,13 @@ TEST(RewardServer, RewardsEqualOfflineScoringAndEmbeddingsArePublished) {
   uint64_t emb_hash = 0;
   const auto until = Clock::now() + seconds(30);
   while (embedding.empty() && Clock::now() < until) {
-    (void)emb.Take([&](const lift_msgs_TaskEmbedding& e, const dds_sample_info_t&) {
-      if (dds::GetString(e.task_id) != "kill_zombie/1") return;
-      embedding = dds::SeqToVector(e.embedding);
-      emb_hash = e.reward_model_hash;
-    }, milliseconds(100));
+    (void)emb.Take(
+        [&](const lift_msgs_TaskEmbedding& e, const dds_sample_info_t&) {
+          if (dds::GetString(e.task_id) != "kill_zombie/1") return;
+          embedding = dds::SeqToVector(e.embedding);
+          emb_hash = e.reward_model_hash;
+        },
+        milliseconds(100));
   }
   {
     torch::NoGradGuard g;
@@ -199,7 +196,8 @@ TEST(RewardServer, RewardsEqualOfflineScoringAndEmbeddingsArePublished) {
   std::vector<OwnedTrajectory> sent;
   const int lengths[] = {1, 5, 12, 3};
   for (uint32_t a = 0; a < 3; ++a) {
-    for (uint64_t q = 0; q < 4; ++q) sent.push_back(MakeSyntheticTrajectory(fx.Segment(a, a + 1, q, lengths[(a + q) % 4], "kill_zombie/1")));
+    for (uint64_t q = 0; q < 4; ++q)
+      sent.push_back(MakeSyntheticTrajectory(fx.Segment(a, a + 1, q, lengths[(a + q) % 4], "kill_zombie/1")));
   }
   for (size_t i = 0; i < sent.size(); ++i) {
     ASSERT_TRUE(traj.WriteWithRetry(sent[i].msg, seconds(5)).ok());
@@ -227,9 +225,9 @@ TEST(RewardServer, RewardsEqualOfflineScoringAndEmbeddingsArePublished) {
   std::string got_instruction;
   const auto until2 = Clock::now() + seconds(20);
   while (got_instruction != "slay zombie" && Clock::now() < until2) {
-    (void)emb.Take([&](const lift_msgs_TaskEmbedding& e, const dds_sample_info_t&) {
-      got_instruction = dds::GetString(e.instruction);
-    }, milliseconds(100));
+    (void)emb.Take([&](const lift_msgs_TaskEmbedding& e,
+                       const dds_sample_info_t&) { got_instruction = dds::GetString(e.instruction); },
+                   milliseconds(100));
   }
   EXPECT_EQ(got_instruction, "slay zombie");
 
@@ -405,9 +403,8 @@ TEST(RewardServer, KilledServerRestartsAndLossesAreAccounted) {
   EXPECT_GE(sink.scores.size(), before + static_cast<size_t>(total - first_after_restart.load()));
   for (const auto& [k, v] : sink.scores) EXPECT_LT(std::get<2>(k), static_cast<uint64_t>(total));
   EXPECT_LE(worst_write_ms.load(), 2500) << "a write blocked past its deadline";
-  std::printf("restart: %d published, %zu rewarded, %d lost, %d not written, worst write %lld ms\n",
-              total, sink.scores.size(), lost, not_written.load(),
-              static_cast<long long>(worst_write_ms.load()));
+  std::printf("restart: %d published, %zu rewarded, %d lost, %d not written, worst write %lld ms\n", total,
+              sink.scores.size(), lost, not_written.load(), static_cast<long long>(worst_write_ms.load()));
   server->Kill(SIGTERM);
   EXPECT_EQ(server->Wait(seconds(10)), 0);
 }

@@ -9,13 +9,12 @@
 #include "bridge.pb.h"
 #include "lift/bridge/transport.h"
 #include "lift/common/check.h"
-#include "lift/common/time.h"
 #include "lift/common/logging.h"
+#include "lift/common/time.h"
 #include "lift/world/action.h"
 
 namespace lift::bridge {
 namespace {
-
 
 // The Counters field behind FlatNames()[j] (the order of Counters::Flatten).
 int32_t& CounterSlot(world::Counters& c, size_t j) {
@@ -57,7 +56,9 @@ ActionTable ActionTable::FromActionSpace(const std::string& serialized) {
   }
   std::vector<uint32_t> noop(space.noop().begin(), space.noop().end());
   for (size_t c = 0; c < n; ++c) {
-    if (noop[c] >= t.sizes_[c]) fail("action_space.noop[" + std::to_string(c) + "] = " + std::to_string(noop[c]) + " >= " + std::to_string(t.sizes_[c]));
+    if (noop[c] >= t.sizes_[c])
+      fail("action_space.noop[" + std::to_string(c) + "] = " + std::to_string(noop[c]) +
+           " >= " + std::to_string(t.sizes_[c]));
   }
   const auto& lift_names = world::ActionHeadNames();
   const auto& lift_sizes = world::ActionHeadSizes();
@@ -81,7 +82,8 @@ ActionTable ActionTable::FromActionSpace(const std::string& serialized) {
     heads[h].resize(static_cast<size_t>(lift_sizes[h]));
     for (size_t v = 0; v < static_cast<size_t>(lift_sizes[h]); ++v) {
       const Assignment& a = m.values(static_cast<int>(v));
-      if (a.components_size() != a.settings_size()) fail(HeadPlace(h, v) + ": components and settings differ in length");
+      if (a.components_size() != a.settings_size())
+        fail(HeadPlace(h, v) + ": components and settings differ in length");
       for (int i = 0; i < a.components_size(); ++i) {
         const uint32_t c = a.components(i), setting = a.settings(i);
         if (c >= n) fail(HeadPlace(h, v) + " sets component " + std::to_string(c) + " of " + std::to_string(n));
@@ -188,9 +190,8 @@ void BridgeEnvironments::Impl::Start() {
   const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
   if (Status s = Call(&request, &reply, std::max(0.0, left), &counter); !s.ok()) {
     throw std::runtime_error("environment bridge: no hello from '" +
-                             (options.command.empty() ? options.socket : options.command) +
-                             "' (start_timeout_s " + std::to_string(static_cast<int>(options.start_timeout_s)) +
-                             " s): " + s.message());
+                             (options.command.empty() ? options.socket : options.command) + "' (start_timeout_s " +
+                             std::to_string(static_cast<int>(options.start_timeout_s)) + " s): " + s.message());
   }
   if (!reply.has_hello()) throw std::runtime_error("environment bridge: the reply to hello is no HelloReply");
   const HelloReply& h = reply.hello();
@@ -224,9 +225,8 @@ void BridgeEnvironments::Impl::Start() {
     counter_slots.push_back(static_cast<size_t>(it - names.begin()));
   }
   environment = h.environment();
-  Log()->info("environment bridge: '{}', protocol {}, {} envs of {}x{}, {} action components, {} counters",
-              environment, h.protocol_version(), h.num_envs(), h.height(), h.width(), table.components(),
-              counter_slots.size());
+  Log()->info("environment bridge: '{}', protocol {}, {} envs of {}x{}, {} action components, {} counters", environment,
+              h.protocol_version(), h.num_envs(), h.height(), h.width(), table.components(), counter_slots.size());
 }
 
 Status BridgeEnvironments::Impl::Call(Request* request, Reply* reply, double timeout_s, std::string* counter) {
@@ -273,7 +273,9 @@ void BridgeEnvironments::Impl::Fail(const std::string& counter, const Status& wh
 }
 
 Status BridgeEnvironments::Impl::Accept(const Observation& o, size_t k) {
-  if (o.env() != k) return Status::InvalidArgument("an observation of env " + std::to_string(o.env()) + " for env " + std::to_string(k));
+  if (o.env() != k)
+    return Status::InvalidArgument("an observation of env " + std::to_string(o.env()) + " for env " +
+                                   std::to_string(k));
   Env& e = envs[k];
   if (o.frame().size() != e.frame.size()) {
     return Status::InvalidArgument("env " + std::to_string(k) + ": a frame of " + std::to_string(o.frame().size()) +
@@ -379,8 +381,8 @@ void BridgeEnvironments::Step(const std::vector<uint16_t>& actions, const std::v
   Reply reply;
   std::string counter;
   Status s = m.Call(&request, &reply, options_.timeout_s, &counter);
-  if (s.ok() && (!reply.has_observations() ||
-                 static_cast<size_t>(reply.observations().observations_size()) != sent.size())) {
+  if (s.ok() &&
+      (!reply.has_observations() || static_cast<size_t>(reply.observations().observations_size()) != sent.size())) {
     counter = "bridge.malformed_reply";
     s = Status::InvalidArgument("the reply to a step of " + std::to_string(sent.size()) + " envs has " +
                                 std::to_string(reply.observations().observations_size()) + " observations");
@@ -413,11 +415,15 @@ void BridgeEnvironments::Step(const std::vector<uint16_t>& actions, const std::v
   }
 }
 
-const uint8_t* BridgeEnvironments::frame(int env) const { return impl_->envs.at(static_cast<size_t>(env)).frame.data(); }
+const uint8_t* BridgeEnvironments::frame(int env) const {
+  return impl_->envs.at(static_cast<size_t>(env)).frame.data();
+}
 const world::Counters& BridgeEnvironments::counters(int env) const {
   return impl_->envs.at(static_cast<size_t>(env)).counters;
 }
-world::SceneDescription BridgeEnvironments::scene(int env) const { return impl_->envs.at(static_cast<size_t>(env)).scene; }
+world::SceneDescription BridgeEnvironments::scene(int env) const {
+  return impl_->envs.at(static_cast<size_t>(env)).scene;
+}
 
 world::SceneDescription BridgeEnvironments::DescribeStartState(world::Setup setup, uint32_t world_seed) {
   Reset(0, setup, world_seed, 0);

@@ -63,8 +63,8 @@ Status ReadAll(int fd, char* data, size_t size, Clock::time_point deadline, bool
       done += static_cast<size_t>(n);
     } else if (n == 0) {
       if (first && done == 0) return Status::Closed("the environment closed the connection");
-      return Status::InvalidArgument("message cut off after " + std::to_string(done) + " of " +
-                                     std::to_string(size) + " bytes");
+      return Status::InvalidArgument("message cut off after " + std::to_string(done) + " of " + std::to_string(size) +
+                                     " bytes");
     } else if (errno != EINTR && errno != EAGAIN && errno != EWOULDBLOCK) {
       if (errno == ECONNRESET) return Status::Closed("the environment reset the connection");
       return Status::Internal(Errno("recv"));
@@ -83,7 +83,8 @@ void Fd::Reset() {
 Status WriteMessage(int fd, const google::protobuf::MessageLite& message, Clock::time_point deadline) {
   std::string body;
   if (!message.SerializeToString(&body)) return Status::Internal("cannot serialize " + message.GetTypeName());
-  if (body.size() > kMaxMessageBytes) return Status::InvalidArgument("message of " + std::to_string(body.size()) + " bytes");
+  if (body.size() > kMaxMessageBytes)
+    return Status::InvalidArgument("message of " + std::to_string(body.size()) + " bytes");
   const uint32_t n = static_cast<uint32_t>(body.size());
   const char header[4] = {static_cast<char>(n & 0xff), static_cast<char>((n >> 8) & 0xff),
                           static_cast<char>((n >> 16) & 0xff), static_cast<char>((n >> 24) & 0xff)};

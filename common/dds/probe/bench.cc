@@ -46,8 +46,7 @@ using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
 int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
 }
 
 size_t ParseSize(const std::string& text) {
@@ -56,11 +55,16 @@ size_t ParseSize(const std::string& text) {
   std::string unit = text.substr(pos);
   std::transform(unit.begin(), unit.end(), unit.begin(), ::tolower);
   double mult = 1;
-  if (unit == "k" || unit == "kb") mult = 1e3;
-  else if (unit == "kib") mult = 1024;
-  else if (unit == "m" || unit == "mb") mult = 1e6;
-  else if (unit == "mib") mult = 1024 * 1024;
-  else if (!unit.empty() && unit != "b") throw std::invalid_argument("bad size '" + text + "'");
+  if (unit == "k" || unit == "kb")
+    mult = 1e3;
+  else if (unit == "kib")
+    mult = 1024;
+  else if (unit == "m" || unit == "mb")
+    mult = 1e6;
+  else if (unit == "mib")
+    mult = 1024 * 1024;
+  else if (!unit.empty() && unit != "b")
+    throw std::invalid_argument("bad size '" + text + "'");
   return static_cast<size_t>(value * mult);
 }
 
@@ -93,8 +97,7 @@ struct BenchStorage {
   std::vector<float> zeros = std::vector<float>(1, 0.0f);
   std::vector<uint8_t> done = std::vector<uint8_t>(1, 0);
 };
-void Prepare(lift_msgs_Trajectory* t, const std::string& run, const std::vector<uint8_t>& payload,
-             BenchStorage* st) {
+void Prepare(lift_msgs_Trajectory* t, const std::string& run, const std::vector<uint8_t>& payload, BenchStorage* st) {
   *t = lift_msgs_Trajectory{};
   SetString(t->run_id, run);
   t->num_steps = 1;
@@ -115,12 +118,9 @@ void MarkEnd(lift_msgs_Trajectory* t) {
 bool IsEnd(const lift_msgs_Trajectory& t) { return t.last_segment; }
 size_t PayloadLength(const lift_msgs_Trajectory& t) { return t.frames._length; }
 int64_t StampOf(const lift_msgs_Trajectory& t) { return static_cast<int64_t>(t.episode_id); }
-std::string PartitionFor(const lift_msgs_Trajectory*, const std::string& run) {
-  return ShardPartition(run, 0);
-}
+std::string PartitionFor(const lift_msgs_Trajectory*, const std::string& run) { return ShardPartition(run, 0); }
 
-void Prepare(lift_msgs_Weights* w, const std::string& run, const std::vector<uint8_t>& payload,
-             BenchStorage*) {
+void Prepare(lift_msgs_Weights* w, const std::string& run, const std::vector<uint8_t>& payload, BenchStorage*) {
   *w = lift_msgs_Weights{};
   SetString(w->model_name, "bench");
   SetString(w->run_id, run);
@@ -138,9 +138,7 @@ void MarkEnd(lift_msgs_Weights* w) {
 bool IsEnd(const lift_msgs_Weights& w) { return GetString(w.model_name) == "end"; }
 size_t PayloadLength(const lift_msgs_Weights& w) { return w.blob._length; }
 int64_t StampOf(const lift_msgs_Weights& w) { return static_cast<int64_t>(w.learner_incarnation); }
-std::string PartitionFor(const lift_msgs_Weights*, const std::string& run) {
-  return RunPartition(run);
-}
+std::string PartitionFor(const lift_msgs_Weights*, const std::string& run) { return RunPartition(run); }
 
 // The reader process: counts samples until the writer's end marker.
 template <typename T>
@@ -153,8 +151,8 @@ int RunReader(uint32_t domain, const std::string& run, size_t size, double max_s
   int64_t first_ns = 0;
   int64_t last_ns = 0;
   bool done = false;
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(max_seconds));
+  const auto deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(max_seconds));
   while (!done && Clock::now() < deadline) {
     Result<int> n = reader.Take(
         [&](const T& t, const dds_sample_info_t&) {
@@ -207,13 +205,12 @@ std::string SelfExe() {
 
 // One run of our writer against a reader process. rate_hz 0: back to back.
 template <typename T>
-Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::string& run,
-                     size_t size, double seconds, double rate_hz) {
-  Subprocess child({SelfExe(), "--role", "reader", "--topic", topic, "--domain",
-                    std::to_string(domain), "--run", run,
-                    "--size", std::to_string(size), "--max-seconds",
-                    std::to_string(seconds + 30), "--reader-max-samples",
-                    std::to_string(g_reader_max_samples), "--cyclone-config", g_cyclone_config});
+Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::string& run, size_t size, double seconds,
+                     double rate_hz) {
+  Subprocess child({SelfExe(), "--role", "reader", "--topic", topic, "--domain", std::to_string(domain), "--run", run,
+                    "--size", std::to_string(size), "--max-seconds", std::to_string(seconds + 30),
+                    "--reader-max-samples", std::to_string(g_reader_max_samples), "--cyclone-config",
+                    g_cyclone_config});
   if (!child.WaitForLine("\"ready\"", std::chrono::seconds(15))) {
     return Status::Unavailable("bench reader did not start");
   }
@@ -228,12 +225,11 @@ Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::strin
   BenchStorage storage;
   T t;
   Prepare(&t, run, frames, &storage);
-  const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                      std::chrono::duration<double>(seconds));
+  const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   auto next = Clock::now();
-  const auto period = rate_hz > 0 ? std::chrono::duration_cast<Clock::duration>(
-                                        std::chrono::duration<double>(1.0 / rate_hz))
-                                  : Clock::duration(0);
+  const auto period = rate_hz > 0
+                          ? std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_hz))
+                          : Clock::duration(0);
   uint64_t written = 0;
   uint64_t timeouts = 0;
   std::vector<double> write_us;
@@ -283,21 +279,18 @@ Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::strin
 
 std::string g_config_file;  // the embedded config, for ddsperf
 
-std::map<std::string, std::string> DdsperfEnv() {
-  return {{"CYCLONEDDS_URI", "file://" + g_config_file}};
-}
+std::map<std::string, std::string> DdsperfEnv() { return {{"CYCLONEDDS_URI", "file://" + g_config_file}}; }
 
 // ddsperf sub + pub: samples/s from the sub's per-second totals, skipping
 // the first (discovery, warm-up) and last (partial) report.
-Result<double> DdsperfThroughput(const std::string& ddsperf, uint32_t domain, size_t size,
-                                 double seconds) {
+Result<double> DdsperfThroughput(const std::string& ddsperf, uint32_t domain, size_t size, double seconds) {
   const std::string d = std::to_string(domain);
   const int sub_s = static_cast<int>(std::ceil(seconds)) + 3;
-  Subprocess sub({ddsperf, "-i", d, "-k", "all", "-D", std::to_string(sub_s), "sub", "waitset"},
-                 DdsperfEnv(), "/dev/null");
+  Subprocess sub({ddsperf, "-i", d, "-k", "all", "-D", std::to_string(sub_s), "sub", "waitset"}, DdsperfEnv(),
+                 "/dev/null");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  Subprocess pub({ddsperf, "-i", d, "-k", "all", "-D", std::to_string(static_cast<int>(std::ceil(seconds)) + 1),
-                  "pub", "size", std::to_string(size)},
+  Subprocess pub({ddsperf, "-i", d, "-k", "all", "-D", std::to_string(static_cast<int>(std::ceil(seconds)) + 1), "pub",
+                  "size", std::to_string(size)},
                  DdsperfEnv(), "/dev/null");
   pub.Wait(std::chrono::seconds(sub_s + 10));
   sub.Wait(std::chrono::seconds(sub_s + 10));
@@ -312,8 +305,7 @@ Result<double> DdsperfThroughput(const std::string& ddsperf, uint32_t domain, si
     }
   }
   if (points.size() < 2) {
-    return Status::Unavailable("ddsperf sub printed " + std::to_string(points.size()) +
-                               " rate lines");
+    return Status::Unavailable("ddsperf sub printed " + std::to_string(points.size()) + " rate lines");
   }
   const bool trim = points.size() >= 4;
   const auto& a = trim ? points[1] : points.front();
@@ -324,20 +316,19 @@ Result<double> DdsperfThroughput(const std::string& ddsperf, uint32_t domain, si
 
 // ddsperf pong + ping: one-way = round trip / 2, from the report with the
 // most round trips (after the first).
-Result<std::pair<double, double>> DdsperfLatency(const std::string& ddsperf, uint32_t domain,
-                                                 size_t size, double seconds) {
+Result<std::pair<double, double>> DdsperfLatency(const std::string& ddsperf, uint32_t domain, size_t size,
+                                                 double seconds) {
   const std::string d = std::to_string(domain);
   const int ping_s = std::max(3, static_cast<int>(std::ceil(seconds)) + 1);
-  Subprocess pong({ddsperf, "-i", d, "-D", std::to_string(ping_s + 3), "pong", "waitset"},
-                  DdsperfEnv(), "/dev/null");
+  Subprocess pong({ddsperf, "-i", d, "-D", std::to_string(ping_s + 3), "pong", "waitset"}, DdsperfEnv(), "/dev/null");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  Subprocess ping({ddsperf, "-i", d, "-D", std::to_string(ping_s), "ping", "size",
-                   std::to_string(size), "waitset"},
+  Subprocess ping({ddsperf, "-i", d, "-D", std::to_string(ping_s), "ping", "size", std::to_string(size), "waitset"},
                   DdsperfEnv(), "/dev/null");
   ping.Wait(std::chrono::seconds(ping_s + 10));
   pong.Kill(SIGTERM);
   pong.Wait(std::chrono::seconds(5));
-  static const std::regex kLine(R"(size (\d+) mean [\d.]+us min [\d.]+us 50% ([\d.]+)us 90% [\d.]+us 99% ([\d.]+)us max [\d.]+us cnt (\d+))");
+  static const std::regex kLine(
+      R"(size (\d+) mean [\d.]+us min [\d.]+us 50% ([\d.]+)us 90% [\d.]+us 99% ([\d.]+)us max [\d.]+us cnt (\d+))");
   double best_cnt = 0;
   std::pair<double, double> best{NAN, NAN};
   bool first = true;
@@ -463,17 +454,20 @@ int BenchMain(int argc, char** argv) {
     }
     const bool have_ddsperf = !ddsperf.empty() && access(ddsperf.c_str(), X_OK) == 0;
     if (!ddsperf.empty() && !have_ddsperf) {
-      std::fprintf(stderr, "lift-bench-dds: %s not found (apt-get install cyclonedds-tools); "
-                           "measuring lift only\n", ddsperf.c_str());
+      std::fprintf(stderr,
+                   "lift-bench-dds: %s not found (apt-get install cyclonedds-tools); "
+                   "measuring lift only\n",
+                   ddsperf.c_str());
     }
     std::vector<size_t> sizes;
     std::stringstream list(sizes_text);
     for (std::string item; std::getline(list, item, ',');) sizes.push_back(ParseSize(item));
 
-    std::printf("lift-bench-dds: domain %u, config = %s, %d x %.0f s throughput (median) + "
-                "%.0f s latency per size and side\n",
-                domain, own_config_file ? "embedded deploy/cyclonedds/localhost.xml" :
-                g_cyclone_config.c_str(), rounds, seconds, latency_seconds);
+    std::printf(
+        "lift-bench-dds: domain %u, config = %s, %d x %.0f s throughput (median) + "
+        "%.0f s latency per size and side\n",
+        domain, own_config_file ? "embedded deploy/cyclonedds/localhost.xml" : g_cyclone_config.c_str(), rounds,
+        seconds, latency_seconds);
     std::printf("%-8s | %-30s | %-30s | %s\n", "size", "lift: samples/s  MB/s  p50/p99 ms",
                 "ddsperf: samples/s  MB/s  p50/p99 ms", "ratio");
     int failures = 0;
@@ -486,8 +480,8 @@ int BenchMain(int argc, char** argv) {
       std::vector<double> theirs_rates;
       for (int round = 0; round < rounds; ++round) {
         const uint64_t before = UdpRcvbufErrors();
-        Result<json> tp = RunOurs<lift_msgs_Trajectory>("trajectory", domain, run + "t" + std::to_string(round) + "_" + std::to_string(s),
-                                  s, seconds, 0);
+        Result<json> tp = RunOurs<lift_msgs_Trajectory>(
+            "trajectory", domain, run + "t" + std::to_string(round) + "_" + std::to_string(s), s, seconds, 0);
         if (tp.ok()) {
           (*tp)["udp_rcvbuf_errors"] = UdpRcvbufErrors() - before;
           Log()->info("lift {} B round {}: {}", s, round, tp->dump());
@@ -499,11 +493,10 @@ int BenchMain(int argc, char** argv) {
         if (have_ddsperf) {
           const uint64_t dbefore = UdpRcvbufErrors();
           // ddsperf reports once a second: give big samples enough seconds.
-        Result<double> dtp = DdsperfThroughput(ddsperf, domain, s,
-                                               s >= 16000000 ? std::max(seconds, 8.0) : seconds);
+          Result<double> dtp = DdsperfThroughput(ddsperf, domain, s, s >= 16000000 ? std::max(seconds, 8.0) : seconds);
           if (dtp.ok()) {
-            Log()->info("ddsperf {} B round {}: {:.1f} samples/s, udp_rcvbuf_errors {}", s, round,
-                        *dtp, UdpRcvbufErrors() - dbefore);
+            Log()->info("ddsperf {} B round {}: {:.1f} samples/s, udp_rcvbuf_errors {}", s, round, *dtp,
+                        UdpRcvbufErrors() - dbefore);
             theirs_rates.push_back(*dtp);
           } else {
             theirs.note = dtp.status().ToString();
@@ -521,8 +514,8 @@ int BenchMain(int argc, char** argv) {
       const bool weights_sized = s >= 4000000;
       const std::string lat_run = run + "l" + std::to_string(s);
       Result<json> lat = weights_sized
-          ? RunOurs<lift_msgs_Weights>("weights", domain, lat_run, s, latency_seconds, rate)
-          : RunOurs<lift_msgs_Trajectory>("trajectory", domain, lat_run, s, latency_seconds, rate);
+                             ? RunOurs<lift_msgs_Weights>("weights", domain, lat_run, s, latency_seconds, rate)
+                             : RunOurs<lift_msgs_Trajectory>("trajectory", domain, lat_run, s, latency_seconds, rate);
       if (lat.ok()) {
         Log()->info("lift {} B latency at {:.0f} Hz: {}", s, rate, lat->dump());
         ours.p50_us = (*lat)["p50_us"].get<double>();
@@ -555,22 +548,29 @@ int BenchMain(int argc, char** argv) {
                   Fmt(theirs.p50_us / 1e3, "%.2f").c_str(), Fmt(theirs.p99_us / 1e3, "%.2f").c_str(),
                   Fmt(ratio, "%.2f").c_str(), ours.note.empty() ? "" : "  lift: ",
                   (ours.note + (theirs.note.empty() ? "" : " ddsperf: " + theirs.note)).c_str());
-      std::printf("%-8s   spread over %d rounds (min/median/max): lift %s, ddsperf %s samples/s; "
-                  "ratio %s; load %s\n",
-                  "", rounds, Spread(ours_rates, "%.0f").c_str(), Spread(theirs_rates, "%.0f").c_str(),
-                  Spread(round_ratios, "%.2f").c_str(), LoadAverage().c_str());
+      std::printf(
+          "%-8s   spread over %d rounds (min/median/max): lift %s, ddsperf %s samples/s; "
+          "ratio %s; load %s\n",
+          "", rounds, Spread(ours_rates, "%.0f").c_str(), Spread(theirs_rates, "%.0f").c_str(),
+          Spread(round_ratios, "%.2f").c_str(), LoadAverage().c_str());
       std::fflush(stdout);
       if (json_lines) {
         std::cout << json{{"size", s},
-                          {"lift", {{"samples_per_s", ours.samples_per_s}, {"mb_per_s", ours.mb_per_s},
-                                    {"p50_us", ours.p50_us}, {"p99_us", ours.p99_us}}},
-                          {"ddsperf", {{"samples_per_s", theirs.samples_per_s},
-                                       {"mb_per_s", theirs.mb_per_s},
-                                       {"p50_us", theirs.p50_us}, {"p99_us", theirs.p99_us}}},
+                          {"lift",
+                           {{"samples_per_s", ours.samples_per_s},
+                            {"mb_per_s", ours.mb_per_s},
+                            {"p50_us", ours.p50_us},
+                            {"p99_us", ours.p99_us}}},
+                          {"ddsperf",
+                           {{"samples_per_s", theirs.samples_per_s},
+                            {"mb_per_s", theirs.mb_per_s},
+                            {"p50_us", theirs.p50_us},
+                            {"p99_us", theirs.p99_us}}},
                           {"ratio", ratio},
-                          {"rounds", {{"lift_samples_per_s", ours_rates},
-                                      {"ddsperf_samples_per_s", theirs_rates},
-                                      {"ratio", round_ratios}}},
+                          {"rounds",
+                           {{"lift_samples_per_s", ours_rates},
+                            {"ddsperf_samples_per_s", theirs_rates},
+                            {"ratio", round_ratios}}},
                           {"loadavg", LoadAverage()}}
                          .dump()
                   << "\n"
@@ -578,8 +578,9 @@ int BenchMain(int argc, char** argv) {
       }
     }
     if (own_config_file) std::remove(g_config_file.c_str());
-    std::printf("MB = 1e6 bytes. lift latency: one-way at a paced rate; ddsperf latency: ping "
-                "round trip / 2.\n");
+    std::printf(
+        "MB = 1e6 bytes. lift latency: one-way at a paced rate; ddsperf latency: ping "
+        "round trip / 2.\n");
     return failures == 0 ? kExitOk : kExitFailure;
   });
 }

@@ -13,7 +13,6 @@
 // than --count samples within --timeout-s, or pub found no reader in time.
 #include "probe.h"
 
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -36,8 +35,8 @@ using Clock = std::chrono::steady_clock;
 
 struct ProbeOptions {
   std::string topic;
-  std::string run_id;      // empty: run_id of the config
-  std::string partition;   // empty: the topic's natural partition of the run
+  std::string run_id;     // empty: run_id of the config
+  std::string partition;  // empty: the topic's natural partition of the run
   // pub
   uint64_t count = 1;
   uint64_t pre_count = 0;
@@ -62,9 +61,7 @@ struct ProbeOptions {
   int max_samples = 0;
 };
 
-void Emit(const nlohmann::json& line) {
-  std::cout << line.dump() << "\n" << std::flush;
-}
+void Emit(const nlohmann::json& line) { std::cout << line.dump() << "\n" << std::flush; }
 
 std::string DefaultPartition(const std::string& topic, const std::string& run) {
   // Where lift itself writes them: segments and their rewards per shard.
@@ -72,8 +69,7 @@ std::string DefaultPartition(const std::string& topic, const std::string& run) {
 }
 
 template <typename T>
-int RunPub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& run,
-           const std::string& partition) {
+int RunPub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& run, const std::string& partition) {
   Writer<T> writer(pp, partition);
   std::map<uint64_t, std::string> corrupt;
   for (const std::string& c : o.corrupt) {
@@ -92,8 +88,7 @@ int RunPub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& r
   Emit({{"event", "ready"}, {"role", "pub"}, {"topic", o.topic}, {"partition", partition}});
   SampleStorage storage;
   T sample;
-  const auto period = o.rate_hz > 0 ? std::chrono::duration<double>(1.0 / o.rate_hz)
-                                    : std::chrono::duration<double>(0);
+  const auto period = o.rate_hz > 0 ? std::chrono::duration<double>(1.0 / o.rate_hz) : std::chrono::duration<double>(0);
   auto write_range = [&](uint64_t begin, uint64_t end) -> int {
     auto next = Clock::now();
     for (uint64_t i = begin; i < end; ++i) {
@@ -122,8 +117,7 @@ int RunPub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& r
   if (int rc = write_range(0, o.pre_count); rc != kExitOk) return rc;
   if (o.pre_count > 0) Emit({{"event", "pre_done"}});
   if (o.wait_readers > 0) {
-    Log()->info("waiting up to {} s for {} reader(s) of {} in '{}'", o.wait_s, o.wait_readers,
-                o.topic, partition);
+    Log()->info("waiting up to {} s for {} reader(s) of {} in '{}'", o.wait_s, o.wait_readers, o.topic, partition);
     const Status s = writer.WaitForReaders(
         o.wait_readers, std::chrono::duration_cast<Duration>(std::chrono::duration<double>(o.wait_s)));
     if (!s.ok()) {
@@ -136,8 +130,8 @@ int RunPub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& r
   }
   if (int rc = write_range(o.pre_count, o.pre_count + o.count); rc != kExitOk) return rc;
   if (writer.MatchedReaders() > 0) {
-    const Status acks = writer.WaitForAcks(
-        std::chrono::duration_cast<Duration>(std::chrono::duration<double>(o.acks_s)));
+    const Status acks =
+        writer.WaitForAcks(std::chrono::duration_cast<Duration>(std::chrono::duration<double>(o.acks_s)));
     if (!acks.ok()) Log()->warn("{}", acks.ToString());
   }
   Emit({{"event", "done"}, {"matched_readers", writer.MatchedReaders()}});
@@ -149,8 +143,7 @@ int RunPub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& r
 }
 
 template <typename T>
-int RunSub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& run,
-           const std::string& partition) {
+int RunSub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& run, const std::string& partition) {
   Counters counters;
   ValidatingReaderOptions vo;
   vo.run_id = o.validate ? run : "";
@@ -169,33 +162,33 @@ int RunSub(const ParticipantPtr& pp, const ProbeOptions& o, const std::string& r
     versions.push_back(VersionOf(s));
     if (!o.quiet) Emit({{"event", "sample"}, {"sample", Describe(s)}});
   };
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(o.timeout_s));
+  const auto deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.timeout_s));
   while (Clock::now() < deadline && (o.count == 0 || received < o.count)) {
-    const Result<int> n =
-        o.validate ? validating.Take(on_sample, std::chrono::milliseconds(100))
-                   : raw.Take(on_sample, std::chrono::milliseconds(100));
+    const Result<int> n = o.validate ? validating.Take(on_sample, std::chrono::milliseconds(100))
+                                     : raw.Take(on_sample, std::chrono::milliseconds(100));
     if (!n.ok()) {
       Log()->error("{}", n.status().ToString());
       return kExitFailure;
     }
   }
   // Keep reading after the expected count, to catch samples that should not come.
-  const auto linger_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(o.linger_s));
+  const auto linger_end =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.linger_s));
   while (Clock::now() < linger_end) {
-    const Result<int> n =
-        o.validate ? validating.Take(on_sample, std::chrono::milliseconds(50))
-                   : raw.Take(on_sample, std::chrono::milliseconds(50));
+    const Result<int> n = o.validate ? validating.Take(on_sample, std::chrono::milliseconds(50))
+                                     : raw.Take(on_sample, std::chrono::milliseconds(50));
     if (!n.ok()) return kExitFailure;
   }
   nlohmann::json dropped = nlohmann::json::object();
   for (const auto& [name, value] : counters.Snapshot()) dropped[name] = value;
-  Emit({{"event", "summary"}, {"received", received}, {"dropped", dropped},
-        {"versions", versions}, {"matched_writers", raw.MatchedWriters()}});
+  Emit({{"event", "summary"},
+        {"received", received},
+        {"dropped", dropped},
+        {"versions", versions},
+        {"matched_writers", raw.MatchedWriters()}});
   if (o.count > 0 && received < o.count) {
-    Log()->error("received {} of {} {} samples within {} s", received, o.count, o.topic,
-                 o.timeout_s);
+    Log()->error("received {} of {} {} samples within {} s", received, o.count, o.topic, o.timeout_s);
     return 3;
   }
   return kExitOk;
@@ -219,16 +212,16 @@ int ProbeMain(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand("sub", "receive samples");
     app.require_subcommand(0, 1);
     for (CLI::App* cmd : {pub, sub}) {
-      cmd->add_option("--topic", o.topic, "topic: scene, task, task_embedding, trajectory, "
-                                          "reward, weights, model, status")
+      cmd->add_option("--topic", o.topic,
+                      "topic: scene, task, task_embedding, trajectory, "
+                      "reward, weights, model, status")
           ->required()
           ->check(CLI::IsMember(TopicNames()));
       cmd->add_option("--run", o.run_id, "run id (default: run_id of the config)");
       cmd->add_option("--partition", o.partition,
                       "partition or pattern (default: <run>; trajectories and rewards <run>.shard.0)");
       cmd->add_option("--count", o.count, "samples to send / expect (sub: 0 = until timeout)");
-      cmd->add_option("--linger-s", o.linger_s,
-                      "pub: stay up after writing; sub: keep reading after --count");
+      cmd->add_option("--linger-s", o.linger_s, "pub: stay up after writing; sub: keep reading after --count");
     }
     pub->add_option("--pre-count", o.pre_count, "samples written before waiting for readers");
     pub->add_option("--size", o.size, "payload bytes per sample");

@@ -23,9 +23,7 @@ uint64_t SampleSeed(const SampleSpec& spec) {
   return spec.seed * 0x100000001B3ULL ^ (spec.index + 1) * 0x9E3779B97F4A7C15ULL;
 }
 
-uint32_t Key(const SampleSpec& spec) {
-  return static_cast<uint32_t>(spec.index % (spec.keys == 0 ? 1 : spec.keys));
-}
+uint32_t Key(const SampleSpec& spec) { return static_cast<uint32_t>(spec.index % (spec.keys == 0 ? 1 : spec.keys)); }
 
 // Finite floats in [-1, 1).
 void FillFloats(uint64_t seed, std::vector<float>* out, size_t n) {
@@ -42,16 +40,14 @@ std::string SeqHash(const void* data, size_t bytes) {
 
 template <typename Seq>
 nlohmann::json SeqJson(const Seq& seq) {
-  return {{"length", seq._length},
-          {"hash", SeqHash(seq._buffer, size_t{seq._length} * sizeof(*seq._buffer))}};
+  return {{"length", seq._length}, {"hash", SeqHash(seq._buffer, size_t{seq._length} * sizeof(*seq._buffer))}};
 }
 
 // Weights / Model payload: random bytes, or a forged TensorSet.
 void FillBlob(const SampleSpec& spec, SampleStorage* st) {
   if (spec.corrupt == "overflow_shape") {
     // 2^33 x 2^31 floats: the product is 0 modulo 2^64, like the empty data.
-    const std::string forged =
-        ForgedTensorSet("policy.weight", "float32", {int64_t{1} << 33, int64_t{1} << 31}, "");
+    const std::string forged = ForgedTensorSet("policy.weight", "float32", {int64_t{1} << 33, int64_t{1} << 31}, "");
     st->bytes.assign(forged.begin(), forged.end());
     return;
   }
@@ -88,9 +84,8 @@ const std::vector<std::string>& PoisonKinds(const std::string& topic) {
 }
 
 const std::vector<std::string>& TopicNames() {
-  static const std::vector<std::string> names = {"scene",  "task",    "task_embedding",
-                                                 "trajectory", "reward", "weights",
-                                                 "model",  "status"};
+  static const std::vector<std::string> names = {"scene",  "task",    "task_embedding", "trajectory",
+                                                 "reward", "weights", "model",          "status"};
   return names;
 }
 
@@ -101,8 +96,7 @@ void Fill(const SampleSpec& spec, SampleStorage* st, lift_msgs_Scene* out) {
   SetString(out->run_id, spec.run_id);
   SetString(out->setup, "milk_cow");
   out->world_seed = static_cast<uint32_t>(spec.version);
-  BorrowStrings(&out->blocks_seen, {"grass", "wheat", "block" + std::to_string(spec.index)},
-                &st->s32a);
+  BorrowStrings(&out->blocks_seen, {"grass", "wheat", "block" + std::to_string(spec.index)}, &st->s32a);
   BorrowStrings(&out->entities_faced, {"cow"}, &st->s32b);
   SetString(out->item_in_hand, spec.index % 2 ? "bucket" : "");
   out->actor_id = static_cast<uint32_t>(spec.index);
@@ -116,8 +110,8 @@ void Fill(const SampleSpec& spec, SampleStorage* st, lift_msgs_Task* out) {
   SetString(out->run_id, spec.run_id);
   SetString(out->setup, "milk_cow");
   out->world_seed = key;
-  SetString(out->instruction, "milk the cow, sample " + std::to_string(spec.index) + " v" +
-                                  std::to_string(spec.version));
+  SetString(out->instruction,
+            "milk the cow, sample " + std::to_string(spec.index) + " v" + std::to_string(spec.version));
   std::vector<std::string> negatives;
   for (int i = 0; i < 3; ++i) negatives.push_back("negative " + std::to_string(spec.index * 3 + i));
   BorrowStrings(&out->negatives, negatives, &st->s256);
@@ -242,61 +236,90 @@ void Fill(const SampleSpec& spec, SampleStorage* st, lift_msgs_Status* out) {
 }
 
 nlohmann::json Describe(const lift_msgs_Scene& s) {
-  return {{"start_state", GetString(s.start_state)}, {"run_id", GetString(s.run_id)},
-          {"setup", GetString(s.setup)}, {"world_seed", s.world_seed},
+  return {{"start_state", GetString(s.start_state)},
+          {"run_id", GetString(s.run_id)},
+          {"setup", GetString(s.setup)},
+          {"world_seed", s.world_seed},
           {"blocks_seen", StringsToVector(s.blocks_seen)},
           {"entities_faced", StringsToVector(s.entities_faced)},
-          {"item_in_hand", GetString(s.item_in_hand)}, {"actor_id", s.actor_id},
+          {"item_in_hand", GetString(s.item_in_hand)},
+          {"actor_id", s.actor_id},
           {"incarnation", s.incarnation}};
 }
 
 nlohmann::json Describe(const lift_msgs_Task& s) {
-  return {{"task_id", GetString(s.task_id)}, {"run_id", GetString(s.run_id)},
-          {"setup", GetString(s.setup)}, {"world_seed", s.world_seed},
-          {"instruction", GetString(s.instruction)}, {"negatives", StringsToVector(s.negatives)},
-          {"backend", GetString(s.backend)}, {"prompt_hash", s.prompt_hash},
+  return {{"task_id", GetString(s.task_id)},
+          {"run_id", GetString(s.run_id)},
+          {"setup", GetString(s.setup)},
+          {"world_seed", s.world_seed},
+          {"instruction", GetString(s.instruction)},
+          {"negatives", StringsToVector(s.negatives)},
+          {"backend", GetString(s.backend)},
+          {"prompt_hash", s.prompt_hash},
           {"revision", s.revision}};
 }
 
 nlohmann::json Describe(const lift_msgs_TaskEmbedding& s) {
-  return {{"task_id", GetString(s.task_id)}, {"run_id", GetString(s.run_id)},
-          {"instruction", GetString(s.instruction)}, {"reward_model_hash", s.reward_model_hash},
+  return {{"task_id", GetString(s.task_id)},
+          {"run_id", GetString(s.run_id)},
+          {"instruction", GetString(s.instruction)},
+          {"reward_model_hash", s.reward_model_hash},
           {"embedding", SeqJson(s.embedding)}};
 }
 
 nlohmann::json Describe(const lift_msgs_Trajectory& s) {
-  return {{"actor_id", s.actor_id}, {"env_id", s.env_id}, {"run_id", GetString(s.run_id)},
-          {"incarnation", s.incarnation}, {"seq", s.seq}, {"task_id", GetString(s.task_id)},
-          {"episode_id", s.episode_id}, {"segment_index", s.segment_index},
-          {"last_segment", s.last_segment}, {"first_step", s.first_step},
-          {"num_steps", s.num_steps}, {"context_frames", s.context_frames},
-          {"height", s.height}, {"width", s.width}, {"frames", SeqJson(s.frames)},
-          {"actions", SeqJson(s.actions)}, {"log_probs", SeqJson(s.log_probs)},
-          {"values", SeqJson(s.values)}, {"done", SeqJson(s.done)},
-          {"bootstrap_value", s.bootstrap_value}, {"policy_version", s.policy_version},
+  return {{"actor_id", s.actor_id},
+          {"env_id", s.env_id},
+          {"run_id", GetString(s.run_id)},
+          {"incarnation", s.incarnation},
+          {"seq", s.seq},
+          {"task_id", GetString(s.task_id)},
+          {"episode_id", s.episode_id},
+          {"segment_index", s.segment_index},
+          {"last_segment", s.last_segment},
+          {"first_step", s.first_step},
+          {"num_steps", s.num_steps},
+          {"context_frames", s.context_frames},
+          {"height", s.height},
+          {"width", s.width},
+          {"frames", SeqJson(s.frames)},
+          {"actions", SeqJson(s.actions)},
+          {"log_probs", SeqJson(s.log_probs)},
+          {"values", SeqJson(s.values)},
+          {"done", SeqJson(s.done)},
+          {"bootstrap_value", s.bootstrap_value},
+          {"policy_version", s.policy_version},
           {"success_counters", SeqToVector(s.success_counters)}};
 }
 
 nlohmann::json Describe(const lift_msgs_Reward& s) {
-  return {{"actor_id", s.actor_id}, {"env_id", s.env_id}, {"run_id", GetString(s.run_id)},
-          {"incarnation", s.incarnation}, {"seq", s.seq}, {"episode_id", s.episode_id},
-          {"segment_index", s.segment_index}, {"reward_server_id", s.reward_server_id},
-          {"reward_model_hash", s.reward_model_hash}, {"scores", SeqJson(s.scores)}};
+  return {{"actor_id", s.actor_id},
+          {"env_id", s.env_id},
+          {"run_id", GetString(s.run_id)},
+          {"incarnation", s.incarnation},
+          {"seq", s.seq},
+          {"episode_id", s.episode_id},
+          {"segment_index", s.segment_index},
+          {"reward_server_id", s.reward_server_id},
+          {"reward_model_hash", s.reward_model_hash},
+          {"scores", SeqJson(s.scores)}};
 }
 
 nlohmann::json Describe(const lift_msgs_Weights& s) {
   const bool intact = Hash64(s.blob._buffer, s.blob._length) == s.content_hash;
-  return {{"model_name", GetString(s.model_name)}, {"run_id", GetString(s.run_id)},
-          {"version", s.version}, {"learner_incarnation", s.learner_incarnation},
-          {"content_hash", s.content_hash}, {"blob", SeqJson(s.blob)},
+  return {{"model_name", GetString(s.model_name)},        {"run_id", GetString(s.run_id)},  {"version", s.version},
+          {"learner_incarnation", s.learner_incarnation}, {"content_hash", s.content_hash}, {"blob", SeqJson(s.blob)},
           {"blob_matches_content_hash", intact}};
 }
 
 nlohmann::json Describe(const lift_msgs_Model& s) {
   const bool intact = Hash64(s.blob._buffer, s.blob._length) == s.content_hash;
-  return {{"model_name", GetString(s.model_name)}, {"run_id", GetString(s.run_id)},
-          {"architecture", GetString(s.architecture)}, {"content_hash", s.content_hash},
-          {"blob", SeqJson(s.blob)}, {"blob_matches_content_hash", intact}};
+  return {{"model_name", GetString(s.model_name)},
+          {"run_id", GetString(s.run_id)},
+          {"architecture", GetString(s.architecture)},
+          {"content_hash", s.content_hash},
+          {"blob", SeqJson(s.blob)},
+          {"blob_matches_content_hash", intact}};
 }
 
 nlohmann::json Describe(const lift_msgs_Status& s) {
@@ -304,10 +327,16 @@ nlohmann::json Describe(const lift_msgs_Status& s) {
   for (uint32_t i = 0; i < s.values._length; ++i) {
     values.push_back({GetString(s.values._buffer[i].name), s.values._buffer[i].value});
   }
-  return {{"role", GetString(s.role)}, {"id", s.id}, {"run_id", GetString(s.run_id)},
-          {"host", GetString(s.host)}, {"pid", s.pid}, {"incarnation", s.incarnation},
-          {"policy_version", s.policy_version}, {"uptime_s", s.uptime_s},
-          {"state", GetString(s.state)}, {"values", values}};
+  return {{"role", GetString(s.role)},
+          {"id", s.id},
+          {"run_id", GetString(s.run_id)},
+          {"host", GetString(s.host)},
+          {"pid", s.pid},
+          {"incarnation", s.incarnation},
+          {"policy_version", s.policy_version},
+          {"uptime_s", s.uptime_s},
+          {"state", GetString(s.state)},
+          {"values", values}};
 }
 
 uint64_t VersionOf(const lift_msgs_Scene& s) { return s.world_seed; }

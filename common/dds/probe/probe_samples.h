@@ -19,10 +19,10 @@ namespace lift::dds::probe {
 struct SampleSpec {
   std::string run_id;
   uint64_t index = 0;
-  uint64_t version = 1;   // the type's version field (see VersionOf)
-  size_t size = 1000;     // payload bytes (frames, blob, scores, ...), approximately
+  uint64_t version = 1;  // the type's version field (see VersionOf)
+  size_t size = 1000;    // payload bytes (frames, blob, scores, ...), approximately
   uint64_t seed = 1;
-  uint32_t keys = 1;      // instances: key = index % keys
+  uint32_t keys = 1;  // instances: key = index % keys
   // Poison (samples every receiver must drop and count, see PoisonKinds):
   // Trajectory "frames" (one byte short), "actions" (one short),
   // "nan_bootstrap", "huge_value" (1e30), "positive_log_prob"; Reward

@@ -14,8 +14,7 @@
 
 namespace lift::dds::probe {
 
-Subprocess::Subprocess(const std::vector<std::string>& argv,
-                       const std::map<std::string, std::string>& env,
+Subprocess::Subprocess(const std::vector<std::string>& argv, const std::map<std::string, std::string>& env,
                        const std::string& stderr_path) {
   if (argv.empty()) throw std::invalid_argument("Subprocess: empty argv");
   int fds[2];
@@ -59,8 +58,8 @@ std::optional<std::string> Subprocess::ReadLine(std::chrono::milliseconds timeou
       return line;
     }
     if (eof_) return std::nullopt;
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-        deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) return std::nullopt;
     pollfd p{out_fd_, POLLIN, 0};
     const int r = poll(&p, 1, static_cast<int>(left.count()));
@@ -77,12 +76,11 @@ std::optional<std::string> Subprocess::ReadLine(std::chrono::milliseconds timeou
   }
 }
 
-std::optional<std::string> Subprocess::WaitForLine(const std::string& needle,
-                                                   std::chrono::milliseconds timeout) {
+std::optional<std::string> Subprocess::WaitForLine(const std::string& needle, std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (true) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-        deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) return std::nullopt;
     std::optional<std::string> line = ReadLine(left);
     if (!line) return std::nullopt;

@@ -24,29 +24,25 @@ bool Bounded(float v, double limit) { return std::isfinite(v) && std::abs(double
 template <typename Sample>
 Status CheckRun(const Sample& s, const std::string& run_id) {
   if (!run_id.empty() && GetString(s.run_id) != run_id) {
-    return Status::InvalidArgument("wrong_run: sample of run '" + GetString(s.run_id) +
-                                   "' in run '" + run_id + "'");
+    return Status::InvalidArgument("wrong_run: sample of run '" + GetString(s.run_id) + "' in run '" + run_id + "'");
   }
   return Status::Ok();
 }
 
 }  // namespace
 
-Status CheckTrajectory(const lift_msgs_Trajectory& t, const std::string& run_id,
-                       int num_actions) {
+Status CheckTrajectory(const lift_msgs_Trajectory& t, const std::string& run_id, int num_actions) {
   if (Status s = CheckRun(t, run_id); !s.ok()) return s;
   const uint64_t steps = t.num_steps;
   if (steps == 0) return BadSize("num_steps is 0");
   if (t.height == 0 || t.width == 0) return BadSize("zero frame size");
-  const uint64_t expected_frames =
-      (steps + t.context_frames) * uint64_t{t.height} * t.width * 3;
+  const uint64_t expected_frames = (steps + t.context_frames) * uint64_t{t.height} * t.width * 3;
   if (t.frames._length != expected_frames) {
-    return BadSize("frames length " + std::to_string(t.frames._length) + " != (T+H-1)*H*W*3 = " +
-                   std::to_string(expected_frames));
+    return BadSize("frames length " + std::to_string(t.frames._length) +
+                   " != (T+H-1)*H*W*3 = " + std::to_string(expected_frames));
   }
   if (t.actions._length != steps) {
-    return BadSize("actions length " + std::to_string(t.actions._length) + " != T = " +
-                   std::to_string(steps));
+    return BadSize("actions length " + std::to_string(t.actions._length) + " != T = " + std::to_string(steps));
   }
   if (t.log_probs._length != steps) return BadSize("log_probs length != T");
   if (t.values._length != steps) return BadSize("values length != T");

@@ -12,17 +12,14 @@ std::string Describe(const char* what, const std::string& topic, const std::stri
 
 }  // namespace
 
-Entity CreateTopic(const Participant& participant, const dds_topic_descriptor_t* descriptor,
-                   const char* name) {
-  const dds_entity_t topic = dds_create_topic(participant.handle(), descriptor, name, nullptr,
-                                              nullptr);
+Entity CreateTopic(const Participant& participant, const dds_topic_descriptor_t* descriptor, const char* name) {
+  const dds_entity_t topic = dds_create_topic(participant.handle(), descriptor, name, nullptr, nullptr);
   CheckRc(topic, std::string("dds_create_topic '") + name + "'");
   return Entity(topic);
 }
 
-WriterBase::WriterBase(ParticipantPtr participant, const dds_topic_descriptor_t* descriptor,
-                       const char* topic_name, TopicKind kind, const std::string& partition,
-                       const WriterOptions& options)
+WriterBase::WriterBase(ParticipantPtr participant, const dds_topic_descriptor_t* descriptor, const char* topic_name,
+                       TopicKind kind, const std::string& partition, const WriterOptions& options)
     : participant_(std::move(participant)), topic_name_(topic_name), partition_(partition) {
   topic_ = CreateTopic(*participant_, descriptor, topic_name);
   Qos pub_qos;
@@ -40,18 +37,15 @@ Status WriterBase::WriteRaw(const void* sample) {
   const dds_return_t rc = dds_write(writer_.get(), sample);
   if (rc == DDS_RETCODE_OK) return Status::Ok();
   if (rc == DDS_RETCODE_TIMEOUT) {
-    return Status::Timeout(Describe("dds_write blocked past max_blocking_time", topic_name_,
-                                    partition_));
+    return Status::Timeout(Describe("dds_write blocked past max_blocking_time", topic_name_, partition_));
   }
-  return Status::Internal(Describe("dds_write", topic_name_, partition_) + ": " +
-                          dds_strretcode(rc));
+  return Status::Internal(Describe("dds_write", topic_name_, partition_) + ": " + dds_strretcode(rc));
 }
 
 Status WriterBase::DisposeRaw(const void* sample) {
   const dds_return_t rc = dds_dispose(writer_.get(), sample);
   if (rc == DDS_RETCODE_OK) return Status::Ok();
-  return Status::Internal(Describe("dds_dispose", topic_name_, partition_) + ": " +
-                          dds_strretcode(rc));
+  return Status::Internal(Describe("dds_dispose", topic_name_, partition_) + ": " + dds_strretcode(rc));
 }
 
 int WriterBase::MatchedReaders() const {
@@ -78,13 +72,11 @@ Status WriterBase::WaitForAcks(Duration timeout) const {
   if (rc == DDS_RETCODE_TIMEOUT) {
     return Status::Timeout(Describe("waiting for acks", topic_name_, partition_));
   }
-  return Status::Internal(Describe("dds_wait_for_acks", topic_name_, partition_) + ": " +
-                          dds_strretcode(rc));
+  return Status::Internal(Describe("dds_wait_for_acks", topic_name_, partition_) + ": " + dds_strretcode(rc));
 }
 
-ReaderBase::ReaderBase(ParticipantPtr participant, const dds_topic_descriptor_t* descriptor,
-                       const char* topic_name, TopicKind kind,
-                       const std::string& partition_pattern, const ReaderOptions& options)
+ReaderBase::ReaderBase(ParticipantPtr participant, const dds_topic_descriptor_t* descriptor, const char* topic_name,
+                       TopicKind kind, const std::string& partition_pattern, const ReaderOptions& options)
     : participant_(std::move(participant)), topic_name_(topic_name) {
   topic_ = CreateTopic(*participant_, descriptor, topic_name);
   Qos sub_qos;
@@ -96,8 +88,7 @@ ReaderBase::ReaderBase(ParticipantPtr participant, const dds_topic_descriptor_t*
   ApplyReaderQos(kind, options, qos.get());
   reader_ = Entity(CheckRc(dds_create_reader(subscriber_.get(), topic_.get(), qos.get(), nullptr),
                            Describe("dds_create_reader", topic_name_, partition_pattern)));
-  CheckRc(dds_set_status_mask(reader_.get(), DDS_LIVELINESS_CHANGED_STATUS |
-                                                 DDS_SUBSCRIPTION_MATCHED_STATUS |
+  CheckRc(dds_set_status_mask(reader_.get(), DDS_LIVELINESS_CHANGED_STATUS | DDS_SUBSCRIPTION_MATCHED_STATUS |
                                                  DDS_DATA_AVAILABLE_STATUS),
           Describe("dds_set_status_mask", topic_name_, partition_pattern));
   condition_ = Entity(CheckRc(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
@@ -118,8 +109,8 @@ Status ReaderBase::WaitForWriters(int n, Duration deadline) const {
   const auto until = std::chrono::steady_clock::now() + deadline;
   while (MatchedWriters() < n) {
     if (std::chrono::steady_clock::now() >= until) {
-      return Status::Timeout("waiting for writers on topic '" + topic_name_ + "': " +
-                             std::to_string(MatchedWriters()) + " of " + std::to_string(n));
+      return Status::Timeout("waiting for writers on topic '" + topic_name_ + "': " + std::to_string(MatchedWriters()) +
+                             " of " + std::to_string(n));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -137,9 +128,8 @@ int ReaderBase::TakeLivelinessLost() {
   return static_cast<int>(status.not_alive_count_change);
 }
 
-Result<int> ReaderBase::TakeRaw(
-    const std::function<void(const void*, const dds_sample_info_t&)>& fn, Duration timeout,
-    int max) {
+Result<int> ReaderBase::TakeRaw(const std::function<void(const void*, const dds_sample_info_t&)>& fn, Duration timeout,
+                                int max) {
   if (max <= 0) return Status::InvalidArgument("Take: max must be > 0");
   if (timeout.count() > 0) WaitForData(timeout);
   // Cyclone 0.10 caches the reader's loan at the largest `max` ever asked
@@ -150,8 +140,8 @@ Result<int> ReaderBase::TakeRaw(
     loan_infos_.resize(static_cast<size_t>(max));
   }
   std::fill(loan_slots_.begin(), loan_slots_.end(), nullptr);
-  const dds_return_t n = dds_take(reader_.get(), loan_slots_.data(), loan_infos_.data(),
-                                  loan_slots_.size(), static_cast<uint32_t>(max));
+  const dds_return_t n =
+      dds_take(reader_.get(), loan_slots_.data(), loan_infos_.data(), loan_slots_.size(), static_cast<uint32_t>(max));
   if (n < 0) {
     return Status::Internal("dds_take on topic '" + topic_name_ + "': " + dds_strretcode(n));
   }
@@ -172,8 +162,8 @@ WaitSet::WaitSet(ParticipantPtr participant) : participant_(std::move(participan
 void WaitSet::Attach(const ReaderBase& reader) {
   // A condition may sit in several waitsets; attach a fresh read condition
   // so the reader's own waitset keeps working.
-  const dds_entity_t condition = CheckRc(dds_create_readcondition(reader.handle(), DDS_ANY_STATE),
-                                         "dds_create_readcondition for WaitSet");
+  const dds_entity_t condition =
+      CheckRc(dds_create_readcondition(reader.handle(), DDS_ANY_STATE), "dds_create_readcondition for WaitSet");
   CheckRc(dds_waitset_attach(waitset_.get(), condition, condition), "dds_waitset_attach");
   attached_.push_back(condition);
 }

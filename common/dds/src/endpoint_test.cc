@@ -35,9 +35,9 @@ TEST(Endpoint, WriteAndTakeInOneProcess) {
   std::vector<nlohmann::json> got;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (got.size() < 5 && std::chrono::steady_clock::now() < deadline) {
-    Result<int> n = reader.Take([&](const lift_msgs_Reward& s, const dds_sample_info_t&) {
-      got.push_back(probe::Describe(s));
-    }, std::chrono::milliseconds(100));
+    Result<int> n =
+        reader.Take([&](const lift_msgs_Reward& s, const dds_sample_info_t&) { got.push_back(probe::Describe(s)); },
+                    std::chrono::milliseconds(100));
     ASSERT_TRUE(n.ok());
   }
   EXPECT_EQ(got, sent);
@@ -80,15 +80,14 @@ TEST(Endpoint, TakesWithShrinkingMaxDeliverEverySample) {
 TEST(Endpoint, TakeTimesOutWithoutDataWithinItsDeadline) {
   Reader<lift_msgs_Task> reader(TestParticipant(), RunPartition(UniqueRun("to")));
   const auto start = std::chrono::steady_clock::now();
-  Result<int> n = reader.Take([](const lift_msgs_Task&, const dds_sample_info_t&) {},
-                              std::chrono::milliseconds(150));
+  Result<int> n = reader.Take([](const lift_msgs_Task&, const dds_sample_info_t&) {}, std::chrono::milliseconds(150));
   const auto elapsed = std::chrono::steady_clock::now() - start;
   ASSERT_TRUE(n.ok());
   EXPECT_EQ(*n, 0);
   EXPECT_GE(elapsed, std::chrono::milliseconds(140));
   EXPECT_LT(elapsed, std::chrono::seconds(2));
-  EXPECT_FALSE(reader.Take([](const lift_msgs_Task&, const dds_sample_info_t&) {},
-                           std::chrono::milliseconds(0), 0).ok());
+  EXPECT_FALSE(
+      reader.Take([](const lift_msgs_Task&, const dds_sample_info_t&) {}, std::chrono::milliseconds(0), 0).ok());
 }
 
 TEST(Endpoint, WaitForReadersTimesOutAndNamesTheTopic) {
@@ -129,8 +128,8 @@ TEST(Endpoint, WaitSetWakesForAnyAttachedReader) {
   ASSERT_TRUE(writer.Write(t).ok());
   EXPECT_GE(waitset.Wait(std::chrono::seconds(5)), 1);
   int got = 0;
-  ASSERT_TRUE(tasks.Take([&](const lift_msgs_Task&, const dds_sample_info_t&) { ++got; },
-                         std::chrono::seconds(1)).ok());
+  ASSERT_TRUE(
+      tasks.Take([&](const lift_msgs_Task&, const dds_sample_info_t&) { ++got; }, std::chrono::seconds(1)).ok());
   EXPECT_EQ(got, 1);
 }
 

@@ -106,9 +106,7 @@ std::string Participant::Guid() const {
   return out;
 }
 
-ParticipantPtr MakeParticipant(const ParticipantOptions& options) {
-  return std::make_shared<Participant>(options);
-}
+ParticipantPtr MakeParticipant(const ParticipantOptions& options) { return std::make_shared<Participant>(options); }
 
 dds_duration_t ToDdsDuration(Duration d) {
   if (d.count() <= 0) return 0;
@@ -120,8 +118,7 @@ uint64_t ProcessIncarnation() {
     std::random_device device;
     const uint64_t high = device();
     const uint64_t low = device();
-    return (high << 32) ^ low ^ static_cast<uint64_t>(
-        std::chrono::steady_clock::now().time_since_epoch().count());
+    return (high << 32) ^ low ^ static_cast<uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
   }();
   return incarnation;
 }

@@ -21,8 +21,8 @@ std::string HostName() {
 
 }  // namespace
 
-StatusPublisher::StatusPublisher(ParticipantPtr participant, const std::string& run_id,
-                                 const std::string& role, uint32_t id, Duration period)
+StatusPublisher::StatusPublisher(ParticipantPtr participant, const std::string& run_id, const std::string& role,
+                                 uint32_t id, Duration period)
     : participant_(participant),
       run_id_(run_id),
       role_(role),
@@ -102,8 +102,7 @@ void StatusPublisher::Publish() {
   sample.pid = static_cast<uint32_t>(getpid());
   sample.incarnation = ProcessIncarnation();
   sample.policy_version = report.policy_version;
-  sample.uptime_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  sample.uptime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   SetString(sample.state, state);
   std::vector<lift_msgs_StatusValue> values;
   for (const auto& [name, value] : report.values) {
@@ -134,13 +133,12 @@ std::optional<StatusTwin> StatusPublisher::FindOlderTwin(Duration window) {
           if (twin || GetString(s.role) != role_ || s.id != id_) return;
           const std::string host = GetString(s.host);
           if (host == host_ && s.pid == own_pid && s.incarnation == own_incarnation) return;  // itself
-          const double own_uptime =
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-          const bool older = std::fabs(s.uptime_s - own_uptime) > 0.5 ? s.uptime_s > own_uptime
-                                                                       : s.incarnation < own_incarnation;
+          const double own_uptime = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+          const bool older =
+              std::fabs(s.uptime_s - own_uptime) > 0.5 ? s.uptime_s > own_uptime : s.incarnation < own_incarnation;
           if (!older) {
-            Log()->warn("a younger {} {} of run '{}' is starting (host {}, pid {}): it will refuse to run", role_,
-                        id_, run_id_, host, s.pid);
+            Log()->warn("a younger {} {} of run '{}' is starting (host {}, pid {}): it will refuse to run", role_, id_,
+                        run_id_, host, s.pid);
             return;
           }
           twin = StatusTwin{host, s.pid, s.incarnation, s.uptime_s, GetString(s.state)};
@@ -156,8 +154,8 @@ void RefuseIfTwin(ParticipantPtr participant, const std::string& run_id, const s
   StatusPublisher status(std::move(participant), run_id, role, id, period);
   status.SetState("checking for a twin");
   // At least 1.5 s: discovery of the twin's participant comes first.
-  const Duration window = std::max<Duration>(std::chrono::duration_cast<Duration>(period * 5 / 2),
-                                              std::chrono::milliseconds(1500));
+  const Duration window =
+      std::max<Duration>(std::chrono::duration_cast<Duration>(period * 5 / 2), std::chrono::milliseconds(1500));
   const auto started = std::chrono::steady_clock::now();
   const std::optional<StatusTwin> twin = status.FindOlderTwin(window);
   if (!twin) {
@@ -168,8 +166,8 @@ void RefuseIfTwin(ParticipantPtr participant, const std::string& run_id, const s
   const bool has_id = role == "actor" || role == "reward";
   throw ConfigError(has_id ? "--id" : "run_id",
                     "another " + role + " " + std::to_string(id) + " of run '" + run_id +
-                        "' is already running (host " + twin->host + ", pid " + std::to_string(twin->pid) +
-                        ", up " + std::to_string(static_cast<int>(twin->uptime_s)) + " s, " + twin->state +
+                        "' is already running (host " + twin->host + ", pid " + std::to_string(twin->pid) + ", up " +
+                        std::to_string(static_cast<int>(twin->uptime_s)) + " s, " + twin->state +
                         "): refusing to run twice; give each actor and reward server its own --id and each run "
                         "its own run_id");
 }

@@ -25,9 +25,8 @@ std::string AllShardsPattern(const std::string& run_id) { return run_id + ".shar
 namespace {
 
 bool IsState(TopicKind kind) {
-  return kind == TopicKind::kScene || kind == TopicKind::kTask ||
-         kind == TopicKind::kTaskEmbedding || kind == TopicKind::kWeights ||
-         kind == TopicKind::kModel;
+  return kind == TopicKind::kScene || kind == TopicKind::kTask || kind == TopicKind::kTaskEmbedding ||
+         kind == TopicKind::kWeights || kind == TopicKind::kModel;
 }
 
 void ApplyCommon(TopicKind kind, dds_qos_t* qos) {
@@ -43,8 +42,8 @@ void ApplyCommon(TopicKind kind, dds_qos_t* qos) {
     dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
     dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
     // Late-joiner history comes from the durability service QoS (0.10).
-    dds_qset_durability_service(qos, 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED,
-                                DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+    dds_qset_durability_service(qos, 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+                                DDS_LENGTH_UNLIMITED);
   } else {
     dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
     dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
@@ -72,8 +71,7 @@ void ApplyReaderQos(TopicKind kind, const ReaderOptions& options, dds_qos_t* qos
     dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, options.history_depth);
   }
   if (kind != TopicKind::kStatus) {
-    dds_qset_reliability(qos, options.best_effort ? DDS_RELIABILITY_BEST_EFFORT
-                                                  : DDS_RELIABILITY_RELIABLE,
+    dds_qset_reliability(qos, options.best_effort ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE,
                          DDS_MSECS(100));
   }
   if (kind == TopicKind::kTrajectory || kind == TopicKind::kReward) {

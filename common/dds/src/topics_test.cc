@@ -16,14 +16,10 @@ TEST(Topics, PartitionsArePrefixedByTheRun) {
 }
 
 TEST(Topics, EveryTopicHasADistinctNameAndKind) {
-  std::set<std::string> names = {TopicTraits<lift_msgs_Scene>::kName,
-                                 TopicTraits<lift_msgs_Task>::kName,
-                                 TopicTraits<lift_msgs_TaskEmbedding>::kName,
-                                 TopicTraits<lift_msgs_Trajectory>::kName,
-                                 TopicTraits<lift_msgs_Reward>::kName,
-                                 TopicTraits<lift_msgs_Weights>::kName,
-                                 TopicTraits<lift_msgs_Model>::kName,
-                                 TopicTraits<lift_msgs_Status>::kName};
+  std::set<std::string> names = {TopicTraits<lift_msgs_Scene>::kName,         TopicTraits<lift_msgs_Task>::kName,
+                                 TopicTraits<lift_msgs_TaskEmbedding>::kName, TopicTraits<lift_msgs_Trajectory>::kName,
+                                 TopicTraits<lift_msgs_Reward>::kName,        TopicTraits<lift_msgs_Weights>::kName,
+                                 TopicTraits<lift_msgs_Model>::kName,         TopicTraits<lift_msgs_Status>::kName};
   EXPECT_EQ(names.size(), 8u);
   EXPECT_STREQ(TopicKindName(TopicTraits<lift_msgs_Weights>::kKind), "Weights");
 }
@@ -49,8 +45,8 @@ QosView View(const Qos& qos) {
 }
 
 TEST(Topics, StateTopicsAreReliableTransientLocalKeepLastOne) {
-  for (TopicKind kind : {TopicKind::kTask, TopicKind::kTaskEmbedding, TopicKind::kWeights,
-                         TopicKind::kModel, TopicKind::kScene}) {
+  for (TopicKind kind :
+       {TopicKind::kTask, TopicKind::kTaskEmbedding, TopicKind::kWeights, TopicKind::kModel, TopicKind::kScene}) {
     Qos w;
     ApplyWriterQos(kind, {}, w.get());
     const QosView v = View(w);

@@ -30,8 +30,10 @@ void DropLog::Drop(const Status& why) {
   if (first) {
     Log("dds")->error("dropped a {} sample ({}): {}", topic_, reason, why.message());
   } else {
-    Log("dds")->error("dropped a {} sample ({}): {} (+{} more with this reason since the last "
-                      "report)", topic_, reason, why.message(), suppressed);
+    Log("dds")->error(
+        "dropped a {} sample ({}): {} (+{} more with this reason since the last "
+        "report)",
+        topic_, reason, why.message(), suppressed);
   }
 }
 

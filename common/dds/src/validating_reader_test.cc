@@ -48,10 +48,12 @@ TEST(ValidatingReader, DropsCountsAndKeepsDeliveringValidSamples) {
   std::vector<uint64_t> seqs;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (reader.dropped() + seqs.size() < 7 && std::chrono::steady_clock::now() < deadline) {
-    Result<int> n = reader.Take([&](const lift_msgs_Trajectory& s, const dds_sample_info_t&) {
-      EXPECT_TRUE(CheckTrajectory(s, run).ok());
-      seqs.push_back(s.seq);
-    }, std::chrono::milliseconds(100));
+    Result<int> n = reader.Take(
+        [&](const lift_msgs_Trajectory& s, const dds_sample_info_t&) {
+          EXPECT_TRUE(CheckTrajectory(s, run).ok());
+          seqs.push_back(s.seq);
+        },
+        std::chrono::milliseconds(100));
     ASSERT_TRUE(n.ok());
   }
   EXPECT_EQ(seqs, (std::vector<uint64_t>{0, 3, 5}));

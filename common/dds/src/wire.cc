@@ -13,8 +13,8 @@ void Put(Encoded<C>* e, const char* field, char (&dst)[N], const std::string& va
 
 // A string sequence bounded to `max_items` of bounded strings.
 template <typename C, typename Seq, size_t N>
-void PutStrings(Encoded<C>* e, const char* field, Seq* seq, const std::vector<std::string>& values,
-                size_t max_items, std::vector<std::array<char, N>>* storage) {
+void PutStrings(Encoded<C>* e, const char* field, Seq* seq, const std::vector<std::string>& values, size_t max_items,
+                std::vector<std::array<char, N>>* storage) {
   std::vector<std::string> kept(values.begin(), values.begin() + std::min(max_items, values.size()));
   bool cut = kept.size() < values.size();
   for (const auto& s : kept) cut = cut || s.size() > N - 1;

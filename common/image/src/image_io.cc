@@ -68,8 +68,7 @@ struct Palette {
           int best = 0;
           int best_d = 1 << 30;
           for (int i = 0; i < 256; ++i) {
-            const int dr = rr - colors[i].Red, dg = gg - colors[i].Green,
-                      db = bb - colors[i].Blue;
+            const int dr = rr - colors[i].Red, dg = gg - colors[i].Green, db = bb - colors[i].Blue;
             const int d = 3 * dr * dr + 4 * dg * dg + 2 * db * db;
             if (d < best_d) {
               best_d = d;
@@ -113,9 +112,8 @@ void WritePng(const std::string& path, const uint8_t* rgb, int height, int width
     Fail(path, "libpng: " + err.message);
   }
   png_init_io(png, file.get());
-  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
-               PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8, PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
   for (int y = 0; y < height; ++y) {
     png_write_row(png, const_cast<png_bytep>(rgb + static_cast<size_t>(y) * width * 3));
@@ -175,8 +173,7 @@ std::vector<uint8_t> ReadPng(const std::string& path, int* height, int* width) {
   return out;
 }
 
-GifWriter::GifWriter(const std::string& path, int height, int width)
-    : path_(path), height_(height), width_(width) {
+GifWriter::GifWriter(const std::string& path, int height, int width) : path_(path), height_(height), width_(width) {
   CheckSize(path, height, width);
   int error = 0;
   GifFileType* gif = EGifOpenFileName(path.c_str(), false, &error);
@@ -203,8 +200,7 @@ GifWriter::GifWriter(const std::string& path, int height, int width)
   static const GifByteType kLoop[] = {1, 0, 0};
   if (EGifPutExtensionLeader(gif, APPLICATION_EXT_FUNC_CODE) == GIF_ERROR ||
       EGifPutExtensionBlock(gif, sizeof(kNetscape), kNetscape) == GIF_ERROR ||
-      EGifPutExtensionBlock(gif, sizeof(kLoop), kLoop) == GIF_ERROR ||
-      EGifPutExtensionTrailer(gif) == GIF_ERROR) {
+      EGifPutExtensionBlock(gif, sizeof(kLoop), kLoop) == GIF_ERROR || EGifPutExtensionTrailer(gif) == GIF_ERROR) {
     const int code = gif->Error;
     EGifCloseFile(gif, &error);
     gif_ = nullptr;

@@ -1,6 +1,8 @@
 #include "lift/monitor/dynamic_type.h"
 
+// ddsi_typelib.h uses the QoS types without including them: ddsi_xqos.h first.
 #include <dds/ddsi/ddsi_xqos.h>
+
 #include <dds/ddsi/ddsi_typelib.h>
 #include <dds/ddsi/ddsi_xt_impl.h>
 #include <dds/ddsi/ddsi_xt_typeinfo.h>
@@ -46,8 +48,7 @@ using TypePtr = std::shared_ptr<const DynamicType>;
 
 class Resolver {
  public:
-  Resolver(dds_entity_t participant, dds_duration_t timeout)
-      : participant_(participant), timeout_(timeout) {}
+  Resolver(dds_entity_t participant, dds_duration_t timeout) : participant_(participant), timeout_(timeout) {}
 
   TypePtr FromIdentifier(const DDS_XTypes_TypeIdentifier& id, int depth) {
     if (depth > 32) throw std::runtime_error("type nesting deeper than 32 (recursive type?)");
@@ -56,8 +57,7 @@ class Resolver {
       case DDS_XTypes_TI_STRING8_SMALL:
       case DDS_XTypes_TI_STRING8_LARGE:
         t->kind_ = DynamicType::Kind::kString;
-        t->bound = id._d == DDS_XTypes_TI_STRING8_SMALL ? id._u.string_sdefn.bound
-                                                        : id._u.string_ldefn.bound;
+        t->bound = id._d == DDS_XTypes_TI_STRING8_SMALL ? id._u.string_sdefn.bound : id._u.string_ldefn.bound;
         t->name_ = t->bound ? "string<" + std::to_string(t->bound) + ">" : "string";
         return t;
       case DDS_XTypes_TI_PLAIN_SEQUENCE_SMALL:
@@ -65,11 +65,9 @@ class Resolver {
         const bool small = id._d == DDS_XTypes_TI_PLAIN_SEQUENCE_SMALL;
         t->kind_ = DynamicType::Kind::kSequence;
         t->bound = small ? id._u.seq_sdefn.bound : id._u.seq_ldefn.bound;
-        t->element = FromIdentifier(
-            small ? *id._u.seq_sdefn.element_identifier : *id._u.seq_ldefn.element_identifier,
-            depth + 1);
-        t->name_ = "sequence<" + t->element->name() +
-                   (t->bound ? "," + std::to_string(t->bound) : std::string()) + ">";
+        t->element = FromIdentifier(small ? *id._u.seq_sdefn.element_identifier : *id._u.seq_ldefn.element_identifier,
+                                    depth + 1);
+        t->name_ = "sequence<" + t->element->name() + (t->bound ? "," + std::to_string(t->bound) : std::string()) + ">";
         return t;
       }
       case DDS_XTypes_TI_PLAIN_ARRAY_SMALL:
@@ -84,16 +82,13 @@ class Resolver {
             t->dims.push_back(id._u.array_ldefn.array_bound_seq._buffer[i]);
         }
         t->element = FromIdentifier(
-            small ? *id._u.array_sdefn.element_identifier : *id._u.array_ldefn.element_identifier,
-            depth + 1);
+            small ? *id._u.array_sdefn.element_identifier : *id._u.array_ldefn.element_identifier, depth + 1);
         t->name_ = t->element->name();
         for (uint32_t d : t->dims) t->name_ += "[" + std::to_string(d) + "]";
         return t;
       }
-      case DDS_XTypes_EK_COMPLETE:
-        return FromHash(id, depth);
-      case DDS_XTypes_EK_MINIMAL:
-        throw std::runtime_error("only a MINIMAL type id is available (no member names)");
+      case DDS_XTypes_EK_COMPLETE: return FromHash(id, depth);
+      case DDS_XTypes_EK_MINIMAL: throw std::runtime_error("only a MINIMAL type id is available (no member names)");
       default:
         if (PrimitiveSize(id._d) > 0) {
           t->kind_ = DynamicType::Kind::kPrimitive;
@@ -109,12 +104,10 @@ class Resolver {
 
  private:
   TypePtr FromHash(const DDS_XTypes_TypeIdentifier& id, int depth) {
-    const std::string key(reinterpret_cast<const char*>(id._u.equivalence_hash),
-                          sizeof(id._u.equivalence_hash));
+    const std::string key(reinterpret_cast<const char*>(id._u.equivalence_hash), sizeof(id._u.equivalence_hash));
     if (auto it = cache_.find(key); it != cache_.end()) return it->second;
     dds_typeobj_t* obj = nullptr;
-    const dds_return_t rc = dds_get_typeobj(
-        participant_, reinterpret_cast<const dds_typeid_t*>(&id), timeout_, &obj);
+    const dds_return_t rc = dds_get_typeobj(participant_, reinterpret_cast<const dds_typeid_t*>(&id), timeout_, &obj);
     if (rc != DDS_RETCODE_OK || obj == nullptr) {
       throw std::runtime_error(std::string("dds_get_typeobj: ") + dds_strretcode(rc));
     }
@@ -139,8 +132,7 @@ class Resolver {
         const DDS_XTypes_CompleteStructType& s = c._u.struct_type;
         t->kind_ = DynamicType::Kind::kStruct;
         t->name_ = s.header.detail.type_name;
-        t->extensibility = s.struct_flags & (DDS_XTypes_IS_FINAL | DDS_XTypes_IS_APPENDABLE |
-                                             DDS_XTypes_IS_MUTABLE);
+        t->extensibility = s.struct_flags & (DDS_XTypes_IS_FINAL | DDS_XTypes_IS_APPENDABLE | DDS_XTypes_IS_MUTABLE);
         if (s.header.base_type._d != DDS_XTypes_TK_NONE) {
           TypePtr base = FromIdentifier(s.header.base_type, depth + 1);
           if (base->kind() == DynamicType::Kind::kStruct) t->members = base->members;
@@ -156,16 +148,14 @@ class Resolver {
         }
         return t;
       }
-      case DDS_XTypes_TK_ALIAS:
-        return FromIdentifier(c._u.alias_type.body.common.related_type, depth + 1);
+      case DDS_XTypes_TK_ALIAS: return FromIdentifier(c._u.alias_type.body.common.related_type, depth + 1);
       case DDS_XTypes_TK_ENUM: {
         const DDS_XTypes_CompleteEnumeratedType& e = c._u.enumerated_type;
         t->kind_ = DynamicType::Kind::kEnum;
         t->name_ = e.header.detail.type_name;
         t->enum_bits = e.header.common.bit_bound;
         for (uint32_t i = 0; i < e.literal_seq._length; ++i) {
-          t->literals.emplace_back(e.literal_seq._buffer[i].common.value,
-                                   e.literal_seq._buffer[i].detail.name);
+          t->literals.emplace_back(e.literal_seq._buffer[i].common.value, e.literal_seq._buffer[i].detail.name);
         }
         return t;
       }
@@ -189,11 +179,11 @@ class Resolver {
       }
       default:
         t->kind_ = DynamicType::Kind::kUnsupported;
-        t->name_ = c._d == DDS_XTypes_TK_UNION    ? "union"
-                   : c._d == DDS_XTypes_TK_MAP    ? "map"
-                   : c._d == DDS_XTypes_TK_BITSET ? "bitset"
+        t->name_ = c._d == DDS_XTypes_TK_UNION     ? "union"
+                   : c._d == DDS_XTypes_TK_MAP     ? "map"
+                   : c._d == DDS_XTypes_TK_BITSET  ? "bitset"
                    : c._d == DDS_XTypes_TK_BITMASK ? "bitmask"
-                                                  : "type kind " + std::to_string(c._d);
+                                                   : "type kind " + std::to_string(c._d);
         return t;
     }
   }
@@ -333,8 +323,7 @@ class Formatter {
   void Elements(const DynamicType& element, size_t n) {
     if (IsPrimitiveLike(element) && n > options_.max_elements) {
       const size_t width =
-          element.kind() == DynamicType::Kind::kEnum ? EnumSize(element)
-                                                     : PrimitiveSize(element.primitive);
+          element.kind() == DynamicType::Kind::kEnum ? EnumSize(element) : PrimitiveSize(element.primitive);
       c_.Align(width);
       if (n > (c_.size() - c_.pos()) / width) throw std::out_of_range("truncated sequence");
       const uint8_t* p = c_.Take(n * width);
@@ -364,10 +353,14 @@ class Formatter {
     std::string s(reinterpret_cast<const char*>(p), n > 0 ? n - 1 : 0);
     out_ << '"';
     for (char ch : s) {
-      if (ch == '"' || ch == '\\') out_ << '\\' << ch;
-      else if (ch == '\n') out_ << "\\n";
-      else if (static_cast<unsigned char>(ch) < 0x20) out_ << "\\x" << std::hex << int(ch) << std::dec;
-      else out_ << ch;
+      if (ch == '"' || ch == '\\')
+        out_ << '\\' << ch;
+      else if (ch == '\n')
+        out_ << "\\n";
+      else if (static_cast<unsigned char>(ch) < 0x20)
+        out_ << "\\x" << std::hex << int(ch) << std::dec;
+      else
+        out_ << ch;
     }
     out_ << '"';
   }
@@ -458,8 +451,7 @@ Result<std::shared_ptr<const DynamicType>> DynamicType::Resolve(dds_entity_t par
   }
 }
 
-std::string DynamicType::Format(const uint8_t* data, size_t size,
-                                const FormatOptions& options) const {
+std::string DynamicType::Format(const uint8_t* data, size_t size, const FormatOptions& options) const {
   std::ostringstream out;
   try {
     if (size < 4) throw std::out_of_range("no encapsulation header");
@@ -468,12 +460,15 @@ std::string DynamicType::Format(const uint8_t* data, size_t size,
     cursor.Take(4);
     cursor.SetBase();
     switch (encoding) {
-      case 0x0000: case 0x0001: cursor.xcdr2 = false; break;  // CDR_BE / CDR_LE
-      case 0x0006: case 0x0007:                               // CDR2
-      case 0x0008: case 0x0009:                               // D_CDR2
-      case 0x000a: case 0x000b: cursor.xcdr2 = true; break;   // PL_CDR2
-      default:
-        throw std::runtime_error("unsupported encapsulation 0x" + HashHex(encoding).substr(12));
+      case 0x0000:
+      case 0x0001: cursor.xcdr2 = false; break;  // CDR_BE / CDR_LE
+      case 0x0006:
+      case 0x0007:  // CDR2
+      case 0x0008:
+      case 0x0009:  // D_CDR2
+      case 0x000a:
+      case 0x000b: cursor.xcdr2 = true; break;  // PL_CDR2
+      default: throw std::runtime_error("unsupported encapsulation 0x" + HashHex(encoding).substr(12));
     }
     cursor.little = (encoding & 1) != 0;
     Formatter formatter(&cursor, options, &out);

@@ -2,9 +2,9 @@
 
 #include <dds/ddsc/dds_opcodes.h>
 #include <dds/ddsi/ddsi_serdata.h>
-#include <dds/ddsi/ddsi_xt_typeinfo.h>
-#include <dds/ddsi/ddsi_xqos.h>
 #include <dds/ddsi/ddsi_typelib.h>
+#include <dds/ddsi/ddsi_xqos.h>
+#include <dds/ddsi/ddsi_xt_typeinfo.h>
 
 #include <algorithm>
 #include <cinttypes>
@@ -111,7 +111,7 @@ struct Monitor::Subscription {
   std::string topic;
   std::string type_name;
   std::shared_ptr<const DynamicType> type;
-  dds_topic_descriptor_t* descriptor = nullptr;  // from type discovery, or
+  dds_topic_descriptor_t* descriptor = nullptr;    // from type discovery, or
   std::unique_ptr<dds_topic_descriptor_t> opaque;  // the key prefix (see Subscribe)
   std::string opaque_name;
   std::vector<uint32_t> opaque_ops;
@@ -134,10 +134,8 @@ struct Monitor::Subscription {
 // Fills sub->opaque with an appendable type made of the members of `type`
 // up to its last key member; false when one of them is not a primitive or
 // a string (the ops language needs more for those).
-bool BuildPrefixDescriptor(const DynamicType& type, const std::string& name,
-                           Monitor::Subscription* sub) {
-  if (type.kind() != DynamicType::Kind::kStruct ||
-      !(type.extensibility & DDS_XTypes_IS_APPENDABLE)) {
+bool BuildPrefixDescriptor(const DynamicType& type, const std::string& name, Monitor::Subscription* sub) {
+  if (type.kind() != DynamicType::Kind::kStruct || !(type.extensibility & DDS_XTypes_IS_APPENDABLE)) {
     return false;
   }
   size_t count = 0;
@@ -164,8 +162,7 @@ bool BuildPrefixDescriptor(const DynamicType& type, const std::string& name,
       }
     } else if (t.kind() == DynamicType::Kind::kPrimitive && PrimitiveSize(t.primitive) > 0) {
       size = a = static_cast<uint32_t>(PrimitiveSize(t.primitive));
-      op |= size == 1 ? DDS_OP_TYPE_1BY : size == 2 ? DDS_OP_TYPE_2BY
-            : size == 4 ? DDS_OP_TYPE_4BY : DDS_OP_TYPE_8BY;
+      op |= size == 1 ? DDS_OP_TYPE_1BY : size == 2 ? DDS_OP_TYPE_2BY : size == 4 ? DDS_OP_TYPE_4BY : DDS_OP_TYPE_8BY;
       if (t.primitive == DDS_XTypes_TK_FLOAT32 || t.primitive == DDS_XTypes_TK_FLOAT64) {
         op |= DDS_OP_FLAG_FP;
       } else if (t.primitive == DDS_XTypes_TK_INT16 || t.primitive == DDS_XTypes_TK_INT32 ||
@@ -189,38 +186,42 @@ bool BuildPrefixDescriptor(const DynamicType& type, const std::string& name,
   sub->keys.clear();
   for (const auto& [key_name, adr] : key_adr) sub->key_names.push_back(key_name);
   for (size_t k = 0; k < key_adr.size(); ++k) {
-    sub->keys.push_back({sub->key_names[k].c_str(), static_cast<uint32_t>(ops.size()),
-                         static_cast<uint32_t>(k)});
+    sub->keys.push_back({sub->key_names[k].c_str(), static_cast<uint32_t>(ops.size()), static_cast<uint32_t>(k)});
     ops.push_back(DDS_OP_KOF | 1);
     ops.push_back(key_adr[k].second);
   }
   const uint32_t size = std::max<uint32_t>(align, (offset + align - 1) / align * align);
   sub->opaque_name = name;
-  sub->opaque = std::unique_ptr<dds_topic_descriptor_t>(new dds_topic_descriptor_t{
-      size, align, 0, static_cast<uint32_t>(sub->keys.size()), sub->opaque_name.c_str(),
-      sub->keys.empty() ? nullptr : sub->keys.data(), static_cast<uint32_t>(ops.size()),
-      ops.data(), "", {nullptr, 0}, {nullptr, 0}, 0});
+  sub->opaque =
+      std::unique_ptr<dds_topic_descriptor_t>(new dds_topic_descriptor_t{size,
+                                                                         align,
+                                                                         0,
+                                                                         static_cast<uint32_t>(sub->keys.size()),
+                                                                         sub->opaque_name.c_str(),
+                                                                         sub->keys.empty() ? nullptr : sub->keys.data(),
+                                                                         static_cast<uint32_t>(ops.size()),
+                                                                         ops.data(),
+                                                                         "",
+                                                                         {nullptr, 0},
+                                                                         {nullptr, 0},
+                                                                         0});
   return true;
 }
 
 Monitor::Monitor(const MonitorOptions& options) : options_(options) {
   participant_ = lift::dds::MakeParticipant({options.domain, options.cyclone_config});
   const dds_entity_t pp = participant_->handle();
-  participant_reader_ = lift::dds::CheckRc(
-      dds_create_reader(pp, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
-      "reader of DCPSParticipant");
-  publication_reader_ = lift::dds::CheckRc(
-      dds_create_reader(pp, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr),
-      "reader of DCPSPublication");
-  subscription_reader_ = lift::dds::CheckRc(
-      dds_create_reader(pp, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr),
-      "reader of DCPSSubscription");
+  participant_reader_ = lift::dds::CheckRc(dds_create_reader(pp, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
+                                           "reader of DCPSParticipant");
+  publication_reader_ = lift::dds::CheckRc(dds_create_reader(pp, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr),
+                                           "reader of DCPSPublication");
+  subscription_reader_ = lift::dds::CheckRc(dds_create_reader(pp, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr),
+                                            "reader of DCPSSubscription");
   lift::dds::ReaderOptions status_options;
   status_options.best_effort = true;
   status_options.history_depth = 1;
   status_ = std::make_unique<lift::dds::Reader<lift_msgs_Status>>(
-      participant_, options.run_id.empty() ? "*" : lift::dds::RunPartition(options.run_id),
-      status_options);
+      participant_, options.run_id.empty() ? "*" : lift::dds::RunPartition(options.run_id), status_options);
 }
 
 Monitor::~Monitor() {
@@ -288,8 +289,8 @@ void Monitor::TakeEndpoints(dds_entity_t reader, bool writer) {
       info.keep_all = dds_qget_history(e->qos, &hist, &depth) && hist == DDS_HISTORY_KEEP_ALL;
       const dds_typeinfo_t* type_info = nullptr;
       if (writer && !info.type_info &&
-          dds_builtintopic_get_endpoint_type_info(const_cast<dds_builtintopic_endpoint_t*>(e),
-                                                  &type_info) == DDS_RETCODE_OK &&
+          dds_builtintopic_get_endpoint_type_info(const_cast<dds_builtintopic_endpoint_t*>(e), &type_info) ==
+              DDS_RETCODE_OK &&
           type_info != nullptr) {
         // The sample is loaned: keep our own copy. (Writers in this process
         // have none in their built-in sample: SEDP adds it on the wire.)
@@ -312,8 +313,7 @@ void Monitor::TakeStatus() {
         row->status.values = {};  // the loaned sequence is not ours to keep
         row->values.clear();
         for (uint32_t i = 0; i < s.values._length; ++i) {
-          row->values.emplace_back(lift::dds::GetString(s.values._buffer[i].name),
-                                   s.values._buffer[i].value);
+          row->values.emplace_back(lift::dds::GetString(s.values._buffer[i].name), s.values._buffer[i].value);
         }
         row->received = Clock::now();
       },
@@ -373,8 +373,8 @@ int Monitor::List(std::ostream& out) {
     if (!p.alive || guid == self || (!options_.run_id.empty() && in_run.count(guid) == 0)) continue;
     rows.push_back({guid.substr(0, 24), p.host, p.pid, p.process, p.role.empty() ? "-" : p.role});
   }
-  out << "participants (" << rows.size() - 1 << ")"
-      << (options_.run_id.empty() ? "" : " in run " + options_.run_id) << ":\n"
+  out << "participants (" << rows.size() - 1 << ")" << (options_.run_id.empty() ? "" : " in run " + options_.run_id)
+      << ":\n"
       << FormatTable(rows);
 
   struct TopicRow {
@@ -391,8 +391,7 @@ int Monitor::List(std::ostream& out) {
     (e.writer ? t.writers : t.readers)++;
     if (e.writer) {
       t.qos.insert(std::string(e.reliable ? "reliable" : "best-effort") +
-                   (e.transient_local ? " transient-local" : " volatile") +
-                   (e.keep_all ? " keep-all" : " keep-last"));
+                   (e.transient_local ? " transient-local" : " volatile") + (e.keep_all ? " keep-all" : " keep-last"));
     }
   }
   rows = {{"TOPIC", "TYPE", "WRITERS", "READERS", "PARTITIONS", "WRITER QOS"}};
@@ -435,8 +434,8 @@ Monitor::Subscription* Monitor::Subscribe(const std::string& topic, std::ostream
     out << "# " << topic << ": " << type.status().ToString() << " (samples shown by size)\n";
   }
   dds_topic_descriptor_t* desc = nullptr;
-  const dds_return_t rc = dds_create_topic_descriptor(
-      DDS_FIND_SCOPE_GLOBAL, participant_->handle(), writer.type_info.get(), DDS_SECS(5), &desc);
+  const dds_return_t rc = dds_create_topic_descriptor(DDS_FIND_SCOPE_GLOBAL, participant_->handle(),
+                                                      writer.type_info.get(), DDS_SECS(5), &desc);
   if (rc == DDS_RETCODE_OK) {
     owned->descriptor = desc;
   } else if (owned->type) {
@@ -451,12 +450,10 @@ Monitor::Subscription* Monitor::Subscribe(const std::string& topic, std::ostream
       failed_topics_.insert(topic);
       return nullptr;
     }
-    Log("monitor")->debug("{}: dds_create_topic_descriptor: {}; using its key prefix", topic,
-                          dds_strretcode(rc));
+    Log("monitor")->debug("{}: dds_create_topic_descriptor: {}; using its key prefix", topic, dds_strretcode(rc));
   } else {
     out << "# " << topic << ": dds_create_topic_descriptor: " << dds_strretcode(rc)
-        << (owned->type ? " (type " + owned->type->name() + " is not an appendable struct)" : "")
-        << "\n";
+        << (owned->type ? " (type " + owned->type->name() + " is not an appendable struct)" : "") << "\n";
     failed_topics_.insert(topic);
     return nullptr;
   }
@@ -465,8 +462,7 @@ Monitor::Subscription* Monitor::Subscribe(const std::string& topic, std::ostream
   sub->topic = topic;
   const dds_topic_descriptor_t* descriptor = sub->descriptor ? sub->descriptor : sub->opaque.get();
   sub->type_name = descriptor->m_typename;
-  sub->topic_entity =
-      dds_create_topic(participant_->handle(), descriptor, topic.c_str(), nullptr, nullptr);
+  sub->topic_entity = dds_create_topic(participant_->handle(), descriptor, topic.c_str(), nullptr, nullptr);
   if (sub->topic_entity < 0) {
     out << "# " << topic << ": dds_create_topic: " << dds_strretcode(sub->topic_entity) << "\n";
     sub->topic_entity = 0;
@@ -483,8 +479,8 @@ Monitor::Subscription* Monitor::Subscribe(const std::string& topic, std::ostream
     const char* ps[] = {run.c_str(), shards.c_str()};
     dds_qset_partition(sqos.get(), 2, ps);
   }
-  sub->subscriber = lift::dds::CheckRc(dds_create_subscriber(participant_->handle(), sqos.get(), nullptr),
-                                       "monitor subscriber");
+  sub->subscriber =
+      lift::dds::CheckRc(dds_create_subscriber(participant_->handle(), sqos.get(), nullptr), "monitor subscriber");
   lift::dds::Qos rqos;
   sub->reliable = all_state;
   if (all_state) {
@@ -542,8 +538,7 @@ int Monitor::Hz(const std::string& topic, std::ostream& out) {
       last_discovery = Clock::now();
       std::set<std::string> topics;
       for (const auto& [guid, e] : endpoints_) {
-        if (e.writer && e.alive && InRun(e.partitions) && (topic.empty() || e.topic == topic))
-          topics.insert(e.topic);
+        if (e.writer && e.alive && InRun(e.partitions) && (topic.empty() || e.topic == topic)) topics.insert(e.topic);
       }
       for (const std::string& t : topics) Subscribe(t, out);
     }
@@ -569,8 +564,7 @@ int Monitor::Hz(const std::string& topic, std::ostream& out) {
   }
   const auto end = Clock::now();
   PollDiscovery(std::chrono::milliseconds(0));
-  std::vector<std::vector<std::string>> rows = {
-      {"TOPIC", "WRITER", "SAMPLES", "SAMPLES/S", "BYTES/S", "MEAN SIZE"}};
+  std::vector<std::vector<std::string>> rows = {{"TOPIC", "WRITER", "SAMPLES", "SAMPLES/S", "BYTES/S", "MEAN SIZE"}};
   for (const auto& [name, sub] : subscriptions_) {
     const double window = std::chrono::duration<double>(end - sub->created).count();
     uint64_t total_samples = 0, total_bytes = 0;
@@ -581,9 +575,8 @@ int Monitor::Hz(const std::string& topic, std::ostream& out) {
                       HumanBytes(w.bytes / window) + "/s",
                       HumanBytes(static_cast<double>(w.bytes) / std::max<uint64_t>(1, w.samples))});
     }
-    rows.push_back({name, "(all " + std::to_string(sub->writers.size()) + ")",
-                    std::to_string(total_samples), Fixed(total_samples / window, 2),
-                    HumanBytes(total_bytes / window) + "/s",
+    rows.push_back({name, "(all " + std::to_string(sub->writers.size()) + ")", std::to_string(total_samples),
+                    Fixed(total_samples / window, 2), HumanBytes(total_bytes / window) + "/s",
                     HumanBytes(static_cast<double>(total_bytes) / std::max<uint64_t>(1, total_samples))});
   }
   if (subscriptions_.empty()) {
@@ -627,11 +620,8 @@ int Monitor::Echo(const std::string& topic, std::ostream& out) {
         ddsi_serdata_to_ser(data[i], 0, size, buffer.data());
         const double t = std::chrono::duration<double>(Clock::now() - start).count();
         PollDiscovery(std::chrono::milliseconds(0));
-        out << "[" << Fixed(t, 3) << "s " << WriterLabel(sub, infos[i].publication_handle) << " "
-            << size << " B] "
-            << (sub->type ? sub->type->Format(buffer.data(), size, options_.format)
-                          : "<type not resolved>")
-            << "\n";
+        out << "[" << Fixed(t, 3) << "s " << WriterLabel(sub, infos[i].publication_handle) << " " << size << " B] "
+            << (sub->type ? sub->type->Format(buffer.data(), size, options_.format) : "<type not resolved>") << "\n";
         ++printed;
       }
       ddsi_serdata_unref(data[i]);
@@ -640,8 +630,8 @@ int Monitor::Echo(const std::string& topic, std::ostream& out) {
     if (options_.max_samples > 0 && printed >= options_.max_samples) break;
   }
   if (sub == nullptr) {
-    out << "no writer of '" << topic << "'"
-        << (options_.run_id.empty() ? "" : " in run " + options_.run_id) << " seen\n";
+    out << "no writer of '" << topic << "'" << (options_.run_id.empty() ? "" : " in run " + options_.run_id)
+        << " seen\n";
     return 1;
   }
   return 0;
@@ -651,8 +641,8 @@ int Monitor::StatusTable(std::ostream& out) {
   Deadline deadline(options_);
   while (!deadline.Passed()) PollDiscovery(std::chrono::milliseconds(100));
   if (status_rows_.empty()) {
-    out << "no Status heartbeats" << (options_.run_id.empty() ? "" : " in run " + options_.run_id)
-        << " within " << Fixed(options_.duration.count() / 1000.0, 1) << " s\n";
+    out << "no Status heartbeats" << (options_.run_id.empty() ? "" : " in run " + options_.run_id) << " within "
+        << Fixed(options_.duration.count() / 1000.0, 1) << " s\n";
     return 1;
   }
   uint64_t learner_version = 0;
@@ -671,13 +661,11 @@ int Monitor::StatusTable(std::ostream& out) {
   std::vector<std::pair<std::string, uint32_t>> keys;
   for (const auto& [key, row] : status_rows_) keys.push_back(key);
   std::sort(keys.begin(), keys.end(), [&](const auto& a, const auto& b) {
-    return std::make_tuple(order(a.first), a.first, a.second) <
-           std::make_tuple(order(b.first), b.first, b.second);
+    return std::make_tuple(order(a.first), a.first, a.second) < std::make_tuple(order(b.first), b.first, b.second);
   });
   const auto now = Clock::now();
-  std::vector<std::vector<std::string>> rows = {{"ROLE", "ID", "RUN", "HOST", "PID", "INCARNATION",
-                                                 "VERSION", "LAG", "UPTIME", "AGE", "STATE",
-                                                 "VALUES"}};
+  std::vector<std::vector<std::string>> rows = {
+      {"ROLE", "ID", "RUN", "HOST", "PID", "INCARNATION", "VERSION", "LAG", "UPTIME", "AGE", "STATE", "VALUES"}};
   for (const auto& key : keys) {
     const StatusRow& r = *status_rows_[key];
     const lift_msgs_Status& s = r.status;
@@ -689,13 +677,12 @@ int Monitor::StatusTable(std::ostream& out) {
     }
     char inc[24];
     std::snprintf(inc, sizeof(inc), "%016" PRIx64, s.incarnation);
-    const std::string lag = have_learner && key.first != "learner"
-                                ? std::to_string(static_cast<int64_t>(learner_version) -
-                                                 static_cast<int64_t>(s.policy_version))
-                                : "-";
-    rows.push_back({key.first, std::to_string(key.second), lift::dds::GetString(s.run_id),
-                    lift::dds::GetString(s.host), std::to_string(s.pid), inc,
-                    std::to_string(s.policy_version), lag, Fixed(s.uptime_s, 0) + "s",
+    const std::string lag =
+        have_learner && key.first != "learner"
+            ? std::to_string(static_cast<int64_t>(learner_version) - static_cast<int64_t>(s.policy_version))
+            : "-";
+    rows.push_back({key.first, std::to_string(key.second), lift::dds::GetString(s.run_id), lift::dds::GetString(s.host),
+                    std::to_string(s.pid), inc, std::to_string(s.policy_version), lag, Fixed(s.uptime_s, 0) + "s",
                     Fixed(std::chrono::duration<double>(now - r.received).count(), 1) + "s",
                     lift::dds::GetString(s.state), Join(values, " ")});
   }

@@ -41,9 +41,17 @@ class Publisher {
  public:
   Publisher(const std::string& run, const std::string& topic, int period_ms, int frames) {
     const std::string bin = lift::testing::BinDir() + "/lift_monitor_testpub";
-    std::vector<std::string> args = {bin, "--run", run, "--topic", topic,
-                                     "--period-ms", std::to_string(period_ms),
-                                     "--frames", std::to_string(frames), "--duration", "30"};
+    std::vector<std::string> args = {bin,
+                                     "--run",
+                                     run,
+                                     "--topic",
+                                     topic,
+                                     "--period-ms",
+                                     std::to_string(period_ms),
+                                     "--frames",
+                                     std::to_string(frames),
+                                     "--duration",
+                                     "30"};
     pid_ = fork();
     if (pid_ == 0) {
       std::vector<char*> argv;
@@ -88,8 +96,7 @@ TEST(MonitorTest, EchoDecodesTransientLocalTaskThroughTypeDiscovery) {
   EXPECT_NE(text.find("revision: 9"), std::string::npos) << text;
   EXPECT_NE(text.find("reliable transient-local"), std::string::npos) << text;
   // The writer is named by its role once its Status arrived, else its process.
-  EXPECT_TRUE(text.find("testpub.5@") != std::string::npos ||
-              text.find("lift_monitor_testpub@") != std::string::npos)
+  EXPECT_TRUE(text.find("testpub.5@") != std::string::npos || text.find("lift_monitor_testpub@") != std::string::npos)
       << text;
 }
 
@@ -102,8 +109,7 @@ TEST(MonitorTest, EchoShowsLargeSequencesBySizeAndHash) {
   std::ostringstream out;
   EXPECT_EQ(monitor.Echo("lift_trajectory", out), 0);
   const std::string text = out.str();
-  EXPECT_NE(text.find("frames: <5000 x octet, 5000 bytes, hash " +
-                      HashHex(Publisher::FramesHash(5000)) + ">"),
+  EXPECT_NE(text.find("frames: <5000 x octet, 5000 bytes, hash " + HashHex(Publisher::FramesHash(5000)) + ">"),
             std::string::npos)
       << text;
   EXPECT_NE(text.find("log_probs: [-0.5, -1.25]"), std::string::npos) << text;
@@ -229,14 +235,13 @@ std::shared_ptr<DynamicType> TestStruct(uint16_t extensibility) {
 TEST(DynamicTypeTest, DecodesXcdr1AndXcdr2Alignment) {
   // XCDR1 final: a@0, b aligned to 8 -> @8, s len@16 "hi\0"@20, v len@24, 2 x u16.
   std::vector<uint8_t> v1 = {0, 1, 0, 0,  // CDR_LE
-                             5, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0,
-                             3, 0, 0, 0, 'h', 'i', 0, 0, 2, 0, 0, 0, 7, 0, 8, 0};
-  EXPECT_EQ(TestStruct(DDS_XTypes_IS_FINAL)->Format(v1.data(), v1.size(), {}),
-            "{a: 5, b: 42, s: \"hi\", v: [7, 8]}");
+                             5, 0, 0, 0, 0,   0,   0, 0, 42, 0, 0, 0, 0, 0, 0, 0,
+                             3, 0, 0, 0, 'h', 'i', 0, 0, 2,  0, 0, 0, 7, 0, 8, 0};
+  EXPECT_EQ(TestStruct(DDS_XTypes_IS_FINAL)->Format(v1.data(), v1.size(), {}), "{a: 5, b: 42, s: \"hi\", v: [7, 8]}");
   // XCDR2 appendable: DHEADER, a@4, b aligned to 4 -> @8, s@16, v@24.
-  std::vector<uint8_t> v2 = {0, 9, 0, 0,  // D_CDR2_LE
-                             28, 0, 0, 0, 5, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0,
-                             3, 0, 0, 0, 'h', 'i', 0, 0, 2, 0, 0, 0, 7, 0, 8, 0};
+  std::vector<uint8_t> v2 = {0,  9, 0, 0,  // D_CDR2_LE
+                             28, 0, 0, 0, 5,   0,   0, 0, 42, 0, 0, 0, 0, 0, 0, 0,
+                             3,  0, 0, 0, 'h', 'i', 0, 0, 2,  0, 0, 0, 7, 0, 8, 0};
   EXPECT_EQ(TestStruct(DDS_XTypes_IS_APPENDABLE)->Format(v2.data(), v2.size(), {}),
             "{a: 5, b: 42, s: \"hi\", v: [7, 8]}");
   // Truncated: the decoded prefix and an error, never a crash.
@@ -246,8 +251,7 @@ TEST(DynamicTypeTest, DecodesXcdr1AndXcdr2Alignment) {
   std::vector<uint8_t> bad = v1;
   bad[28] = 0xff;
   bad[29] = 0xff;
-  EXPECT_NE(TestStruct(DDS_XTypes_IS_FINAL)->Format(bad.data(), bad.size(), {}).find("<error: "),
-            std::string::npos);
+  EXPECT_NE(TestStruct(DDS_XTypes_IS_FINAL)->Format(bad.data(), bad.size(), {}).find("<error: "), std::string::npos);
 }
 
 }  // namespace

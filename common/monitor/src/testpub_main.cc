@@ -49,8 +49,7 @@ int main(int argc, char** argv) {
     task.revision = 9;
     if (!tasks->Write(task).ok()) return 1;
   } else {
-    trajectories = std::make_unique<lift::dds::Writer<lift_msgs_Trajectory>>(
-        pp, lift::dds::ShardPartition(run, 0));
+    trajectories = std::make_unique<lift::dds::Writer<lift_msgs_Trajectory>>(pp, lift::dds::ShardPartition(run, 0));
   }
   std::vector<uint8_t> blob(static_cast<size_t>(frames));
   for (size_t i = 0; i < blob.size(); ++i) blob[i] = static_cast<uint8_t>(i * 7 + 3);

@@ -40,12 +40,10 @@ void ActingPolicy::ResetEnv(int env) {
 
 void ActingPolicy::ResetAll() { count_.assign(num_envs_, 0); }
 
-torch::Tensor ActingPolicy::Encode(const std::vector<const uint8_t*>& frames,
-                                   const std::vector<int64_t>& envs) {
+torch::Tensor ActingPolicy::Encode(const std::vector<const uint8_t*>& frames, const std::vector<int64_t>& envs) {
   const auto& c = net_->config();
   const int64_t frame_bytes = int64_t(c.height()) * c.width() * 3;
-  auto batch = torch::empty({int64_t(envs.size()), int64_t(c.height()), int64_t(c.width()), 3},
-                            torch::kUInt8);
+  auto batch = torch::empty({int64_t(envs.size()), int64_t(c.height()), int64_t(c.width()), 3}, torch::kUInt8);
   uint8_t* dst = batch.data_ptr<uint8_t>();
   for (size_t i = 0; i < envs.size(); ++i) {
     const uint8_t* src = frames[envs[i]];
@@ -55,8 +53,7 @@ torch::Tensor ActingPolicy::Encode(const std::vector<const uint8_t*>& frames,
   return net_->EncodeFrames(batch);
 }
 
-PolicyOutput ActingPolicy::StepForward(const torch::Tensor& features,
-                                       const torch::Tensor& instructions,
+PolicyOutput ActingPolicy::StepForward(const torch::Tensor& features, const torch::Tensor& instructions,
                                        const std::vector<int64_t>& envs, bool commit) {
   const int64_t b = int64_t(envs.size());
   const int64_t m = net_->context() - 1;
@@ -70,8 +67,7 @@ PolicyOutput ActingPolicy::StepForward(const torch::Tensor& features,
     const int64_t n = std::min<int64_t>(count_[envs[i]], m);
     for (int64_t j = m - n; j <= m; ++j) valid_a[i][j] = true;
   }
-  auto mask = torch::where(valid, torch::zeros({}), torch::full({}, internal::kMaskValue))
-                  .view({b, 1, 1, m + 1});
+  auto mask = torch::where(valid, torch::zeros({}), torch::full({}, internal::kMaskValue)).view({b, 1, 1, m + 1});
   auto offsets = torch::arange(m, -1, -1, torch::kInt64);  // m, m-1, ..., 0
   auto instr = instructions.index_select(0, idx);
   torch::Tensor x = features.unsqueeze(1);  // [B,1,hidden]
@@ -96,16 +92,14 @@ PolicyOutput ActingPolicy::StepForward(const torch::Tensor& features,
   return net_->Heads(x);
 }
 
-ActingPolicy::Step ActingPolicy::ActFeatures(const torch::Tensor& features,
-                                             const torch::Tensor& instructions,
-                                             const std::vector<bool>& active, bool sample,
-                                             uint64_t seed, PolicyOutput* raw) {
+ActingPolicy::Step ActingPolicy::ActFeatures(const torch::Tensor& features, const torch::Tensor& instructions,
+                                             const std::vector<bool>& active, bool sample, uint64_t seed,
+                                             PolicyOutput* raw) {
   torch::NoGradGuard no_grad;
   LIFT_CHECK(int(active.size()) == num_envs_);
-  LIFT_CHECK_MSG(instructions.dim() == 2 && instructions.size(0) == num_envs_ &&
-                     instructions.size(1) == net_->instruction_dim(),
-                 "instructions must be [" << num_envs_ << "," << net_->instruction_dim()
-                                          << "], got " << instructions.sizes());
+  LIFT_CHECK_MSG(
+      instructions.dim() == 2 && instructions.size(0) == num_envs_ && instructions.size(1) == net_->instruction_dim(),
+      "instructions must be [" << num_envs_ << "," << net_->instruction_dim() << "], got " << instructions.sizes());
   std::vector<int64_t> envs;
   for (int k = 0; k < num_envs_; ++k) {
     if (active[k]) envs.push_back(k);
@@ -158,10 +152,8 @@ ActingPolicy::Step ActingPolicy::ActFeatures(const torch::Tensor& features,
   return step;
 }
 
-ActingPolicy::Step ActingPolicy::Act(const std::vector<const uint8_t*>& frames,
-                                     const torch::Tensor& instructions,
-                                     const std::vector<bool>& active, bool sample,
-                                     uint64_t seed) {
+ActingPolicy::Step ActingPolicy::Act(const std::vector<const uint8_t*>& frames, const torch::Tensor& instructions,
+                                     const std::vector<bool>& active, bool sample, uint64_t seed) {
   torch::NoGradGuard no_grad;
   LIFT_CHECK(int(frames.size()) == num_envs_ && int(active.size()) == num_envs_);
   std::vector<int64_t> envs;
@@ -172,8 +164,7 @@ ActingPolicy::Step ActingPolicy::Act(const std::vector<const uint8_t*>& frames,
   return ActFeatures(features, instructions, active, sample, seed);
 }
 
-std::vector<float> ActingPolicy::Values(const std::vector<const uint8_t*>& frames,
-                                        const torch::Tensor& instructions,
+std::vector<float> ActingPolicy::Values(const std::vector<const uint8_t*>& frames, const torch::Tensor& instructions,
                                         const std::vector<bool>& active) {
   torch::NoGradGuard no_grad;
   LIFT_CHECK(int(frames.size()) == num_envs_ && int(active.size()) == num_envs_);

@@ -12,7 +12,7 @@ inline constexpr float kMaskValue = -1e9f;
 
 // q [B,Tq,hidden], k/v [B,Tk,hidden], bias broadcastable to [B,heads,Tq,Tk]
 // -> [B,Tq,hidden]. Scores are q.k / sqrt(d_head) + bias.
-torch::Tensor Attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
-                     const torch::Tensor& bias, int heads);
+torch::Tensor Attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v, const torch::Tensor& bias,
+                     int heads);
 
 }  // namespace lift::policy::internal

@@ -2,8 +2,7 @@
 
 namespace lift::policy {
 
-void ThrowIfInvalid(const Status& status, const lift::ConfigSource& source,
-                    const std::string& prefix) {
+void ThrowIfInvalid(const Status& status, const lift::ConfigSource& source, const std::string& prefix) {
   if (status.ok()) return;
   const std::string& m = status.message();
   const size_t colon = m.find(": ");

@@ -42,14 +42,12 @@ EvalResult EvaluateInWorld(PolicyNet net, const EvalOptions& options,
     std::vector<float> emb = instruction(setup);
     if (int(emb.size()) != d) {
       throw std::invalid_argument("instruction for " + lift::world::SetupName(setup) + " has " +
-                                  std::to_string(emb.size()) + " floats, policy wants " +
-                                  std::to_string(d));
+                                  std::to_string(emb.size()) + " floats, policy wants " + std::to_string(d));
     }
     embeddings.push_back(std::move(emb));
-    const auto seeds = options.training_seed > 0
-                           ? lift::world::TrainingWorldSeeds(options.training_seed, setup)
-                           : lift::world::EvaluationWorldSeeds(options.episodes_per_setup,
-                                                               options.seed * 1000003ull + i);
+    const auto seeds = options.training_seed > 0 ? lift::world::TrainingWorldSeeds(options.training_seed, setup)
+                                                 : lift::world::EvaluationWorldSeeds(options.episodes_per_setup,
+                                                                                     options.seed * 1000003ull + i);
     for (int e = 0; e < options.episodes_per_setup; ++e) {
       const uint64_t key[3] = {options.seed, uint64_t(i), uint64_t(e)};
       jobs.push_back({int(i), setup, seeds[size_t(e) % seeds.size()], lift::Hash64(key, sizeof(key))});
@@ -103,9 +101,8 @@ std::string FormatEvalTable(const EvalResult& result) {
   std::snprintf(line, sizeof(line), "%-14s %9s %7s %8s\n", "task", "success", "rate", "length");
   out += line;
   for (const auto& r : result.per_setup) {
-    std::snprintf(line, sizeof(line), "%-14s %4d/%-4d %7.2f %8.1f\n",
-                  lift::world::SetupName(r.setup).c_str(), r.successes, r.episodes,
-                  r.success_rate(), r.mean_length);
+    std::snprintf(line, sizeof(line), "%-14s %4d/%-4d %7.2f %8.1f\n", lift::world::SetupName(r.setup).c_str(),
+                  r.successes, r.episodes, r.success_rate(), r.mean_length);
     out += line;
   }
   std::snprintf(line, sizeof(line), "%-14s %9s %7.3f\n", "mean", "", result.mean_success);

@@ -1,5 +1,5 @@
-#include "lift/common/check.h"
 #include "lift/policy/policy.h"
+#include "lift/common/check.h"
 
 #include <cmath>
 #include <set>
@@ -14,8 +14,8 @@ namespace lift::policy {
 
 namespace internal {
 
-torch::Tensor Attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
-                     const torch::Tensor& bias, int heads) {
+torch::Tensor Attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v, const torch::Tensor& bias,
+                     int heads) {
   const int64_t b = q.size(0), tq = q.size(1), tk = k.size(1), h = q.size(2);
   const int64_t dh = h / heads;
   auto qh = q.view({b, tq, heads, dh}).transpose(1, 2);
@@ -37,9 +37,7 @@ struct ResBlockImpl : nn::Module {
   explicit ResBlockImpl(int64_t c)
       : conv0(register_module("conv0", nn::Conv2d(nn::Conv2dOptions(c, c, 3).padding(1)))),
         conv1(register_module("conv1", nn::Conv2d(nn::Conv2dOptions(c, c, 3).padding(1)))) {}
-  torch::Tensor forward(const torch::Tensor& x) {
-    return x + conv1(torch::relu(conv0(torch::relu(x))));
-  }
+  torch::Tensor forward(const torch::Tensor& x) { return x + conv1(torch::relu(conv0(torch::relu(x)))); }
   nn::Conv2d conv0, conv1;
 };
 TORCH_MODULE(ResBlock);
@@ -50,8 +48,7 @@ int64_t PoolOut(int64_t s) { return (s - 1) / 2 + 1; }  // maxpool 3, stride 2, 
 
 class BlockImpl : public nn::Module {
  public:
-  BlockImpl(int64_t hidden, int64_t heads, int64_t context, int64_t mlp, int64_t adapter,
-            int64_t instruction_dim) {
+  BlockImpl(int64_t hidden, int64_t heads, int64_t context, int64_t mlp, int64_t adapter, int64_t instruction_dim) {
     ln1 = register_module("ln1", nn::LayerNorm(nn::LayerNormOptions(std::vector<int64_t>{hidden})));
     q = register_module("q", nn::Linear(hidden, hidden));
     k = register_module("k", nn::Linear(nn::LinearOptions(hidden, hidden).bias(false)));
@@ -86,8 +83,7 @@ Status ValidatePolicyConfig(const lift::config::PolicyConfig& c) {
   if (c.context() < 1 || c.context() > 1024) return bad("context", "must be in 1..1024");
   if (c.adapter_factor() < 1 || c.hidden() % c.adapter_factor() != 0)
     return bad("adapter_factor", "must be >= 1 and divide hidden");
-  if (c.instruction_dim() < 1 || c.instruction_dim() > 4096)
-    return bad("instruction_dim", "must be in 1..4096");
+  if (c.instruction_dim() < 1 || c.instruction_dim() > 4096) return bad("instruction_dim", "must be in 1..4096");
   if (c.cnn_width() < 1 || c.cnn_width() > 256) return bad("cnn_width", "must be in 1..256");
   if (c.mlp_ratio() < 1 || c.mlp_ratio() > 16) return bad("mlp_ratio", "must be in 1..16");
   return Status::Ok();
@@ -118,8 +114,7 @@ PolicyNetImpl::PolicyNetImpl(const lift::config::PolicyConfig& cfg) : cfg_(cfg) 
   const int64_t hidden = cfg.hidden();
   cnn_fc_ = register_module("cnn_fc", nn::Linear(in * sh * sw, hidden));
   for (uint32_t l = 0; l < cfg.layers(); ++l) {
-    auto block = std::make_shared<BlockImpl>(hidden, cfg.heads(), cfg.context(),
-                                             hidden * cfg.mlp_ratio(),
+    auto block = std::make_shared<BlockImpl>(hidden, cfg.heads(), cfg.context(), hidden * cfg.mlp_ratio(),
                                              hidden / cfg.adapter_factor(), cfg.instruction_dim());
     blocks_.push_back(register_module("block" + std::to_string(l), block));
   }
@@ -159,17 +154,16 @@ void PolicyNetImpl::ResetValueHead() {
 }
 
 torch::Tensor PolicyNetImpl::EncodeFrames(const torch::Tensor& frames_u8) {
-  LIFT_CHECK_MSG(frames_u8.dim() == 4 && frames_u8.size(1) == cfg_.height() &&
-                     frames_u8.size(2) == cfg_.width() && frames_u8.size(3) == 3,
-                 "EncodeFrames wants uint8 [N," << cfg_.height() << "," << cfg_.width()
-                                                << ",3], got " << frames_u8.sizes());
+  LIFT_CHECK_MSG(
+      frames_u8.dim() == 4 && frames_u8.size(1) == cfg_.height() && frames_u8.size(2) == cfg_.width() &&
+          frames_u8.size(3) == 3,
+      "EncodeFrames wants uint8 [N," << cfg_.height() << "," << cfg_.width() << ",3], got " << frames_u8.sizes());
   auto x = frames_u8.permute({0, 3, 1, 2}).to(torch::kFloat32).mul(1.0 / 255.0);
   auto y = torch::relu(cnn_->forward(x)).flatten(1);
   return torch::relu(cnn_fc_->forward(y));
 }
 
-void PolicyNetImpl::Qkv(int layer, const torch::Tensor& x, torch::Tensor* q, torch::Tensor* k,
-                        torch::Tensor* v) {
+void PolicyNetImpl::Qkv(int layer, const torch::Tensor& x, torch::Tensor* q, torch::Tensor* k, torch::Tensor* v) {
   auto& b = blocks_[layer];
   auto y = b->ln1->forward(x);
   *q = b->q->forward(y);
@@ -177,14 +171,13 @@ void PolicyNetImpl::Qkv(int layer, const torch::Tensor& x, torch::Tensor* q, tor
   *v = b->v->forward(y);
 }
 
-torch::Tensor PolicyNetImpl::Adapter(const nn::Linear& f, const nn::Linear& g,
-                                     const torch::Tensor& u, const torch::Tensor& instruction) {
+torch::Tensor PolicyNetImpl::Adapter(const nn::Linear& f, const nn::Linear& g, const torch::Tensor& u,
+                                     const torch::Tensor& instruction) {
   auto tau = instruction.unsqueeze(1).expand({u.size(0), u.size(1), instruction.size(1)});
   return u + g.ptr()->forward(torch::relu(f.ptr()->forward(torch::cat({u, tau}, -1))));
 }
 
-torch::Tensor PolicyNetImpl::FinishLayer(int layer, const torch::Tensor& x,
-                                         const torch::Tensor& attn,
+torch::Tensor PolicyNetImpl::FinishLayer(int layer, const torch::Tensor& x, const torch::Tensor& attn,
                                          const torch::Tensor& instruction, bool use_adapters) {
   auto& b = blocks_[layer];
   auto a = b->out->forward(attn);
@@ -205,30 +198,27 @@ PolicyOutput PolicyNetImpl::Heads(const torch::Tensor& h) {
   return out;
 }
 
-PolicyOutput PolicyNetImpl::Forward(const torch::Tensor& features,
-                                    const torch::Tensor& instruction, bool use_adapters,
+PolicyOutput PolicyNetImpl::Forward(const torch::Tensor& features, const torch::Tensor& instruction, bool use_adapters,
                                     const torch::Tensor& key_valid) {
   LIFT_CHECK_MSG(features.dim() == 3 && features.size(2) == hidden(),
                  "Forward wants features [B,T," << hidden() << "], got " << features.sizes());
-  LIFT_CHECK_MSG(instruction.dim() == 2 && instruction.size(0) == features.size(0) &&
-                     instruction.size(1) == instruction_dim(),
-                 "Forward wants instruction [B," << instruction_dim() << "], got "
-                                                 << instruction.sizes());
+  LIFT_CHECK_MSG(
+      instruction.dim() == 2 && instruction.size(0) == features.size(0) && instruction.size(1) == instruction_dim(),
+      "Forward wants instruction [B," << instruction_dim() << "], got " << instruction.sizes());
   const int64_t t = features.size(1);
   const int64_t c = context();
   auto pos = torch::arange(t, torch::kInt64);
-  auto offsets = pos.unsqueeze(1) - pos.unsqueeze(0);  // [T,T]: query t - key s
+  auto offsets = pos.unsqueeze(1) - pos.unsqueeze(0);                    // [T,T]: query t - key s
   auto allowed = offsets.ge(0).logical_and(offsets.lt(c)).unsqueeze(0);  // [1,T,T]
   if (key_valid.defined()) {
-    LIFT_CHECK(key_valid.dim() == 2 && key_valid.size(0) == features.size(0) &&
-               key_valid.size(1) == t);
+    LIFT_CHECK(key_valid.dim() == 2 && key_valid.size(0) == features.size(0) && key_valid.size(1) == t);
     // Padding keys are never attended to; a padding query attends to itself
     // only, so its (ignored) output stays finite.
     allowed = allowed.logical_and(key_valid.to(torch::kBool).unsqueeze(1))
                   .logical_or(torch::eye(t, torch::kBool).unsqueeze(0));
   }
-  auto mask = torch::where(allowed, torch::zeros({}), torch::full({}, internal::kMaskValue))
-                  .unsqueeze(1);  // [B|1,1,T,T]
+  auto mask =
+      torch::where(allowed, torch::zeros({}), torch::full({}, internal::kMaskValue)).unsqueeze(1);  // [B|1,1,T,T]
   auto index = offsets.clamp(0, c - 1).flatten();
   torch::Tensor x = features;
   for (int l = 0; l < layers(); ++l) {
@@ -284,13 +274,12 @@ Status PolicyNetImpl::LoadGroup(const lift::NamedTensors& tensors, bool trainabl
     const torch::Tensor* target = params.find(name);
     if (target == nullptr) return Status::InvalidArgument("unknown parameter '" + name + "'");
     if (IsTrainableName(name) != trainable) {
-      return Status::InvalidArgument("parameter '" + name + "' is " +
-                                     (trainable ? "frozen" : "trainable") + " in this network");
+      return Status::InvalidArgument("parameter '" + name + "' is " + (trainable ? "frozen" : "trainable") +
+                                     " in this network");
     }
     if (!target->sizes().equals(value.sizes())) {
       std::ostringstream os;
-      os << "parameter '" << name << "' has shape " << value.sizes() << ", network wants "
-         << target->sizes();
+      os << "parameter '" << name << "' has shape " << value.sizes() << ", network wants " << target->sizes();
       return Status::InvalidArgument(os.str());
     }
     seen.insert(name);
@@ -307,13 +296,9 @@ Status PolicyNetImpl::LoadGroup(const lift::NamedTensors& tensors, bool trainabl
   return Status::Ok();
 }
 
-Status PolicyNetImpl::LoadTrainable(const lift::NamedTensors& tensors) {
-  return LoadGroup(tensors, true);
-}
+Status PolicyNetImpl::LoadTrainable(const lift::NamedTensors& tensors) { return LoadGroup(tensors, true); }
 
-Status PolicyNetImpl::LoadFrozen(const lift::NamedTensors& tensors) {
-  return LoadGroup(tensors, false);
-}
+Status PolicyNetImpl::LoadFrozen(const lift::NamedTensors& tensors) { return LoadGroup(tensors, false); }
 
 std::vector<torch::Tensor> SplitActions(const torch::Tensor& flat_actions) {
   const auto& sizes = lift::world::ActionHeadSizes();

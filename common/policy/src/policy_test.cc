@@ -67,8 +67,7 @@ TEST(PolicyNet, OnlyAdaptersAndValueHeadTrainAndGetGradients) {
   EXPECT_EQ(net->TrainableParameters().size(), trainable.size());
   int adapters = 0;
   for (auto& p : net->named_parameters(true)) {
-    const bool should = p.key().find("adapter") != std::string::npos ||
-                        p.key().rfind("value_head", 0) == 0;
+    const bool should = p.key().find("adapter") != std::string::npos || p.key().rfind("value_head", 0) == 0;
     adapters += p.key().find("adapter") != std::string::npos;
     EXPECT_EQ(p.value().requires_grad(), should) << p.key();
     EXPECT_EQ(trainable.count(p.key()) == 1, should) << p.key();
@@ -88,8 +87,7 @@ TEST(PolicyNet, OnlyAdaptersAndValueHeadTrainAndGetGradients) {
       EXPECT_FALSE(p.value().grad().defined()) << p.key();
     }
   }
-  EXPECT_EQ(net->TrainableNamed().size() + net->FrozenNamed().size(),
-            net->named_parameters(true).size());
+  EXPECT_EQ(net->TrainableNamed().size() + net->FrozenNamed().size(), net->named_parameters(true).size());
 }
 
 TEST(PolicyNet, NoPriorTrainsEverything) {
@@ -275,8 +273,7 @@ TEST(Distributions, LogProbEntropyKl) {
   double log_n = 0;
   for (int n : lift::world::ActionHeadSizes()) log_n += std::log(double(n));
   EXPECT_NEAR(Entropy(uniform).item<double>(), log_n, 1e-5);
-  EXPECT_NEAR(ActionLogProb(uniform, torch::full({1, 1}, 123, torch::kInt64)).item<double>(), -log_n,
-              1e-5);
+  EXPECT_NEAR(ActionLogProb(uniform, torch::full({1, 1}, 123, torch::kInt64)).item<double>(), -log_n, 1e-5);
   EXPECT_NEAR(KlDivergence(uniform, uniform).item<double>(), 0.0, 1e-7);
   PolicyOutput peaked = uniform;
   peaked.logits[0] = torch::tensor({{{5.f, 0.f, 0.f, 0.f, 0.f}}});
@@ -285,7 +282,11 @@ TEST(Distributions, LogProbEntropyKl) {
   EXPECT_NEAR(KlDivergence(peaked, uniform).item<double>(), expected, 1e-5);
   // Split / encode round trip against the world's encoding.
   lift::world::Action a;
-  a.move = 3; a.jump = 1; a.yaw = 2; a.pitch = 0; a.functional = 1;
+  a.move = 3;
+  a.jump = 1;
+  a.yaw = 2;
+  a.pitch = 0;
+  a.functional = 1;
   auto parts = SplitActions(torch::tensor({int64_t(lift::world::EncodeAction(a))}));
   EXPECT_EQ(parts[0].item<int64_t>(), 3);
   EXPECT_EQ(parts[1].item<int64_t>(), 1);

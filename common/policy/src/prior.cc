@@ -1,6 +1,6 @@
+#include "lift/policy/prior.h"
 #include "lift/common/check.h"
 #include "lift/common/workers.h"
-#include "lift/policy/prior.h"
 
 #include <algorithm>
 #include <chrono>
@@ -45,8 +45,7 @@ std::vector<uint32_t> PlayWorldSeeds(lift::world::Setup setup, int count, uint64
   return seeds;
 }
 
-PlayData GeneratePlayData(const lift::config::PriorConfig& cfg,
-                          const lift::world::WorldOptions& world, int threads) {
+PlayData GeneratePlayData(const lift::config::PriorConfig& cfg, const lift::world::WorldOptions& world, int threads) {
   if (cfg.episodes() == 0) throw std::invalid_argument("prior.episodes must be > 0");
   PlayData data;
   data.height = world.height;
@@ -88,11 +87,10 @@ PlayData GeneratePlayData(const lift::config::PriorConfig& cfg,
   return data;
 }
 
-torch::Tensor BcLoss(PolicyNet& net, const torch::Tensor& frames, const torch::Tensor& actions,
-                     double* accuracy) {
+torch::Tensor BcLoss(PolicyNet& net, const torch::Tensor& frames, const torch::Tensor& actions, double* accuracy) {
   const int64_t b = frames.size(0), t = frames.size(1);
-  auto features = net->EncodeFrames(frames.reshape({b * t, frames.size(2), frames.size(3), 3}))
-                      .view({b, t, net->hidden()});
+  auto features =
+      net->EncodeFrames(frames.reshape({b * t, frames.size(2), frames.size(3), 3})).view({b, t, net->hidden()});
   // The prior never sees an instruction (no task labels): zeros, adapters off.
   auto out = net->Forward(features, torch::zeros({b, net->instruction_dim()}), /*use_adapters=*/false);
   auto parts = SplitActions(actions);
@@ -185,8 +183,7 @@ struct TrainState {
 }  // namespace
 
 BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::PriorConfig& cfg,
-                   lift::MetricsWriter* metrics, const std::string& state_dir,
-                   const std::string& state_tag) {
+                   lift::MetricsWriter* metrics, const std::string& state_dir, const std::string& state_tag) {
   if (cfg.steps() == 0 || cfg.batch() == 0 || cfg.sequence() == 0) {
     throw std::invalid_argument("prior.steps, prior.batch and prior.sequence must be > 0");
   }
@@ -206,14 +203,12 @@ BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::Pri
 
   net->train();
   net->SetPriorRequiresGrad(true);
-  torch::optim::Adam optimizer(net->PriorParameters(),
-                               torch::optim::AdamOptions(cfg.learning_rate()));
+  torch::optim::Adam optimizer(net->PriorParameters(), torch::optim::AdamOptions(cfg.learning_rate()));
   const TrainState state{state_dir, state_tag};
   const bool resumable = !state_dir.empty() && cfg.checkpoint_every() > 0;
   const uint32_t first_step = resumable ? state.Load(net, optimizer) : 0;
   if (first_step > 0) {
-    lift::Log("prior")->info("resuming behaviour cloning at step {} of {} from {}", first_step,
-                             cfg.steps(), state_dir);
+    lift::Log("prior")->info("resuming behaviour cloning at step {} of {} from {}", first_step, cfg.steps(), state_dir);
   }
   BcStats stats;
   stats.resumed_at = int(first_step);
@@ -231,8 +226,7 @@ BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::Pri
     std::mt19937_64 rng(lift::Hash64(key, sizeof(key)));
     const double progress_fraction = double(step) / double(cfg.steps());
     const double lr_scale =
-        cfg.final_lr_fraction() +
-        (1.0 - cfg.final_lr_fraction()) * 0.5 * (1.0 + std::cos(M_PI * progress_fraction));
+        cfg.final_lr_fraction() + (1.0 - cfg.final_lr_fraction()) * 0.5 * (1.0 + std::cos(M_PI * progress_fraction));
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamOptions&>(group.options()).lr(cfg.learning_rate() * lr_scale);
     }
@@ -257,8 +251,7 @@ BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::Pri
     char extra[96];
     std::snprintf(extra, sizeof(extra), "loss=%.4f acc=%.3f", l, acc);
     progress.Update(step + 1, extra);
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (metrics != nullptr && ((step + 1) % 50 == 0 || step + 1 == cfg.steps())) {
       double ml = 0, ma = 0;
       const int n = std::min<int>(50, int(losses.size()));
@@ -275,8 +268,8 @@ BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::Pri
       state.Save(net, optimizer, step + 1);
     }
     if (cfg.time_budget_s() > 0 && elapsed > cfg.time_budget_s() && step + 1 < cfg.steps()) {
-      lift::Log("prior")->warn("time budget {:.0f} s spent after {} of {} steps: stopping early",
-                               cfg.time_budget_s(), step + 1, cfg.steps());
+      lift::Log("prior")->warn("time budget {:.0f} s spent after {} of {} steps: stopping early", cfg.time_budget_s(),
+                               step + 1, cfg.steps());
       stats.budget_stopped = true;
       if (resumable) state.Save(net, optimizer, step + 1);
       break;

@@ -2,9 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
-#include <unistd.h>
 
 #include "lift/policy/evaluate.h"
 #include "lift/policy/testing.h"
@@ -54,8 +54,7 @@ TEST(Prior, BehaviourCloningReducesLossAndLeavesAdaptersAlone) {
   for (auto& [n, t] : before) copies.push_back(t.clone());
   auto stats = TrainPrior(net, data, cfg, nullptr);
   EXPECT_EQ(stats.steps, 120);
-  EXPECT_LT(stats.last_loss, 0.6 * stats.first_loss)
-      << "first " << stats.first_loss << " last " << stats.last_loss;
+  EXPECT_LT(stats.last_loss, 0.6 * stats.first_loss) << "first " << stats.first_loss << " last " << stats.last_loss;
   EXPECT_GT(stats.last_accuracy, 0.8);
   // Adapters and value head are untouched; the prior is frozen again.
   auto after = net->TrainableNamed();

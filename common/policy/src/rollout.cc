@@ -28,11 +28,9 @@ BatchedRollout::BatchedRollout(PolicyNet net, const RolloutOptions& options,
       environments_->width() != options.world.width) {
     throw std::invalid_argument("rollout: " + environments_->Name() + " environments are " +
                                 std::to_string(environments_->num_envs()) + " of " +
-                                std::to_string(environments_->height()) + "x" +
-                                std::to_string(environments_->width()) + ", the options say " +
-                                std::to_string(options.num_envs) + " of " +
-                                std::to_string(options.world.height) + "x" +
-                                std::to_string(options.world.width));
+                                std::to_string(environments_->height()) + "x" + std::to_string(environments_->width()) +
+                                ", the options say " + std::to_string(options.num_envs) + " of " +
+                                std::to_string(options.world.height) + "x" + std::to_string(options.world.width));
   }
   active_.assign(static_cast<size_t>(options.num_envs), false);
   steps_.resize(active_.size());
@@ -47,8 +45,7 @@ const lift::world::World& BatchedRollout::world(int env) const {
 
 void BatchedRollout::CheckNet(const PolicyNet& net) const {
   const auto& pc = net->config();
-  if (static_cast<int>(pc.height()) != options_.world.height ||
-      static_cast<int>(pc.width()) != options_.world.width) {
+  if (static_cast<int>(pc.height()) != options_.world.height || static_cast<int>(pc.width()) != options_.world.width) {
     throw std::invalid_argument("rollout: world frames " + std::to_string(options_.world.height) + "x" +
                                 std::to_string(options_.world.width) + " but the policy wants " +
                                 std::to_string(pc.height()) + "x" + std::to_string(pc.width()));
@@ -75,8 +72,8 @@ int BatchedRollout::num_active() const {
   return n;
 }
 
-void BatchedRollout::Begin(int env, lift::world::Setup setup, uint32_t world_seed,
-                           uint64_t episode_seed, const std::vector<float>& instruction) {
+void BatchedRollout::Begin(int env, lift::world::Setup setup, uint32_t world_seed, uint64_t episode_seed,
+                           const std::vector<float>& instruction) {
   const size_t e = Index(env);
   if (acting_) {
     if (static_cast<int64_t>(instruction.size()) != instructions_.size(1)) {
@@ -84,8 +81,7 @@ void BatchedRollout::Begin(int env, lift::world::Setup setup, uint32_t world_see
                                   " floats, the policy wants " + std::to_string(instructions_.size(1)));
     }
     instructions_[env].copy_(torch::from_blob(const_cast<float*>(instruction.data()),
-                                              {static_cast<int64_t>(instruction.size())},
-                                              torch::kFloat32));
+                                              {static_cast<int64_t>(instruction.size())}, torch::kFloat32));
     acting_->ResetEnv(env);
   }
   environments_->Reset(env, setup, world_seed, episode_seed);

@@ -53,8 +53,8 @@ struct Observed {
   std::vector<uint8_t> done;
   std::vector<std::vector<uint8_t>> frames;
   bool operator==(const Observed& o) const {
-    return stepped == o.stepped && actions == o.actions && log_probs == o.log_probs &&
-           values == o.values && bootstrap == o.bootstrap && done == o.done && frames == o.frames;
+    return stepped == o.stepped && actions == o.actions && log_probs == o.log_probs && values == o.values &&
+           bootstrap == o.bootstrap && done == o.done && frames == o.frames;
   }
 };
 
@@ -87,8 +87,13 @@ std::vector<Observed> ReferenceLoop(PolicyNet net, int steps, int max_steps) {
     std::vector<const uint8_t*> ptrs(kEnvs, nullptr);
     for (int k = 0; k < kEnvs; ++k) ptrs[k] = active[k] ? frames[k].data() : nullptr;
     const auto step = acting.Act(ptrs, instructions, active, true, 500 + uint64_t(t));
-    Observed o{std::vector<bool>(kEnvs, false), std::vector<uint16_t>(kEnvs, 0), std::vector<float>(kEnvs, 0),
-               std::vector<float>(kEnvs, 0), {}, std::vector<uint8_t>(kEnvs, 0), {}};
+    Observed o{std::vector<bool>(kEnvs, false),
+               std::vector<uint16_t>(kEnvs, 0),
+               std::vector<float>(kEnvs, 0),
+               std::vector<float>(kEnvs, 0),
+               {},
+               std::vector<uint8_t>(kEnvs, 0),
+               {}};
     std::vector<bool> truncated(kEnvs, false);
     std::vector<const uint8_t*> last(kEnvs, nullptr);
     for (int k = 0; k < kEnvs; ++k) {
@@ -241,8 +246,7 @@ TEST(BatchedRollout, RejectsBadOptionsFrameSizesAndInstructions) {
   BatchedRollout other(PolicyNet(nullptr), {1, big, true});
   EXPECT_THROW(other.SetNet(AdaptedNet()), std::invalid_argument);
   BatchedRollout envs(AdaptedNet(), {1, SmallWorld(20), true});
-  EXPECT_THROW(envs.Begin(0, w::Setup::kMilkCow, WorldSeedOf(0), 1, std::vector<float>(3, 0.f)),
-               std::invalid_argument);
+  EXPECT_THROW(envs.Begin(0, w::Setup::kMilkCow, WorldSeedOf(0), 1, std::vector<float>(3, 0.f)), std::invalid_argument);
   EXPECT_FALSE(envs.active(0));
 }
 

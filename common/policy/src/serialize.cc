@@ -36,15 +36,13 @@ lift::TensorBlob EncodePolicy(PolicyNet& net, const std::map<std::string, std::s
   return lift::EncodeTensors(tensors, all);
 }
 
-void SavePolicy(PolicyNet& net, const std::string& path,
-                const std::map<std::string, std::string>& meta) {
+void SavePolicy(PolicyNet& net, const std::string& path, const std::map<std::string, std::string>& meta) {
   lift::WriteBlobFile(path, EncodePolicy(net, meta));
 }
 
 namespace {
 
-Result<PolicyNet> Rebuild(const lift::NamedTensors& tensors,
-                          const std::map<std::string, std::string>& meta) {
+Result<PolicyNet> Rebuild(const lift::NamedTensors& tensors, const std::map<std::string, std::string>& meta) {
   auto kind = meta.find("kind");
   if (kind == meta.end() || kind->second != kKind) {
     return Status::InvalidArgument("not a policy blob (meta kind != lift.policy)");
@@ -73,8 +71,7 @@ Result<PolicyNet> Rebuild(const lift::NamedTensors& tensors,
 
 }  // namespace
 
-Result<PolicyNet> DecodePolicy(const void* data, size_t size,
-                               std::map<std::string, std::string>* meta) {
+Result<PolicyNet> DecodePolicy(const void* data, size_t size, std::map<std::string, std::string>* meta) {
   std::map<std::string, std::string> m;
   auto tensors = lift::DecodeTensors(data, size, &m);
   if (!tensors.ok()) return tensors.status();
@@ -92,8 +89,7 @@ Result<PolicyNet> LoadPolicy(const std::string& path, std::map<std::string, std:
   return net;
 }
 
-Result<PolicyNet> BuildFromPrior(const std::string& config_text,
-                                 const lift::NamedTensors& frozen) {
+Result<PolicyNet> BuildFromPrior(const std::string& config_text, const lift::NamedTensors& frozen) {
   auto cfg = PolicyConfigFromText(config_text);
   if (!cfg.ok()) return cfg.status();
   PolicyNet net(*cfg);

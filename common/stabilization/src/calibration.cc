@@ -8,10 +8,14 @@
 namespace lift::reward {
 
 void Agreement::Add(bool rewarded, bool success) {
-  if (rewarded && success) ++rewarded_successes;
-  else if (rewarded) ++rewarded_failures;
-  else if (success) ++unrewarded_successes;
-  else ++unrewarded_failures;
+  if (rewarded && success)
+    ++rewarded_successes;
+  else if (rewarded)
+    ++rewarded_failures;
+  else if (success)
+    ++unrewarded_successes;
+  else
+    ++unrewarded_failures;
 }
 
 void Agreement::Merge(const Agreement& o) {
@@ -25,13 +29,9 @@ int Agreement::episodes() const {
   return rewarded_successes + rewarded_failures + unrewarded_successes + unrewarded_failures;
 }
 
-double Agreement::recall() const {
-  return successes() ? double(rewarded_successes) / successes() : std::nan("");
-}
+double Agreement::recall() const { return successes() ? double(rewarded_successes) / successes() : std::nan(""); }
 
-double Agreement::precision() const {
-  return rewarded() ? double(rewarded_successes) / rewarded() : std::nan("");
-}
+double Agreement::precision() const { return rewarded() ? double(rewarded_successes) / rewarded() : std::nan(""); }
 
 double Agreement::f1() const {
   const double r = recall(), p = precision();
@@ -55,8 +55,8 @@ bool EarnsReward(const std::vector<float>& stabilized) {
   return std::any_of(stabilized.begin(), stabilized.end(), [](float r) { return r > 0; });
 }
 
-std::vector<Agreement> MeasureAgreement(const std::vector<ScoredEpisode>& episodes,
-                                        const StabilizationOptions& options, int num_tasks) {
+std::vector<Agreement> MeasureAgreement(const std::vector<ScoredEpisode>& episodes, const StabilizationOptions& options,
+                                        int num_tasks) {
   std::vector<Agreement> per_task(size_t(std::max(num_tasks, 0)));
   for (const ScoredEpisode& e : episodes) {
     if (e.task < 0 || e.task >= num_tasks) {
@@ -71,9 +71,8 @@ std::vector<Agreement> MeasureAgreement(const std::vector<ScoredEpisode>& episod
 namespace {
 
 // Scores one (W, b): the episodes' maxima for W are precomputed.
-CalibrationCandidate Score(const std::vector<ScoredEpisode>& episodes,
-                           const std::vector<double>& maxima, int window, double b,
-                           const CalibrationOptions& o) {
+CalibrationCandidate Score(const std::vector<ScoredEpisode>& episodes, const std::vector<double>& maxima, int window,
+                           double b, const CalibrationOptions& o) {
   std::vector<Agreement> per_task(size_t(o.num_tasks));
   for (size_t i = 0; i < episodes.size(); ++i) {
     per_task[size_t(episodes[i].task)].Add(maxima[i] > b, episodes[i].success);
@@ -120,8 +119,7 @@ double Median(std::vector<double> v) {
 
 }  // namespace
 
-CalibrationResult CalibrateStabilization(const std::vector<ScoredEpisode>& episodes,
-                                         const CalibrationOptions& o) {
+CalibrationResult CalibrateStabilization(const std::vector<ScoredEpisode>& episodes, const CalibrationOptions& o) {
   if (episodes.empty()) throw std::invalid_argument("calibration needs scored episodes");
   if (o.windows.empty()) throw std::invalid_argument("calibration needs at least one window");
   bool any_success = false;

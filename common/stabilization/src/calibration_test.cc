@@ -33,7 +33,7 @@ TEST(Agreement, CountsRecallPrecisionAndF1) {
 }
 
 TEST(Calibration, MaxTrailingMeanUsesTheShorterWindowAtTheStart) {
-  EXPECT_DOUBLE_EQ(MaxTrailingMean({1, 0, 0, 0}, 2), 1.0);     // step 0 alone
+  EXPECT_DOUBLE_EQ(MaxTrailingMean({1, 0, 0, 0}, 2), 1.0);  // step 0 alone
   EXPECT_DOUBLE_EQ(MaxTrailingMean({0, 0, 4, 4, 0}, 2), 4.0);
   EXPECT_DOUBLE_EQ(MaxTrailingMean({0, 0, 4, 4, 0}, 4), 2.0);
   EXPECT_TRUE(std::isinf(MaxTrailingMean({}, 3)));
@@ -106,8 +106,7 @@ TEST(Calibration, ChoosesAShortWindowWhenSuccessIsABurst) {
   std::sort(returns.begin(), returns.end());
   ASSERT_FALSE(returns.empty());
   const double median = returns.size() % 2 ? returns[returns.size() / 2]
-                                           : 0.5 * (returns[returns.size() / 2 - 1] +
-                                                    returns[returns.size() / 2]);
+                                           : 0.5 * (returns[returns.size() / 2 - 1] + returns[returns.size() / 2]);
   EXPECT_NEAR(median, o.target_return, 1e-4);
   // Applying the chosen values reproduces the reported agreement.
   const auto again = MeasureAgreement(episodes, r.options, 8);

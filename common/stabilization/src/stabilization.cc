@@ -59,8 +59,7 @@ float EpisodeStabilizer::Push(float raw_in) {
   return 0.0f;
 }
 
-std::vector<float> StabilizeEpisode(const std::vector<float>& raw,
-                                    const StabilizationOptions& options) {
+std::vector<float> StabilizeEpisode(const std::vector<float>& raw, const StabilizationOptions& options) {
   EpisodeStabilizer stabilizer(options);
   std::vector<float> out;
   out.reserve(raw.size());

@@ -4,8 +4,8 @@
 
 namespace lift::reward {
 
-StabilizationOptions StabilizationFromConfig(const config::StabilizationConfig& c,
-                                             const ConfigSource& source, const std::string& path) {
+StabilizationOptions StabilizationFromConfig(const config::StabilizationConfig& c, const ConfigSource& source,
+                                             const std::string& path) {
   if (c.window() < 1 || c.window() > 100000) {
     throw ConfigError(source.Where(path + ".window"), "must be in 1..100000");
   }

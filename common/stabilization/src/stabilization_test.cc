@@ -100,8 +100,8 @@ TEST(Stabilization, DisabledIsScaledRaw) {
 TEST(Stabilization, NonFiniteRawNeverLeaks) {
   EpisodeStabilizer s(Opts(1, 0, 3));
   EXPECT_FLOAT_EQ(s.Push(std::numeric_limits<float>::quiet_NaN()), 0);  // replaced by 0
-  EXPECT_FLOAT_EQ(s.Push(6), 3);   // mean(0, 6)
-  EXPECT_FLOAT_EQ(s.Push(std::numeric_limits<float>::infinity()), 0);  // replaced by mean 3
+  EXPECT_FLOAT_EQ(s.Push(6), 3);                                        // mean(0, 6)
+  EXPECT_FLOAT_EQ(s.Push(std::numeric_limits<float>::infinity()), 0);   // replaced by mean 3
   EXPECT_EQ(s.non_finite(), 2);
   const float next = s.Push(9);  // mean(6, 3, 9) = 6 > 3
   EXPECT_FLOAT_EQ(next, 6);

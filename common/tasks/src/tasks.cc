@@ -49,8 +49,7 @@ std::vector<world::StartState> StartStates(const std::vector<std::string>& setup
 
 std::vector<world::StartState> TrainingStartStates(const config::RunConfig& cfg) {
   const std::vector<std::string> names(cfg.world().setups().begin(), cfg.world().setups().end());
-  return StartStates(names, static_cast<int>(cfg.world().training_seed()),
-                     cfg.learner().training_seeds_per_setup());
+  return StartStates(names, static_cast<int>(cfg.world().training_seed()), cfg.learner().training_seeds_per_setup());
 }
 
 std::vector<std::string> TrainingTaskIds(const config::RunConfig& cfg) {

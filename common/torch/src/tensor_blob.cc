@@ -17,9 +17,9 @@ struct DtypeInfo {
 };
 
 constexpr DtypeInfo kDtypes[] = {
-    {"float32", torch::kFloat32}, {"float64", torch::kFloat64}, {"float16", torch::kFloat16},
-    {"bfloat16", torch::kBFloat16}, {"int64", torch::kInt64},   {"int32", torch::kInt32},
-    {"int16", torch::kInt16},     {"int8", torch::kInt8},       {"uint8", torch::kUInt8},
+    {"float32", torch::kFloat32},   {"float64", torch::kFloat64}, {"float16", torch::kFloat16},
+    {"bfloat16", torch::kBFloat16}, {"int64", torch::kInt64},     {"int32", torch::kInt32},
+    {"int16", torch::kInt16},       {"int8", torch::kInt8},       {"uint8", torch::kUInt8},
     {"bool", torch::kBool},
 };
 
@@ -48,8 +48,7 @@ std::string ShapeString(const std::vector<int64_t>& shape) {
 
 }  // namespace
 
-TensorBlob EncodeTensors(const NamedTensors& tensors,
-                         const std::map<std::string, std::string>& meta) {
+TensorBlob EncodeTensors(const NamedTensors& tensors, const std::map<std::string, std::string>& meta) {
   blob::TensorSet set;
   for (const auto& [name, tensor] : tensors) {
     const torch::Tensor t = tensor.detach().to(torch::kCPU).contiguous();
@@ -72,35 +71,30 @@ TensorBlob EncodeTensors(const NamedTensors& tensors,
   return blob;
 }
 
-Result<NamedTensors> DecodeTensors(const void* data, size_t size,
-                                   std::map<std::string, std::string>* meta) {
+Result<NamedTensors> DecodeTensors(const void* data, size_t size, std::map<std::string, std::string>* meta) {
   blob::TensorSet set;
-  if (size > static_cast<size_t>(INT32_MAX) ||
-      !set.ParseFromArray(data, static_cast<int>(size))) {
+  if (size > static_cast<size_t>(INT32_MAX) || !set.ParseFromArray(data, static_cast<int>(size))) {
     return Status::InvalidArgument("tensor blob: " + std::to_string(size) +
                                    " bytes are not a TensorSet (corrupted or truncated)");
   }
   if (!set.has_content_hash()) return Status::InvalidArgument("tensor blob: no content hash");
   const uint64_t computed = TensorSetHash(set);
   if (computed != set.content_hash()) {
-    return Status::InvalidArgument("tensor blob: content hash mismatch (stored " +
-                                   HashHex(set.content_hash()) + ", computed " +
-                                   HashHex(computed) + "): corrupted data");
+    return Status::InvalidArgument("tensor blob: content hash mismatch (stored " + HashHex(set.content_hash()) +
+                                   ", computed " + HashHex(computed) + "): corrupted data");
   }
   NamedTensors out;
   out.reserve(static_cast<size_t>(set.tensors_size()));
   for (const blob::TensorRecord& record : set.tensors()) {
     torch::Dtype dtype;
     if (!DtypeFromName(record.dtype(), &dtype)) {
-      return Status::InvalidArgument("tensor blob: '" + record.name() + "' has unknown dtype '" +
-                                     record.dtype() + "'");
+      return Status::InvalidArgument("tensor blob: '" + record.name() + "' has unknown dtype '" + record.dtype() + "'");
     }
     std::vector<int64_t> shape(record.shape().begin(), record.shape().end());
     uint64_t numel = 1;
     for (int64_t d : shape) {
       if (d < 0) {
-        return Status::InvalidArgument("tensor blob: '" + record.name() + "' has negative shape " +
-                                       ShapeString(shape));
+        return Status::InvalidArgument("tensor blob: '" + record.name() + "' has negative shape " + ShapeString(shape));
       }
       // Checked: a forged shape whose product wraps around would pass the
       // size comparison below and make torch::empty allocate the impossible.
@@ -111,13 +105,12 @@ Result<NamedTensors> DecodeTensors(const void* data, size_t size,
     }
     uint64_t expected = 0;
     if (__builtin_mul_overflow(numel, static_cast<uint64_t>(c10::elementSize(dtype)), &expected)) {
-      return Status::InvalidArgument("tensor blob: '" + record.name() + "' shape " + ShapeString(shape) +
-                                     " overflows");
+      return Status::InvalidArgument("tensor blob: '" + record.name() + "' shape " + ShapeString(shape) + " overflows");
     }
     if (expected != record.data().size()) {
-      return Status::InvalidArgument("tensor blob: '" + record.name() + "' " + record.dtype() +
-                                     ShapeString(shape) + " needs " + std::to_string(expected) +
-                                     " bytes, has " + std::to_string(record.data().size()));
+      return Status::InvalidArgument("tensor blob: '" + record.name() + "' " + record.dtype() + ShapeString(shape) +
+                                     " needs " + std::to_string(expected) + " bytes, has " +
+                                     std::to_string(record.data().size()));
     }
     torch::Tensor t = torch::empty(shape, torch::TensorOptions().dtype(dtype));
     if (expected > 0) std::memcpy(t.data_ptr(), record.data().data(), expected);
@@ -153,23 +146,21 @@ Status LoadIntoModule(const NamedTensors& tensors, torch::nn::Module* module, bo
   for (const auto& [name, tensor] : tensors) {
     auto it = targets.find(name);
     if (it == targets.end()) {
-      return Status::InvalidArgument("LoadIntoModule: module has no parameter or buffer '" +
-                                     name + "'");
+      return Status::InvalidArgument("LoadIntoModule: module has no parameter or buffer '" + name + "'");
     }
     const torch::Tensor& target = it->second;
     if (target.sizes() != tensor.sizes() || target.scalar_type() != tensor.scalar_type()) {
       return Status::InvalidArgument(
           "LoadIntoModule: '" + name + "' is " + std::string(c10::toString(tensor.scalar_type())) +
-          ShapeString(tensor.sizes().vec()) + ", module has " +
-          std::string(c10::toString(target.scalar_type())) + ShapeString(target.sizes().vec()));
+          ShapeString(tensor.sizes().vec()) + ", module has " + std::string(c10::toString(target.scalar_type())) +
+          ShapeString(target.sizes().vec()));
     }
     by_name[name] = &tensor;
   }
   if (require_all) {
     for (const auto& item : module->named_parameters(true)) {
       if (by_name.count(item.key()) == 0) {
-        return Status::InvalidArgument("LoadIntoModule: parameter '" + item.key() +
-                                       "' missing from the tensors");
+        return Status::InvalidArgument("LoadIntoModule: parameter '" + item.key() + "' missing from the tensors");
       }
     }
   }
@@ -178,12 +169,9 @@ Status LoadIntoModule(const NamedTensors& tensors, torch::nn::Module* module, bo
   return Status::Ok();
 }
 
-void WriteBlobFile(const std::string& path, const TensorBlob& blob) {
-  WriteFileAtomic(path, blob.bytes);
-}
+void WriteBlobFile(const std::string& path, const TensorBlob& blob) { WriteFileAtomic(path, blob.bytes); }
 
-Result<NamedTensors> ReadBlobFile(const std::string& path,
-                                  std::map<std::string, std::string>* meta) {
+Result<NamedTensors> ReadBlobFile(const std::string& path, std::map<std::string, std::string>* meta) {
   Result<std::string> bytes = ReadFile(path);
   if (!bytes.ok()) return bytes.status();
   Result<NamedTensors> tensors = DecodeTensors(bytes->data(), bytes->size(), meta);

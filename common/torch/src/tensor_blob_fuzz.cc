@@ -27,7 +27,7 @@ namespace {
 
 using lift::testing::Require;
 
-constexpr const char* kDtypeNames[] = {"float32", "float64", "float16", "bfloat16", "int64", "int32",
+constexpr const char* kDtypeNames[] = {"float32", "float64", "float16", "bfloat16", "int64",     "int32",
                                        "int16",   "int8",    "uint8",   "bool",     "complex64", ""};
 
 std::string BuildSet(FuzzedDataProvider& in) {
@@ -41,8 +41,7 @@ std::string BuildSet(FuzzedDataProvider& in) {
     for (int d = 0; d < dims; ++d) {
       // Mostly small dimensions (so some records are consistent), sometimes
       // anything (negative, huge, products that wrap around).
-      r->add_shape(in.ConsumeBool() ? in.ConsumeIntegralInRange<int64_t>(0, 8)
-                                    : in.ConsumeIntegral<int64_t>());
+      r->add_shape(in.ConsumeBool() ? in.ConsumeIntegralInRange<int64_t>(0, 8) : in.ConsumeIntegral<int64_t>());
     }
     r->set_data(in.ConsumeRandomLengthString(512));
   }

@@ -74,9 +74,7 @@ TEST(TensorBlob, ForgedShapesAreRefusedNotAllocated) {
   // The product of these dims wraps around to 0 in 64 bits: unchecked, the
   // empty data "matched" and torch::empty tried to allocate 2^64 floats.
   for (const std::vector<int64_t>& shape :
-       std::vector<std::vector<int64_t>>{{int64_t{1} << 33, int64_t{1} << 31},
-                                         {int64_t{1} << 62, 8},
-                                         {-1, 4}}) {
+       std::vector<std::vector<int64_t>>{{int64_t{1} << 33, int64_t{1} << 31}, {int64_t{1} << 62, 8}, {-1, 4}}) {
     const std::string blob = ForgedTensorSet("w", "float32", shape, "");
     Result<NamedTensors> back = DecodeTensors(blob.data(), blob.size());
     ASSERT_FALSE(back.ok());
@@ -124,15 +122,12 @@ TEST(TensorBlob, LoadRejectsUnknownNameAndWrongShapeWithoutTouchingTheModule) {
   EXPECT_NE(s.message().find("fc1.weight"), std::string::npos) << s.ToString();
   EXPECT_TRUE(torch::equal(net.fc2->weight, before));
   EXPECT_TRUE(LoadIntoModule({{"nope", torch::zeros({1})}}, &net, false).IsInvalidArgument());
-  EXPECT_TRUE(
-      LoadIntoModule({{"fc2.weight", torch::zeros({2, 8}, torch::kFloat64)}}, &net, false)
-          .IsInvalidArgument());
+  EXPECT_TRUE(LoadIntoModule({{"fc2.weight", torch::zeros({2, 8}, torch::kFloat64)}}, &net, false).IsInvalidArgument());
 }
 
 TEST(TensorBlob, BlobFilesRoundTripAndReportThePath) {
-  const std::string dir = (std::filesystem::temp_directory_path() /
-                           ("lift_blob_test_" + std::to_string(getpid())))
-                              .string();
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("lift_blob_test_" + std::to_string(getpid()))).string();
   const std::string path = dir + "/w.blob";
   const TensorBlob blob = EncodeTensors({{"x", torch::arange(100, torch::kFloat32)}}, {{"k", "v"}});
   WriteBlobFile(path, blob);

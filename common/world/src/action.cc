@@ -22,9 +22,8 @@ uint16_t EncodeAction(const Action& a) {
   int flat = 0;
   for (int i = 0; i < kNumActionHeads; ++i) {
     if (v[i] >= sizes[i]) {
-      throw std::out_of_range("action head '" + ActionHeadNames()[i] + "' = " +
-                              std::to_string(v[i]) + " out of range [0, " +
-                              std::to_string(sizes[i]) + ")");
+      throw std::out_of_range("action head '" + ActionHeadNames()[i] + "' = " + std::to_string(v[i]) +
+                              " out of range [0, " + std::to_string(sizes[i]) + ")");
     }
     flat = flat * sizes[i] + v[i];
   }
@@ -58,9 +57,8 @@ std::string ActionToString(const Action& a) {
   auto pick = [](const char* const* names, int n, int v) -> std::string {
     return v < n ? names[v] : std::to_string(v) + "?";
   };
-  return "move=" + pick(kMove, 5, a.move) + " jump=" + std::to_string(a.jump) +
-         " yaw=" + pick(kYaw, 3, a.yaw) + " pitch=" + pick(kPitch, 3, a.pitch) +
-         " functional=" + pick(kFunc, 3, a.functional);
+  return "move=" + pick(kMove, 5, a.move) + " jump=" + std::to_string(a.jump) + " yaw=" + pick(kYaw, 3, a.yaw) +
+         " pitch=" + pick(kPitch, 3, a.pitch) + " functional=" + pick(kFunc, 3, a.functional);
 }
 
 }  // namespace lift::world

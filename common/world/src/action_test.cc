@@ -49,8 +49,7 @@ TEST(Action, BadComponentsAndIndicesAreErrors) {
 }
 
 TEST(Action, ToString) {
-  EXPECT_EQ(ActionToString(Action{1, 1, 2, 0, 1}),
-            "move=forward jump=1 yaw=right pitch=none functional=attack");
+  EXPECT_EQ(ActionToString(Action{1, 1, 2, 0, 1}), "move=forward jump=1 yaw=right pitch=none functional=attack");
 }
 
 TEST(Setups, NamesRoundTripAndInstructions) {
@@ -96,10 +95,8 @@ TEST(Setups, BiomesAndTimeOfDayFollowThePaper) {
 }
 
 TEST(Setups, SeedTable) {
-  EXPECT_EQ(TrainingWorldSeeds(1, Setup::kMilkCow),
-            (std::vector<uint32_t>{171529, 167223, 177048, 159010, 148055}));
-  EXPECT_EQ(TrainingWorldSeeds(2, Setup::kKillZombie),
-            (std::vector<uint32_t>{189255, 172172, 195815, 144565, 131018}));
+  EXPECT_EQ(TrainingWorldSeeds(1, Setup::kMilkCow), (std::vector<uint32_t>{171529, 167223, 177048, 159010, 148055}));
+  EXPECT_EQ(TrainingWorldSeeds(2, Setup::kKillZombie), (std::vector<uint32_t>{189255, 172172, 195815, 144565, 131018}));
   EXPECT_EQ(TrainingWorldSeeds(3, Setup::kCollectLogs),
             (std::vector<uint32_t>{168267, 143566, 142612, 145890, 121242}));
   EXPECT_THROW(TrainingWorldSeeds(0, Setup::kMilkCow), std::invalid_argument);

@@ -6,8 +6,7 @@
 
 namespace lift::world {
 
-EmbeddedEnvironments::EmbeddedEnvironments(int num_envs, const WorldOptions& options)
-    : options_(options) {
+EmbeddedEnvironments::EmbeddedEnvironments(int num_envs, const WorldOptions& options) : options_(options) {
   if (num_envs < 1) throw std::invalid_argument("environments: num_envs must be >= 1");
   if (Status s = options.Validate(); !s.ok()) throw std::invalid_argument("world: " + s.message());
   const size_t frame_bytes = static_cast<size_t>(options.height) * options.width * 3;

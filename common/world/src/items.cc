@@ -6,36 +6,31 @@ namespace lift::world {
 namespace {
 
 const std::vector<std::string>& BlockNames() {
-  static const std::vector<std::string> v = {"air",   "grass_block", "dirt",       "stone",
-                                             "sand",  "water",       "log",        "leaves",
-                                             "flower", "tall_grass", "wheat",      "sunflower"};
+  static const std::vector<std::string> v = {"air", "grass_block", "dirt",   "stone",      "sand",  "water",
+                                             "log", "leaves",      "flower", "tall_grass", "wheat", "sunflower"};
   return v;
 }
 const std::vector<std::string>& BlockDisplayNames() {
-  static const std::vector<std::string> v = {"air",    "grass block", "dirt",  "stone",
-                                             "sand",   "water",       "wood",  "leaves",
-                                             "flower", "grass",       "wheat", "sunflower"};
+  static const std::vector<std::string> v = {"air",  "grass block", "dirt",   "stone", "sand",  "water",
+                                             "wood", "leaves",      "flower", "grass", "wheat", "sunflower"};
   return v;
 }
 const std::vector<std::string>& ItemNames() {
   static const std::vector<std::string> v = {
-      "none",   "bucket",      "milk_bucket", "water_bucket", "shears",    "diamond_sword",
-      "wool",   "raw_chicken", "feather",     "beef",         "leather",   "mutton",
-      "porkchop", "log",       "string",      "spider_eye",   "rotten_flesh", "dirt",
-      "sand",   "wheat",       "flower",      "wheat_seeds"};
+      "none",         "bucket", "milk_bucket", "water_bucket", "shears",   "diamond_sword", "wool",   "raw_chicken",
+      "feather",      "beef",   "leather",     "mutton",       "porkchop", "log",           "string", "spider_eye",
+      "rotten_flesh", "dirt",   "sand",        "wheat",        "flower",   "wheat_seeds"};
   return v;
 }
 const std::vector<std::string>& ItemDisplayNames() {
   static const std::vector<std::string> v = {
-      "nothing", "bucket",      "milk bucket", "water bucket", "shears",     "diamond sword",
-      "wool",    "raw chicken", "feather",     "beef",         "leather",    "mutton",
-      "porkchop", "log",        "string",      "spider eye",   "rotten flesh", "dirt",
-      "sand",    "wheat",       "flower",      "wheat seeds"};
+      "nothing",      "bucket", "milk bucket", "water bucket", "shears",   "diamond sword", "wool",   "raw chicken",
+      "feather",      "beef",   "leather",     "mutton",       "porkchop", "log",           "string", "spider eye",
+      "rotten flesh", "dirt",   "sand",        "wheat",        "flower",   "wheat seeds"};
   return v;
 }
 const std::vector<std::string>& SpeciesNames() {
-  static const std::vector<std::string> v = {"cow",   "sheep",  "chicken", "pig",
-                                             "horse", "spider", "zombie"};
+  static const std::vector<std::string> v = {"cow", "sheep", "chicken", "pig", "horse", "spider", "zombie"};
   return v;
 }
 
@@ -65,9 +60,7 @@ const std::string& BlockDisplayName(Block b) { return At(BlockDisplayNames(), b)
 const std::string& ItemDisplayName(Item i) { return At(ItemDisplayNames(), i); }
 Block ParseBlock(const std::string& name) { return ParseName<Block>(BlockNames(), name, "block"); }
 Item ParseItem(const std::string& name) { return ParseName<Item>(ItemNames(), name, "item"); }
-Species ParseSpecies(const std::string& name) {
-  return ParseName<Species>(SpeciesNames(), name, "species");
-}
+Species ParseSpecies(const std::string& name) { return ParseName<Species>(SpeciesNames(), name, "species"); }
 
 bool IsSolid(Block b) {
   switch (b) {
@@ -76,16 +69,13 @@ bool IsSolid(Block b) {
     case Block::kStone:
     case Block::kSand:
     case Block::kLog:
-    case Block::kLeaves:
-      return true;
-    default:
-      return false;
+    case Block::kLeaves: return true;
+    default: return false;
   }
 }
 
 bool IsPlant(Block b) {
-  return b == Block::kFlower || b == Block::kTallGrass || b == Block::kWheat ||
-         b == Block::kSunflower;
+  return b == Block::kFlower || b == Block::kTallGrass || b == Block::kWheat || b == Block::kSunflower;
 }
 
 bool IsHostile(Species s) { return s == Species::kSpider || s == Species::kZombie; }

@@ -73,8 +73,7 @@ TEST_F(Tool, RenderWritesPngsAtBothSizes) {
   lift::image::ReadPng(dir_ + "/a.png", &h, &w);
   EXPECT_EQ(h, 64);
   EXPECT_EQ(w, 64);
-  ASSERT_EQ(RunCommand(Binary() + " render --setup milk_cow --size 160x256 --out " + dir_ + "/b.png", &out), 0)
-      << out;
+  ASSERT_EQ(RunCommand(Binary() + " render --setup milk_cow --size 160x256 --out " + dir_ + "/b.png", &out), 0) << out;
   lift::image::ReadPng(dir_ + "/b.png", &h, &w);
   EXPECT_EQ(h, 160);
   EXPECT_EQ(w, 256);

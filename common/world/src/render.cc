@@ -23,8 +23,17 @@ constexpr float kVFovDeg = 70.0f;  // vertical field of view (Minecraft default)
 constexpr int kMaxSprites = kMaxEntities + kMaxItems + kMaxParticles;
 constexpr int kMaxWords = 4;  // 256 rows
 
-enum FaceKind { kFaceTop = 0, kFaceSideZ, kFaceSideX, kFaceBottom, kFaceStripZ, kFaceStripX,
-                kFaceStripeZ, kFaceStripeX, kNumFaceKinds };
+enum FaceKind {
+  kFaceTop = 0,
+  kFaceSideZ,
+  kFaceSideX,
+  kFaceBottom,
+  kFaceStripZ,
+  kFaceStripX,
+  kFaceStripeZ,
+  kFaceStripeX,
+  kNumFaceKinds
+};
 constexpr int kTintLevels = 4;
 constexpr int kFogLevels = 16;
 
@@ -51,14 +60,14 @@ struct Frame {
 
 struct SpriteInst {
   float depth;
-  float left;     // screen x of the left edge
-  float width;    // pixels
-  float top, bot; // screen rows
-  int c0, c1;     // inclusive column range
+  float left;      // screen x of the left edge
+  float width;     // pixels
+  float top, bot;  // screen rows
+  int c0, c1;      // inclusive column range
   const Sprite* sprite;
   bool flip;
-  uint8_t tint;   // 0 none, 1 hurt red, 2 dying red
-  uint32_t solid; // != 0: draw a solid colour (particles)
+  uint8_t tint;    // 0 none, 1 hurt red, 2 dying red
+  uint32_t solid;  // != 0: draw a solid colour (particles)
   Color light;
 };
 
@@ -96,8 +105,7 @@ inline uint8_t ToByte(float v) {
 }
 
 inline uint32_t Pack(const Color& c) {
-  return (static_cast<uint32_t>(ToByte(c.r)) << 16) | (static_cast<uint32_t>(ToByte(c.g)) << 8) |
-         ToByte(c.b);
+  return (static_cast<uint32_t>(ToByte(c.r)) << 16) | (static_cast<uint32_t>(ToByte(c.g)) << 8) | ToByte(c.b);
 }
 
 // Fills the free rows of [ra, rb) with one packed 0xRRGGBB colour.
@@ -193,14 +201,38 @@ struct TerrainPalette {
           Color base;
           float k;
           switch (face) {
-            case kFaceTop: base = BlockTop(block); k = 1.0f; break;
-            case kFaceSideZ: base = BlockSide(block); k = 0.86f; break;
-            case kFaceSideX: base = BlockSide(block); k = 0.74f; break;
-            case kFaceBottom: base = BlockSide(block); k = 0.55f; break;
-            case kFaceStripZ: base = BlockTop(block); k = 0.86f; break;
-            case kFaceStripX: base = BlockTop(block); k = 0.74f; break;
-            case kFaceStripeZ: base = {78, 58, 34}; k = 0.86f; break;
-            default: base = {78, 58, 34}; k = 0.74f; break;
+            case kFaceTop:
+              base = BlockTop(block);
+              k = 1.0f;
+              break;
+            case kFaceSideZ:
+              base = BlockSide(block);
+              k = 0.86f;
+              break;
+            case kFaceSideX:
+              base = BlockSide(block);
+              k = 0.74f;
+              break;
+            case kFaceBottom:
+              base = BlockSide(block);
+              k = 0.55f;
+              break;
+            case kFaceStripZ:
+              base = BlockTop(block);
+              k = 0.86f;
+              break;
+            case kFaceStripX:
+              base = BlockTop(block);
+              k = 0.74f;
+              break;
+            case kFaceStripeZ:
+              base = {78, 58, 34};
+              k = 0.86f;
+              break;
+            default:
+              base = {78, 58, 34};
+              k = 0.74f;
+              break;
           }
           for (int t = 0; t < kTintLevels; ++t) {
             const float tint = 1.0f - amp * 0.5f + amp * t / (kTintLevels - 1.0f);
@@ -290,8 +322,8 @@ void DrawSprite(const Frame& f, ColumnMask& m, int col, const SpriteInst& si) {
 }
 
 // Plant billboard at the cell centre, facing the camera.
-void DrawPlant(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run& run, float t,
-               float dirx, float dirz) {
+void DrawPlant(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run& run, float t, float dirx,
+               float dirz) {
   const float px = f.ex + dirx * t - (ix + 0.5f), pz = f.ez + dirz * t - (iz + 0.5f);
   const float u = px * f.drx + pz * f.drz + 0.5f;
   if (u < 0 || u >= 1 || t < 0.2f) return;
@@ -320,8 +352,8 @@ void DrawPlant(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run
   DrawSprite(f, m, col, si);
 }
 
-void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run& seg,
-               const uint8_t* voxels, float t0, float inv_t0, bool side_x, float hit, int fog) {
+void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run& seg, const uint8_t* voxels, float t0,
+               float inv_t0, bool side_x, float hit, int fog) {
   const WorldState& s = *f.s;
   const int face = side_x ? kFaceSideX : kFaceSideZ;
   // Texture coordinate across the face (world coordinates are >= 0 here).
@@ -340,14 +372,13 @@ void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run
       FillSpan(f, m, col, ra, RowStart(top + scale * 0.28f),
                TerrainColor(f, block, side_x ? kFaceStripX : kFaceStripZ, tint, fog));
     }
-    const bool stripe = block == Block::kLog && hit_u * 4.0f - static_cast<float>(static_cast<int>(hit_u * 4.0f)) < 0.3f;
-    const uint32_t color =
-        TerrainColor(f, block, stripe ? (side_x ? kFaceStripeX : kFaceStripeZ) : face, tint, fog);
+    const bool stripe =
+        block == Block::kLog && hit_u * 4.0f - static_cast<float>(static_cast<int>(hit_u * 4.0f)) < 0.3f;
+    const uint32_t color = TerrainColor(f, block, stripe ? (side_x ? kFaceStripeX : kFaceStripeZ) : face, tint, fog);
     const bool dug = s.dig_progress > 0 && s.dig_x == ix && s.dig_y == v && s.dig_z == iz;
     if (dug) {
       // Crack overlay: darken the crack texels of the current stage.
-      const Sprite& crack =
-          CrackSprite(1 + (s.dig_progress * 4 - 1) / std::max(1, World::DigHitsNeeded(block)));
+      const Sprite& crack = CrackSprite(1 + (s.dig_progress * 4 - 1) / std::max(1, World::DigHitsNeeded(block)));
       const int tx = std::min(7, static_cast<int>(hit_u * 8));
       const uint32_t dark = (color >> 2) & 0x3F3F3Fu;
       const int a = std::max(ra, 0), b = std::min(rb, f.h);
@@ -372,8 +403,8 @@ void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run
 void BuildSprites(const Frame& f, SpriteInst* out, int* n, int only_entity = -1) {
   const WorldState& s = *f.s;
   int count = 0;
-  auto add = [&](float wx, float wy, float wz, float width, float height, const Sprite* sp,
-                 bool flip, uint8_t tint, uint32_t solid, const Color& light) {
+  auto add = [&](float wx, float wy, float wz, float width, float height, const Sprite* sp, bool flip, uint8_t tint,
+                 uint32_t solid, const Color& light) {
     if (count >= kMaxSprites) return;
     const float vx = wx - f.ex, vz = wz - f.ez;
     const float depth = vx * f.dfx + vz * f.dfz;
@@ -439,9 +470,18 @@ void BuildSprites(const Frame& f, SpriteInst* out, int* n, int only_entity = -1)
     uint32_t color;
     float size;
     switch (p.kind) {
-      case 0: color = 0xFFE0E0E0u; size = 0.16f + 0.02f * p.age; break;  // smoke
-      case 1: color = 0xFF5A3E22u; size = 0.12f; break;                   // wood bits
-      default: color = 0xFFF8F8F8u; size = 0.10f; break;                  // milk
+      case 0:
+        color = 0xFFE0E0E0u;
+        size = 0.16f + 0.02f * p.age;
+        break;  // smoke
+      case 1:
+        color = 0xFF5A3E22u;
+        size = 0.12f;
+        break;  // wood bits
+      default:
+        color = 0xFFF8F8F8u;
+        size = 0.10f;
+        break;  // milk
     }
     // World-square particles (pixels are not square at every size).
     add(p.x, p.y, p.z, size, size * f.fx / f.fy, &PuffSprite(), false, 0, color, f.ent_light);
@@ -459,9 +499,7 @@ void BuildSprites(const Frame& f, SpriteInst* out, int* n, int only_entity = -1)
   *n = count;
 }
 
-
-void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sprites,
-                  const uint32_t* sky) {
+void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sprites, const uint32_t* sky) {
   const WorldState& s = *f.s;
   ColumnMask m;
   m.Init(f.h);
@@ -736,8 +774,7 @@ std::optional<std::array<int, 4>> ProjectEntity(const WorldState& s, int index) 
   BuildSprites(f, sprites, &n, index);
   if (n == 0) return std::nullopt;
   const SpriteInst& si = sprites[0];
-  std::array<int, 4> box{std::max(0, static_cast<int>(std::floor(si.left))),
-                         std::max(0, RowStart(si.top)),
+  std::array<int, 4> box{std::max(0, static_cast<int>(std::floor(si.left))), std::max(0, RowStart(si.top)),
                          std::min(f.w, static_cast<int>(std::ceil(si.left + si.width))),
                          std::min(f.h, RowStart(si.bot))};
   if (box[0] >= box[2] || box[1] >= box[3]) return std::nullopt;

@@ -41,8 +41,8 @@ Rgb Lit(Rgb c, bool night) {
 // One characteristic sprite colour per species (sprites.cc palette).
 Rgb Signature(Species s) {
   switch (s) {
-    case Species::kCow: return {78, 52, 34};      // dark brown hide
-    case Species::kSheep: return {238, 238, 235}; // white wool
+    case Species::kCow: return {78, 52, 34};       // dark brown hide
+    case Species::kSheep: return {238, 238, 235};  // white wool
     case Species::kChicken: return {238, 238, 235};
     case Species::kPig: return {242, 150, 168};
     case Species::kHorse: return {176, 112, 56};
@@ -73,7 +73,8 @@ TEST(Render, BothSizesProduceFullFrames) {
         EXPECT_GT(top[2], 200);
       }
       // Green ground below the horizon.
-      const int greens = Count(f, w, 0, h / 2, w, h * 3 / 4, [](const uint8_t* p) { return p[1] > p[0] && p[1] > p[2]; });
+      const int greens =
+          Count(f, w, 0, h / 2, w, h * 3 / 4, [](const uint8_t* p) { return p[1] > p[0] && p[1] > p[2]; });
       EXPECT_GT(greens, w * h / 16);
       // The hotbar's grey border at the bottom.
       const int sc = std::max(1, std::min(h, w) / 64);
@@ -126,10 +127,10 @@ TEST(Render, TargetVisibleInTheFirstFrameDayAndNight) {
         const auto box = world.EntityScreenBox(target);
         ASSERT_TRUE(box.has_value()) << SetupName(setup) << " seed " << seeds[i];
         const bool night = SetupIsNight(setup);
-        const int n = Count(f, w, (*box)[0], (*box)[1], (*box)[2], (*box)[3], Near(Lit(Signature(e.species), night), 8));
-        EXPECT_GE(n, h == 64 ? 2 : 8) << SetupName(setup) << " seed " << seeds[i] << " " << h << "x" << w
-                                      << " box " << (*box)[0] << "," << (*box)[1] << "-" << (*box)[2] << ","
-                                      << (*box)[3];
+        const int n =
+            Count(f, w, (*box)[0], (*box)[1], (*box)[2], (*box)[3], Near(Lit(Signature(e.species), night), 8));
+        EXPECT_GE(n, h == 64 ? 2 : 8) << SetupName(setup) << " seed " << seeds[i] << " " << h << "x" << w << " box "
+                                      << (*box)[0] << "," << (*box)[1] << "-" << (*box)[2] << "," << (*box)[3];
         if (e.species == Species::kSpider && h > 64) {
           // Glowing red eyes, not darkened at night.
           const int eyes = Count(f, w, (*box)[0], (*box)[1], (*box)[2], (*box)[3], Near({255, 32, 32}, 8));
@@ -201,9 +202,10 @@ TEST(Render, HitFlashesRed) {
     const int red = Count(f, 64, 0, 0, 64, 54, Reddish);
     EXPECT_GE(red, 5) << "frame " << run.event_step + k;
   }
-  EXPECT_EQ(Count(run.frames[run.event_step - 1], 64, 0, 0, 64, 54, [&](const uint8_t* p) {
-              return Reddish(p) && p[1] > 60;  // pink-red of a flashing white sheep
-            }),
+  EXPECT_EQ(Count(run.frames[run.event_step - 1], 64, 0, 0, 64, 54,
+                  [&](const uint8_t* p) {
+                    return Reddish(p) && p[1] > 60;  // pink-red of a flashing white sheep
+                  }),
             0);
   (void)target;
 }

@@ -66,10 +66,8 @@ SceneDescription Describe(const WorldState& s) {
   for (int i = 0; i <= n; ++i) {
     const float yaw = (a.yaw_deg - kLidarHalfAngleDeg + i * kLidarStepDeg) * kDegToRad;
     for (int j = 0; j <= n; ++j) {
-      const float pitch = std::clamp(a.pitch_deg - kLidarHalfAngleDeg + j * kLidarStepDeg, -89.0f, 89.0f) *
-                          kDegToRad;
-      const float dx = std::sin(yaw) * std::cos(pitch), dy = std::sin(pitch),
-                  dz = std::cos(yaw) * std::cos(pitch);
+      const float pitch = std::clamp(a.pitch_deg - kLidarHalfAngleDeg + j * kLidarStepDeg, -89.0f, 89.0f) * kDegToRad;
+      const float dx = std::sin(yaw) * std::cos(pitch), dy = std::sin(pitch), dz = std::cos(yaw) * std::cos(pitch);
       const RayHit h = CastRay(s, {ox, oy, oz, dx, dy, dz});
       if (h.entity >= 0) {
         const int sp = static_cast<int>(s.entities[h.entity].species);
@@ -83,15 +81,13 @@ SceneDescription Describe(const WorldState& s) {
   for (int b = 1; b < kNumBlocks; ++b) {
     if (block_rays[b] > 0) blocks.push_back(b);
   }
-  std::stable_sort(blocks.begin(), blocks.end(),
-                   [&](int x, int y) { return block_rays[x] > block_rays[y]; });
+  std::stable_sort(blocks.begin(), blocks.end(), [&](int x, int y) { return block_rays[x] > block_rays[y]; });
   for (int b : blocks) d.blocks_seen.push_back(BlockDisplayName(static_cast<Block>(b)));
   std::vector<int> species;
   for (int sp = 0; sp < kNumSpecies; ++sp) {
     if (species_dist[sp] < 1e8f) species.push_back(sp);
   }
-  std::stable_sort(species.begin(), species.end(),
-                   [&](int x, int y) { return species_dist[x] < species_dist[y]; });
+  std::stable_sort(species.begin(), species.end(), [&](int x, int y) { return species_dist[x] < species_dist[y]; });
   for (int sp : species) {
     d.entities_faced.push_back(SpeciesName(static_cast<Species>(sp)));
     d.entity_distances.push_back(species_dist[sp]);
@@ -103,8 +99,8 @@ SceneDescription Describe(const WorldState& s) {
 }
 
 std::string SceneDescription::ToPrompt() const {
-  return "You see blocks of " + Join(blocks_seen) + ".\nYou face entities of " + Join(entities_faced) +
-         ".\nYou have " + WithArticle(item_in_hand) + " in your hand.";
+  return "You see blocks of " + Join(blocks_seen) + ".\nYou face entities of " + Join(entities_faced) + ".\nYou have " +
+         WithArticle(item_in_hand) + " in your hand.";
 }
 
 }  // namespace lift::world

@@ -52,11 +52,11 @@ Item TaskItem(Setup task) {
 // the kill / break threshold).
 int NearMissHits(Setup task) {
   switch (task) {
-    case Setup::kShearSheep: return 3;   // shears deal 1
-    case Setup::kKillCow: return 1;      // 7 < 10
-    case Setup::kKillSheep: return 1;    // 7 < 8
-    case Setup::kKillSpider: return 2;   // 14 < 16
-    case Setup::kKillZombie: return 2;   // 14 < 20
+    case Setup::kShearSheep: return 3;  // shears deal 1
+    case Setup::kKillCow: return 1;     // 7 < 10
+    case Setup::kKillSheep: return 1;   // 7 < 8
+    case Setup::kKillSpider: return 2;  // 14 < 16
+    case Setup::kKillZombie: return 2;  // 14 < 20
     default: return 0;
   }
 }
@@ -86,13 +86,13 @@ struct ScriptedAgent::Impl {
   // Progress tracking.
   float last_x = 0, last_z = 0;
   int stuck = 0;
-  int hits = 0;          // near-miss: landed hits
-  int dig_burst = 0;     // near-miss logs: hits in the current burst
-  int dig_rest = 0;      // near-miss logs: rest steps left
+  int hits = 0;       // near-miss: landed hits
+  int dig_burst = 0;  // near-miss logs: hits in the current burst
+  int dig_rest = 0;   // near-miss logs: rest steps left
   // Play state.
   enum class Mode { kExplore, kApproach, kLook, kIdle, kDig } mode = Mode::kExplore;
   int mode_left = 0;
-  int focus = -1;        // entity index for kApproach
+  int focus = -1;  // entity index for kApproach
   int turn_left = 0;
   uint8_t turn_dir = 0;
   bool interact_attack = true;
@@ -172,7 +172,6 @@ struct ScriptedAgent::Impl {
 
   // Nearest dropped item of the given type, -1 if none.
   static int FindItem(const World& w, Item item) { return NearestItem(w, 1e4f, item); }
-
 
   // Goes to a dropped item. Within the pickup magnet radius the item flies
   // to the agent: just wait, camera level.
@@ -254,8 +253,7 @@ struct ScriptedAgent::Impl {
     Approach(w, aim, stop, a);
     const CrosshairHit hit = w.Crosshair();
     const bool on_target = hit.kind == CrosshairHit::Kind::kEntity && hit.entity == target;
-    if (!on_target && std::fabs(aim.yaw_err) <= kYawStepDeg * 0.5f && aim.dist < 3.2f &&
-        a->move == kMoveNoop) {
+    if (!on_target && std::fabs(aim.yaw_err) <= kYawStepDeg * 0.5f && aim.dist < 3.2f && a->move == kMoveNoop) {
       // Aimed but the ray passes beside it: side-step towards the centre line.
       a->move = aim.yaw_err >= 0 ? kMoveRight : kMoveLeft;
     }
@@ -346,11 +344,16 @@ struct ScriptedAgent::Impl {
   void Play(const World& w, Action* a) {
     if (mode_left <= 0) {
       const float r = rng.Uniform();
-      if (r < 0.25f) mode = Mode::kExplore;
-      else if (r < 0.75f) mode = Mode::kApproach;
-      else if (r < 0.85f) mode = Mode::kLook;
-      else if (r < 0.95f) mode = Mode::kDig;
-      else mode = Mode::kIdle;
+      if (r < 0.25f)
+        mode = Mode::kExplore;
+      else if (r < 0.75f)
+        mode = Mode::kApproach;
+      else if (r < 0.85f)
+        mode = Mode::kLook;
+      else if (r < 0.95f)
+        mode = Mode::kDig;
+      else
+        mode = Mode::kIdle;
       mode_left = 20 + rng.Int(40);
       interact_attack = rng.Chance(0.5f);
       focus = mode == Mode::kApproach ? PlayFocus(w) : -1;
@@ -458,9 +461,7 @@ struct ScriptedAgent::Impl {
   uint16_t Act(const World& w) {
     Action a;
     switch (kind) {
-      case AgentKind::kPlay:
-        Play(w, &a);
-        break;
+      case AgentKind::kPlay: Play(w, &a); break;
       case AgentKind::kDemo:
       case AgentKind::kNearMiss:
         if (task == Setup::kCollectLogs) {

@@ -28,16 +28,14 @@ const std::vector<std::vector<uint32_t>>& SeedTable() {
 }  // namespace
 
 const std::vector<std::string>& SetupNames() {
-  static const std::vector<std::string> names = {
-      "milk_cow", "shear_sheep", "hunt_chicken", "collect_logs",
-      "kill_cow", "kill_sheep",  "kill_spider",  "kill_zombie"};
+  static const std::vector<std::string> names = {"milk_cow", "shear_sheep", "hunt_chicken", "collect_logs",
+                                                 "kill_cow", "kill_sheep",  "kill_spider",  "kill_zombie"};
   return names;
 }
 
 const std::vector<Setup>& AllSetups() {
-  static const std::vector<Setup> all = {
-      Setup::kMilkCow, Setup::kShearSheep, Setup::kHuntChicken, Setup::kCollectLogs,
-      Setup::kKillCow, Setup::kKillSheep,  Setup::kKillSpider,  Setup::kKillZombie};
+  static const std::vector<Setup> all = {Setup::kMilkCow, Setup::kShearSheep, Setup::kHuntChicken, Setup::kCollectLogs,
+                                         Setup::kKillCow, Setup::kKillSheep,  Setup::kKillSpider,  Setup::kKillZombie};
   return all;
 }
 
@@ -79,19 +77,14 @@ std::string BiomeName(Biome biome) {
   return "unknown";
 }
 
-Biome SetupBiome(Setup setup) {
-  return setup == Setup::kCollectLogs ? Biome::kForest : Biome::kSunflowerPlains;
-}
+Biome SetupBiome(Setup setup) { return setup == Setup::kCollectLogs ? Biome::kForest : Biome::kSunflowerPlains; }
 
-bool SetupIsNight(Setup setup) {
-  return setup == Setup::kKillSpider || setup == Setup::kKillZombie;
-}
+bool SetupIsNight(Setup setup) { return setup == Setup::kKillSpider || setup == Setup::kKillZombie; }
 
 const std::vector<uint32_t>& TrainingWorldSeeds(int training_seed, Setup setup) {
   (void)SetupName(setup);  // validates the enum value
   if (training_seed < 1 || training_seed > 3) {
-    throw std::invalid_argument("training seed must be 1, 2 or 3, got " +
-                                std::to_string(training_seed));
+    throw std::invalid_argument("training seed must be 1, 2 or 3, got " + std::to_string(training_seed));
   }
   return SeedTable()[training_seed - 1];
 }

@@ -10,51 +10,50 @@ namespace lift::world {
 namespace {
 
 uint32_t Rgb(int r, int g, int b) {
-  return 0xFF000000u | (static_cast<uint32_t>(r) << 16) | (static_cast<uint32_t>(g) << 8) |
-         static_cast<uint32_t>(b);
+  return 0xFF000000u | (static_cast<uint32_t>(r) << 16) | (static_cast<uint32_t>(g) << 8) | static_cast<uint32_t>(b);
 }
 
 // Palette letters shared by all pixel art.
 uint32_t PaletteColor(char c) {
   switch (c) {
     case '.': return 0;
-    case 'W': return Rgb(238, 238, 235);  // white
-    case 'w': return Rgb(196, 196, 190);  // wool shade
-    case 'K': return Rgb(25, 22, 22);     // black
-    case 'B': return Rgb(78, 52, 34);     // cow dark brown
-    case 'F': return Rgb(196, 178, 158);  // pale face / horn / sheep legs
-    case 'P': return Rgb(242, 150, 168);  // pig pink
-    case 'p': return Rgb(196, 98, 118);   // dark pink
-    case 'S': return Rgb(214, 182, 142);  // sheared sheep skin (tan)
-    case 'R': return Rgb(215, 30, 30);    // red (comb, wattle)
+    case 'W': return Rgb(238, 238, 235);                                           // white
+    case 'w': return Rgb(196, 196, 190);                                           // wool shade
+    case 'K': return Rgb(25, 22, 22);                                              // black
+    case 'B': return Rgb(78, 52, 34);                                              // cow dark brown
+    case 'F': return Rgb(196, 178, 158);                                           // pale face / horn / sheep legs
+    case 'P': return Rgb(242, 150, 168);                                           // pig pink
+    case 'p': return Rgb(196, 98, 118);                                            // dark pink
+    case 'S': return Rgb(214, 182, 142);                                           // sheared sheep skin (tan)
+    case 'R': return Rgb(215, 30, 30);                                             // red (comb, wattle)
     case 'E': return (static_cast<uint32_t>(kEmissiveAlpha) << 24) | 0x00FF2020u;  // glowing eye
-    case 'Y': return Rgb(240, 196, 40);   // yellow (beak)
-    case 'O': return Rgb(232, 140, 30);   // orange (legs)
-    case 'G': return Rgb(92, 160, 72);    // zombie green
-    case 'g': return Rgb(52, 104, 44);    // dark green
-    case 'C': return Rgb(30, 150, 160);   // zombie shirt cyan
-    case 'N': return Rgb(52, 56, 150);    // zombie pants navy
-    case 'H': return Rgb(176, 112, 56);   // horse chestnut
-    case 'h': return Rgb(60, 36, 18);     // horse mane
-    case 'M': return Rgb(84, 72, 64);     // spider body
-    case 'm': return Rgb(44, 38, 34);     // spider legs
-    case 'L': return Rgb(200, 200, 205);  // light metal
-    case 'l': return Rgb(130, 130, 138);  // mid metal
-    case 'k': return Rgb(55, 55, 62);     // dark metal / empty bucket inside
-    case 'U': return Rgb(50, 95, 230);    // water
-    case 'D': return Rgb(60, 220, 215);   // diamond
-    case 'd': return Rgb(190, 255, 250);  // diamond light
-    case 'b': return Rgb(110, 74, 40);    // wood handle / bark
-    case 'T': return Rgb(186, 150, 96);   // log rings
-    case 'r': return Rgb(170, 40, 40);    // raw meat
-    case 'q': return Rgb(232, 120, 120);  // raw meat light
-    case 's': return Rgb(226, 176, 140);  // skin (hand)
-    case 'n': return Rgb(140, 90, 50);    // leather
-    case 'y': return Rgb(210, 180, 80);   // wheat
-    case 'e': return Rgb(120, 160, 60);   // seeds / stem
-    case 'u': return Rgb(134, 96, 67);    // dirt
-    case 'a': return Rgb(219, 207, 163);  // sand
-    case 'z': return Rgb(120, 110, 60);   // rotten flesh
+    case 'Y': return Rgb(240, 196, 40);                                            // yellow (beak)
+    case 'O': return Rgb(232, 140, 30);                                            // orange (legs)
+    case 'G': return Rgb(92, 160, 72);                                             // zombie green
+    case 'g': return Rgb(52, 104, 44);                                             // dark green
+    case 'C': return Rgb(30, 150, 160);                                            // zombie shirt cyan
+    case 'N': return Rgb(52, 56, 150);                                             // zombie pants navy
+    case 'H': return Rgb(176, 112, 56);                                            // horse chestnut
+    case 'h': return Rgb(60, 36, 18);                                              // horse mane
+    case 'M': return Rgb(84, 72, 64);                                              // spider body
+    case 'm': return Rgb(44, 38, 34);                                              // spider legs
+    case 'L': return Rgb(200, 200, 205);                                           // light metal
+    case 'l': return Rgb(130, 130, 138);                                           // mid metal
+    case 'k': return Rgb(55, 55, 62);                                              // dark metal / empty bucket inside
+    case 'U': return Rgb(50, 95, 230);                                             // water
+    case 'D': return Rgb(60, 220, 215);                                            // diamond
+    case 'd': return Rgb(190, 255, 250);                                           // diamond light
+    case 'b': return Rgb(110, 74, 40);                                             // wood handle / bark
+    case 'T': return Rgb(186, 150, 96);                                            // log rings
+    case 'r': return Rgb(170, 40, 40);                                             // raw meat
+    case 'q': return Rgb(232, 120, 120);                                           // raw meat light
+    case 's': return Rgb(226, 176, 140);                                           // skin (hand)
+    case 'n': return Rgb(140, 90, 50);                                             // leather
+    case 'y': return Rgb(210, 180, 80);                                            // wheat
+    case 'e': return Rgb(120, 160, 60);                                            // seeds / stem
+    case 'u': return Rgb(134, 96, 67);                                             // dirt
+    case 'a': return Rgb(219, 207, 163);                                           // sand
+    case 'z': return Rgb(120, 110, 60);                                            // rotten flesh
     default: return Rgb(255, 0, 255);
   }
 }
@@ -109,6 +108,9 @@ Sprite Downsample(const Sprite& in) {
   return s;
 }
 
+// The pixel art below is laid out one string per row, as it looks: not
+// re-flowed by clang-format.
+// clang-format off
 // --- Entities (side views face right) ---------------------------------------
 
 const std::vector<std::string> kCowSide = {
@@ -700,6 +702,8 @@ struct PlantStore {
     }
   }
 };
+
+// clang-format on
 
 const LookStore& Looks() {
   static const LookStore store;

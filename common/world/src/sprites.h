@@ -21,7 +21,7 @@ inline constexpr uint32_t kEmissiveAlpha = 254;
 struct EntityLook {
   const Sprite* side;
   const Sprite* front;
-  const Sprite* side_lying;   // side rotated 90 degrees (death)
+  const Sprite* side_lying;  // side rotated 90 degrees (death)
   const Sprite* front_lying;
   float side_width;   // world size of the side view (blocks)
   float front_width;  // world size of the front view

@@ -41,10 +41,8 @@ constexpr int kCenter = kSizeX / 2;
 
 float SpawnWeight(int x, int z) {
   // 1 inside [c-8, c+8] x [c-4, c+12], falling to 0 over 5 blocks.
-  const float dx = std::max({0.0f, static_cast<float>((kCenter - 8) - x),
-                             static_cast<float>(x - (kCenter + 8))});
-  const float dz = std::max({0.0f, static_cast<float>((kCenter - 4) - z),
-                             static_cast<float>(z - (kCenter + 12))});
+  const float dx = std::max({0.0f, static_cast<float>((kCenter - 8) - x), static_cast<float>(x - (kCenter + 8))});
+  const float dz = std::max({0.0f, static_cast<float>((kCenter - 4) - z), static_cast<float>(z - (kCenter + 12))});
   const float d = std::sqrt(dx * dx + dz * dz);
   return std::clamp(1.0f - d / 5.0f, 0.0f, 1.0f);
 }
@@ -201,9 +199,8 @@ void Generate(WorldState& s, Biome main_biome, uint32_t seed) {
   std::vector<int> height(n);
   const uint32_t hseed = seed * 7919u + 17u;
   // Height at the spawn point, kept above water.
-  const int spawn_h = std::clamp(
-      static_cast<int>(std::lround(3.5f + 7.0f * Fractal(kCenter, kCenter, hseed))), kSeaLevel + 2,
-      kSeaLevel + 4);
+  const int spawn_h = std::clamp(static_cast<int>(std::lround(3.5f + 7.0f * Fractal(kCenter, kCenter, hseed))),
+                                 kSeaLevel + 2, kSeaLevel + 4);
   for (int x = 0; x < kSizeX; ++x) {
     for (int z = 0; z < kSizeZ; ++z) {
       const float f = Fractal(static_cast<float>(x), static_cast<float>(z), hseed);
@@ -213,7 +210,8 @@ void Generate(WorldState& s, Biome main_biome, uint32_t seed) {
       height[Idx(x, z)] = std::clamp(static_cast<int>(std::lround(h)), 2, 14);
       // Sub-biome patches: plains inside sunflower plains or forest.
       const float b = ValueNoise(static_cast<float>(x), static_cast<float>(z), 16.0f, seed + 101);
-      if (main_biome != Biome::kPlains && b > 0.72f && w == 0.0f) s.biomes[Idx(x, z)] = static_cast<uint8_t>(Biome::kPlains);
+      if (main_biome != Biome::kPlains && b > 0.72f && w == 0.0f)
+        s.biomes[Idx(x, z)] = static_cast<uint8_t>(Biome::kPlains);
     }
   }
   // Columns.
@@ -244,8 +242,7 @@ void Generate(WorldState& s, Biome main_biome, uint32_t seed) {
       const Biome biome = static_cast<Biome>(s.biomes[Idx(x, z)]);
       const uint32_t density = biome == Biome::kForest ? 100u : (biome == Biome::kPlains ? 6u : 4u);
       if (Hash3(x, 2, z, seed) % 1000u >= density) continue;
-      if (InSpawnClearing(x, z) ||
-          (std::abs(x - kCenter) < 9 && z > kCenter - 6 && z < kCenter + 14)) {
+      if (InSpawnClearing(x, z) || (std::abs(x - kCenter) < 9 && z > kCenter - 6 && z < kCenter + 14)) {
         continue;
       }
       const int h = height[Idx(x, z)];
@@ -253,8 +250,7 @@ void Generate(WorldState& s, Biome main_biome, uint32_t seed) {
       bool clear = true;
       for (int dx = -2; dx <= 2 && clear; ++dx) {
         for (int dz = -2; dz <= 2; ++dz) {
-          if (s.GetBlock(x + dx, h, z + dz) == Block::kLog ||
-              s.GetBlock(x + dx, h + 1, z + dz) == Block::kLog) {
+          if (s.GetBlock(x + dx, h, z + dz) == Block::kLog || s.GetBlock(x + dx, h + 1, z + dz) == Block::kLog) {
             clear = false;
             break;
           }
@@ -275,17 +271,26 @@ void Generate(WorldState& s, Biome main_biome, uint32_t seed) {
       const uint32_t r = Hash3(x, 4, z, seed) % 1000u;
       Block plant = Block::kAir;
       if (biome == Biome::kSunflowerPlains) {
-        if (r < 40) plant = Block::kSunflower;
-        else if (r < 80) plant = Block::kFlower;
-        else if (r < 95) plant = Block::kWheat;
-        else if (r < 230) plant = Block::kTallGrass;
+        if (r < 40)
+          plant = Block::kSunflower;
+        else if (r < 80)
+          plant = Block::kFlower;
+        else if (r < 95)
+          plant = Block::kWheat;
+        else if (r < 230)
+          plant = Block::kTallGrass;
       } else if (biome == Biome::kPlains) {
-        if (r < 25) plant = Block::kFlower;
-        else if (r < 40) plant = Block::kWheat;
-        else if (r < 240) plant = Block::kTallGrass;
+        if (r < 25)
+          plant = Block::kFlower;
+        else if (r < 40)
+          plant = Block::kWheat;
+        else if (r < 240)
+          plant = Block::kTallGrass;
       } else {
-        if (r < 20) plant = Block::kFlower;
-        else if (r < 110) plant = Block::kTallGrass;
+        if (r < 20)
+          plant = Block::kFlower;
+        else if (r < 110)
+          plant = Block::kTallGrass;
       }
       if (plant == Block::kAir) continue;
       s.SetRaw(x, h, z, plant);

@@ -23,13 +23,13 @@ struct SpeciesInfo {
 
 const SpeciesInfo& Info(Species s) {
   static const SpeciesInfo kInfo[kNumSpecies] = {
-      {10, 0.45f, 1.4f, 0.045f, 0.16f, 0, 0},     // cow
-      {8, 0.45f, 1.3f, 0.045f, 0.16f, 0, 0},      // sheep
-      {4, 0.22f, 0.7f, 0.04f, 0.17f, 0, 0},       // chicken
-      {10, 0.45f, 0.9f, 0.045f, 0.16f, 0, 0},     // pig
-      {15, 0.65f, 1.6f, 0.05f, 0.2f, 0, 0},       // horse
-      {16, 0.7f, 0.9f, 0.05f, 0.12f, 2, 1.7f},    // spider
-      {20, 0.3f, 1.95f, 0.04f, 0.09f, 3, 1.4f},   // zombie
+      {10, 0.45f, 1.4f, 0.045f, 0.16f, 0, 0},    // cow
+      {8, 0.45f, 1.3f, 0.045f, 0.16f, 0, 0},     // sheep
+      {4, 0.22f, 0.7f, 0.04f, 0.17f, 0, 0},      // chicken
+      {10, 0.45f, 0.9f, 0.045f, 0.16f, 0, 0},    // pig
+      {15, 0.65f, 1.6f, 0.05f, 0.2f, 0, 0},      // horse
+      {16, 0.7f, 0.9f, 0.05f, 0.12f, 2, 1.7f},   // spider
+      {20, 0.3f, 1.95f, 0.04f, 0.09f, 3, 1.4f},  // zombie
   };
   return kInfo[static_cast<int>(s)];
 }
@@ -105,8 +105,7 @@ bool OverlapsEntity(const WorldState& s, float x, float y, float z) {
   for (const EntityState& e : s.entities) {
     if (!e.alive) continue;
     const float r = e.half_width + kAgentHalfWidth;
-    if (std::fabs(e.x - x) < r && std::fabs(e.z - z) < r && y < e.y + e.box_height &&
-        e.y < y + kAgentHeight) {
+    if (std::fabs(e.x - x) < r && std::fabs(e.z - z) < r && y < e.y + e.box_height && e.y < y + kAgentHeight) {
       return true;
     }
   }
@@ -211,19 +210,13 @@ void KillDrops(WorldState& s, const EntityState& src) {
       DropItem(s, Item::kRawChicken, 1, e.x, y, e.z);
       DropItem(s, Item::kFeather, r.Int(3), e.x, y, e.z);
       break;
-    case Species::kPig:
-      DropItem(s, Item::kPorkchop, 1 + r.Int(3), e.x, y, e.z);
-      break;
-    case Species::kHorse:
-      DropItem(s, Item::kLeather, r.Int(3), e.x, y, e.z);
-      break;
+    case Species::kPig: DropItem(s, Item::kPorkchop, 1 + r.Int(3), e.x, y, e.z); break;
+    case Species::kHorse: DropItem(s, Item::kLeather, r.Int(3), e.x, y, e.z); break;
     case Species::kSpider:
       DropItem(s, Item::kString, r.Int(3), e.x, y, e.z);
       DropItem(s, Item::kSpiderEye, r.Int(2), e.x, y, e.z);
       break;
-    case Species::kZombie:
-      DropItem(s, Item::kRottenFlesh, r.Int(3), e.x, y, e.z);
-      break;
+    case Species::kZombie: DropItem(s, Item::kRottenFlesh, r.Int(3), e.x, y, e.z); break;
   }
 }
 
@@ -348,15 +341,26 @@ void MoveAgent(WorldState& s, const Action& a) {
   const float rx = std::cos(yr), rz = -std::sin(yr);
   float mx = 0, mz = 0;
   switch (a.move) {
-    case kMoveForward: mx = fx; mz = fz; break;
-    case kMoveBack: mx = -fx; mz = -fz; break;
-    case kMoveLeft: mx = -rx; mz = -rz; break;
-    case kMoveRight: mx = rx; mz = rz; break;
+    case kMoveForward:
+      mx = fx;
+      mz = fz;
+      break;
+    case kMoveBack:
+      mx = -fx;
+      mz = -fz;
+      break;
+    case kMoveLeft:
+      mx = -rx;
+      mz = -rz;
+      break;
+    case kMoveRight:
+      mx = rx;
+      mz = rz;
+      break;
     default: break;
   }
-  const bool in_water =
-      s.GetBlock(static_cast<int>(std::floor(ag.x)), static_cast<int>(std::floor(ag.y)),
-                 static_cast<int>(std::floor(ag.z))) == Block::kWater;
+  const bool in_water = s.GetBlock(static_cast<int>(std::floor(ag.x)), static_cast<int>(std::floor(ag.y)),
+                                   static_cast<int>(std::floor(ag.z))) == Block::kWater;
   const float speed = kWalkSpeed * (in_water ? 0.6f : 1.0f);
   mx *= speed;
   mz *= speed;
@@ -393,8 +397,7 @@ bool TryMove(WorldState& s, EntityState& e, float nx, float nz) {
   if (s.SolidAt(cx, ny, cz) || (e.box_height > 1.0f && s.SolidAt(cx, ny + 1, cz))) return false;
   const float adx = nx - s.agent.x, adz = nz - s.agent.z;
   const float r = e.half_width + kAgentHalfWidth + 0.05f;
-  if (std::fabs(adx) < r && std::fabs(adz) < r && e.y < s.agent.y + kAgentHeight &&
-      s.agent.y < e.y + e.box_height) {
+  if (std::fabs(adx) < r && std::fabs(adz) < r && e.y < s.agent.y + kAgentHeight && s.agent.y < e.y + e.box_height) {
     // Would overlap the agent: allow only moves that increase the distance.
     const float odx = e.x - s.agent.x, odz = e.z - s.agent.z;
     if (adx * adx + adz * adz <= odx * odx + odz * odz) return false;
@@ -444,8 +447,7 @@ void UpdateEntities(WorldState& s, std::vector<Event>* events) {
           TryMove(s, e, e.x + dz / dist * sp, e.z - dx / dist * sp);
         }
       }
-      if (dist < info.range && ai.attack_cooldown == 0 && s.agent.health > 0 &&
-          std::fabs(s.agent.y - e.y) < 2.0f) {
+      if (dist < info.range && ai.attack_cooldown == 0 && s.agent.health > 0 && std::fabs(s.agent.y - e.y) < 2.0f) {
         s.agent.health = std::max(0, s.agent.health - info.damage);
         s.agent.hurt_timer = 4;
         ai.attack_cooldown = 20;
@@ -497,8 +499,8 @@ void UpdateItems(WorldState& s, std::vector<Event>* events) {
     ItemEntity& it = s.items[i];
     ++it.age;
     bool water = false;
-    const float ground = static_cast<float>(StandY(s, static_cast<int>(std::floor(it.x)),
-                                                   static_cast<int>(std::floor(it.z)), it.y, &water));
+    const float ground = static_cast<float>(
+        StandY(s, static_cast<int>(std::floor(it.x)), static_cast<int>(std::floor(it.z)), it.y, &water));
     if (it.y > ground) it.y = std::max(ground, it.y - 0.15f);
     if (it.age >= kPickupDelay && ag.health > 0) {
       const float dx = ag.x - it.x, dy = (ag.y + 0.6f) - it.y, dz = ag.z - it.z;
@@ -531,8 +533,8 @@ void UpdateParticles(WorldState& s) {
 }
 
 // Picks a spawn position for an entity; returns false if none found.
-bool FindSpot(WorldState& s, float x0, float x1, float z0, float z1, float avoid_x, float avoid_z,
-              float min_dist, float* ox, float* oy, float* oz) {
+bool FindSpot(WorldState& s, float x0, float x1, float z0, float z1, float avoid_x, float avoid_z, float min_dist,
+              float* ox, float* oy, float* oz) {
   for (int tries = 0; tries < 30; ++tries) {
     const float x = s.rng.Range(x0, x1), z = s.rng.Range(z0, z1);
     if (x < 2 || z < 2 || x > kSizeX - 2 || z > kSizeZ - 2) continue;
@@ -717,8 +719,7 @@ void World::Reset(Setup setup, uint32_t world_seed, uint64_t episode_seed) {
     tz = z;
   }
   const bool night = SetupIsNight(setup);
-  const Species day_pool[] = {Species::kCow, Species::kSheep, Species::kChicken, Species::kPig,
-                              Species::kHorse};
+  const Species day_pool[] = {Species::kCow, Species::kSheep, Species::kChicken, Species::kPig, Species::kHorse};
   auto random_passive_from = [&](Rng& rng, Species avoid) {
     for (;;) {
       const Species sp = day_pool[rng.Int(5)];
@@ -726,8 +727,7 @@ void World::Reset(Setup setup, uint32_t world_seed, uint64_t episode_seed) {
     }
   };
   auto random_passive = [&](Species avoid) { return random_passive_from(s.rng, avoid); };
-  const Species target_species =
-      setup == Setup::kCollectLogs ? Species::kZombie /* none */ : SetupTarget(setup);
+  const Species target_species = setup == Setup::kCollectLogs ? Species::kZombie /* none */ : SetupTarget(setup);
   // One more candidate in the spawn region (not necessarily the target). Its
   // species is a property of the start state (world seed and setup), not of
   // the episode: the scene a task was proposed from holds in every episode
@@ -742,8 +742,7 @@ void World::Reset(Setup setup, uint32_t world_seed, uint64_t episode_seed) {
       return random_passive_from(rng, target_species);
     };
     pick(s.rng);
-    Rng start_state_rng(0xC0FFEE123ULL ^ (static_cast<uint64_t>(world_seed) << 8) ^
-                        static_cast<uint64_t>(setup));
+    Rng start_state_rng(0xC0FFEE123ULL ^ (static_cast<uint64_t>(world_seed) << 8) ^ static_cast<uint64_t>(setup));
     const Species sp = pick(start_state_rng);
     float x, y, z;
     if (FindSpot(s, cx - 4, cx + 4, cz + 5, cz + 8, tx, tz, 2.5f, &x, &y, &z)) SpawnEntity(s, sp, x, y, z);

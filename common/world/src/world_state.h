@@ -79,7 +79,7 @@ struct EntityAi {
   float vx = 0, vz = 0;        // knockback velocity
   float dir_x = 0, dir_z = 0;  // wander direction
   float speed = 0;
-  int timer = 0;               // wander / idle time left
+  int timer = 0;  // wander / idle time left
   int attack_cooldown = 0;
   bool walking = false;
 };
@@ -88,7 +88,7 @@ struct Particle {
   float x = 0, y = 0, z = 0;
   float vy = 0;
   int age = 0;
-  int life = 0;   // 0 = unused
+  int life = 0;      // 0 = unused
   uint8_t kind = 0;  // 0 smoke, 1 block bits (log), 2 milk splash
 };
 
@@ -111,12 +111,12 @@ struct WorldState {
   bool truncated = false;
   Rng rng;
 
-  std::vector<uint8_t> blocks;   // (x * kSizeZ + z) * kSizeY + y
-  std::vector<Column> columns;   // x * kSizeZ + z
-  std::vector<uint8_t> biomes;   // x * kSizeZ + z
-  int max_top = 0;               // max column top over the world
+  std::vector<uint8_t> blocks;  // (x * kSizeZ + z) * kSizeY + y
+  std::vector<Column> columns;  // x * kSizeZ + z
+  std::vector<uint8_t> biomes;  // x * kSizeZ + z
+  int max_top = 0;              // max column top over the world
 
-  std::vector<uint8_t> tops;     // Column::top per column (renderer fast path)
+  std::vector<uint8_t> tops;  // Column::top per column (renderer fast path)
   // The pristine terrain this world was reset from (shared, immutable).
   std::shared_ptr<const Terrain> terrain;
   uint64_t terrain_key = ~0ULL;
@@ -146,9 +146,7 @@ struct WorldState {
     blocks[(static_cast<size_t>(x) * kSizeZ + z) * kSizeY + y] = static_cast<uint8_t>(b);
   }
   bool SolidAt(int x, int y, int z) const { return IsSolid(GetBlock(x, y, z)); }
-  const Column& ColumnAt(int x, int z) const {
-    return columns[static_cast<size_t>(x) * kSizeZ + z];
-  }
+  const Column& ColumnAt(int x, int z) const { return columns[static_cast<size_t>(x) * kSizeZ + z]; }
 };
 
 // terrain.cc

@@ -9,17 +9,15 @@
 
 #include "lift/apt/vae.h"
 #include "lift/common/logging.h"
-#include "run_config.pb.h"
 #include "lift/reward/video_text_model.h"
+#include "run_config.pb.h"
 
 namespace lift::apt {
 namespace {
 
 class VaeRepresentation : public Representation {
  public:
-  VaeRepresentation(Vae vae, int chunk) : vae_(std::move(vae)), chunk_(std::max(1, chunk)) {
-    vae_->eval();
-  }
+  VaeRepresentation(Vae vae, int chunk) : vae_(std::move(vae)), chunk_(std::max(1, chunk)) { vae_->eval(); }
   std::string name() const override { return "vae"; }
   int64_t dim() const override { return vae_->representation_dim(); }
   torch::Tensor Encode(const torch::Tensor& frames_u8) override {
@@ -67,8 +65,7 @@ std::unique_ptr<Representation> MakeVaeRepresentation(const std::string& vae_pat
   return std::make_unique<VaeRepresentation>(LoadVae(vae_path), encode_chunk);
 }
 
-IntrinsicReward::IntrinsicReward(std::unique_ptr<Representation> representation,
-                                 const lift::config::AptConfig& cfg)
+IntrinsicReward::IntrinsicReward(std::unique_ptr<Representation> representation, const lift::config::AptConfig& cfg)
     : representation_(std::move(representation)),
       cfg_(cfg),
       pbe_(PbeOptions{static_cast<int>(cfg.k()), cfg.clip(), cfg.normalize()}),
@@ -78,8 +75,7 @@ IntrinsicReward::IntrinsicReward(std::unique_ptr<Representation> representation,
   if (cfg.buffer_size() > 0) buffer_ = torch::zeros({static_cast<int64_t>(cfg.buffer_size()), representation_->dim()});
 }
 
-torch::Tensor IntrinsicReward::SampleOthers(const torch::Tensor& current, int64_t begin, int64_t end,
-                                            int64_t count) {
+torch::Tensor IntrinsicReward::SampleOthers(const torch::Tensor& current, int64_t begin, int64_t end, int64_t count) {
   const int64_t n = current.size(0);
   const int64_t outside = n - (end - begin);
   const int64_t pool = outside + buffer_count_;
@@ -108,8 +104,7 @@ torch::Tensor IntrinsicReward::SampleOthers(const torch::Tensor& current, int64_
   }
   std::vector<torch::Tensor> parts;
   if (!cur_rows.empty()) {
-    parts.push_back(current.index_select(
-        0, torch::tensor(cur_rows, torch::kInt64)));
+    parts.push_back(current.index_select(0, torch::tensor(cur_rows, torch::kInt64)));
   }
   if (!buf_rows.empty()) {
     parts.push_back(buffer_.index_select(0, torch::tensor(buf_rows, torch::kInt64)));
@@ -142,8 +137,8 @@ void IntrinsicReward::RelabelFrames(const std::vector<EpisodeFrames>& episodes) 
       e.rewards->clear();
       continue;
     }
-    auto frames = torch::from_blob(const_cast<uint8_t*>(e.observations),
-                                   {e.frames, e.height, e.width, 3}, torch::kUInt8);
+    auto frames =
+        torch::from_blob(const_cast<uint8_t*>(e.observations), {e.frames, e.height, e.width, 3}, torch::kUInt8);
     auto next = torch::arange(1, e.frames + 1, torch::kInt64).clamp_max(e.frames - 1);
     auto enc = representation_->Encode(frames);
     reps.push_back(enc.index_select(0, next));
@@ -183,17 +178,14 @@ void IntrinsicReward::RelabelFrames(const std::vector<EpisodeFrames>& episodes) 
 
 std::string VaePath(const lift::config::RunConfig& cfg) {
   if (!cfg.apt().vae_path().empty()) return cfg.apt().vae_path();
-  return (std::filesystem::path(cfg.run_dir()) / ".." / "models" / "apt_vae.blob")
-      .lexically_normal()
-      .string();
+  return (std::filesystem::path(cfg.run_dir()) / ".." / "models" / "apt_vae.blob").lexically_normal().string();
 }
 
 void ValidateAptConfig(const lift::config::RunConfig& cfg, const ConfigSource* source) {
   auto where = [&](const std::string& path) { return source ? source->Where(path) : path; };
   const auto& a = cfg.apt();
   if (a.representation() != "vae" && a.representation() != "vlm") {
-    throw ConfigError(where("apt.representation"),
-                      "must be \"vae\" or \"vlm\", got \"" + a.representation() + "\"");
+    throw ConfigError(where("apt.representation"), "must be \"vae\" or \"vlm\", got \"" + a.representation() + "\"");
   }
   if (a.k() < 1) throw ConfigError(where("apt.k"), "must be >= 1");
   if (a.particles() < a.k()) throw ConfigError(where("apt.particles"), "must be >= apt.k");
@@ -220,16 +212,14 @@ void ValidateAptConfig(const lift::config::RunConfig& cfg, const ConfigSource* s
   }
 }
 
-std::unique_ptr<IntrinsicReward> MakeIntrinsicReward(const lift::config::RunConfig& cfg,
-                                                     const ConfigSource* source) {
+std::unique_ptr<IntrinsicReward> MakeIntrinsicReward(const lift::config::RunConfig& cfg, const ConfigSource* source) {
   ValidateAptConfig(cfg, source);
   if (!cfg.apt().enabled()) return nullptr;
   std::unique_ptr<Representation> rep;
   if (cfg.apt().representation() == "vae") {
     const std::string path = VaePath(cfg);
     if (!std::filesystem::exists(path)) {
-      throw std::runtime_error("apt: no VAE at " + path +
-                               " (train it first: lift-apt train-vae --config FILE)");
+      throw std::runtime_error("apt: no VAE at " + path + " (train it first: lift-apt train-vae --config FILE)");
     }
     rep = MakeVaeRepresentation(path, static_cast<int>(cfg.apt().encode_chunk()));
   } else {
@@ -243,9 +233,8 @@ std::unique_ptr<IntrinsicReward> MakeIntrinsicReward(const lift::config::RunConf
     rep = std::make_unique<VlmRepresentation>(lift::reward::LoadRewardModel(path, cfg.reward()),
                                               static_cast<int>(cfg.apt().encode_chunk()));
   }
-  Log("apt")->info("intrinsic reward: APT in {} space (dim {}), k={} particles={} buffer={} scale={}",
-                   rep->name(), rep->dim(), cfg.apt().k(), cfg.apt().particles(),
-                   cfg.apt().buffer_size(), cfg.apt().scale());
+  Log("apt")->info("intrinsic reward: APT in {} space (dim {}), k={} particles={} buffer={} scale={}", rep->name(),
+                   rep->dim(), cfg.apt().k(), cfg.apt().particles(), cfg.apt().buffer_size(), cfg.apt().scale());
   return std::make_unique<IntrinsicReward>(std::move(rep), cfg.apt());
 }
 

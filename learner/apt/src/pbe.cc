@@ -16,8 +16,7 @@ double RunningMeanStd::Update(const torch::Tensor& values) {
   const double delta = batch_mean - mean_;
   const double total = count_ + n;
   const double new_mean = mean_ + delta * n / total;
-  const double new_var =
-      (var_ * count_ + batch_var * n + delta * delta * count_ * n / total) / total;
+  const double new_var = (var_ * count_ + batch_var * n + delta * delta * count_ * n / total) / total;
   mean_ = new_mean;
   var_ = new_var;
   count_ = total;
@@ -41,9 +40,8 @@ torch::Tensor ParticleEntropy::Reward(const torch::Tensor& source, const torch::
   // (in float the cancellation leaves sqrt(eps * |a|^2), not 0).
   const auto src = source.to(torch::kFloat64).contiguous();
   const auto tgt = particles.to(torch::kFloat64).contiguous();
-  const auto sq = (src.pow(2).sum(1, true) + tgt.pow(2).sum(1).unsqueeze(0) -
-                   2.0 * torch::matmul(src, tgt.t()))
-                      .clamp_min(0.0);
+  const auto sq =
+      (src.pow(2).sum(1, true) + tgt.pow(2).sum(1).unsqueeze(0) - 2.0 * torch::matmul(src, tgt.t())).clamp_min(0.0);
   const int64_t k = std::min<int64_t>(options_.k, tgt.size(0));
   auto knn = std::get<0>(sq.topk(k, /*dim=*/1, /*largest=*/false, /*sorted=*/true)).sqrt();
   last_mean_distance_ = knn.mean().item<double>();

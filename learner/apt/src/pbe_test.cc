@@ -7,9 +7,7 @@
 namespace lift::apt {
 namespace {
 
-torch::Tensor Col(std::vector<float> v) {
-  return torch::tensor(v).reshape({static_cast<int64_t>(v.size()), 1});
-}
+torch::Tensor Col(std::vector<float> v) { return torch::tensor(v).reshape({static_cast<int64_t>(v.size()), 1}); }
 
 TEST(ParticleEntropyTest, HandCheckedKnnWithoutNormalization) {
   // 1-D particles 0, 1, 3, 6; k = 2 includes the point itself (distance 0).
@@ -28,9 +26,9 @@ TEST(ParticleEntropyTest, HandCheckedKnnIn2D) {
   ParticleEntropy pbe({2, 0.0, false});
   auto p = torch::tensor({0.f, 0.f, 3.f, 4.f, 0.f, 1.f}).reshape({3, 2});
   auto r = pbe.Reward(p, p);
-  EXPECT_NEAR(r[0].item<float>(), std::log(1 + 0.5), 1e-6);                      // {0, 1}
-  EXPECT_NEAR(r[1].item<float>(), std::log(1 + std::sqrt(18.0) / 2), 1e-5);     // {0, |(3,3)|}
-  EXPECT_NEAR(r[2].item<float>(), std::log(1 + 0.5), 1e-6);                      // {0, 1}
+  EXPECT_NEAR(r[0].item<float>(), std::log(1 + 0.5), 1e-6);                  // {0, 1}
+  EXPECT_NEAR(r[1].item<float>(), std::log(1 + std::sqrt(18.0) / 2), 1e-5);  // {0, |(3,3)|}
+  EXPECT_NEAR(r[2].item<float>(), std::log(1 + 0.5), 1e-6);                  // {0, 1}
 }
 
 TEST(ParticleEntropyTest, NormalizesByRunningMeanAndClips) {

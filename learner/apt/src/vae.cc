@@ -19,9 +19,7 @@ namespace lift::apt {
 namespace F = torch::nn::functional;
 
 ResBlockImpl::ResBlockImpl(int channels) {
-  auto conv = [&] {
-    return torch::nn::Conv2d(torch::nn::Conv2dOptions(channels, channels, 3).padding(1).bias(false));
-  };
+  auto conv = [&] { return torch::nn::Conv2d(torch::nn::Conv2dOptions(channels, channels, 3).padding(1).bias(false)); };
   conv1_ = register_module("conv1", conv());
   bn1_ = register_module("bn1", torch::nn::BatchNorm2d(channels));
   conv2_ = register_module("conv2", conv());
@@ -51,8 +49,7 @@ VaeImpl::VaeImpl(const lift::config::AptVaeConfig& cfg) : cfg_(cfg) {
     throw std::invalid_argument("apt.vae.base_channels and latent_channels must be > 0");
   }
   encoder_ = torch::nn::Sequential();
-  encoder_->push_back(torch::nn::Conv2d(
-      torch::nn::Conv2dOptions(3, StageChannels(cfg, 0), 3).padding(1)));
+  encoder_->push_back(torch::nn::Conv2d(torch::nn::Conv2dOptions(3, StageChannels(cfg, 0), 3).padding(1)));
   encoder_->push_back(torch::nn::ELU());
   for (int s = 0; s < kStages; ++s) {
     const int c = StageChannels(cfg, s);
@@ -63,22 +60,20 @@ VaeImpl::VaeImpl(const lift::config::AptVaeConfig& cfg) : cfg_(cfg) {
   }
   register_module("encoder", encoder_);
   const int top = StageChannels(cfg, kStages - 1);
-  to_latent_ = register_module(
-      "to_latent", torch::nn::Conv2d(torch::nn::Conv2dOptions(top, 2 * cfg.latent_channels(), 1)));
-  from_latent_ = register_module(
-      "from_latent", torch::nn::Conv2d(torch::nn::Conv2dOptions(cfg.latent_channels(), top, 1)));
+  to_latent_ =
+      register_module("to_latent", torch::nn::Conv2d(torch::nn::Conv2dOptions(top, 2 * cfg.latent_channels(), 1)));
+  from_latent_ =
+      register_module("from_latent", torch::nn::Conv2d(torch::nn::Conv2dOptions(cfg.latent_channels(), top, 1)));
   decoder_ = torch::nn::Sequential();
   decoder_->push_back(torch::nn::ELU());
   for (int s = kStages - 1; s >= 0; --s) {
     const int c = StageChannels(cfg, s);
     const int next = StageChannels(cfg, std::max(s - 1, 0));
     decoder_->push_back(ResBlock(c));
-    decoder_->push_back(torch::nn::ConvTranspose2d(
-        torch::nn::ConvTranspose2dOptions(c, next, 4).stride(2).padding(1)));
+    decoder_->push_back(torch::nn::ConvTranspose2d(torch::nn::ConvTranspose2dOptions(c, next, 4).stride(2).padding(1)));
     decoder_->push_back(torch::nn::ELU());
   }
-  decoder_->push_back(torch::nn::Conv2d(
-      torch::nn::Conv2dOptions(StageChannels(cfg, 0), 3, 3).padding(1)));
+  decoder_->push_back(torch::nn::Conv2d(torch::nn::Conv2dOptions(StageChannels(cfg, 0), 3, 3).padding(1)));
   register_module("decoder", decoder_);
 }
 
@@ -127,8 +122,7 @@ int64_t VaeImpl::representation_dim() const {
 void SaveVae(Vae& vae, const std::string& path) {
   std::string text;
   google::protobuf::TextFormat::PrintToString(vae->config(), &text);
-  WriteBlobFile(path, EncodeTensors(ModuleParameters(*vae, /*trainable_only=*/false),
-                                    {{"apt_vae_config", text}}));
+  WriteBlobFile(path, EncodeTensors(ModuleParameters(*vae, /*trainable_only=*/false), {{"apt_vae_config", text}}));
 }
 
 Vae LoadVae(const std::string& path) {

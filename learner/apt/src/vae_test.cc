@@ -1,7 +1,7 @@
 #include "lift/apt/vae.h"
 
-#include <filesystem>
 #include <unistd.h>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 
@@ -61,9 +61,8 @@ TEST(VaeTest, TrainingReducesLossAndRoundTrips) {
       << "initial " << stats.initial_loss << " final " << stats.final_loss;
   EXPECT_LT(stats.epoch_loss.back(), stats.epoch_loss.front());
 
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("apt_vae_test_" + std::to_string(::getpid()) + ".blob"))
-                               .string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("apt_vae_test_" + std::to_string(::getpid()) + ".blob")).string();
   SaveVae(vae, path);
   Vae loaded = LoadVae(path);
   std::filesystem::remove(path);
@@ -74,9 +73,7 @@ TEST(VaeTest, TrainingReducesLossAndRoundTrips) {
   EXPECT_NEAR(EvaluateVae(loaded, frames), stats.final_loss, 1e-6);
 }
 
-TEST(VaeTest, LoadRejectsMissingFile) {
-  EXPECT_THROW(LoadVae("/nonexistent/apt_vae.blob"), std::runtime_error);
-}
+TEST(VaeTest, LoadRejectsMissingFile) { EXPECT_THROW(LoadVae("/nonexistent/apt_vae.blob"), std::runtime_error); }
 
 }  // namespace
 }  // namespace lift::apt

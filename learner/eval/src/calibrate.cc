@@ -47,10 +47,8 @@ uint64_t EpisodeSeed(uint64_t seed, int setup, int i, const char* kind) {
 
 // The prior (adapters off, no instruction) in K worlds at once, each episode
 // to the time limit or death, every frame kept.
-std::vector<RecordedEpisode> RecordPriorRollouts(const std::string& prior_path,
-                                                 const std::vector<Job>& jobs,
-                                                 const w::WorldOptions& world, int num_envs,
-                                                 uint64_t seed) {
+std::vector<RecordedEpisode> RecordPriorRollouts(const std::string& prior_path, const std::vector<Job>& jobs,
+                                                 const w::WorldOptions& world, int num_envs, uint64_t seed) {
   LoadedPolicy loaded = LoadPolicyCheckpoint(prior_path);
   lift::policy::PolicyNet net = loaded.net;
   net->eval();
@@ -149,12 +147,11 @@ std::vector<float> ScoreEpisode(lift::reward::VideoTextModel& model, const Recor
   padded.reserve(size_t(e.num_frames + h - 1) * bytes);
   for (int i = 0; i < h - 1; ++i) padded.insert(padded.end(), e.frames.begin(), e.frames.begin() + long(bytes));
   padded.insert(padded.end(), e.frames.begin(), e.frames.end());
-  const torch::Tensor video = lift::reward::EncodeSegmentWindows(
-      model, {{padded.data(), e.num_frames, world.height, world.width}});
-  const torch::Tensor scores =
-      kind == lift::config::SCORE_LOGIT
-          ? lift::reward::LogitScores(video, candidates[0], model.LogitScale())
-          : lift::reward::SoftmaxScores(video, candidates, model.LogitScale());
+  const torch::Tensor video =
+      lift::reward::EncodeSegmentWindows(model, {{padded.data(), e.num_frames, world.height, world.width}});
+  const torch::Tensor scores = kind == lift::config::SCORE_LOGIT
+                                   ? lift::reward::LogitScores(video, candidates[0], model.LogitScale())
+                                   : lift::reward::SoftmaxScores(video, candidates, model.LogitScale());
   const torch::Tensor s = scores.to(torch::kFloat32).contiguous();
   std::vector<float> raw(size_t(e.num_frames - 1));
   for (int t = 0; t + 1 < e.num_frames; ++t) raw[size_t(t)] = s[t + 1].item<float>();
@@ -201,10 +198,9 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
       scripted_jobs.push_back({s, seeds[size_t(i) % seeds.size()], EpisodeSeed(o.seed, int(s), i, "scripted")});
     }
   }
-  log->info("calibrate: {} prior rollouts and {} x 3 scripted episodes ({} steps each at most)",
-            prior_jobs.size(), scripted_jobs.size(), world.max_steps);
-  std::vector<RecordedEpisode> recorded =
-      RecordPriorRollouts(o.prior_path, prior_jobs, world, o.parallel_envs, o.seed);
+  log->info("calibrate: {} prior rollouts and {} x 3 scripted episodes ({} steps each at most)", prior_jobs.size(),
+            scripted_jobs.size(), world.max_steps);
+  std::vector<RecordedEpisode> recorded = RecordPriorRollouts(o.prior_path, prior_jobs, world, o.parallel_envs, o.seed);
   for (w::AgentKind kind : {w::AgentKind::kDemo, w::AgentKind::kNearMiss, w::AgentKind::kPlay}) {
     auto more = RecordScripted(scripted_jobs, kind, world);
     for (auto& e : more) recorded.push_back(std::move(e));
@@ -259,10 +255,11 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
      << " prior rollouts, " << scripted_jobs.size() << " each of demo (keeps acting after success), "
      << "near-miss and play; instruction = the setup's human instruction\n\n"
      << "## Chosen values\n\n"
-     << fmt::format("**W = {}, b = {:.4g}, a = {:.4g}**: {} of 8 tasks meet recall >= {} and precision >= {} "
-                    "on all episodes (mean F1 {:.3f}).\n\n",
-                    r.options.window, r.options.b, r.options.a, r.chosen.tasks_meeting_targets,
-                    co.target_recall, co.target_precision, r.chosen.mean_f1)
+     << fmt::format(
+            "**W = {}, b = {:.4g}, a = {:.4g}**: {} of 8 tasks meet recall >= {} and precision >= {} "
+            "on all episodes (mean F1 {:.3f}).\n\n",
+            r.options.window, r.options.b, r.options.a, r.chosen.tasks_meeting_targets, co.target_recall,
+            co.target_precision, r.chosen.mean_f1)
      << "```\nreward { stabilization { window: " << r.options.window << " b: " << fmt::format("{:.6g}", r.options.b)
      << " a: " << fmt::format("{:.6g}", r.options.a) << " } }\n```\n\n"
      << "Best offset per window:\n\n| W | b | tasks meeting targets | mean F1 | mean recall | mean precision |\n"
@@ -280,9 +277,10 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
     configured_all.Merge(prior_configured[size_t(t)]);
   }
   md << AgreementRow("**all**", prior_all) << "\n"
-     << fmt::format("With the configured values (W = {}, b = {:.4g}) the prior's rollouts give recall {} and "
-                    "precision {}.\n\n",
-                    configured.window, configured.b, F(configured_all.recall()), F(configured_all.precision()))
+     << fmt::format(
+            "With the configured values (W = {}, b = {:.4g}) the prior's rollouts give recall {} and "
+            "precision {}.\n\n",
+            configured.window, configured.b, F(configured_all.recall()), F(configured_all.precision()))
      << "## Per task: every episode (prior, demo, near-miss, play)\n\n"
      << "| task | episodes | successes | rewarded | recall | precision |\n|---|---|---|---|---|---|\n";
   for (int t = 0; t < w::kNumSetups; ++t) md << AgreementRow(w::SetupNames()[size_t(t)], r.per_task[size_t(t)]);
@@ -305,8 +303,7 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
   lift::WriteFileAtomic(run.snippet_path,
                         fmt::format("# lift-eval calibrate ({}), {} episodes\nreward {{ stabilization {{ "
                                     "window: {} b: {:.6g} a: {:.6g} }} }}\n",
-                                    model_path, run.episodes.size(), r.options.window, r.options.b,
-                                    r.options.a));
+                                    model_path, run.episodes.size(), r.options.window, r.options.b, r.options.a));
   log->info("calibrate: W {} b {:.4g} a {:.4g}; prior rollouts recall {} precision {} ({} successes); -> {}",
             r.options.window, r.options.b, r.options.a, F(prior_all.recall()), F(prior_all.precision()),
             prior_all.successes(), run.report_path);

@@ -49,9 +49,15 @@ void OverlayMessage(const pb::Message& overlay, pb::Message* base) {
             break;
           case pb::FieldDescriptor::CPPTYPE_INT32: dst->AddInt32(base, f, src->GetRepeatedInt32(overlay, f, i)); break;
           case pb::FieldDescriptor::CPPTYPE_INT64: dst->AddInt64(base, f, src->GetRepeatedInt64(overlay, f, i)); break;
-          case pb::FieldDescriptor::CPPTYPE_UINT32: dst->AddUInt32(base, f, src->GetRepeatedUInt32(overlay, f, i)); break;
-          case pb::FieldDescriptor::CPPTYPE_UINT64: dst->AddUInt64(base, f, src->GetRepeatedUInt64(overlay, f, i)); break;
-          case pb::FieldDescriptor::CPPTYPE_DOUBLE: dst->AddDouble(base, f, src->GetRepeatedDouble(overlay, f, i)); break;
+          case pb::FieldDescriptor::CPPTYPE_UINT32:
+            dst->AddUInt32(base, f, src->GetRepeatedUInt32(overlay, f, i));
+            break;
+          case pb::FieldDescriptor::CPPTYPE_UINT64:
+            dst->AddUInt64(base, f, src->GetRepeatedUInt64(overlay, f, i));
+            break;
+          case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+            dst->AddDouble(base, f, src->GetRepeatedDouble(overlay, f, i));
+            break;
           case pb::FieldDescriptor::CPPTYPE_FLOAT: dst->AddFloat(base, f, src->GetRepeatedFloat(overlay, f, i)); break;
           case pb::FieldDescriptor::CPPTYPE_BOOL: dst->AddBool(base, f, src->GetRepeatedBool(overlay, f, i)); break;
           case pb::FieldDescriptor::CPPTYPE_ENUM: dst->AddEnum(base, f, src->GetRepeatedEnum(overlay, f, i)); break;
@@ -87,8 +93,7 @@ lift::config::RunConfig ComposeConfig(const std::string& base_path, const std::s
 }
 
 std::string ComposedConfigText(const lift::config::RunConfig& cfg, const std::string& base_path,
-                               const std::string& overlay_path,
-                               const std::vector<std::string>& overrides) {
+                               const std::string& overlay_path, const std::vector<std::string>& overrides) {
   std::string text;
   pb::TextFormat::PrintToString(cfg, &text);
   std::string header = "# Composed by lift-eval compose: base " + (base_path.empty() ? "<defaults>" : base_path) +
@@ -99,8 +104,7 @@ std::string ComposedConfigText(const lift::config::RunConfig& cfg, const std::st
 
 const std::vector<std::string>& MethodNames() {
   static const std::vector<std::string> kNames = {
-      "prior", "apt", "apt_vlm", "lift", "lift_oracle", "lift_no_stabilization", "lift_no_prior",
-      "lift_softmax"};
+      "prior", "apt", "apt_vlm", "lift", "lift_oracle", "lift_no_stabilization", "lift_no_prior", "lift_softmax"};
   return kNames;
 }
 

@@ -1,16 +1,16 @@
 #include "lift/eval/config.h"
 
+#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include <gtest/gtest.h>
 
+#include "lift/apt/intrinsic_reward.h"
 #include "lift/common/files.h"
 #include "lift/eval/tasks.h"
 #include "run_config.pb.h"
-#include "lift/apt/intrinsic_reward.h"
 
 namespace lift::eval {
 namespace {
@@ -28,18 +28,19 @@ std::string Temp(const std::string& name, const std::string& text) {
 }
 
 TEST(ComposeTest, OverlayReplacesSetFieldsOnly) {
-  const auto base = Temp("base", "run_id: \"b\"\nworld { height: 32 max_steps: 50 setups: \"milk_cow\" setups: \"kill_cow\" }\n"
-                                 "learner { iterations: 7 }\n");
+  const auto base = Temp("base",
+                         "run_id: \"b\"\nworld { height: 32 max_steps: 50 setups: \"milk_cow\" setups: \"kill_cow\" }\n"
+                         "learner { iterations: 7 }\n");
   const auto over = Temp("over", "world { max_steps: 80 setups: \"shear_sheep\" }\napt { enabled: true k: 3 }\n");
   auto cfg = ComposeConfig(base, over, {"learner.iterations=9"});
   EXPECT_EQ(cfg.run_id(), "b");
-  EXPECT_EQ(cfg.world().height(), 32u);        // kept from base
-  EXPECT_EQ(cfg.world().max_steps(), 80u);     // replaced
-  ASSERT_EQ(cfg.world().setups_size(), 1);     // repeated: replaced as a whole
+  EXPECT_EQ(cfg.world().height(), 32u);     // kept from base
+  EXPECT_EQ(cfg.world().max_steps(), 80u);  // replaced
+  ASSERT_EQ(cfg.world().setups_size(), 1);  // repeated: replaced as a whole
   EXPECT_EQ(cfg.world().setups(0), "shear_sheep");
   EXPECT_TRUE(cfg.apt().enabled());
   EXPECT_EQ(cfg.apt().k(), 3u);
-  EXPECT_EQ(cfg.learner().iterations(), 9u);   // --set after the overlay
+  EXPECT_EQ(cfg.learner().iterations(), 9u);  // --set after the overlay
   // The composed text is a complete config that loads back to the same thing.
   lift::config::RunConfig back;
   ParseTextConfig("composed", ComposedConfigText(cfg, base, over, {}), {}, &back);

@@ -88,8 +88,7 @@ std::vector<uint32_t> EvaluationSeeds(const EvalOptions& options) {
   return w::EvaluationWorldSeeds(options.episodes, options.seed);
 }
 
-RunResult Evaluate(const PolicyFactory& factory, const std::vector<TaskSpec>& tasks,
-                   const EvalOptions& options) {
+RunResult Evaluate(const PolicyFactory& factory, const std::vector<TaskSpec>& tasks, const EvalOptions& options) {
   if (options.episodes < 1) throw std::invalid_argument("eval: episodes must be >= 1");
   if (options.parallel_envs < 1) throw std::invalid_argument("eval: parallel_envs must be >= 1");
   if (options.threads < 1) throw std::invalid_argument("eval: threads must be >= 1");
@@ -139,7 +138,7 @@ RunResult Evaluate(const PolicyFactory& factory, const std::vector<TaskSpec>& ta
       auto finish = [&](int k, bool success, bool terminal) {
         Slot& s = slots[k];
         EpisodeResult r{s.job.task, s.job.episode, s.job.world_seed, s.job.episode_seed,
-                        success, terminal, s.steps, ""};
+                        success,    terminal,      s.steps,          ""};
         if (s.record) {
           r.gif = (std::filesystem::path(options.gif_dir) /
                    (options.gif_prefix + tasks[s.job.task].name + "_" + std::to_string(s.job.episode) +

@@ -1,7 +1,7 @@
 #include "lift/eval/evaluator.h"
 
-#include <filesystem>
 #include <unistd.h>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 

@@ -99,8 +99,7 @@ std::string RewardModelPath(const lift::config::RunConfig& cfg) {
   return (fs::path(cfg.run_dir()) / ".." / "models" / "vlm.pt").lexically_normal().string();
 }
 
-InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg,
-                                           const std::vector<TaskSpec>& tasks) {
+InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg, const std::vector<TaskSpec>& tasks) {
   const std::string path = RewardModelPath(cfg);
   if (!fs::exists(path)) {
     throw std::runtime_error("eval: no reward model at " + path +
@@ -128,8 +127,8 @@ InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim
   return out;
 }
 
-PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings, bool sample,
-                               uint64_t seed, bool reset_adapters) {
+PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings, bool sample, uint64_t seed,
+                               bool reset_adapters) {
   return [=](int /*num_envs*/, int thread) -> std::unique_ptr<EvalPolicy> {
     LoadedPolicy loaded = LoadPolicyCheckpoint(path);
     loaded.net->eval();

@@ -1,7 +1,7 @@
 #include "lift/eval/net_policy.h"
 
-#include <filesystem>
 #include <unistd.h>
+#include <filesystem>
 
 #include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>

@@ -93,8 +93,8 @@ std::string FormatEstimate(const Estimate& e) {
 std::string FormatMarkdown(const MethodSummary& m) {
   std::ostringstream o;
   o << "### " << m.method << "\n\n";
-  o << m.seed_mean.size() << " training seed(s), " << m.checkpoints << " checkpoint(s) per seed, "
-    << m.episodes << " episodes per task and checkpoint.\n\n";
+  o << m.seed_mean.size() << " training seed(s), " << m.checkpoints << " checkpoint(s) per seed, " << m.episodes
+    << " episodes per task and checkpoint.\n\n";
   o << "| task | instruction |";
   for (size_t s = 0; s < m.seed_mean.size(); ++s) o << " seed " << s + 1 << " |";
   o << " mean ± SE |\n|---|---|";
@@ -120,23 +120,23 @@ void WriteReport(const std::string& dir, const std::vector<SeedRuns>& seeds, con
     for (const auto& run : seed.runs) {
       for (const auto& e : run.episodes) {
         ep << CsvField(m.method) << "," << CsvField(seed.seed_label) << "," << CsvField(run.label) << ","
-           << run.tasks[e.task].task << "," << e.episode << "," << e.world_seed << "," << (e.success ? 1 : 0)
-           << "," << (e.terminal ? 1 : 0) << "," << e.steps << "," << CsvField(e.gif) << "\n";
+           << run.tasks[e.task].task << "," << e.episode << "," << e.world_seed << "," << (e.success ? 1 : 0) << ","
+           << (e.terminal ? 1 : 0) << "," << e.steps << "," << CsvField(e.gif) << "\n";
       }
       for (const auto& t : run.tasks) {
-        per << CsvField(m.method) << "," << CsvField(seed.seed_label) << "," << CsvField(run.label) << ","
-            << t.task << "," << CsvField(t.instruction) << "," << t.episodes << "," << t.successes << ","
-            << Fmt(t.rate()) << "," << Fmt(t.mean_steps, 1) << "\n";
+        per << CsvField(m.method) << "," << CsvField(seed.seed_label) << "," << CsvField(run.label) << "," << t.task
+            << "," << CsvField(t.instruction) << "," << t.episodes << "," << t.successes << "," << Fmt(t.rate()) << ","
+            << Fmt(t.mean_steps, 1) << "\n";
       }
     }
   }
   sum << "method,task,mean,se,seeds\n";
   for (size_t i = 0; i < m.tasks.size(); ++i) {
-    sum << CsvField(m.method) << "," << m.tasks[i] << "," << Fmt(m.task[i].mean) << "," << Fmt(m.task[i].se)
-        << "," << m.task[i].n << "\n";
+    sum << CsvField(m.method) << "," << m.tasks[i] << "," << Fmt(m.task[i].mean) << "," << Fmt(m.task[i].se) << ","
+        << m.task[i].n << "\n";
   }
-  sum << CsvField(m.method) << ",mean," << Fmt(m.overall.mean) << "," << Fmt(m.overall.se) << ","
-      << m.overall.n << "\n";
+  sum << CsvField(m.method) << ",mean," << Fmt(m.overall.mean) << "," << Fmt(m.overall.se) << "," << m.overall.n
+      << "\n";
   const std::filesystem::path d(dir);
   lift::WriteFileAtomic((d / "episodes.csv").string(), ep.str());
   lift::WriteFileAtomic((d / "per_task.csv").string(), per.str());
@@ -147,7 +147,7 @@ void WriteReport(const std::string& dir, const std::vector<SeedRuns>& seeds, con
 namespace {
 
 struct EpisodeCounts {
-  std::vector<std::string> tasks;               // first-seen order
+  std::vector<std::string> tasks;                       // first-seen order
   std::map<std::string, std::pair<int, int>> per_task;  // successes, episodes
   int successes = 0, episodes = 0;
 };
@@ -169,7 +169,8 @@ EpisodeCounts ReadEpisodeCounts(const std::string& dir) {
     std::string cur;
     bool quoted = false;
     for (char ch : line) {
-      if (ch == '"') quoted = !quoted;
+      if (ch == '"')
+        quoted = !quoted;
       else if (ch == ',' && !quoted) {
         fields.push_back(cur);
         cur.clear();
@@ -224,25 +225,22 @@ Comparison CompareEvaluations(const std::string& baseline_dir, const std::string
   return out;
 }
 
-std::string FormatComparison(const Comparison& c, const std::string& baseline_name,
-                             const std::string& candidate_name, double min_rate, double min_ratio,
-                             double sigmas) {
+std::string FormatComparison(const Comparison& c, const std::string& baseline_name, const std::string& candidate_name,
+                             double min_rate, double min_ratio, double sigmas) {
   std::ostringstream o;
   o << "| task | " << baseline_name << " | " << candidate_name << " |\n|---|---|---|\n";
   for (size_t i = 0; i < c.tasks.size(); ++i) {
-    o << "| " << c.tasks[i] << " | " << Fmt(c.baseline_task[i], 2) << " | " << Fmt(c.candidate_task[i], 2)
-      << " |\n";
+    o << "| " << c.tasks[i] << " | " << Fmt(c.baseline_task[i], 2) << " | " << Fmt(c.candidate_task[i], 2) << " |\n";
   }
-  o << "| **mean** | **" << Fmt(c.baseline, 3) << " ± " << Fmt(c.baseline_se, 3) << "** | **"
-    << Fmt(c.candidate, 3) << " ± " << Fmt(c.candidate_se, 3) << "** |\n\n";
+  o << "| **mean** | **" << Fmt(c.baseline, 3) << " ± " << Fmt(c.baseline_se, 3) << "** | **" << Fmt(c.candidate, 3)
+    << " ± " << Fmt(c.candidate_se, 3) << "** |\n\n";
   auto yes = [](bool v) { return v ? "yes" : "NO"; };
   const double z = c.difference_se > 0 ? c.difference() / c.difference_se : 0.0;
   o << "- " << candidate_name << " " << Fmt(c.candidate, 3) << " vs " << baseline_name << " " << Fmt(c.baseline, 3)
     << " (" << c.candidate_episodes << " and " << c.baseline_episodes << " episodes; ± binomial SE)\n"
     << "- at least " << Fmt(min_rate, 2) << ": " << yes(c.candidate >= min_rate) << "\n"
     << "- at least " << Fmt(min_ratio, 1) << "x the " << baseline_name << " (ratio "
-    << (std::isinf(c.ratio()) ? std::string("inf") : Fmt(c.ratio(), 2)) << "): " << yes(c.ratio() >= min_ratio)
-    << "\n"
+    << (std::isinf(c.ratio()) ? std::string("inf") : Fmt(c.ratio(), 2)) << "): " << yes(c.ratio() >= min_ratio) << "\n"
     << "- difference " << Fmt(c.difference(), 3) << " = " << Fmt(z, 1) << " standard errors (SE "
     << Fmt(c.difference_se, 3) << "), more than " << Fmt(sigmas, 0) << ": " << yes(z > sigmas) << "\n";
   return o.str();

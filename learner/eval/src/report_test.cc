@@ -1,8 +1,8 @@
 #include "lift/eval/report.h"
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
-#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -76,8 +76,8 @@ TEST(ReportTest, WritesCsvAndMarkdown) {
 
 // Writes an evaluation with `successes[t]` of `episodes` successes per task.
 std::string WriteEvaluation(const std::string& name, std::vector<int> successes, int episodes) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("lift_eval_compare_" + name + "_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("lift_eval_compare_" + name + "_" + std::to_string(::getpid()));
   RunResult run = MakeRun("ck,1", successes, episodes);
   for (size_t t = 0; t < successes.size(); ++t) {
     for (int e = 0; e < episodes; ++e) {

@@ -20,8 +20,7 @@ std::vector<TaskSpec> DefaultTasks(const std::vector<std::string>& names) {
   return out;
 }
 
-std::map<std::string, std::string> ParseInstructionsCsv(const std::string& text,
-                                                        const std::string& name) {
+std::map<std::string, std::string> ParseInstructionsCsv(const std::string& text, const std::string& name) {
   std::map<std::string, std::string> out;
   std::istringstream in(text);
   std::string line;

@@ -10,21 +10,19 @@ namespace lift::ppo {
 
 Status ValidateEpisode(const Episode& e, int instruction_dim, int height, int width) {
   const size_t n = e.actions.size();
-  auto bad = [&](const std::string& what) {
-    return Status::InvalidArgument("episode " + e.task_id + ": " + what);
-  };
+  auto bad = [&](const std::string& what) { return Status::InvalidArgument("episode " + e.task_id + ": " + what); };
   if (n == 0) return bad("no steps");
   if (int(e.instruction.size()) != instruction_dim) {
     return bad("instruction has " + std::to_string(e.instruction.size()) + " floats, policy wants " +
                std::to_string(instruction_dim));
   }
   if (e.height != height || e.width != width) {
-    return bad("frames " + std::to_string(e.height) + "x" + std::to_string(e.width) +
-               ", policy wants " + std::to_string(height) + "x" + std::to_string(width));
+    return bad("frames " + std::to_string(e.height) + "x" + std::to_string(e.width) + ", policy wants " +
+               std::to_string(height) + "x" + std::to_string(width));
   }
   if (e.observations.size() != n * size_t(height) * width * 3) {
-    return bad("observations hold " + std::to_string(e.observations.size()) + " bytes for " +
-               std::to_string(n) + " steps");
+    return bad("observations hold " + std::to_string(e.observations.size()) + " bytes for " + std::to_string(n) +
+               " steps");
   }
   if (e.behaviour_log_probs.size() != n || e.values.size() != n || e.rewards.size() != n) {
     return bad("behaviour_log_probs, values and rewards need one entry per step");
@@ -33,8 +31,7 @@ Status ValidateEpisode(const Episode& e, int instruction_dim, int height, int wi
   if (e.terminal && e.truncated) return bad("both terminal and truncated");
   for (size_t i = 0; i < n; ++i) {
     if (e.actions[i] >= lift::world::NumActions()) return bad("action out of range");
-    if (!std::isfinite(e.behaviour_log_probs[i]) || !std::isfinite(e.values[i]) ||
-        !std::isfinite(e.rewards[i])) {
+    if (!std::isfinite(e.behaviour_log_probs[i]) || !std::isfinite(e.values[i]) || !std::isfinite(e.rewards[i])) {
       return bad("non-finite log-prob, value or reward at step " + std::to_string(i));
     }
   }
@@ -42,9 +39,9 @@ Status ValidateEpisode(const Episode& e, int instruction_dim, int height, int wi
   return Status::Ok();
 }
 
-void ComputeGae(const std::vector<float>& rewards, const std::vector<float>& values,
-                bool truncated, float bootstrap_value, double gamma, double lambda,
-                std::vector<float>* advantages, std::vector<float>* returns) {
+void ComputeGae(const std::vector<float>& rewards, const std::vector<float>& values, bool truncated,
+                float bootstrap_value, double gamma, double lambda, std::vector<float>* advantages,
+                std::vector<float>* returns) {
   LIFT_CHECK(rewards.size() == values.size());
   const size_t n = rewards.size();
   advantages->assign(n, 0.f);
@@ -64,13 +61,11 @@ void ComputeGae(const std::vector<float>& rewards, const std::vector<float>& val
 
 void ComputeGae(const Episode& e, double gamma, double lambda, std::vector<float>* advantages,
                 std::vector<float>* returns) {
-  ComputeGae(e.rewards, e.values, e.truncated, e.bootstrap_value, gamma, lambda, advantages,
-             returns);
+  ComputeGae(e.rewards, e.values, e.truncated, e.bootstrap_value, gamma, lambda, advantages, returns);
 }
 
-BatchGae ComputeBatchGae(const std::vector<Episode>& episodes,
-                         const std::vector<std::vector<float>>* values, double gamma,
-                         double lambda, bool normalize) {
+BatchGae ComputeBatchGae(const std::vector<Episode>& episodes, const std::vector<std::vector<float>>* values,
+                         double gamma, double lambda, bool normalize) {
   BatchGae out;
   double n = 0, sum = 0, sq = 0, ret_sum = 0, ret_sq = 0, res_sum = 0, res_sq = 0;
   bool any_reward = false;

@@ -19,8 +19,8 @@ void ExpectNear(const std::vector<float>& got, const std::vector<double>& want) 
   for (size_t i = 0; i < want.size(); ++i) EXPECT_NEAR(got[i], want[i], 1e-5) << "step " << i;
 }
 
-Episode Make(const std::vector<float>& rewards, const std::vector<float>& values, bool terminal,
-             bool truncated, float bootstrap) {
+Episode Make(const std::vector<float>& rewards, const std::vector<float>& values, bool terminal, bool truncated,
+             float bootstrap) {
   Episode e;
   e.rewards = rewards;
   e.values = values;
@@ -59,8 +59,7 @@ TEST(Gae, TwoEpisodesBackToBackDoNotLeak) {
   //   values [1, 1]: d1 = 0 - 1 = -1, d0 = 0 + 0.9*1 - 1 = -0.1; A1 = -1, A0 = -0.1 + 0.72*(-1) = -0.82.
   // (Concatenated GAE without a boundary, as the reference, would give
   //  A1 = 0 + 0.9*V(B_0) - 1 + 0.72*A(B_0) > 0.)
-  std::vector<Episode> batch = {Make({0, 0}, {1, 1}, true, false, 0.f),
-                                Make({10, 10}, {2, 2}, false, true, 5.f)};
+  std::vector<Episode> batch = {Make({0, 0}, {1, 1}, true, false, 0.f), Make({10, 10}, {2, 2}, false, true, 5.f)};
   auto gae = ComputeBatchGae(batch, nullptr, 0.9, 0.8, /*normalize=*/false);
   ExpectNear(gae.advantages[0], {-0.82, -1.0});
   // B: d1 = 10 + 0.9*5 - 2 = 12.5; d0 = 10 + 0.9*2 - 2 = 9.8; A0 = 9.8 + 0.72*12.5 = 18.8.
@@ -72,8 +71,7 @@ TEST(Gae, TwoEpisodesBackToBackDoNotLeak) {
 }
 
 TEST(Gae, BatchNormalisationIsOverAllSteps) {
-  std::vector<Episode> batch = {Make({0, 0}, {1, 1}, true, false, 0.f),
-                                Make({10, 10}, {2, 2}, false, true, 5.f)};
+  std::vector<Episode> batch = {Make({0, 0}, {1, 1}, true, false, 0.f), Make({10, 10}, {2, 2}, false, true, 5.f)};
   auto gae = ComputeBatchGae(batch, nullptr, 0.9, 0.8, /*normalize=*/true);
   double sum = 0, sq = 0;
   for (auto& a : gae.advantages) {

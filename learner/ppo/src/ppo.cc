@@ -60,10 +60,10 @@ struct PpoTrainer::Prepared {
     int64_t begin;  // first loss step
     int64_t end;    // one past the last loss step
   };
-  std::vector<torch::Tensor> frames;    // uint8 [L,H,W,3] views of the observations
-  std::vector<torch::Tensor> features;  // [L,hidden]; undefined when the encoder trains
-  std::vector<torch::Tensor> instruction;             // [D]
-  std::vector<torch::Tensor> actions;                 // int64 [L]
+  std::vector<torch::Tensor> frames;                           // uint8 [L,H,W,3] views of the observations
+  std::vector<torch::Tensor> features;                         // [L,hidden]; undefined when the encoder trains
+  std::vector<torch::Tensor> instruction;                      // [D]
+  std::vector<torch::Tensor> actions;                          // int64 [L]
   std::vector<torch::Tensor> old_log_prob, advantage, target;  // [L]
   std::vector<std::vector<torch::Tensor>> prior_log_probs;     // per head [L,n]
   std::vector<Segment> segments;
@@ -83,14 +83,13 @@ struct PpoTrainer::Minibatch {
 PpoTrainer::PpoTrainer(lift::policy::PolicyNet net, const lift::config::PpoConfig& cfg)
     : net_(std::move(net)), cfg_(cfg), kl_coefficient_(cfg.kl_prior_coefficient()) {
   if (Status s = ValidatePpoConfig(cfg); !s.ok()) throw std::invalid_argument("ppo." + s.message());
-  optimizer_ = std::make_unique<torch::optim::Adam>(
-      net_->TrainableParameters(), torch::optim::AdamOptions(cfg.learning_rate()));
+  optimizer_ =
+      std::make_unique<torch::optim::Adam>(net_->TrainableParameters(), torch::optim::AdamOptions(cfg.learning_rate()));
 }
 
 PpoTrainer::~PpoTrainer() = default;
 
-std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Episode>& episodes,
-                                                          UpdateStats* stats) {
+std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Episode>& episodes, UpdateStats* stats) {
   if (episodes.empty()) throw std::invalid_argument("PPO update without episodes");
   const auto& pc = net_->config();
   const int h = int(pc.height()), w = int(pc.width());
@@ -106,8 +105,7 @@ std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Epis
   for (size_t i = 0; i < episodes.size(); ++i) {
     const Episode& e = episodes[i];
     const int64_t len = e.length();
-    p->frames.push_back(torch::from_blob(const_cast<uint8_t*>(e.observations.data()),
-                                         {len, h, w, 3}, torch::kUInt8));
+    p->frames.push_back(torch::from_blob(const_cast<uint8_t*>(e.observations.data()), {len, h, w, 3}, torch::kUInt8));
     p->instruction.push_back(torch::tensor(e.instruction));
     std::vector<int64_t> acts(e.actions.begin(), e.actions.end());
     p->actions.push_back(torch::tensor(acts));
@@ -144,8 +142,7 @@ std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Epis
   // GAE per episode, then advantages normalised over the whole iteration
   // (minibatches are contiguous segments, so per-minibatch statistics would
   // mostly measure which episodes landed together).
-  BatchGae gae = ComputeBatchGae(episodes, &values, cfg_.gamma(), cfg_.gae_lambda(),
-                                 cfg_.normalize_advantages());
+  BatchGae gae = ComputeBatchGae(episodes, &values, cfg_.gamma(), cfg_.gae_lambda(), cfg_.normalize_advantages());
   stats->explained_variance = gae.explained_variance;
   stats->no_reward = gae.no_reward;
   for (size_t i = 0; i < episodes.size(); ++i) {
@@ -271,8 +268,8 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
       auto features = mb.features;
       if (net_->encoder_trainable()) {
         const auto sz = mb.frames.sizes();
-        features = net_->EncodeFrames(mb.frames.view({sz[0] * sz[1], sz[2], sz[3], 3}))
-                       .view({sz[0], sz[1], net_->hidden()});
+        features =
+            net_->EncodeFrames(mb.frames.view({sz[0] * sz[1], sz[2], sz[3], 3})).view({sz[0], sz[1], net_->hidden()});
       }
       auto out = net_->Forward(features, mb.instruction, true, mb.valid);
       const auto n = mb.mask.sum();
@@ -319,8 +316,7 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
       sum_vl += vl.item<double>();
       sum_ent += ent.item<double>();
       if (klp.defined()) sum_klp += klp.item<double>();
-      sum_clip += ((ratio - 1).abs().gt(clip).to(torch::kFloat32) * mb.mask).sum().item<double>() /
-                  n.item<double>();
+      sum_clip += ((ratio - 1).abs().gt(clip).to(torch::kFloat32) * mb.mask).sum().item<double>() / n.item<double>();
     }
   }
   // The Adam moments too: a gradient whose square overflows leaves the
@@ -356,8 +352,7 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
   return stats;
 }
 
-double PpoTrainer::RawForwardBackward(const std::vector<Episode>& episodes, int passes,
-                                      int64_t* samples) {
+double PpoTrainer::RawForwardBackward(const std::vector<Episode>& episodes, int passes, int64_t* samples) {
   UpdateStats unused;
   auto prepared = Prepare(episodes, &unused);
   std::mt19937_64 rng(lift::Hash64(std::to_string(cfg_.seed()) + ":" + std::to_string(iteration_)));
@@ -372,8 +367,8 @@ double PpoTrainer::RawForwardBackward(const std::vector<Episode>& episodes, int 
     auto features = mb.features;
     if (net_->encoder_trainable()) {
       const auto sz = mb.frames.sizes();
-      features = net_->EncodeFrames(mb.frames.view({sz[0] * sz[1], sz[2], sz[3], 3}))
-                     .view({sz[0], sz[1], net_->hidden()});
+      features =
+          net_->EncodeFrames(mb.frames.view({sz[0] * sz[1], sz[2], sz[3], 3})).view({sz[0], sz[1], net_->hidden()});
     }
     auto out = net_->Forward(features, mb.instruction, true, mb.valid);
     const auto n = mb.mask.sum();
@@ -396,10 +391,9 @@ void PpoTrainer::Save(const std::string& dir) const {
   std::ostringstream optimizer_bytes;
   torch::save(*optimizer_, optimizer_bytes);
   lift::WriteFileAtomic(dir + "/ppo_optimizer.pt", optimizer_bytes.str());
-  lift::WriteBlobFile(dir + "/ppo_state.blob",
-                      lift::EncodeTensors({}, {{"kind", "lift.ppo.state"},
-                                               {"kl_coefficient", Exact(kl_coefficient_)},
-                                               {"iteration", std::to_string(iteration_)}}));
+  lift::WriteBlobFile(dir + "/ppo_state.blob", lift::EncodeTensors({}, {{"kind", "lift.ppo.state"},
+                                                                        {"kl_coefficient", Exact(kl_coefficient_)},
+                                                                        {"iteration", std::to_string(iteration_)}}));
 }
 
 void PpoTrainer::Load(const std::string& dir) {

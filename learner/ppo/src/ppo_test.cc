@@ -77,10 +77,8 @@ double ForwardProbability(lift::policy::PolicyNet net, const std::vector<Episode
   double total = 0;
   int64_t n = 0;
   for (const auto& e : episodes) {
-    auto frames = torch::from_blob(const_cast<uint8_t*>(e.observations.data()),
-                                   {e.length(), 16, 16, 3}, torch::kUInt8);
-    auto out = net->Forward(net->EncodeFrames(frames).unsqueeze(0),
-                            torch::tensor(e.instruction).unsqueeze(0));
+    auto frames = torch::from_blob(const_cast<uint8_t*>(e.observations.data()), {e.length(), 16, 16, 3}, torch::kUInt8);
+    auto out = net->Forward(net->EncodeFrames(frames).unsqueeze(0), torch::tensor(e.instruction).unsqueeze(0));
     total += torch::softmax(out.logits[0], -1).select(-1, lift::world::kMoveForward).sum().item<double>();
     n += e.length();
   }
@@ -237,8 +235,7 @@ TEST(Ppo, AnUpdateThatBlowsUpIsRolledBack) {
 }
 
 TEST(Ppo, SaveLoadContinuesIdentically) {
-  const std::string dir = (std::filesystem::temp_directory_path() /
-                           ("ppo_test_" + std::to_string(getpid()))).string();
+  const std::string dir = (std::filesystem::temp_directory_path() / ("ppo_test_" + std::to_string(getpid()))).string();
   lift::config::PpoConfig cfg;
   cfg.set_learning_rate(1e-3);
   cfg.set_minibatch(20);

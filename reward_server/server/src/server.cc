@@ -11,14 +11,14 @@
 #include <unordered_map>
 #include <vector>
 
+#include "lift/common/batch_queue.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
-#include "lift/common/batch_queue.h"
 #include "lift/common/workers.h"
 #include "lift/dds/endpoint.h"
 #include "lift/dds/status_publisher.h"
-#include "lift/dds/wire.h"
 #include "lift/dds/validating_reader.h"
+#include "lift/dds/wire.h"
 #include "lift/reward/scoring.h"
 
 namespace lift::reward {
@@ -87,8 +87,7 @@ void ValidateServerConfig(const config::RunConfig& cfg, const ConfigSource& sour
   }
   if (s.queue_segments() < s.max_batch_segments()) {
     throw ConfigError(source.Where("reward.server.queue_segments"),
-                      "must be >= reward.server.max_batch_segments (" +
-                          std::to_string(s.max_batch_segments()) + ")");
+                      "must be >= reward.server.max_batch_segments (" + std::to_string(s.max_batch_segments()) + ")");
   }
   if (s.reader_max_samples() > 100000) {
     throw ConfigError(source.Where("reward.server.reader_max_samples"), "must be <= 100000");
@@ -103,8 +102,7 @@ void ValidateServerConfig(const config::RunConfig& cfg, const ConfigSource& sour
 }
 
 struct RewardServer::Impl {
-  Impl(dds::ParticipantPtr pp, const config::RunConfig& c, uint32_t k,
-       std::unique_ptr<VideoTextModel> m)
+  Impl(dds::ParticipantPtr pp, const config::RunConfig& c, uint32_t k, std::unique_ptr<VideoTextModel> m)
       : participant(std::move(pp)),
         cfg(c),
         scfg(c.reward().server()),
@@ -118,8 +116,8 @@ struct RewardServer::Impl {
         rewards(participant, dds::ShardPartition(run_id, shard)),
         embeddings(participant, dds::RunPartition(run_id)) {
     if (model->window() != static_cast<int>(cfg.reward().window())) {
-      throw std::invalid_argument("reward model window " + std::to_string(model->window()) +
-                                  " != reward.window " + std::to_string(cfg.reward().window()));
+      throw std::invalid_argument("reward model window " + std::to_string(model->window()) + " != reward.window " +
+                                  std::to_string(cfg.reward().window()));
     }
   }
 
@@ -153,38 +151,36 @@ struct RewardServer::Impl {
       TakeTasks();
       if (room <= 0) continue;
       std::vector<Segment> got;
-      auto on_sample =
-          [&](const lift_msgs_Trajectory& t, const dds_sample_info_t& info) {
-            if (t.context_frames != static_cast<uint32_t>(h - 1)) {
-              drops.Drop(Status::InvalidArgument(
-                  "bad_window: context_frames " + std::to_string(t.context_frames) +
-                  " != reward.window - 1 = " + std::to_string(h - 1)));
-              return;
-            }
-            if (t.height != model->frame_height() || t.width != model->frame_width()) {
-              drops.Drop(Status::InvalidArgument(
-                  "bad_frame_size: " + std::to_string(t.height) + "x" + std::to_string(t.width) +
-                  " frames, the model takes " + std::to_string(model->frame_height()) + "x" +
-                  std::to_string(model->frame_width())));
-              return;
-            }
-            wire::Trajectory w = wire::FromSample(t);
-            Segment s;
-            s.actor_id = w.actor_id;
-            s.env_id = w.env_id;
-            s.incarnation = w.incarnation;
-            s.seq = w.seq;
-            s.episode_id = w.episode_id;
-            s.segment_index = w.segment_index;
-            s.task_id = std::move(w.task_id);
-            s.num_steps = static_cast<int>(w.num_steps);
-            s.height = w.height;
-            s.width = w.width;
-            s.frames = std::move(w.frames);
-            s.received = Clock::now();
-            s.source_time_ns = info.source_timestamp;
-            got.push_back(std::move(s));
-          };
+      auto on_sample = [&](const lift_msgs_Trajectory& t, const dds_sample_info_t& info) {
+        if (t.context_frames != static_cast<uint32_t>(h - 1)) {
+          drops.Drop(Status::InvalidArgument("bad_window: context_frames " + std::to_string(t.context_frames) +
+                                             " != reward.window - 1 = " + std::to_string(h - 1)));
+          return;
+        }
+        if (t.height != model->frame_height() || t.width != model->frame_width()) {
+          drops.Drop(Status::InvalidArgument("bad_frame_size: " + std::to_string(t.height) + "x" +
+                                             std::to_string(t.width) + " frames, the model takes " +
+                                             std::to_string(model->frame_height()) + "x" +
+                                             std::to_string(model->frame_width())));
+          return;
+        }
+        wire::Trajectory w = wire::FromSample(t);
+        Segment s;
+        s.actor_id = w.actor_id;
+        s.env_id = w.env_id;
+        s.incarnation = w.incarnation;
+        s.seq = w.seq;
+        s.episode_id = w.episode_id;
+        s.segment_index = w.segment_index;
+        s.task_id = std::move(w.task_id);
+        s.num_steps = static_cast<int>(w.num_steps);
+        s.height = w.height;
+        s.width = w.width;
+        s.frames = std::move(w.frames);
+        s.received = Clock::now();
+        s.source_time_ns = info.source_timestamp;
+        got.push_back(std::move(s));
+      };
       // Up to `room` per take, so back-pressure holds (the reader keeps its
       // loan slots sized for the largest take: Cyclone 0.10's loan quirk,
       // see lift/dds/endpoint.h).
@@ -249,16 +245,15 @@ struct RewardServer::Impl {
     std::vector<torch::Tensor> negs;
     for (const auto& n : info.negatives) negs.push_back(TextEmbedding(n));
     entry.negatives = negs.empty() ? torch::zeros({0, model->embed_dim()}) : torch::stack(negs);
-    if (!torch::isfinite(entry.embedding).all().item<bool>() ||
-        !torch::isfinite(entry.negatives).all().item<bool>()) {
+    if (!torch::isfinite(entry.embedding).all().item<bool>() || !torch::isfinite(entry.negatives).all().item<bool>()) {
       counters.Add("dropped.non_finite_embedding");
       Log("reward")->error("task '{}': non-finite text embedding, not published", task_id);
       return;
     }
     known_tasks[task_id] = entry;
     PublishEmbedding(task_id, known_tasks[task_id]);
-    Log("reward")->info("task '{}' rev {}: \"{}\" ({} negatives)", task_id, info.revision,
-                        info.instruction, info.negatives.size());
+    Log("reward")->info("task '{}' rev {}: \"{}\" ({} negatives)", task_id, info.revision, info.instruction,
+                        info.negatives.size());
   }
 
   void PublishEmbedding(const std::string& task_id, const TaskEntry& e) {
@@ -285,8 +280,7 @@ struct RewardServer::Impl {
       views.push_back({s.frames.data(), s.num_steps, s.height, s.width});
       frames += s.num_steps + model->window() - 1;
     }
-    const torch::Tensor video =
-        EncodeSegmentWindows(*model, views, static_cast<int>(scfg.frame_chunk()));
+    const torch::Tensor video = EncodeSegmentWindows(*model, views, static_cast<int>(scfg.frame_chunk()));
     const double scale = model->LogitScale();
     const auto kind = cfg.reward().score();
     // In-batch instructions for the softmax-over-batch variant.
@@ -326,9 +320,8 @@ struct RewardServer::Impl {
       bool finite = true;
       for (float x : out) finite = finite && std::isfinite(x);
       if (!finite) {
-        drops.Drop(Status::InvalidArgument("non_finite: a score of segment actor " +
-                                           std::to_string(s.actor_id) + " seq " +
-                                           std::to_string(s.seq) + " is not finite"));
+        drops.Drop(Status::InvalidArgument("non_finite: a score of segment actor " + std::to_string(s.actor_id) +
+                                           " seq " + std::to_string(s.seq) + " is not finite"));
         continue;
       }
       wire::Reward r;
@@ -343,14 +336,12 @@ struct RewardServer::Impl {
       r.reward_model_hash = model_hash;
       r.scores = std::move(out);
       Status w = rewards.WriteWithRetry(
-          wire::ToSample(r).sample,
-          std::chrono::milliseconds(static_cast<int64_t>(scfg.write_deadline_s() * 1000)));
+          wire::ToSample(r).sample, std::chrono::milliseconds(static_cast<int64_t>(scfg.write_deadline_s() * 1000)));
       if (!w.ok()) {
         drops.Drop(Status::Unavailable("write_failed: " + w.ToString()));
         continue;
       }
-      const double latency_ms =
-          static_cast<double>(dds_time() - s.source_time_ns) / 1e6;
+      const double latency_ms = static_cast<double>(dds_time() - s.source_time_ns) / 1e6;
       std::lock_guard<std::mutex> lock(stats_mutex);
       latencies.push_back(latency_ms);
       if (latencies.size() > 2048) latencies.pop_front();
@@ -365,8 +356,7 @@ struct RewardServer::Impl {
 
   void ScorerLoop(const StopFlag& stop) {
     const auto max_wait = std::chrono::microseconds(static_cast<int64_t>(scfg.max_wait_ms() * 1000));
-    const auto task_deadline =
-        std::chrono::milliseconds(static_cast<int64_t>(scfg.unknown_task_deadline_s() * 1000));
+    const auto task_deadline = std::chrono::milliseconds(static_cast<int64_t>(scfg.unknown_task_deadline_s() * 1000));
     const size_t max_batch = scfg.max_batch_segments();
     // Task known, waiting for a batch: due at max_batch segments or when the
     // oldest has waited max_wait. The intake bounds what the server holds
@@ -487,8 +477,8 @@ struct RewardServer::Impl {
   std::deque<double> latencies;
 };
 
-RewardServer::RewardServer(dds::ParticipantPtr participant, const config::RunConfig& cfg,
-                           uint32_t shard, std::unique_ptr<VideoTextModel> model)
+RewardServer::RewardServer(dds::ParticipantPtr participant, const config::RunConfig& cfg, uint32_t shard,
+                           std::unique_ptr<VideoTextModel> model)
     : impl_(std::make_unique<Impl>(std::move(participant), cfg, shard, std::move(model))) {}
 
 RewardServer::~RewardServer() = default;
@@ -553,8 +543,8 @@ void RewardServer::Run(const StopToken& stop) {
   Log("reward")->info(
       "stopped: {} segments, {} steps scored in {} batches (fill {:.2f}), latency p50 {:.1f} ms "
       "p99 {:.1f} ms, {} dropped",
-      s.segments_scored, s.steps_scored, s.batches, s.mean_batch_fill, s.latency_p50_ms,
-      s.latency_p99_ms, m.counters.SumPrefix("dropped."));
+      s.segments_scored, s.steps_scored, s.batches, s.mean_batch_fill, s.latency_p50_ms, s.latency_p99_ms,
+      m.counters.SumPrefix("dropped."));
 }
 
 }  // namespace lift::reward

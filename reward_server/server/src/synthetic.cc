@@ -61,9 +61,8 @@ OwnedTrajectory MakeSyntheticTrajectory(const SyntheticSegment& s) {
   return t;
 }
 
-OwnedTask MakeTask(const std::string& run_id, const std::string& task_id,
-                   const std::string& instruction, const std::vector<std::string>& negatives,
-                   uint32_t revision) {
+OwnedTask MakeTask(const std::string& run_id, const std::string& task_id, const std::string& instruction,
+                   const std::vector<std::string>& negatives, uint32_t revision) {
   OwnedTask t;
   dds::SetString(t.msg.task_id, task_id);
   dds::SetString(t.msg.run_id, run_id);

@@ -1,5 +1,5 @@
-#include "lift/common/workers.h"
 #include "lift/reward/clip_data.h"
+#include "lift/common/workers.h"
 
 #include <algorithm>
 #include <atomic>
@@ -57,8 +57,8 @@ void LabelEpisode(const EpisodeData& e, int episode_index, int window, std::vect
       continue;  // ambiguous: the result of the event is still in view
     } else {
       clip.label = kNoCaption;
-      clip.hard = e.kind == AgentKind::kNearMiss || e.task != e.setup ||
-                  (e.kind == AgentKind::kDemo && end > first - 40);
+      clip.hard =
+          e.kind == AgentKind::kNearMiss || e.task != e.setup || (e.kind == AgentKind::kDemo && end > first - 40);
     }
     clips->push_back(clip);
   }
@@ -148,8 +148,8 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
 torch::Tensor GatherClipFrames(const ClipDataset& data, const std::vector<int>& clip_ids,
                                const std::vector<int64_t>& positions) {
   const int64_t p = static_cast<int64_t>(positions.size());
-  torch::Tensor out = torch::empty({static_cast<int64_t>(clip_ids.size()) * p, data.height,
-                                    data.width, 3}, torch::kUInt8);
+  torch::Tensor out =
+      torch::empty({static_cast<int64_t>(clip_ids.size()) * p, data.height, data.width, 3}, torch::kUInt8);
   uint8_t* dst = out.data_ptr<uint8_t>();
   const size_t fb = data.FrameBytes();
   for (size_t i = 0; i < clip_ids.size(); ++i) {
@@ -175,8 +175,8 @@ std::vector<uint32_t> TrainingDataSeeds(int count, uint64_t seed, uint64_t repor
   }
   uint64_t i = 0;
   while (static_cast<int>(out.size()) < count) {
-    const uint32_t s = static_cast<uint32_t>(Hash64("train-seed/" + std::to_string(seed) + "/" +
-                                                    std::to_string(i++)) % 1000000);
+    const uint32_t s =
+        static_cast<uint32_t>(Hash64("train-seed/" + std::to_string(seed) + "/" + std::to_string(i++)) % 1000000);
     if (eval_set.count(s) || seen.count(s)) continue;
     seen.insert(s);
     out.push_back(s);

@@ -44,11 +44,11 @@ TEST(ClipData, LabelsFollowTheEventLog) {
   LabelEpisode(e, 0, 16, &clips);
   std::map<int, int> label;
   for (const auto& c : clips) label[c.end_frame] = c.label;
-  EXPECT_EQ(label.at(19), kNoCaption);                 // before the kill shows
-  EXPECT_EQ(label.at(20), kCaptionKillCow);            // frames[20] is after step 20
+  EXPECT_EQ(label.at(19), kNoCaption);       // before the kill shows
+  EXPECT_EQ(label.at(20), kCaptionKillCow);  // frames[20] is after step 20
   EXPECT_EQ(label.at(20 + kPositiveFrames - 1), kCaptionKillCow);
-  EXPECT_EQ(label.count(20 + kPositiveFrames), 0u);    // ambiguous: skipped
-  EXPECT_EQ(label.at(10), kNoCaption);                 // a hit is not a kill
+  EXPECT_EQ(label.count(20 + kPositiveFrames), 0u);  // ambiguous: skipped
+  EXPECT_EQ(label.at(10), kNoCaption);               // a hit is not a kill
 }
 
 TEST(ClipData, SeedsAvoidTheReportSeeds) {

@@ -190,8 +190,7 @@ std::string CanonicalName(const std::string& key) {
 
 }  // namespace
 
-MineClip::MineClip(const MineClipOptions& options)
-    : options_(options), device_(ParseTorchDevice(options.device)) {
+MineClip::MineClip(const MineClipOptions& options) : options_(options), device_(ParseTorchDevice(options.device)) {
   const std::string where = "MineCLIP checkpoint '" + options.checkpoint + "'";
   if (options_.window < 1 || options_.window > options_.arch.temporal_max_len) {
     throw std::invalid_argument("MineCLIP: window " + std::to_string(options_.window) + " outside 1.." +
@@ -200,11 +199,10 @@ MineClip::MineClip(const MineClipOptions& options)
   if (options_.frame_batch < 1) throw std::invalid_argument("MineCLIP: frame_batch must be >= 1");
   tokenizer_ = std::make_unique<ClipTokenizer>(options_.vocabulary);
   if (tokenizer_->vocab_size() != options_.arch.vocab_size) {
-    throw std::runtime_error("CLIP vocabulary '" + options_.vocabulary + "' has " +
-                             std::to_string(tokenizer_->vocab_size()) + " ids (" +
-                             std::to_string(tokenizer_->merges()) + " merges), MineCLIP's token embedding has " +
-                             std::to_string(options_.arch.vocab_size) +
-                             " rows: use CLIP's bpe_simple_vocab_16e6.txt.gz");
+    throw std::runtime_error(
+        "CLIP vocabulary '" + options_.vocabulary + "' has " + std::to_string(tokenizer_->vocab_size()) + " ids (" +
+        std::to_string(tokenizer_->merges()) + " merges), MineCLIP's token embedding has " +
+        std::to_string(options_.arch.vocab_size) + " rows: use CLIP's bpe_simple_vocab_16e6.txt.gz");
   }
 
   std::map<std::string, torch::Tensor> raw = ReadTorchStateDict(options_.checkpoint);
@@ -216,8 +214,7 @@ MineClip::MineClip(const MineClipOptions& options)
     std::string key = stored_key.rfind("model.", 0) == 0 ? stored_key.substr(6) : stored_key;
     const std::string name = CanonicalName(key);
     if (expected.count(name) == 0) {
-      throw std::runtime_error(where + ": unexpected parameter '" + stored_key +
-                               "' (not the MineCLIP attn variant?)");
+      throw std::runtime_error(where + ": unexpected parameter '" + stored_key + "' (not the MineCLIP attn variant?)");
     }
     if (name != key) {
       copies.emplace_back(stored_key, name);
@@ -232,8 +229,8 @@ MineClip::MineClip(const MineClipOptions& options)
                                " (stored as 'model." + name + "' in the released attn.pth)");
     }
     if (it->second.sizes().vec() != shape) {
-      throw std::runtime_error(where + ": parameter '" + name + "' has shape " +
-                               ShapeText(it->second.sizes().vec()) + ", expected " + ShapeText(shape));
+      throw std::runtime_error(where + ": parameter '" + name + "' has shape " + ShapeText(it->second.sizes().vec()) +
+                               ", expected " + ShapeText(shape));
     }
     if (!it->second.is_floating_point()) {
       throw std::runtime_error(where + ": parameter '" + name + "' is not floating point");
@@ -242,8 +239,8 @@ MineClip::MineClip(const MineClipOptions& options)
   for (const auto& [stored_key, name] : copies) {
     const torch::Tensor& copy = raw.at(stored_key);
     const torch::Tensor& ref = canonical.at(name);
-    const bool same_storage = copy.data_ptr() == ref.data_ptr() && copy.sizes() == ref.sizes() &&
-                              copy.strides() == ref.strides();
+    const bool same_storage =
+        copy.data_ptr() == ref.data_ptr() && copy.sizes() == ref.sizes() && copy.strides() == ref.strides();
     if (!same_storage && (copy.sizes() != ref.sizes() || !torch::equal(copy.to(ref.dtype()), ref))) {
       throw std::runtime_error(where + ": '" + stored_key + "' differs from its copy '" + name +
                                "' (the towers are stored twice and must be equal)");
@@ -278,7 +275,7 @@ torch::Tensor MineClip::Image(const torch::Tensor& x) {
   const std::string v = kVision;
   torch::Tensor t = torch::conv2d(x, w_->at(v + "conv1.weight"), {}, a.patch);  // [n, W, gh, gw]
   const int64_t n = t.size(0);
-  t = t.flatten(2).transpose(1, 2);                                           // [n, gh*gw, W]
+  t = t.flatten(2).transpose(1, 2);  // [n, gh*gw, W]
   const torch::Tensor cls = w_->at(v + "cls_token").view({1, 1, -1}).expand({n, 1, t.size(2)});
   t = torch::cat({cls, t}, 1) + w_->at(v + "pos_embed");
   t = Ln(t, w_->at(v + "ln_pre.weight"), w_->at(v + "ln_pre.bias"));
@@ -291,8 +288,8 @@ torch::Tensor MineClip::EncodeFrames(const torch::Tensor& frames_u8) {
   const auto& a = options_.arch;
   if (frames_u8.scalar_type() != torch::kUInt8 || frames_u8.dim() != 4 || frames_u8.size(1) != a.frame_height ||
       frames_u8.size(2) != a.frame_width || frames_u8.size(3) != 3) {
-    throw std::invalid_argument("MineClip::EncodeFrames: expected uint8 [N, " + std::to_string(a.frame_height) +
-                                ", " + std::to_string(a.frame_width) + ", 3]");
+    throw std::invalid_argument("MineClip::EncodeFrames: expected uint8 [N, " + std::to_string(a.frame_height) + ", " +
+                                std::to_string(a.frame_width) + ", 3]");
   }
   std::vector<torch::Tensor> out;
   for (int64_t i = 0; i < frames_u8.size(0); i += options_.frame_batch) {
@@ -315,12 +312,13 @@ torch::Tensor MineClip::Temporal(const torch::Tensor& features) {
     const std::string l = t + "attn_layers.layers." + std::to_string(i) + ".";
     const torch::Tensor y = Ln(x, w_->at(l + "0.0.weight"), w_->at(l + "0.0.bias"));
     if (i % 2 == 0) {
-      const torch::Tensor o = Attend(torch::linear(y, w_->at(l + "1.to_q.weight")),
-                                     torch::linear(y, w_->at(l + "1.to_k.weight")),
-                                     torch::linear(y, w_->at(l + "1.to_v.weight")), a.temporal_heads, {});
+      const torch::Tensor o =
+          Attend(torch::linear(y, w_->at(l + "1.to_q.weight")), torch::linear(y, w_->at(l + "1.to_k.weight")),
+                 torch::linear(y, w_->at(l + "1.to_v.weight")), a.temporal_heads, {});
       x = x + torch::linear(o, w_->at(l + "1.to_out.weight"), w_->at(l + "1.to_out.bias"));
     } else {
-      const auto parts = torch::linear(y, w_->at(l + "1.net.0.proj.weight"), w_->at(l + "1.net.0.proj.bias")).chunk(2, -1);
+      const auto parts =
+          torch::linear(y, w_->at(l + "1.net.0.proj.weight"), w_->at(l + "1.net.0.proj.bias")).chunk(2, -1);
       x = x + torch::linear(parts[0] * torch::silu(parts[1]), w_->at(l + "1.net.3.weight"), w_->at(l + "1.net.3.bias"));
     }
   }

@@ -15,8 +15,8 @@
 #include <stdexcept>
 #include <string>
 
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 #include "lift/common/hash.h"
 #include "lift/reward/mineclip.h"

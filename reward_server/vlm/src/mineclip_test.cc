@@ -221,23 +221,28 @@ TEST(MineClipTest, ConfigValidation) {
   };
   const std::string ok_files =
       "  model_path: \"" + dir + "/small/attn.pth\"\n  mineclip { vocabulary: \"" + dir + "/vocab.txt.gz\" }\n";
-  const std::string good = "world { height: 160 width: 256 }\nlearner { policy { instruction_dim: 512 } }\n"
-                           "reward {\n  model: MINECLIP\n" + ok_files + "}\n";
+  const std::string good =
+      "world { height: 160 width: 256 }\nlearner { policy { instruction_dim: 512 } }\n"
+      "reward {\n  model: MINECLIP\n" +
+      ok_files + "}\n";
   EXPECT_EQ(error(good), "");
   EXPECT_EQ(error("reward { window: 99 }\n"), "") << "TINY_CLIP configs are not checked here";
   EXPECT_NE(error("world { height: 160 width: 256 }\nreward {\n  model: MINECLIP\n}\n").find("reward.model_path"),
             std::string::npos);
-  EXPECT_NE(error("world { height: 160 width: 256 }\nreward {\n  model: MINECLIP\n  model_path: \"/nonexistent/attn.pth\"\n}\n")
-                .find("mineclip.textproto:4: no file at '/nonexistent/attn.pth'"),
-            std::string::npos);
+  EXPECT_NE(
+      error(
+          "world { height: 160 width: 256 }\nreward {\n  model: MINECLIP\n  model_path: \"/nonexistent/attn.pth\"\n}\n")
+          .find("mineclip.textproto:4: no file at '/nonexistent/attn.pth'"),
+      std::string::npos);
   EXPECT_NE(error("reward {\n  model: MINECLIP\n" + ok_files + "}\n").find("world.height"), std::string::npos);
   EXPECT_NE(error("world { height: 160 width: 256 }\nreward {\n  model: MINECLIP\n" + ok_files + "}\n")
                 .find("learner.policy.instruction_dim"),
             std::string::npos);
-  const std::string bad_device = "world { height: 160 width: 256 }\nlearner { policy { instruction_dim: 512 } }\n"
-                                 "reward {\n  model: MINECLIP\n  model_path: \"" + dir +
-                                 "/small/attn.pth\"\n  mineclip {\n    vocabulary: \"" + dir +
-                                 "/vocab.txt.gz\"\n    device: \"tpu\"\n  }\n}\n";
+  const std::string bad_device =
+      "world { height: 160 width: 256 }\nlearner { policy { instruction_dim: 512 } }\n"
+      "reward {\n  model: MINECLIP\n  model_path: \"" +
+      dir + "/small/attn.pth\"\n  mineclip {\n    vocabulary: \"" + dir +
+      "/vocab.txt.gz\"\n    device: \"tpu\"\n  }\n}\n";
   EXPECT_NE(error(bad_device).find("mineclip.textproto:8: device 'tpu'"), std::string::npos) << error(bad_device);
 }
 

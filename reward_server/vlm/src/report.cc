@@ -144,14 +144,15 @@ ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions
   // Scores of every clip against the 8 human instructions.
   std::vector<torch::Tensor> rows;
   for (const Clip& c : data.clips) rows.push_back(clip_video(c));
-  const torch::Tensor video = torch::stack(rows);            // [N, D]
+  const torch::Tensor video = torch::stack(rows);                     // [N, D]
   const torch::Tensor scores = video.matmul(human_text.t()) * scale;  // [N, 8]
   auto sc = scores.accessor<float, 2>();
 
   ReportResult r;
   std::vector<double> all_neg, all_pos;
   std::ostringstream auc_table;
-  auc_table << "| task | instruction | success clips | hard negatives | ROC-AUC | median score success | median score negatives |\n|---|---|---|---|---|---|---|\n";
+  auc_table << "| task | instruction | success clips | hard negatives | ROC-AUC | median score success | median score "
+               "negatives |\n|---|---|---|---|---|---|---|\n";
   for (int c = 0; c < lift::world::kNumSetups; ++c) {
     std::vector<double> pos, neg;
     for (size_t i = 0; i < data.clips.size(); ++i) {
@@ -167,9 +168,8 @@ ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions
     r.auc.push_back(auc);
     all_neg.insert(all_neg.end(), neg.begin(), neg.end());
     all_pos.insert(all_pos.end(), pos.begin(), pos.end());
-    auc_table << "| " << lift::world::SetupNames()[c] << " | " << human[c] << " | " << pos.size()
-              << " | " << neg.size() << " | " << F(auc) << " | " << F(Quantile(pos, 0.5), 1) << " | "
-              << F(Quantile(neg, 0.5), 1) << " |\n";
+    auc_table << "| " << lift::world::SetupNames()[c] << " | " << human[c] << " | " << pos.size() << " | " << neg.size()
+              << " | " << F(auc) << " | " << F(Quantile(pos, 0.5), 1) << " | " << F(Quantile(neg, 0.5), 1) << " |\n";
   }
   double sum = 0;
   int n = 0;
@@ -217,7 +217,8 @@ ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions
   std::vector<double> para_auc_sum(lift::world::kNumSetups, 0);
   for (size_t k = 0; k < variants; ++k) {
     std::vector<std::string> texts;
-    for (int c = 0; c < lift::world::kNumSetups; ++c) texts.push_back(HeldOutParaphrases(c)[k % HeldOutParaphrases(c).size()]);
+    for (int c = 0; c < lift::world::kNumSetups; ++c)
+      texts.push_back(HeldOutParaphrases(c)[k % HeldOutParaphrases(c).size()]);
     std::vector<double> pc;
     para_r1s.push_back(recall_at_1(model->EncodeText(texts), &pc));
     for (int c = 0; c < lift::world::kNumSetups; ++c) para_class_sum[c] += pc[c];
@@ -237,15 +238,17 @@ ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions
       std::vector<double> pos, neg;
       for (size_t i = 0; i < data.clips.size(); ++i) {
         const Clip& clip = data.clips[i];
-        if (clip.label == c) pos.push_back(sa[i]);
-        else if (static_cast<int>(data.episodes[clip.episode].setup) == c) neg.push_back(sa[i]);
+        if (clip.label == c)
+          pos.push_back(sa[i]);
+        else if (static_cast<int>(data.episodes[clip.episode].setup) == c)
+          neg.push_back(sa[i]);
       }
       torch::Tensor texts = human_text.clone();
       texts[c] = t[0];
       std::vector<double> pc;
       recall_at_1(texts, &pc);
-      custom_table << "| " << lift::world::SetupNames()[c] << " | " << ins << " | " << F(RocAuc(pos, neg))
-                   << " | " << F(pc[c]) << " |\n";
+      custom_table << "| " << lift::world::SetupNames()[c] << " | " << ins << " | " << F(RocAuc(pos, neg)) << " | "
+                   << F(pc[c]) << " |\n";
     }
   }
 
@@ -259,15 +262,14 @@ ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions
   std::ostringstream plot;
   plot << "set terminal pngcairo size 1600,700 font ',9'\n"
        << "set output '" << o.out_dir << "/reward_examples.png'\n"
-       << "set multiplot layout 2,4 title 'lift-vlm: raw reward (exp(s)*cos, left) and stabilized reward (a="
-       << so.a << ", b=" << so.b << ", W=" << so.window << ", right) over one held-out demo episode'\n"
+       << "set multiplot layout 2,4 title 'lift-vlm: raw reward (exp(s)*cos, left) and stabilized reward (a=" << so.a
+       << ", b=" << so.b << ", W=" << so.window << ", right) over one held-out demo episode'\n"
        << "set xlabel 'step'\nset ytics nomirror\nset y2tics\nset key top left\n";
   for (int c = 0; c < lift::world::kNumSetups; ++c) {
     int ep = -1;
     for (size_t i = 0; i < data.episodes.size(); ++i) {
       const auto& e = data.episodes[i];
-      if (static_cast<int>(e.setup) == c && e.task == e.setup && e.kind == lift::world::AgentKind::kDemo &&
-          e.success) {
+      if (static_cast<int>(e.setup) == c && e.task == e.setup && e.kind == lift::world::AgentKind::kDemo && e.success) {
         ep = static_cast<int>(i);
         break;
       }
@@ -293,7 +295,9 @@ ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions
     } else {
       plot << "unset arrow 1\n";
     }
-    plot << "plot '" << dat << "' using 1:2 with lines lw 2 title 'raw' axes x1y1, '' using 1:3 with steps lw 2 title 'stabilized' axes x1y2\n";
+    plot << "plot '" << dat
+         << "' using 1:2 with lines lw 2 title 'raw' axes x1y1, '' using 1:3 with steps lw 2 title 'stabilized' axes "
+            "x1y2\n";
   }
   plot << "unset multiplot\n";
   const std::string gp = o.out_dir + "/reward_examples.gp";
@@ -308,15 +312,17 @@ ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions
      << "- model: `" << o.model_path << "` (" << model->name() << ", hash " << HashHex(model->content_hash())
      << ", H=" << h << ", D=" << model->embed_dim() << ", exp(logit_scale)=" << F(scale, 2) << ")\n"
      << "- held-out data: 8 setups x " << d.world_seeds.size() << " evaluation world seeds (none in training), "
-     << data.episodes.size() << " episodes (" << d.demo_episodes << " demo, 1 near-miss, 1 play, 1 other-task demo per setup and seed), "
-     << data.clips.size() << " labelled clips\n"
+     << data.episodes.size() << " episodes (" << d.demo_episodes
+     << " demo, 1 near-miss, 1 play, 1 other-task demo per setup and seed), " << data.clips.size()
+     << " labelled clips\n"
      << "- raw score = exp(logit_scale) * cos(video of the H frames ending at s_{t+1}, instruction)\n\n"
      << "## Summary\n\n"
      << "| metric | value | target |\n|---|---|---|\n"
      << "| mean per-task ROC-AUC (success vs hard negatives) | " << F(r.mean_auc) << " | >= 0.90 |\n"
      << "| R@1 among the 8 human instructions | " << F(r.r1) << " | >= 0.9 |\n"
      << "| R@1 with held-out paraphrases (mean of " << variants << " sets) | " << F(r.r1_paraphrase) << " | |\n\n"
-     << "## Per task\n\n" << auc_table.str() << "\n"
+     << "## Per task\n\n"
+     << auc_table.str() << "\n"
      << "Hard negatives of a task are every other labelled clip of its own setup: the demonstrator's approach "
      << "before the event, near-miss clips (hits that do not kill, approaches without use), play, and another "
      << "task's demonstration in the same scene.\n\n"
@@ -328,7 +334,8 @@ ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions
   md << "\nHeld-out paraphrases:\n\n";
   for (int c = 0; c < lift::world::kNumSetups; ++c) {
     md << "- " << lift::world::SetupNames()[c] << ": ";
-    for (size_t k = 0; k < HeldOutParaphrases(c).size(); ++k) md << (k ? ", " : "") << "\"" << HeldOutParaphrases(c)[k] << "\"";
+    for (size_t k = 0; k < HeldOutParaphrases(c).size(); ++k)
+      md << (k ? ", " : "") << "\"" << HeldOutParaphrases(c)[k] << "\"";
     md << "\n";
   }
   if (!custom.empty()) md << "\n## Instructions from " << o.instructions_csv << "\n\n" << custom_table.str();
@@ -337,14 +344,15 @@ ReportResult WriteVlmReport(const config::RewardConfig& cfg, const ReportOptions
      << F(r.negative_median, 2) << ", 95th percentile **" << F(r.recommended_b, 2) << "**; success clips: median "
      << F(r.positive_median, 2) << ".\n"
      << "b = the 95th percentile of the negatives: the trailing mean only pays once the window looks like "
-        "success. Configured: b = " << so.b << " (reward.stabilization.b).\n\n"
+        "success. Configured: b = "
+     << so.b << " (reward.stabilization.b).\n\n"
      << "## Reward over a demo episode\n\n"
      << (plotted ? "![reward examples](reward_examples.png)\n" : "(gnuplot failed: see gnuplot.log)\n")
      << "\nDashed line: the step after which the task's success check first fired.\n";
   r.report_path = o.out_dir + "/report.md";
   WriteFileAtomic(r.report_path, md.str());
-  log->info("report: mean ROC-AUC {:.3f}, R@1 {:.3f}, R@1 paraphrased {:.3f}, recommended b {:.2f} -> {}",
-            r.mean_auc, r.r1, r.r1_paraphrase, r.recommended_b, r.report_path);
+  log->info("report: mean ROC-AUC {:.3f}, R@1 {:.3f}, R@1 paraphrased {:.3f}, recommended b {:.2f} -> {}", r.mean_auc,
+            r.r1, r.r1_paraphrase, r.recommended_b, r.report_path);
   return r;
 }
 

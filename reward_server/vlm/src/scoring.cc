@@ -6,25 +6,22 @@ namespace lift::reward {
 namespace {
 
 void CheckSegment(const VideoTextModel& model, const SegmentView& s) {
-  if (s.frames == nullptr || s.num_steps <= 0 || s.height != model.frame_height() ||
-      s.width != model.frame_width()) {
-    throw std::invalid_argument("segment frames do not match the model (" +
-                                std::to_string(s.height) + "x" + std::to_string(s.width) +
-                                ", T=" + std::to_string(s.num_steps) + ")");
+  if (s.frames == nullptr || s.num_steps <= 0 || s.height != model.frame_height() || s.width != model.frame_width()) {
+    throw std::invalid_argument("segment frames do not match the model (" + std::to_string(s.height) + "x" +
+                                std::to_string(s.width) + ", T=" + std::to_string(s.num_steps) + ")");
   }
 }
 
 torch::Tensor FramesTensor(const SegmentView& s, int64_t first, int64_t count) {
   const int64_t frame_bytes = int64_t{s.height} * s.width * 3;
   // from_blob does not copy: the encoder reads the segment's own buffer.
-  return torch::from_blob(const_cast<uint8_t*>(s.frames) + first * frame_bytes,
-                          {count, s.height, s.width, 3}, torch::kUInt8);
+  return torch::from_blob(const_cast<uint8_t*>(s.frames) + first * frame_bytes, {count, s.height, s.width, 3},
+                          torch::kUInt8);
 }
 
 }  // namespace
 
-torch::Tensor EncodeSegmentWindows(VideoTextModel& model, const std::vector<SegmentView>& segments,
-                                   int frame_chunk) {
+torch::Tensor EncodeSegmentWindows(VideoTextModel& model, const std::vector<SegmentView>& segments, int frame_chunk) {
   const int64_t h = model.window();
   if (segments.empty()) return torch::zeros({0, model.embed_dim()});
   if (frame_chunk < 1) frame_chunk = 1;
@@ -34,9 +31,8 @@ torch::Tensor EncodeSegmentWindows(VideoTextModel& model, const std::vector<Segm
   std::vector<torch::Tensor> pieces;
   int64_t total_frames = 0;
   for (const auto& s : segments) total_frames += s.num_steps + h - 1;
-  torch::Tensor buffer = torch::empty({std::min<int64_t>(frame_chunk, total_frames),
-                                       segments[0].height, segments[0].width, 3},
-                                      torch::kUInt8);
+  torch::Tensor buffer = torch::empty(
+      {std::min<int64_t>(frame_chunk, total_frames), segments[0].height, segments[0].width, 3}, torch::kUInt8);
   std::vector<torch::Tensor> features;
   int64_t filled = 0;
   auto flush = [&]() {
@@ -76,8 +72,7 @@ torch::Tensor EncodeSegmentWindows(VideoTextModel& model, const std::vector<Segm
   return torch::cat(out, 0);
 }
 
-torch::Tensor EncodeSegmentWindowsNaive(VideoTextModel& model,
-                                        const std::vector<SegmentView>& segments,
+torch::Tensor EncodeSegmentWindowsNaive(VideoTextModel& model, const std::vector<SegmentView>& segments,
                                         int windows_per_forward, const std::vector<int64_t>& only) {
   const int64_t h = model.window();
   std::vector<torch::Tensor> out;
@@ -112,16 +107,14 @@ torch::Tensor LogitScores(const torch::Tensor& video, const torch::Tensor& text,
   return video.matmul(text.view({-1})).mul(scale);
 }
 
-torch::Tensor SoftmaxScores(const torch::Tensor& video, const torch::Tensor& candidates,
-                            double scale) {
+torch::Tensor SoftmaxScores(const torch::Tensor& video, const torch::Tensor& candidates, double scale) {
   const int64_t n = candidates.size(0);
   if (n <= 1) return torch::zeros({video.size(0)});
   const torch::Tensor p = torch::softmax(video.matmul(candidates.t()).mul(scale), 1);
   return (p.select(1, 0) - 1.0 / static_cast<double>(n)).clamp_min(0.0);
 }
 
-std::vector<float> ScoreSegment(VideoTextModel& model, const SegmentView& segment,
-                                const std::string& instruction) {
+std::vector<float> ScoreSegment(VideoTextModel& model, const SegmentView& segment, const std::string& instruction) {
   torch::NoGradGuard no_grad;
   const torch::Tensor video = EncodeSegmentWindows(model, {segment});
   const torch::Tensor text = model.EncodeText({instruction});

@@ -23,10 +23,10 @@ struct Value {
   Kind kind = Kind::kNone;
   int64_t i = 0;
   double f = 0;
-  std::string s;                                  // string; global/object: "module.name"
-  std::vector<ValuePtr> items;                    // tuple, list
+  std::string s;                                    // string; global/object: "module.name"
+  std::vector<ValuePtr> items;                      // tuple, list
   std::vector<std::pair<ValuePtr, ValuePtr>> dict;  // dict (insertion order)
-  torch::Tensor tensor;                           // tensor; storage: flat 1-D tensor
+  torch::Tensor tensor;                             // tensor; storage: flat 1-D tensor
 };
 
 ValuePtr Make(Value::Kind k) {
@@ -44,27 +44,28 @@ class Unpickler {
     while (true) {
       const uint8_t op = Byte();
       switch (op) {
-        case 0x80: Byte(); break;                      // PROTO
-        case 0x95: Take(8); break;                     // FRAME
-        case '.': return Pop();                        // STOP
+        case 0x80: Byte(); break;                          // PROTO
+        case 0x95: Take(8); break;                         // FRAME
+        case '.': return Pop();                            // STOP
         case '(': marks_.push_back(stack_.size()); break;  // MARK
         case '}': Push(Make(Value::Kind::kDict)); break;
         case ']': Push(Make(Value::Kind::kList)); break;
         case ')': Push(Make(Value::Kind::kTuple)); break;
         case 0x8f: Push(Make(Value::Kind::kList)); break;  // EMPTY_SET (kept as a list)
         case 'N': Push(Make(Value::Kind::kNone)); break;
-        case 0x88: case 0x89: {                        // NEWTRUE, NEWFALSE
+        case 0x88:
+        case 0x89: {  // NEWTRUE, NEWFALSE
           auto v = Make(Value::Kind::kBool);
           v->i = op == 0x88;
           Push(v);
           break;
         }
-        case 'K': PushInt(Byte()); break;               // BININT1
-        case 'M': PushInt(static_cast<int64_t>(Le(2))); break;  // BININT2
+        case 'K': PushInt(Byte()); break;                                              // BININT1
+        case 'M': PushInt(static_cast<int64_t>(Le(2))); break;                         // BININT2
         case 'J': PushInt(static_cast<int32_t>(static_cast<uint32_t>(Le(4)))); break;  // BININT
-        case 0x8a: PushLong(Byte()); break;             // LONG1
-        case 0x8b: PushLong(static_cast<size_t>(Le(4))); break;  // LONG4
-        case 'G': {                                     // BINFLOAT (big endian)
+        case 0x8a: PushLong(Byte()); break;                                            // LONG1
+        case 0x8b: PushLong(static_cast<size_t>(Le(4))); break;                        // LONG4
+        case 'G': {                                                                    // BINFLOAT (big endian)
           const char* b = Take(8);
           uint64_t bits = 0;
           for (int k = 0; k < 8; ++k) bits = (bits << 8) | static_cast<uint8_t>(b[k]);
@@ -73,23 +74,23 @@ class Unpickler {
           Push(v);
           break;
         }
-        case 'X': PushString(static_cast<size_t>(Le(4))); break;  // BINUNICODE
-        case 0x8c: PushString(Byte()); break;            // SHORT_BINUNICODE
+        case 'X': PushString(static_cast<size_t>(Le(4))); break;   // BINUNICODE
+        case 0x8c: PushString(Byte()); break;                      // SHORT_BINUNICODE
         case 0x8d: PushString(static_cast<size_t>(Le(8))); break;  // BINUNICODE8
-        case 'T': PushString(static_cast<size_t>(Le(4))); break;  // BINSTRING
-        case 'U': PushString(Byte()); break;             // SHORT_BINSTRING
-        case 'B': PushString(static_cast<size_t>(Le(4))); break;  // BINBYTES
-        case 'C': PushString(Byte()); break;             // SHORT_BINBYTES
+        case 'T': PushString(static_cast<size_t>(Le(4))); break;   // BINSTRING
+        case 'U': PushString(Byte()); break;                       // SHORT_BINSTRING
+        case 'B': PushString(static_cast<size_t>(Le(4))); break;   // BINBYTES
+        case 'C': PushString(Byte()); break;                       // SHORT_BINBYTES
         case 0x8e: PushString(static_cast<size_t>(Le(8))); break;  // BINBYTES8
-        case 'q': memo_[Byte()] = Top(); break;          // BINPUT
-        case 'r': memo_[Le(4)] = Top(); break;           // LONG_BINPUT
-        case 0x94: memo_[memo_.size()] = Top(); break;   // MEMOIZE
-        case 'h': Push(Memo(Byte())); break;             // BINGET
-        case 'j': Push(Memo(Le(4))); break;              // LONG_BINGET
-        case '0': Pop(); break;                          // POP
-        case '2': Push(Top()); break;                    // DUP
-        case '1': PopMark(); break;                      // POP_MARK
-        case 'c': {                                      // GLOBAL module\nname\n
+        case 'q': memo_[Byte()] = Top(); break;                    // BINPUT
+        case 'r': memo_[Le(4)] = Top(); break;                     // LONG_BINPUT
+        case 0x94: memo_[memo_.size()] = Top(); break;             // MEMOIZE
+        case 'h': Push(Memo(Byte())); break;                       // BINGET
+        case 'j': Push(Memo(Le(4))); break;                        // LONG_BINGET
+        case '0': Pop(); break;                                    // POP
+        case '2': Push(Top()); break;                              // DUP
+        case '1': PopMark(); break;                                // POP_MARK
+        case 'c': {                                                // GLOBAL module\nname\n
           std::string module = Line();
           std::string name = Line();
           auto v = Make(Value::Kind::kGlobal);
@@ -97,7 +98,7 @@ class Unpickler {
           Push(v);
           break;
         }
-        case 0x93: {                                     // STACK_GLOBAL
+        case 0x93: {  // STACK_GLOBAL
           auto name = Pop();
           auto module = Pop();
           auto v = Make(Value::Kind::kGlobal);
@@ -105,13 +106,15 @@ class Unpickler {
           Push(v);
           break;
         }
-        case 't': {                                      // TUPLE
+        case 't': {  // TUPLE
           auto v = Make(Value::Kind::kTuple);
           v->items = PopMark();
           Push(v);
           break;
         }
-        case 0x85: case 0x86: case 0x87: {               // TUPLE1..3
+        case 0x85:
+        case 0x86:
+        case 0x87: {  // TUPLE1..3
           auto v = Make(Value::Kind::kTuple);
           const size_t n = op - 0x84;
           if (stack_.size() < n) Fail("stack underflow in TUPLE" + std::to_string(n));
@@ -120,53 +123,54 @@ class Unpickler {
           Push(v);
           break;
         }
-        case 'a': {                                      // APPEND
+        case 'a': {  // APPEND
           auto item = Pop();
           Append(Top(), {item});
           break;
         }
-        case 'e': case 0x90: {                           // APPENDS, ADDITEMS
+        case 'e':
+        case 0x90: {  // APPENDS, ADDITEMS
           auto items = PopMark();
           Append(Top(), items);
           break;
         }
-        case 0x91: {                                     // FROZENSET
+        case 0x91: {  // FROZENSET
           auto v = Make(Value::Kind::kList);
           v->items = PopMark();
           Push(v);
           break;
         }
-        case 's': {                                      // SETITEM
+        case 's': {  // SETITEM
           auto value = Pop();
           auto key = Pop();
           SetItems(Top(), {key, value});
           break;
         }
-        case 'u': {                                      // SETITEMS
+        case 'u': {  // SETITEMS
           auto kv = PopMark();
           SetItems(Top(), kv);
           break;
         }
-        case 'R': {                                      // REDUCE
+        case 'R': {  // REDUCE
           auto args = Pop();
           auto callable = Pop();
           Push(Reduce(callable, args));
           break;
         }
-        case 0x81: {                                     // NEWOBJ cls args
+        case 0x81: {  // NEWOBJ cls args
           auto args = Pop();
           auto cls = Pop();
           Push(Reduce(cls, args));
           break;
         }
-        case 0x92: {                                     // NEWOBJ_EX cls args kwargs
+        case 0x92: {  // NEWOBJ_EX cls args kwargs
           Pop();
           auto args = Pop();
           auto cls = Pop();
           Push(Reduce(cls, args));
           break;
         }
-        case 'b': {                                      // BUILD: state of an object
+        case 'b': {  // BUILD: state of an object
           auto state = Pop();
           auto obj = Top();
           if (obj->kind == Value::Kind::kDict && state->kind == Value::Kind::kDict) {
@@ -174,7 +178,7 @@ class Unpickler {
           }
           break;
         }
-        case 'Q': {                                      // BINPERSID: a storage
+        case 'Q': {  // BINPERSID: a storage
           Push(LoadStorage(Pop()));
           break;
         }
@@ -189,8 +193,8 @@ class Unpickler {
 
  private:
   [[noreturn]] void Fail(const std::string& why) const {
-    throw std::runtime_error("torch checkpoint '" + path_ + "': " + why + " (at byte " +
-                             std::to_string(pos()) + " of data.pkl)");
+    throw std::runtime_error("torch checkpoint '" + path_ + "': " + why + " (at byte " + std::to_string(pos()) +
+                             " of data.pkl)");
   }
   size_t pos() const { return static_cast<size_t>(p_ - begin_); }
   const char* Take(size_t n) {
@@ -291,8 +295,7 @@ class Unpickler {
         Fail(name + " without a storage");
       }
       auto t = Make(Value::Kind::kTensor);
-      t->tensor = args->items[0]->tensor.as_strided(Ints(args->items[2]), Ints(args->items[3]),
-                                                   args->items[1]->i);
+      t->tensor = args->items[0]->tensor.as_strided(Ints(args->items[2]), Ints(args->items[3]), args->items[1]->i);
       return t;
     }
     if (name == "torch.jit._pickle.restore_type_tag") {
@@ -312,11 +315,10 @@ class Unpickler {
 
   static torch::ScalarType StorageDtype(const std::string& type) {
     static const std::map<std::string, torch::ScalarType> kTypes = {
-        {"FloatStorage", torch::kFloat32}, {"DoubleStorage", torch::kFloat64},
-        {"HalfStorage", torch::kFloat16},  {"BFloat16Storage", torch::kBFloat16},
-        {"LongStorage", torch::kInt64},    {"IntStorage", torch::kInt32},
-        {"ShortStorage", torch::kInt16},   {"CharStorage", torch::kInt8},
-        {"ByteStorage", torch::kUInt8},    {"BoolStorage", torch::kBool}};
+        {"FloatStorage", torch::kFloat32},     {"DoubleStorage", torch::kFloat64}, {"HalfStorage", torch::kFloat16},
+        {"BFloat16Storage", torch::kBFloat16}, {"LongStorage", torch::kInt64},     {"IntStorage", torch::kInt32},
+        {"ShortStorage", torch::kInt16},       {"CharStorage", torch::kInt8},      {"ByteStorage", torch::kUInt8},
+        {"BoolStorage", torch::kBool}};
     const auto dot = type.rfind('.');
     auto it = kTypes.find(dot == std::string::npos ? type : type.substr(dot + 1));
     if (it == kTypes.end()) throw std::invalid_argument(type);
@@ -402,8 +404,8 @@ std::map<std::string, torch::Tensor> ReadTorchStateDict(const std::string& path)
     reader = std::make_unique<caffe2::serialize::PyTorchStreamReader>(path);
     std::tie(pkl, pkl_size) = reader->getRecord("data.pkl");
   } catch (const c10::Error& e) {
-    throw std::runtime_error("torch checkpoint '" + path + "': not a readable torch.save archive: " +
-                             e.what_without_backtrace());
+    throw std::runtime_error("torch checkpoint '" + path +
+                             "': not a readable torch.save archive: " + e.what_without_backtrace());
   }
   Unpickler unpickler(path, reader.get(), static_cast<const char*>(pkl.get()), pkl_size);
   ValuePtr top = unpickler.Run();
@@ -420,8 +422,8 @@ std::map<std::string, torch::Tensor> ReadTorchStateDict(const std::string& path)
       throw std::runtime_error("torch checkpoint '" + path + "': a state-dict key is a " + KindName(*k));
     }
     if (v->kind != Value::Kind::kTensor) {
-      throw std::runtime_error("torch checkpoint '" + path + "': state-dict entry '" + k->s + "' is a " +
-                               KindName(*v) + ", not a tensor");
+      throw std::runtime_error("torch checkpoint '" + path + "': state-dict entry '" + k->s + "' is a " + KindName(*v) +
+                               ", not a tensor");
     }
     out[k->s] = v->tensor;
   }

@@ -1,6 +1,6 @@
 #include <chrono>
-#include <ctime>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <random>
 
@@ -17,9 +17,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 // -log(sum over positives of softmax) per row with at least one positive.
 torch::Tensor MultiPositiveNce(const torch::Tensor& logits, const torch::Tensor& pos) {
@@ -57,8 +55,7 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   d.width = static_cast<int>(arch.frame_width());
   d.window = window;
   d.seed = tc.seed();
-  log->info("generating training episodes: 8 setups x {} world seeds, {} threads", d.world_seeds.size(),
-            d.threads);
+  log->info("generating training episodes: 8 setups x {} world seeds, {} threads", d.world_seeds.size(), d.threads);
   ClipDataset data = BuildClipDataset(d);
   result.data_seconds = Seconds(t0, Clock::now());
   result.episodes = data.episodes.size();
@@ -69,9 +66,9 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
     log->info("  class {:<13} {:>6} positive clips", CaptionClassName(c), data.positives_by_class[c].size());
     if (!data.positives_by_class[c].empty()) classes.push_back(c);
   }
-  log->info("data: {} episodes, {} clips ({} positive, {} negative, {} hard) in {:.1f} s",
-            data.episodes.size(), data.clips.size(), result.positives, data.negatives.size(),
-            data.hard_negatives.size(), result.data_seconds);
+  log->info("data: {} episodes, {} clips ({} positive, {} negative, {} hard) in {:.1f} s", data.episodes.size(),
+            data.clips.size(), result.positives, data.negatives.size(), data.hard_negatives.size(),
+            result.data_seconds);
   if (classes.empty() || data.negatives.empty()) {
     throw std::runtime_error("training data has no positive or no negative clips");
   }
@@ -122,14 +119,13 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
     std::vector<int64_t> text_cls;
     for (int k = 0; k < n_texts; ++k) {
       const int c = classes[k % classes.size()];
-      texts.push_back(TrainParaphrases(c)[std::uniform_int_distribution<size_t>(
-          0, TrainParaphrases(c).size() - 1)(rng)]);
+      texts.push_back(
+          TrainParaphrases(c)[std::uniform_int_distribution<size_t>(0, TrainParaphrases(c).size() - 1)(rng)]);
       text_cls.push_back(c);
     }
     const torch::Tensor frames = GatherClipFrames(data, ids, positions);
     const torch::Tensor f = model.EncodeFrames(frames).view({batch, tp, -1});
-    const torch::Tensor feats =
-        torch::zeros({batch, window, f.size(2)}).index_copy(1, pos_index, f);
+    const torch::Tensor feats = torch::zeros({batch, window, f.size(2)}).index_copy(1, pos_index, f);
     const torch::Tensor v = model.EncodeVideo(feats);
     const torch::Tensor t = model.EncodeText(texts);
     const torch::Tensor scale = model.logit_scale_param().clamp_max(std::log(100.0)).exp();
@@ -139,8 +135,7 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
     const torch::Tensor pos = lab.unsqueeze(1).eq(tcls.unsqueeze(0));  // [B, P]
     const torch::Tensor v2t = MultiPositiveNce(logits, pos);
     const torch::Tensor t2v = MultiPositiveNce(logits.t(), pos.t());
-    const torch::Tensor cls_loss =
-        torch::nn::functional::cross_entropy(model.ClassLogits(v), lab + 1);
+    const torch::Tensor cls_loss = torch::nn::functional::cross_entropy(model.ClassLogits(v), lab + 1);
     const torch::Tensor loss = 0.5 * (v2t + t2v) + tc.class_loss_weight() * cls_loss;
     opt.zero_grad();
     loss.backward();
@@ -148,17 +143,22 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
     opt.step();
     const double lv = loss.item<double>();
     loss_ema = step == 0 ? lv : 0.95 * loss_ema + 0.05 * lv;
-    if (!std::isfinite(lv)) throw std::runtime_error("training diverged (loss is not finite) at step " + std::to_string(step));
+    if (!std::isfinite(lv))
+      throw std::runtime_error("training diverged (loss is not finite) at step " + std::to_string(step));
     const bool report = (step + 1) % std::max(1u, tc.log_every()) == 0 || step + 1 == steps;
     if (report) {
       const double el = Seconds(t1, Clock::now());
       const double cps = (step + 1) * static_cast<double>(batch) / std::max(el, 1e-9);
-      progress.Update(step + 1, fmt::format("loss={:.3f} clips/s={:.0f} scale={:.1f} lr={:.2g}", loss_ema,
-                                            cps, scale.item<double>(), lr));
+      progress.Update(step + 1, fmt::format("loss={:.3f} clips/s={:.0f} scale={:.1f} lr={:.2g}", loss_ema, cps,
+                                            scale.item<double>(), lr));
       if (metrics) {
-        metrics->Write(step + 1, {{"vlm/loss", lv}, {"vlm/loss_ema", loss_ema}, {"vlm/v2t", v2t.item<double>()},
-                                  {"vlm/t2v", t2v.item<double>()}, {"vlm/class", cls_loss.item<double>()},
-                                  {"vlm/logit_scale", scale.item<double>()}, {"vlm/lr", lr},
+        metrics->Write(step + 1, {{"vlm/loss", lv},
+                                  {"vlm/loss_ema", loss_ema},
+                                  {"vlm/v2t", v2t.item<double>()},
+                                  {"vlm/t2v", t2v.item<double>()},
+                                  {"vlm/class", cls_loss.item<double>()},
+                                  {"vlm/logit_scale", scale.item<double>()},
+                                  {"vlm/lr", lr},
                                   {"vlm/clips_per_s", cps}});
       }
     }
@@ -172,8 +172,8 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   model.RehashWeights();
   result.content_hash = model.content_hash();
   SaveTinyClip(model, options.out_path,
-               fmt::format("lift-vlm train: {} steps, batch {}, seed {}, {} episodes, {} clips", steps,
-                           batch, tc.seed(), result.episodes, result.clips));
+               fmt::format("lift-vlm train: {} steps, batch {}, seed {}, {} episodes, {} clips", steps, batch,
+                           tc.seed(), result.episodes, result.clips));
   log->info("saved {} (hash {}): {} steps in {:.0f} s ({:.0f} clips/s; {:.3f} CPU s per step), loss {:.3f}",
             options.out_path, HashHex(result.content_hash), steps, result.seconds, result.clips_per_s,
             result.cpu_seconds / std::max(1, steps), loss_ema);

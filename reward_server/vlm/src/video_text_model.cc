@@ -94,24 +94,18 @@ struct TinyClipImpl : torch::nn::Module {
     conv2 = register_module("conv2", conv(c, 2 * c));
     conv3 = register_module("conv3", conv(2 * c, 4 * c));
     conv4 = register_module("conv4", conv(4 * c, 4 * c));
-    const int flat = 4 * c * static_cast<int>(a.frame_height() / 16) *
-                     static_cast<int>(a.frame_width() / 16);
+    const int flat = 4 * c * static_cast<int>(a.frame_height() / 16) * static_cast<int>(a.frame_width() / 16);
     frame_proj = register_module("frame_proj", torch::nn::Linear(flat, f));
-    frame_norm = register_module("frame_norm",
-                                 torch::nn::LayerNorm(torch::nn::LayerNormOptions({f})));
-    positions = register_parameter(
-        "positions", torch::randn({static_cast<int64_t>(a.temporal_frames()), f}) * 0.02);
+    frame_norm = register_module("frame_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({f})));
+    positions = register_parameter("positions", torch::randn({static_cast<int64_t>(a.temporal_frames()), f}) * 0.02);
     temporal = register_module(
-        "temporal", torch::nn::TransformerEncoderLayer(
-                        torch::nn::TransformerEncoderLayerOptions(f, a.attention_heads())
-                            .dim_feedforward(a.ff_dim())
-                            .dropout(0.0)));
+        "temporal", torch::nn::TransformerEncoderLayer(torch::nn::TransformerEncoderLayerOptions(f, a.attention_heads())
+                                                           .dim_feedforward(a.ff_dim())
+                                                           .dropout(0.0)));
     video_proj = register_module("video_proj", torch::nn::Linear(2 * f, d));
     text_embed = register_module(
-        "text_embed",
-        torch::nn::Embedding(torch::nn::EmbeddingOptions(a.text_buckets(), td).padding_idx(0)));
-    text_gru = register_module(
-        "text_gru", torch::nn::GRU(torch::nn::GRUOptions(td, td).batch_first(true)));
+        "text_embed", torch::nn::Embedding(torch::nn::EmbeddingOptions(a.text_buckets(), td).padding_idx(0)));
+    text_gru = register_module("text_gru", torch::nn::GRU(torch::nn::GRUOptions(td, td).batch_first(true)));
     text_proj = register_module("text_proj", torch::nn::Linear(2 * td, d));
     logit_scale = register_parameter("logit_scale", torch::full({1}, std::log(1.0 / 0.07)));
     (void)window;
@@ -130,24 +124,20 @@ struct TinyClipImpl : torch::nn::Module {
   torch::nn::Linear class_head{nullptr};
 };
 
-TinyClip::TinyClip(const config::VlmArchitecture& arch, int window, uint64_t seed)
-    : arch_(arch), window_(window) {
+TinyClip::TinyClip(const config::VlmArchitecture& arch, int window, uint64_t seed) : arch_(arch), window_(window) {
   Require(window >= 1 && window <= 64, "window", "must be in 1..64 (is " + std::to_string(window) + ")");
-  Require(arch.temporal_frames() >= 1 && arch.temporal_frames() <= static_cast<uint32_t>(window),
-          "temporal_frames", "must be in 1..window");
-  Require(window % arch.temporal_frames() == 0, "temporal_frames",
-          "must divide the window " + std::to_string(window));
-  Require(arch.frame_height() >= 16 && arch.frame_height() % 16 == 0, "frame_height",
-          "must be a multiple of 16");
-  Require(arch.frame_width() >= 16 && arch.frame_width() % 16 == 0, "frame_width",
-          "must be a multiple of 16");
+  Require(arch.temporal_frames() >= 1 && arch.temporal_frames() <= static_cast<uint32_t>(window), "temporal_frames",
+          "must be in 1..window");
+  Require(window % arch.temporal_frames() == 0, "temporal_frames", "must divide the window " + std::to_string(window));
+  Require(arch.frame_height() >= 16 && arch.frame_height() % 16 == 0, "frame_height", "must be a multiple of 16");
+  Require(arch.frame_width() >= 16 && arch.frame_width() % 16 == 0, "frame_width", "must be a multiple of 16");
   Require(arch.base_channels() >= 1 && arch.base_channels() <= 256, "base_channels", "must be in 1..256");
   Require(arch.frame_features() >= 8, "frame_features", "must be >= 8");
   Require(arch.embed_dim() >= 2, "embed_dim", "must be >= 2");
   Require(arch.text_buckets() >= 16, "text_buckets", "must be >= 16");
   Require(arch.text_dim() >= 4, "text_dim", "must be >= 4");
-  Require(arch.attention_heads() >= 1 && arch.frame_features() % arch.attention_heads() == 0,
-          "attention_heads", "must divide frame_features");
+  Require(arch.attention_heads() >= 1 && arch.frame_features() % arch.attention_heads() == 0, "attention_heads",
+          "must divide frame_features");
   Require(arch.ff_dim() >= 1, "ff_dim", "must be >= 1");
   const int stride = window / static_cast<int>(arch.temporal_frames());
   for (int k = 0; k < static_cast<int>(arch.temporal_frames()); ++k) {
@@ -169,15 +159,13 @@ int TinyClip::frame_height() const { return static_cast<int>(arch_.frame_height(
 int TinyClip::frame_width() const { return static_cast<int>(arch_.frame_width()); }
 torch::Tensor TinyClip::logit_scale_param() { return impl_->logit_scale; }
 
-double TinyClip::LogitScale() const {
-  return std::exp(std::min(impl_->logit_scale.item<double>(), kMaxLogLogitScale));
-}
+double TinyClip::LogitScale() const { return std::exp(std::min(impl_->logit_scale.item<double>(), kMaxLogLogitScale)); }
 
 torch::Tensor TinyClip::EncodeFrames(const torch::Tensor& frames_u8) {
   if (frames_u8.scalar_type() != torch::kUInt8 || frames_u8.dim() != 4 || frames_u8.size(1) != frame_height() ||
       frames_u8.size(2) != frame_width() || frames_u8.size(3) != 3) {
-    throw std::invalid_argument("EncodeFrames: expected uint8 [N, " + std::to_string(frame_height()) +
-                                ", " + std::to_string(frame_width()) + ", 3]");
+    throw std::invalid_argument("EncodeFrames: expected uint8 [N, " + std::to_string(frame_height()) + ", " +
+                                std::to_string(frame_width()) + ", 3]");
   }
   auto& m = *impl_;
   torch::Tensor x = frames_u8.permute({0, 3, 1, 2}).to(torch::kFloat32);
@@ -191,14 +179,13 @@ torch::Tensor TinyClip::EncodeFrames(const torch::Tensor& frames_u8) {
 }
 
 torch::Tensor TinyClip::EncodeVideo(const torch::Tensor& features) {
-  if (features.dim() != 3 || features.size(1) != window_ ||
-      features.size(2) != frame_features()) {
+  if (features.dim() != 3 || features.size(1) != window_ || features.size(2) != frame_features()) {
     throw std::invalid_argument("EncodeVideo: expected [B, " + std::to_string(window_) + ", " +
                                 std::to_string(frame_features()) + "]");
   }
   auto& m = *impl_;
   const auto idx = torch::tensor(temporal_indices_, torch::kInt64);
-  torch::Tensor x = features.index_select(1, idx);   // [B, T', F]
+  torch::Tensor x = features.index_select(1, idx);  // [B, T', F]
   const torch::Tensor delta = x.select(1, x.size(1) - 1) - x.select(1, 0);
   x = x + m.positions.unsqueeze(0);
   x = m.temporal->forward(x.transpose(0, 1)).transpose(0, 1);  // [B, T', F]
@@ -234,7 +221,7 @@ torch::Tensor TinyClip::EncodeText(const std::vector<std::string>& texts) {
   torch::Tensor e = m.text_embed->forward(ids);  // [B, W, K, td]
   const torch::Tensor feat_mask = ids.ne(0).to(torch::kFloat32).unsqueeze(-1);
   torch::Tensor words = (e * feat_mask).sum(2) / feat_mask.sum(2).clamp_min(1.0);  // [B, W, td]
-  auto out = std::get<0>(m.text_gru->forward(words));  // [B, W, td]
+  auto out = std::get<0>(m.text_gru->forward(words));                              // [B, W, td]
   const auto last_idx = torch::tensor(last, torch::kInt64).view({b, 1, 1}).expand({b, 1, out.size(2)});
   const torch::Tensor final_state = out.gather(1, last_idx).squeeze(1);
   const torch::Tensor wm = word_mask.unsqueeze(-1);
@@ -244,8 +231,8 @@ torch::Tensor TinyClip::EncodeText(const std::vector<std::string>& texts) {
 }
 
 void TinyClip::SetNumClasses(int n) {
-  impl_->class_head = impl_->register_module(
-      "class_head", torch::nn::Linear(static_cast<int64_t>(arch_.embed_dim()), n));
+  impl_->class_head =
+      impl_->register_module("class_head", torch::nn::Linear(static_cast<int64_t>(arch_.embed_dim()), n));
 }
 
 torch::Tensor TinyClip::ClassLogits(const torch::Tensor& video_embeddings) {
@@ -292,13 +279,12 @@ std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path, const ExpectedMo
     throw std::runtime_error("video-text model '" + path + "': " + tensors.status().ToString());
   }
   if (meta["format"] != kFormat) {
-    throw std::runtime_error("video-text model '" + path + "': format '" + meta["format"] +
-                             "', expected '" + kFormat + "'");
+    throw std::runtime_error("video-text model '" + path + "': format '" + meta["format"] + "', expected '" + kFormat +
+                             "'");
   }
   config::VlmArchitecture arch;
   if (!google::protobuf::TextFormat::ParseFromString(meta["architecture"], &arch)) {
-    throw std::runtime_error("video-text model '" + path + "': unreadable architecture '" +
-                             meta["architecture"] + "'");
+    throw std::runtime_error("video-text model '" + path + "': unreadable architecture '" + meta["architecture"] + "'");
   }
   int window = 0;
   try {
@@ -309,8 +295,7 @@ std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path, const ExpectedMo
   if (expected != nullptr) {
     std::string diff;
     if (expected->window != window) {
-      diff += " window: checkpoint " + std::to_string(window) + ", config " +
-              std::to_string(expected->window) + ";";
+      diff += " window: checkpoint " + std::to_string(window) + ", config " + std::to_string(expected->window) + ";";
     }
     const auto have = ArchFields(arch);
     const auto want = ArchFields(expected->arch);
@@ -320,8 +305,7 @@ std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path, const ExpectedMo
       }
     }
     if (!diff.empty()) {
-      throw std::runtime_error("video-text model '" + path +
-                               "' does not match the configured model:" + diff +
+      throw std::runtime_error("video-text model '" + path + "' does not match the configured model:" + diff +
                                " (retrain with `lift-vlm train` or fix reward.architecture)");
     }
   }
@@ -332,8 +316,7 @@ std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path, const ExpectedMo
   return model;
 }
 
-std::unique_ptr<VideoTextModel> LoadRewardModel(const std::string& path,
-                                                const config::RewardConfig& cfg,
+std::unique_ptr<VideoTextModel> LoadRewardModel(const std::string& path, const config::RewardConfig& cfg,
                                                 const std::string& device) {
   if (cfg.model() == config::MINECLIP) {
     MineClipOptions o;
@@ -372,15 +355,15 @@ void ValidateRewardModelConfig(const config::RunConfig& cfg, const ConfigSource&
     throw ConfigError(source.Where("reward.mineclip.frame_batch"), "must be in 1..4096");
   }
   if (r.window() < 1 || r.window() > static_cast<uint32_t>(arch.temporal_max_len)) {
-    throw ConfigError(source.Where("reward.window"),
-                      "MineCLIP takes windows of 1.." + std::to_string(arch.temporal_max_len) +
-                          " frames (trained with 16)");
+    throw ConfigError(
+        source.Where("reward.window"),
+        "MineCLIP takes windows of 1.." + std::to_string(arch.temporal_max_len) + " frames (trained with 16)");
   }
   if (cfg.world().height() != static_cast<uint32_t>(arch.frame_height) ||
       cfg.world().width() != static_cast<uint32_t>(arch.frame_width)) {
-    throw ConfigError(source.Where("world.height"),
-                      "MineCLIP takes 160x256 frames; world is " + std::to_string(cfg.world().height()) + "x" +
-                          std::to_string(cfg.world().width()));
+    throw ConfigError(source.Where("world.height"), "MineCLIP takes 160x256 frames; world is " +
+                                                        std::to_string(cfg.world().height()) + "x" +
+                                                        std::to_string(cfg.world().width()));
   }
   if (cfg.learner().policy().instruction_dim() != static_cast<uint32_t>(arch.embed_dim)) {
     throw ConfigError(source.Where("learner.policy.instruction_dim"),
@@ -389,9 +372,10 @@ void ValidateRewardModelConfig(const config::RunConfig& cfg, const ConfigSource&
   }
   const auto& st = r.stabilization();
   if (st.enabled() && (st.a() != 0.005 || st.b() != 21 || st.window() != 50)) {
-    Log()->warn("reward.stabilization is a {} b {} window {}; the paper's values for MineCLIP's score scale "
-                "(exp(logit_scale) * cos) are a 0.005, b 21, window 50 (deploy/configs/mineclip.textproto)",
-                st.a(), st.b(), st.window());
+    Log()->warn(
+        "reward.stabilization is a {} b {} window {}; the paper's values for MineCLIP's score scale "
+        "(exp(logit_scale) * cos) are a 0.005, b 21, window 50 (deploy/configs/mineclip.textproto)",
+        st.a(), st.b(), st.window());
   }
 }
 

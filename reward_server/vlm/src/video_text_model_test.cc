@@ -33,9 +33,7 @@ std::vector<uint8_t> RandomFrames(int n, int h, int w, uint32_t seed) {
   return f;
 }
 
-std::string TempPath(const std::string& name) {
-  return "/tmp/lift_vlm_test_" + std::to_string(getpid()) + "_" + name;
-}
+std::string TempPath(const std::string& name) { return "/tmp/lift_vlm_test_" + std::to_string(getpid()) + "_" + name; }
 
 TEST(TextFeatures, WordsAndTrigrams) {
   EXPECT_EQ(TextWords("Shear the SHEEP!"), (std::vector<std::string>{"shear", "the", "sheep"}));
@@ -162,8 +160,8 @@ TEST(Scoring, FrameOnceEqualsNaiveAndAnyBatchComposition) {
 }
 
 TEST(Scoring, SoftmaxVariant) {
-  const torch::Tensor video = torch::nn::functional::normalize(
-      torch::tensor({{1.0f, 0.0f}, {0.0f, 1.0f}}), torch::nn::functional::NormalizeFuncOptions().dim(1));
+  const torch::Tensor video = torch::nn::functional::normalize(torch::tensor({{1.0f, 0.0f}, {0.0f, 1.0f}}),
+                                                               torch::nn::functional::NormalizeFuncOptions().dim(1));
   const torch::Tensor cands = torch::tensor({{1.0f, 0.0f}, {0.0f, 1.0f}});
   const torch::Tensor s = SoftmaxScores(video, cands, 10.0);
   // Row 0 matches the instruction: p = e^10 / (e^10 + 1) - 1/2.

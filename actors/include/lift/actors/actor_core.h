@@ -79,8 +79,7 @@ class ActorCore {
  public:
   // Throws std::invalid_argument on a bad config (id >= num_actors, no start
   // state for this actor, world options).
-  ActorCore(const config::RunConfig& cfg, uint32_t actor_id, uint64_t incarnation, ActorPorts ports,
-            StopToken& stop);
+  ActorCore(const config::RunConfig& cfg, uint32_t actor_id, uint64_t incarnation, ActorPorts ports, StopToken& stop);
   ~ActorCore();
   // Runs until stop is requested (returns what was done; an empty result
   // when stopped during startup), actor.max_episodes, or a fatal error

@@ -36,8 +36,8 @@ class SegmentBuilder {
   // and the next observation s_{t+1}. Returns the segments finished by this
   // step (full or version change); when `done` != 0 the final segment waits
   // for EndEpisode.
-  std::vector<SegmentData> Step(uint16_t action, float log_prob, float value,
-                                uint64_t policy_version, uint8_t done, const uint8_t* next_frame);
+  std::vector<SegmentData> Step(uint16_t action, float log_prob, float value, uint64_t policy_version, uint8_t done,
+                                const uint8_t* next_frame);
   // After a step with done != 0: the final segment, with the value of the
   // last observation (used by the learner when the episode was truncated).
   SegmentData EndEpisode(float bootstrap_value);

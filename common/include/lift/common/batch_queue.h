@@ -59,8 +59,7 @@ class BatchQueue {
   }
 
   // Waits up to `timeout` for room. False when still full or closed.
-  bool PushWait(T item, std::chrono::milliseconds timeout, Clock::time_point arrived = Clock::now())
-      EXCLUDES(mu_) {
+  bool PushWait(T item, std::chrono::milliseconds timeout, Clock::time_point arrived = Clock::now()) EXCLUDES(mu_) {
     {
       MutexLock lock(mu_);
       const auto give_up = Clock::now() + timeout;

@@ -6,24 +6,22 @@
 #include <string>
 
 namespace lift::internal {
-[[noreturn]] void CheckFailed(const char* condition, const char* file, int line,
-                              const std::string& message);
+[[noreturn]] void CheckFailed(const char* condition, const char* file, int line, const std::string& message);
 }  // namespace lift::internal
 
-#define LIFT_CHECK(cond)                                                     \
-  do {                                                                       \
+#define LIFT_CHECK(cond)                                                       \
+  do {                                                                         \
     if (!(cond)) ::lift::internal::CheckFailed(#cond, __FILE__, __LINE__, ""); \
   } while (0)
 
 // LIFT_CHECK_MSG(n > 0, "n=" << n)
-#define LIFT_CHECK_MSG(cond, stream_expr)                                    \
-  do {                                                                       \
-    if (!(cond)) {                                                           \
-      std::ostringstream lift_check_os_;                                     \
-      lift_check_os_ << stream_expr;                                         \
-      ::lift::internal::CheckFailed(#cond, __FILE__, __LINE__,               \
-                                    lift_check_os_.str());                   \
-    }                                                                        \
+#define LIFT_CHECK_MSG(cond, stream_expr)                                             \
+  do {                                                                                \
+    if (!(cond)) {                                                                    \
+      std::ostringstream lift_check_os_;                                              \
+      lift_check_os_ << stream_expr;                                                  \
+      ::lift::internal::CheckFailed(#cond, __FILE__, __LINE__, lift_check_os_.str()); \
+    }                                                                                 \
   } while (0)
 
 #ifdef NDEBUG

@@ -66,18 +66,18 @@ int RunMain(const std::string& role, const std::function<int()>& body);
 
 // Parses argv; on --help/--version/parse error returns from the enclosing
 // function with CLI11's exit code (0 for --help, 2 for a bad flag).
-#define LIFT_PARSE_CLI(app, argc, argv)                                  \
-  do {                                                                   \
-    try {                                                                \
-      (app).parse((argc), (argv));                                       \
-    } catch (const CLI::CallForHelp& e) {                                \
-      return (app).exit(e);                                              \
-    } catch (const CLI::CallForAllHelp& e) {                             \
-      return (app).exit(e);                                              \
-    } catch (const CLI::CallForVersion& e) {                             \
-      return (app).exit(e);                                              \
-    } catch (const CLI::ParseError& e) {                                 \
-      (app).exit(e);                                                     \
-      return ::lift::kExitUsage;                                         \
-    }                                                                    \
+#define LIFT_PARSE_CLI(app, argc, argv)      \
+  do {                                       \
+    try {                                    \
+      (app).parse((argc), (argv));           \
+    } catch (const CLI::CallForHelp& e) {    \
+      return (app).exit(e);                  \
+    } catch (const CLI::CallForAllHelp& e) { \
+      return (app).exit(e);                  \
+    } catch (const CLI::CallForVersion& e) { \
+      return (app).exit(e);                  \
+    } catch (const CLI::ParseError& e) {     \
+      (app).exit(e);                         \
+      return ::lift::kExitUsage;             \
+    }                                        \
   } while (0)

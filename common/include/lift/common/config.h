@@ -40,10 +40,8 @@ class ConfigSource {
   const std::string& file() const { return file_; }
 
  private:
-  friend ConfigSource LoadTextConfig(const std::string&, const std::vector<std::string>&,
-                                     google::protobuf::Message*);
-  friend ConfigSource ParseTextConfig(const std::string&, const std::string&,
-                                      const std::vector<std::string>&,
+  friend ConfigSource LoadTextConfig(const std::string&, const std::vector<std::string>&, google::protobuf::Message*);
+  friend ConfigSource ParseTextConfig(const std::string&, const std::string&, const std::vector<std::string>&,
                                       google::protobuf::Message*);
   std::string file_;
   std::map<std::string, int> lines_;              // dotted path -> 1-based line
@@ -57,8 +55,7 @@ ConfigSource LoadTextConfig(const std::string& path, const std::vector<std::stri
                             google::protobuf::Message* message);
 // Same, from text already in memory; `name` is used in error locations.
 ConfigSource ParseTextConfig(const std::string& name, const std::string& text,
-                             const std::vector<std::string>& overrides,
-                             google::protobuf::Message* message);
+                             const std::vector<std::string>& overrides, google::protobuf::Message* message);
 
 // Applies one "a.b.c=value" override. Throws ConfigError naming the override.
 void ApplyOverride(const std::string& override_text, google::protobuf::Message* message);

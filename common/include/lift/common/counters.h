@@ -28,8 +28,8 @@ class Counters {
   uint64_t SumPrefix(const std::string& prefix) const {
     std::lock_guard<std::mutex> lock(mutex_);
     uint64_t sum = 0;
-    for (auto it = values_.lower_bound(prefix);
-         it != values_.end() && it->first.compare(0, prefix.size(), prefix) == 0; ++it) {
+    for (auto it = values_.lower_bound(prefix); it != values_.end() && it->first.compare(0, prefix.size(), prefix) == 0;
+         ++it) {
       sum += it->second;
     }
     return sum;

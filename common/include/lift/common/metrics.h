@@ -45,8 +45,7 @@ class MetricsWriter {
 
 // Reads back every scalar of a TensorBoard event file (tests, plots):
 // tag -> (step, value) in file order. Throws on a bad CRC or framing.
-std::map<std::string, std::vector<std::pair<int64_t, double>>> ReadEventFile(
-    const std::string& path);
+std::map<std::string, std::vector<std::pair<int64_t, double>>> ReadEventFile(const std::string& path);
 
 // CRC32C (Castagnoli) and TFRecord's masked form.
 uint32_t Crc32c(const void* data, size_t n);

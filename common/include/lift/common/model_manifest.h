@@ -24,12 +24,12 @@ struct ModelManifest {
   std::string fingerprint;  // config fingerprint the file was trained for
   uint64_t bytes = 0;
   std::string content_hash;
-  std::string command;      // exact command that rebuilds it
-  std::string commit;       // source commit it was trained at
-  std::string data;         // what it was trained on
+  std::string command;  // exact command that rebuilds it
+  std::string commit;   // source commit it was trained at
+  std::string data;     // what it was trained on
   double training_seconds = 0;
-  std::string quality;      // its quality report, one line
-  std::string created;      // UTC date
+  std::string quality;  // its quality report, one line
+  std::string created;  // UTC date
 };
 
 // InvalidArgument("<line N>: reason") on a malformed line, an unknown or
@@ -40,8 +40,7 @@ std::string FormatModelManifest(const ModelManifest& manifest);
 // Ok when `path` has the manifest's size and content hash and the manifest
 // was written for `fingerprint`; otherwise InvalidArgument naming what
 // differs (NotFound when the file is missing).
-Status VerifyModelFile(const ModelManifest& manifest, const std::string& path,
-                       const std::string& fingerprint);
+Status VerifyModelFile(const ModelManifest& manifest, const std::string& path, const std::string& fingerprint);
 
 // lift::Hash64 of a whole file as 16 hex digits; NotFound / Internal on
 // read errors.

@@ -55,8 +55,7 @@ class MemorySource : public Source<T> {
     std::lock_guard<std::mutex> lock(mutex_);
     return items_.size();
   }
-  Result<int> Take(const std::function<void(T&&)>& on_item, std::chrono::nanoseconds timeout,
-                   int max_items) override {
+  Result<int> Take(const std::function<void(T&&)>& on_item, std::chrono::nanoseconds timeout, int max_items) override {
     std::vector<T> taken;
     {
       std::unique_lock<std::mutex> lock(mutex_);

@@ -15,8 +15,8 @@ class Progress {
            std::chrono::milliseconds min_interval = std::chrono::milliseconds(2000));
   // Advances to `done` units; `extra` is appended ("loss=1.23").
   void Update(int64_t done, const std::string& extra = "");
-  double Rate() const;          // units per second since start
-  double EtaSeconds() const;    // remaining / rate; -1 when unknown
+  double Rate() const;        // units per second since start
+  double EtaSeconds() const;  // remaining / rate; -1 when unknown
   std::string Line(const std::string& extra = "") const;
 
  private:

@@ -20,7 +20,7 @@ uint64_t TensorSetHash(const blob::TensorSet& set);
 // shape and data, e.g. a shape whose product overflows) with a correct
 // content hash: what a forger who knows the format can send. Used by the
 // decoding tests and by lift-dds-probe's poison samples.
-std::string ForgedTensorSet(const std::string& name, const std::string& dtype,
-                            const std::vector<int64_t>& shape, const std::string& data);
+std::string ForgedTensorSet(const std::string& name, const std::string& dtype, const std::vector<int64_t>& shape,
+                            const std::string& data);
 
 }  // namespace lift

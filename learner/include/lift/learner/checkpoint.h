@@ -28,8 +28,8 @@ struct CheckpointState {
 
 // Writes a checkpoint and deletes all but the newest `keep` (>= 1).
 // Returns its directory. Throws std::runtime_error on I/O failure.
-std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state,
-                            policy::PolicyNet& net, const ppo::PpoTrainer& trainer, int keep);
+std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state, policy::PolicyNet& net,
+                            const ppo::PpoTrainer& trainer, int keep);
 
 // The directory named by <dir>/latest; NotFound when there is none.
 Result<std::string> LatestCheckpoint(const std::string& dir);

@@ -47,12 +47,10 @@ struct SegmentKey {
   uint64_t incarnation = 0;
   uint64_t seq = 0;
   bool operator<(const SegmentKey& o) const {
-    return std::tie(actor_id, env_id, incarnation, seq) <
-           std::tie(o.actor_id, o.env_id, o.incarnation, o.seq);
+    return std::tie(actor_id, env_id, incarnation, seq) < std::tie(o.actor_id, o.env_id, o.incarnation, o.seq);
   }
   bool operator==(const SegmentKey& o) const {
-    return actor_id == o.actor_id && env_id == o.env_id && incarnation == o.incarnation &&
-           seq == o.seq;
+    return actor_id == o.actor_id && env_id == o.env_id && incarnation == o.incarnation && seq == o.seq;
   }
 };
 
@@ -113,8 +111,8 @@ struct JoinedEpisode {
   bool terminal = false;
   bool truncated = false;
   float bootstrap_value = 0;
-  uint64_t policy_version = 0;         // oldest version among its segments
-  uint64_t newest_policy_version = 0;  // newest (differs with per-step refresh)
+  uint64_t policy_version = 0;            // oldest version among its segments
+  uint64_t newest_policy_version = 0;     // newest (differs with per-step refresh)
   std::vector<int32_t> success_counters;  // of the last segment
   uint32_t num_segments = 0;
   size_t length() const { return actions.size(); }

@@ -93,14 +93,13 @@ class OpenAiClient {
 
  private:
   struct HttpResult {
-    long status = 0;          // 0 when the transfer failed
+    long status = 0;  // 0 when the transfer failed
     std::string body;
-    std::string error;        // curl error when status == 0
+    std::string error;  // curl error when status == 0
     bool timed_out = false;
     double retry_after_s = -1;
   };
-  HttpResult Http(const std::string& method, const std::string& url, const std::string& body,
-                  double timeout_s);
+  HttpResult Http(const std::string& method, const std::string& url, const std::string& body, double timeout_s);
   bool AcquireSlot(std::chrono::steady_clock::time_point until);
   void ReleaseSlot();
   bool SleepFor(double seconds);  // false when cancelled

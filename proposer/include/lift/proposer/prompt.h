@@ -25,9 +25,7 @@ struct SceneText {
   std::vector<std::string> objects;
   std::vector<std::string> entities;
   std::string item;
-  bool operator==(const SceneText& o) const {
-    return objects == o.objects && entities == o.entities && item == o.item;
-  }
+  bool operator==(const SceneText& o) const { return objects == o.objects && entities == o.entities && item == o.item; }
   bool operator!=(const SceneText& o) const { return !(*this == o); }
 };
 

@@ -58,8 +58,8 @@ const char* OutcomeName(Resolution::Outcome outcome);
 class Proposer {
  public:
   // store and counters are borrowed and must outlive the Proposer.
-  Proposer(std::unique_ptr<Backend> backend, const BuiltinOptions& fallback,
-           const ProposerOptions& options, ProposalStore* store, Counters* counters);
+  Proposer(std::unique_ptr<Backend> backend, const BuiltinOptions& fallback, const ProposerOptions& options,
+           ProposalStore* store, Counters* counters);
 
   // Asks the backend (retries, fallback); does not touch the cache.
   // Unavailable when every attempt failed and fallback is off.

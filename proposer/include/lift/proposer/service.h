@@ -32,9 +32,9 @@
 #include "lift/common/counters.h"
 #include "lift/common/workers.h"
 #include "lift/dds/endpoint.h"
-#include "lift/dds/wire.h"
 #include "lift/dds/participant.h"
 #include "lift/dds/status_publisher.h"
+#include "lift/dds/wire.h"
 #include "lift/proposer/options.h"
 #include "lift/proposer/proposer.h"
 
@@ -85,8 +85,8 @@ class Service {
 
   std::mutex mutex_;
   std::condition_variable wake_;
-  std::deque<std::string> order_;                  // start states waiting, FIFO
-  std::map<std::string, StartStateScene> pending_; // newest scene per waiting start state
+  std::deque<std::string> order_;                   // start states waiting, FIFO
+  std::map<std::string, StartStateScene> pending_;  // newest scene per waiting start state
   std::set<std::string> in_flight_;
   // (actor_id, incarnation) that sent a Scene, per start state.
   std::map<std::string, std::set<std::pair<uint32_t, uint64_t>>> sources_;

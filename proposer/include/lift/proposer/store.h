@@ -33,8 +33,8 @@ struct Proposal {
   std::string backend_key;  // the configured backend's Key() (also on fallback)
   uint64_t prompt_hash = 0;
   uint32_t revision = 0;
-  bool fallback = false;    // the builtin answered for a failing backend
-  int attempts = 0;         // backend asks it took
+  bool fallback = false;  // the builtin answered for a failing backend
+  int attempts = 0;       // backend asks it took
   std::string raw_reply;
   double unix_time = 0;
 };
@@ -56,8 +56,7 @@ class ProposalStore {
   std::vector<Proposal> Current() const;
   std::optional<Proposal> CurrentFor(const std::string& start_state) const;
   // A proposal of this backend for exactly this scene and prompt.
-  std::optional<Proposal> Find(const std::string& start_state, const SceneText& scene,
-                               uint64_t prompt_hash) const;
+  std::optional<Proposal> Find(const std::string& start_state, const SceneText& scene, uint64_t prompt_hash) const;
   // Distinct scenes this backend has proposals for, for the start state.
   int SceneCount(const std::string& start_state) const;
   // Highest revision of the start state over every backend (-1: none).
@@ -71,8 +70,7 @@ class ProposalStore {
   int bad_lines() const { return bad_lines_; }
 
  private:
-  static std::string SceneKey(const std::string& start_state, const SceneText& scene,
-                              uint64_t prompt_hash);
+  static std::string SceneKey(const std::string& start_state, const SceneText& scene, uint64_t prompt_hash);
   void Index(const Proposal& p);
 
   std::string path_;

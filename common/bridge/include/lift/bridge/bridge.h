@@ -43,7 +43,7 @@ struct BridgeOptions {
   // Or: a Unix socket an environment server listens on (no restart of the
   // server; a reconnect). Exactly one of command and socket.
   std::string socket;
-  double timeout_s = 30;        // per request (reset, step)
+  double timeout_s = 30;         // per request (reset, step)
   double start_timeout_s = 120;  // start + hello (MineDojo boots a JVM)
   int max_restarts = 3;          // in a row, without a good reply between
   int num_envs = 1;

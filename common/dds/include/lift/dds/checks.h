@@ -17,8 +17,7 @@ namespace lift::dds {
 // number would overflow PPO's losses). InvalidArgument names the
 // first disagreement; the reason key is "bad_size", "bad_value" or
 // "wrong_run".
-Status CheckTrajectory(const lift_msgs_Trajectory& t, const std::string& run_id,
-                       int num_actions = 0);
+Status CheckTrajectory(const lift_msgs_Trajectory& t, const std::string& run_id, int num_actions = 0);
 Status CheckReward(const lift_msgs_Reward& r, const std::string& run_id);
 Status CheckTaskEmbedding(const lift_msgs_TaskEmbedding& e, const std::string& run_id);
 

@@ -24,14 +24,12 @@
 namespace lift::dds {
 
 // Creates (or re-opens) the topic of type T on the participant.
-Entity CreateTopic(const Participant& participant, const dds_topic_descriptor_t* descriptor,
-                   const char* name);
+Entity CreateTopic(const Participant& participant, const dds_topic_descriptor_t* descriptor, const char* name);
 
 class WriterBase {
  public:
-  WriterBase(ParticipantPtr participant, const dds_topic_descriptor_t* descriptor,
-             const char* topic_name, TopicKind kind, const std::string& partition,
-             const WriterOptions& options);
+  WriterBase(ParticipantPtr participant, const dds_topic_descriptor_t* descriptor, const char* topic_name,
+             TopicKind kind, const std::string& partition, const WriterOptions& options);
   // Number of matched readers right now.
   int MatchedReaders() const;
   // Waits until at least n readers are matched; Timeout otherwise.
@@ -58,10 +56,9 @@ class WriterBase {
 template <typename T>
 class Writer : public WriterBase {
  public:
-  Writer(ParticipantPtr participant, const std::string& partition,
-         const WriterOptions& options = {})
-      : WriterBase(std::move(participant), TopicTraits<T>::Descriptor(), TopicTraits<T>::kName,
-                   TopicTraits<T>::kKind, partition, options) {}
+  Writer(ParticipantPtr participant, const std::string& partition, const WriterOptions& options = {})
+      : WriterBase(std::move(participant), TopicTraits<T>::Descriptor(), TopicTraits<T>::kName, TopicTraits<T>::kKind,
+                   partition, options) {}
   // Ok, Timeout (keep-all readers full for max_blocking; not written), or
   // Internal with the DDS return code.
   Status Write(const T& sample) { return WriteRaw(&sample); }
@@ -73,9 +70,8 @@ class Writer : public WriterBase {
 
 class ReaderBase {
  public:
-  ReaderBase(ParticipantPtr participant, const dds_topic_descriptor_t* descriptor,
-             const char* topic_name, TopicKind kind, const std::string& partition_pattern,
-             const ReaderOptions& options);
+  ReaderBase(ParticipantPtr participant, const dds_topic_descriptor_t* descriptor, const char* topic_name,
+             TopicKind kind, const std::string& partition_pattern, const ReaderOptions& options);
   int MatchedWriters() const;
   Status WaitForWriters(int n, Duration deadline) const;
   // Blocks until data is available or `timeout` passes; true when data.
@@ -89,8 +85,7 @@ class ReaderBase {
 
  protected:
   // Takes up to max samples with loans; calls fn(sample, info) for valid ones.
-  Result<int> TakeRaw(const std::function<void(const void*, const dds_sample_info_t&)>& fn,
-                      Duration timeout, int max);
+  Result<int> TakeRaw(const std::function<void(const void*, const dds_sample_info_t&)>& fn, Duration timeout, int max);
 
  private:
   ParticipantPtr participant_;
@@ -109,17 +104,15 @@ template <typename T>
 class Reader : public ReaderBase {
  public:
   using Callback = std::function<void(const T&, const dds_sample_info_t&)>;
-  Reader(ParticipantPtr participant, const std::string& partition_pattern,
-         const ReaderOptions& options = {})
-      : ReaderBase(std::move(participant), TopicTraits<T>::Descriptor(), TopicTraits<T>::kName,
-                   TopicTraits<T>::kKind, partition_pattern, options) {}
+  Reader(ParticipantPtr participant, const std::string& partition_pattern, const ReaderOptions& options = {})
+      : ReaderBase(std::move(participant), TopicTraits<T>::Descriptor(), TopicTraits<T>::kName, TopicTraits<T>::kKind,
+                   partition_pattern, options) {}
   // Waits up to `timeout` for data, then takes up to `max` samples and
   // calls fn for each valid one. Returns how many were delivered (0 when the
   // timeout passed with no data).
   Result<int> Take(const Callback& fn, Duration timeout, int max = 64) {
-    return TakeRaw([&fn](const void* s, const dds_sample_info_t& i) {
-      fn(*static_cast<const T*>(s), i);
-    }, timeout, max);
+    return TakeRaw([&fn](const void* s, const dds_sample_info_t& i) { fn(*static_cast<const T*>(s), i); }, timeout,
+                   max);
   }
 };
 

@@ -19,8 +19,7 @@ using Duration = std::chrono::nanoseconds;
 
 class DdsError : public std::runtime_error {
  public:
-  DdsError(const std::string& what, dds_return_t rc)
-      : std::runtime_error(what + ": " + dds_strretcode(rc)), rc_(rc) {}
+  DdsError(const std::string& what, dds_return_t rc) : std::runtime_error(what + ": " + dds_strretcode(rc)), rc_(rc) {}
   dds_return_t rc() const { return rc_; }
 
  private:

@@ -4,9 +4,9 @@
 
 #include <array>
 #include <cstring>
-#include <type_traits>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 namespace lift::dds {
@@ -48,8 +48,7 @@ auto SeqToVector(const Seq& seq) {
 // Sequence of bounded strings <-> std::vector<std::string>. Storage for the
 // C side is kept in `storage` (must outlive the sample).
 template <typename Seq, size_t N>
-void BorrowStrings(Seq* seq, const std::vector<std::string>& values,
-                   std::vector<std::array<char, N>>* storage) {
+void BorrowStrings(Seq* seq, const std::vector<std::string>& values, std::vector<std::array<char, N>>* storage) {
   storage->assign(values.size(), {});
   for (size_t i = 0; i < values.size(); ++i) {
     const size_t n = values[i].size() < N - 1 ? values[i].size() : N - 1;

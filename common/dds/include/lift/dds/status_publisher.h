@@ -40,8 +40,8 @@ struct StatusReport {
 
 class StatusPublisher {
  public:
-  StatusPublisher(ParticipantPtr participant, const std::string& run_id, const std::string& role,
-                  uint32_t id, Duration period);
+  StatusPublisher(ParticipantPtr participant, const std::string& run_id, const std::string& role, uint32_t id,
+                  Duration period);
   ~StatusPublisher();  // stops and joins the thread
   StatusPublisher(const StatusPublisher&) = delete;
   StatusPublisher& operator=(const StatusPublisher&) = delete;

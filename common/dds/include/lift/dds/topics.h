@@ -26,12 +26,12 @@ const char* TopicKindName(TopicKind kind);
 template <typename T>
 struct TopicTraits;
 
-#define LIFT_DDS_TOPIC(CType, Name, Kind)                               \
-  template <>                                                           \
-  struct TopicTraits<CType> {                                           \
+#define LIFT_DDS_TOPIC(CType, Name, Kind)                                       \
+  template <>                                                                   \
+  struct TopicTraits<CType> {                                                   \
     static const dds_topic_descriptor_t* Descriptor() { return &CType##_desc; } \
-    static constexpr const char* kName = Name;                          \
-    static constexpr TopicKind kKind = Kind;                            \
+    static constexpr const char* kName = Name;                                  \
+    static constexpr TopicKind kKind = Kind;                                    \
   }
 
 LIFT_DDS_TOPIC(lift_msgs_Scene, "lift_scene", TopicKind::kScene);

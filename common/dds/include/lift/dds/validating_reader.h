@@ -32,21 +32,17 @@ namespace lift::dds {
 
 // The check each topic type gets: Trajectory, Reward and TaskEmbedding the
 // full checks of checks.h; every other type its run id.
-inline Status CheckSample(const lift_msgs_Trajectory& s, const std::string& run_id,
-                          int num_actions) {
+inline Status CheckSample(const lift_msgs_Trajectory& s, const std::string& run_id, int num_actions) {
   return CheckTrajectory(s, run_id, num_actions);
 }
-inline Status CheckSample(const lift_msgs_Reward& s, const std::string& run_id, int) {
-  return CheckReward(s, run_id);
-}
+inline Status CheckSample(const lift_msgs_Reward& s, const std::string& run_id, int) { return CheckReward(s, run_id); }
 inline Status CheckSample(const lift_msgs_TaskEmbedding& s, const std::string& run_id, int) {
   return CheckTaskEmbedding(s, run_id);
 }
 template <typename T>
 Status CheckSample(const T& s, const std::string& run_id, int) {
   if (!run_id.empty() && GetString(s.run_id) != run_id) {
-    return Status::InvalidArgument("wrong_run: sample of run '" + GetString(s.run_id) +
-                                   "' in run '" + run_id + "'");
+    return Status::InvalidArgument("wrong_run: sample of run '" + GetString(s.run_id) + "' in run '" + run_id + "'");
   }
   return Status::Ok();
 }

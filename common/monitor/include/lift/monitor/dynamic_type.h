@@ -39,8 +39,7 @@ class DynamicType {
   // Builds the type tree of `type_info` (the COMPLETE type id), asking the
   // participant's type library for each nested type (TypeLookup requests go
   // out to the writers when the types are not known locally yet).
-  static Result<std::shared_ptr<const DynamicType>> Resolve(dds_entity_t participant,
-                                                            const dds_typeinfo_t* type_info,
+  static Result<std::shared_ptr<const DynamicType>> Resolve(dds_entity_t participant, const dds_typeinfo_t* type_info,
                                                             dds_duration_t timeout);
 
   // Decodes one serialized sample (4-byte encapsulation header + payload).
@@ -59,14 +58,14 @@ class DynamicType {
     std::shared_ptr<const DynamicType> type;
   };
   Kind kind_ = Kind::kUnsupported;
-  std::string name_;                // type name, or "float32", "string<64>", ...
-  uint8_t primitive = 0;            // DDS_XTypes_TK_* for primitives
-  uint32_t bound = 0;               // strings / sequences; 0 = unbounded
-  std::vector<uint32_t> dims;       // arrays
-  std::shared_ptr<const DynamicType> element;  // sequences / arrays
-  std::vector<Member> members;      // structs (base type members first)
-  uint16_t extensibility = 0;       // DDS_XTypes_IS_FINAL / _APPENDABLE / _MUTABLE
-  uint32_t enum_bits = 32;          // enums
+  std::string name_;                                      // type name, or "float32", "string<64>", ...
+  uint8_t primitive = 0;                                  // DDS_XTypes_TK_* for primitives
+  uint32_t bound = 0;                                     // strings / sequences; 0 = unbounded
+  std::vector<uint32_t> dims;                             // arrays
+  std::shared_ptr<const DynamicType> element;             // sequences / arrays
+  std::vector<Member> members;                            // structs (base type members first)
+  uint16_t extensibility = 0;                             // DDS_XTypes_IS_FINAL / _APPENDABLE / _MUTABLE
+  uint32_t enum_bits = 32;                                // enums
   std::vector<std::pair<int32_t, std::string>> literals;  // enums
 };
 

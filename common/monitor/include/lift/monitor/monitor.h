@@ -17,13 +17,13 @@
 // options.duration (bounded) and returns a process exit code.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <ostream>
 #include <set>
-#include <atomic>
 #include <string>
 #include <vector>
 

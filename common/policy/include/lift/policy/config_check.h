@@ -12,8 +12,7 @@ namespace lift::policy {
 
 // status comes from a Validate*Config ("field: reason"); throws
 // ConfigError(source.Where(prefix + "." + field), reason) when not ok.
-void ThrowIfInvalid(const Status& status, const lift::ConfigSource& source,
-                    const std::string& prefix);
+void ThrowIfInvalid(const Status& status, const lift::ConfigSource& source, const std::string& prefix);
 // InvalidArgument "field: reason" for a bad prior section.
 Status ValidatePriorConfig(const lift::config::PriorConfig& cfg);
 

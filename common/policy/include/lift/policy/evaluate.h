@@ -19,9 +19,9 @@ namespace lift::policy {
 struct EvalOptions {
   int episodes_per_setup = 20;
   std::vector<lift::world::Setup> setups = lift::world::AllSetups();
-  int num_envs = 8;          // environments stepped together
-  bool sample = true;        // false: per-head argmax
-  uint64_t seed = 1;         // world seeds (EvaluationWorldSeeds) and sampling
+  int num_envs = 8;    // environments stepped together
+  bool sample = true;  // false: per-head argmax
+  uint64_t seed = 1;   // world seeds (EvaluationWorldSeeds) and sampling
   lift::world::WorldOptions world;
   // 0: held-out evaluation worlds (EvaluationWorldSeeds). 1..3: the worlds of
   // that training seed (TrainingWorldSeeds, cycled), for collecting data on
@@ -42,7 +42,7 @@ struct SetupResult {
 
 struct EvalResult {
   std::vector<SetupResult> per_setup;
-  double mean_success = 0;   // mean over setups of the success rate
+  double mean_success = 0;  // mean over setups of the success rate
   int64_t env_steps = 0;
   double seconds = 0;
 };

@@ -73,8 +73,8 @@ class PolicyNetImpl : public torch::nn::Module {
   // features [B,T,hidden]; instruction [B,D] (L2-normalized); key_valid
   // [B,T] bool (optional; false = padding, never attended to; rows are padded
   // at the front). use_adapters=false gives the frozen prior's output.
-  PolicyOutput Forward(const torch::Tensor& features, const torch::Tensor& instruction,
-                       bool use_adapters = true, const torch::Tensor& key_valid = {});
+  PolicyOutput Forward(const torch::Tensor& features, const torch::Tensor& instruction, bool use_adapters = true,
+                       const torch::Tensor& key_valid = {});
 
   // Adapters + value head (all parameters when no_prior), registration order.
   std::vector<torch::Tensor> TrainableParameters();
@@ -99,8 +99,7 @@ class PolicyNetImpl : public torch::nn::Module {
 
   // Building blocks shared by Forward and ActingPolicy (incremental path).
   // x [B,T,hidden] -> q, k, v [B,T,hidden] of block `layer`.
-  void Qkv(int layer, const torch::Tensor& x, torch::Tensor* q, torch::Tensor* k,
-           torch::Tensor* v);
+  void Qkv(int layer, const torch::Tensor& x, torch::Tensor* q, torch::Tensor* k, torch::Tensor* v);
   // Rest of block `layer` given the attention result (before the output
   // projection) [B,T,hidden]: projection, adapter, residual, MLP, adapter.
   torch::Tensor FinishLayer(int layer, const torch::Tensor& x, const torch::Tensor& attn,
@@ -113,8 +112,8 @@ class PolicyNetImpl : public torch::nn::Module {
   int heads() const { return static_cast<int>(cfg_.heads()); }
 
  private:
-  torch::Tensor Adapter(const torch::nn::Linear& f, const torch::nn::Linear& g,
-                        const torch::Tensor& u, const torch::Tensor& instruction);
+  torch::Tensor Adapter(const torch::nn::Linear& f, const torch::nn::Linear& g, const torch::Tensor& u,
+                        const torch::Tensor& instruction);
   bool IsTrainableName(const std::string& name) const;
   Status LoadGroup(const lift::NamedTensors& tensors, bool trainable);
 
@@ -162,12 +161,11 @@ class ActingPolicy {
            const std::vector<bool>& active, bool sample, uint64_t seed);
   // Value of the current observation without advancing the memory (the
   // bootstrap value V(s_L) of a truncated episode). 0 for inactive envs.
-  std::vector<float> Values(const std::vector<const uint8_t*>& frames,
-                            const torch::Tensor& instructions, const std::vector<bool>& active);
+  std::vector<float> Values(const std::vector<const uint8_t*>& frames, const torch::Tensor& instructions,
+                            const std::vector<bool>& active);
   // Same as Act/Values but from precomputed features [K,hidden] (tests).
-  Step ActFeatures(const torch::Tensor& features, const torch::Tensor& instructions,
-                   const std::vector<bool>& active, bool sample, uint64_t seed,
-                   PolicyOutput* raw = nullptr);
+  Step ActFeatures(const torch::Tensor& features, const torch::Tensor& instructions, const std::vector<bool>& active,
+                   bool sample, uint64_t seed, PolicyOutput* raw = nullptr);
 
  private:
   PolicyOutput StepForward(const torch::Tensor& features, const torch::Tensor& instructions,
@@ -189,13 +187,10 @@ Result<lift::config::PolicyConfig> PolicyConfigFromText(const std::string& text)
 // A whole network as one blob file: meta "policy_config" (text), "kind"
 // ("lift.policy"), extra meta; every parameter. Content hash in the blob.
 lift::TensorBlob EncodePolicy(PolicyNet& net, const std::map<std::string, std::string>& meta = {});
-void SavePolicy(PolicyNet& net, const std::string& path,
-                const std::map<std::string, std::string>& meta = {});
+void SavePolicy(PolicyNet& net, const std::string& path, const std::map<std::string, std::string>& meta = {});
 // Rebuilds the architecture from the meta and loads every parameter.
-Result<PolicyNet> DecodePolicy(const void* data, size_t size,
-                               std::map<std::string, std::string>* meta = nullptr);
-Result<PolicyNet> LoadPolicy(const std::string& path,
-                             std::map<std::string, std::string>* meta = nullptr);
+Result<PolicyNet> DecodePolicy(const void* data, size_t size, std::map<std::string, std::string>* meta = nullptr);
+Result<PolicyNet> LoadPolicy(const std::string& path, std::map<std::string, std::string>* meta = nullptr);
 // Builds a network from an architecture text and its frozen tensors (the
 // Model sample); trainable parameters keep their initial values (adapters at
 // g = 0) until LoadTrainable.

@@ -35,19 +35,19 @@ std::vector<uint32_t> PlayWorldSeeds(lift::world::Setup setup, int count, uint64
 // cfg.episodes play episodes, round-robin over the 8 setups and their
 // PlayWorldSeeds(setup, cfg.world_seeds_per_setup, cfg.seed), deterministic
 // given cfg.seed (whatever `threads`, the number of generator threads).
-PlayData GeneratePlayData(const lift::config::PriorConfig& cfg,
-                          const lift::world::WorldOptions& world, int threads = 1);
+PlayData GeneratePlayData(const lift::config::PriorConfig& cfg, const lift::world::WorldOptions& world,
+                          int threads = 1);
 
 struct BcStats {
-  int steps = 0;           // steps run by this call (a resumed run: after resumed_at)
-  int resumed_at = 0;      // steps done before this call (0: a fresh start)
+  int steps = 0;       // steps run by this call (a resumed run: after resumed_at)
+  int resumed_at = 0;  // steps done before this call (0: a fresh start)
   // Entropy (nats) of each head's marginal action distribution in the play
   // data: the loss of a prior that ignores what it sees. The mean over heads
   // is the loss to compare bc losses with.
   std::vector<double> marginal_entropy;
-  double first_loss = 0;   // mean of the first 5% of the steps
-  double last_loss = 0;    // mean of the last 5% of the steps
-  double last_accuracy = 0;// per-head argmax accuracy, last 5% of the steps
+  double first_loss = 0;     // mean of the first 5% of the steps
+  double last_loss = 0;      // mean of the last 5% of the steps
+  double last_accuracy = 0;  // per-head argmax accuracy, last 5% of the steps
   double seconds = 0;
   bool budget_stopped = false;
 };
@@ -73,7 +73,6 @@ std::vector<double> MarginalActionEntropy(const PlayData& data);
 // state_tag continues from it: the result equals an unbroken run's up to
 // float rounding. Throws std::invalid_argument on empty data or a bad config.
 BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::PriorConfig& cfg,
-                   lift::MetricsWriter* metrics, const std::string& state_dir = "",
-                   const std::string& state_tag = "");
+                   lift::MetricsWriter* metrics, const std::string& state_dir = "", const std::string& state_tag = "");
 
 }  // namespace lift::policy

@@ -43,12 +43,12 @@ struct RolloutOptions {
 
 // What one Step did to one env.
 struct EnvStep {
-  bool stepped = false;     // the env was active and its world took a step
-  uint16_t action = 0;      // the flat action taken
-  float log_prob = 0.f;     // log pi(action); 0 when the caller chose the action
-  float value = 0.f;        // V(observation acted on); 0 when the caller chose
-  bool terminal = false;    // the agent died
-  bool truncated = false;   // the time limit
+  bool stepped = false;    // the env was active and its world took a step
+  uint16_t action = 0;     // the flat action taken
+  float log_prob = 0.f;    // log pi(action); 0 when the caller chose the action
+  float value = 0.f;       // V(observation acted on); 0 when the caller chose
+  bool terminal = false;   // the agent died
+  bool truncated = false;  // the time limit
   // The environment could not step it (world::EnvOutcome::failed): stepped is
   // false, the episode is over without a last observation.
   bool failed = false;
@@ -65,8 +65,7 @@ class BatchedRollout {
   BatchedRollout(PolicyNet net, const RolloutOptions& options);
   // The same over given environments (options.num_envs and options.world's
   // frame size must be theirs; throws std::invalid_argument otherwise).
-  BatchedRollout(PolicyNet net, const RolloutOptions& options,
-                 std::unique_ptr<lift::world::Environments> environments);
+  BatchedRollout(PolicyNet net, const RolloutOptions& options, std::unique_ptr<lift::world::Environments> environments);
 
   int num_envs() const { return static_cast<int>(active_.size()); }
   const PolicyNet& net() const { return net_; }
@@ -93,9 +92,7 @@ class BatchedRollout {
   const lift::world::Environments& environments() const { return *environments_; }
   // The current observation: height*width*3 RGB bytes, row-major.
   const uint8_t* frame(int env) const { return environments_->frame(static_cast<int>(Index(env))); }
-  const lift::world::Counters& counters(int env) const {
-    return environments_->counters(static_cast<int>(Index(env)));
-  }
+  const lift::world::Counters& counters(int env) const { return environments_->counters(static_cast<int>(Index(env))); }
 
   // One step of every active env: the acting policy picks the actions in
   // one forward (REQUIRES: a net), each world steps and renders its next
@@ -118,8 +115,7 @@ class BatchedRollout {
   void CheckNet(const PolicyNet& net) const;
   // Steps every active world with actions[env] (log_probs/values may be
   // null: the caller chose) and renders the next observations.
-  const std::vector<EnvStep>& StepWorlds(const std::vector<uint16_t>& actions,
-                                         const std::vector<float>* log_probs,
+  const std::vector<EnvStep>& StepWorlds(const std::vector<uint16_t>& actions, const std::vector<float>* log_probs,
                                          const std::vector<float>* values);
 
   RolloutOptions options_;
@@ -129,7 +125,7 @@ class BatchedRollout {
   std::unique_ptr<lift::world::Environments> environments_;
   std::vector<bool> active_;
   std::vector<lift::world::EnvOutcome> outcomes_;  // the last Step's, reused
-  std::vector<EnvStep> steps_;  // the last Step's records
+  std::vector<EnvStep> steps_;                     // the last Step's records
 };
 
 }  // namespace lift::policy

@@ -33,10 +33,10 @@ namespace lift::reward {
 
 // Confusion counts of "earned stabilized reward" vs "succeeded".
 struct Agreement {
-  int rewarded_successes = 0;      // true positives
-  int rewarded_failures = 0;       // false positives
-  int unrewarded_successes = 0;    // false negatives
-  int unrewarded_failures = 0;     // true negatives
+  int rewarded_successes = 0;    // true positives
+  int rewarded_failures = 0;     // false positives
+  int unrewarded_successes = 0;  // false negatives
+  int unrewarded_failures = 0;   // true negatives
 
   void Add(bool rewarded, bool success);
   void Merge(const Agreement& other);
@@ -57,10 +57,10 @@ double MaxTrailingMean(const std::vector<float>& raw, int window);
 bool EarnsReward(const std::vector<float>& stabilized);
 
 struct ScoredEpisode {
-  int task = 0;                 // 0..num_tasks-1 (lift::world::Setup order)
-  bool success = false;         // the simulator's check fired at some step
-  std::vector<float> raw;       // raw score of each step
-  std::string source;           // "prior", "demo", "near-miss", "play", ...
+  int task = 0;            // 0..num_tasks-1 (lift::world::Setup order)
+  bool success = false;    // the simulator's check fired at some step
+  std::vector<float> raw;  // raw score of each step
+  std::string source;      // "prior", "demo", "near-miss", "play", ...
 };
 
 struct CalibrationOptions {
@@ -68,7 +68,7 @@ struct CalibrationOptions {
   double target_recall = 0.8;
   double target_precision = 0.7;
   int num_tasks = 8;
-  double target_return = 1.0;   // stabilized return of a typical success
+  double target_return = 1.0;  // stabilized return of a typical success
 };
 
 struct CalibrationCandidate {
@@ -76,12 +76,12 @@ struct CalibrationCandidate {
   double b = 0;
   int tasks_meeting_targets = 0;
   double mean_f1 = 0;
-  double mean_recall = 0;       // over tasks with a success (NaN-free mean)
-  double mean_precision = 0;    // over tasks with a rewarded episode
+  double mean_recall = 0;     // over tasks with a success (NaN-free mean)
+  double mean_precision = 0;  // over tasks with a rewarded episode
 };
 
 struct CalibrationResult {
-  StabilizationOptions options;     // the chosen window, b and a (enabled)
+  StabilizationOptions options;  // the chosen window, b and a (enabled)
   CalibrationCandidate chosen;
   std::vector<Agreement> per_task;  // at the chosen values, all episodes
   Agreement all;
@@ -90,12 +90,11 @@ struct CalibrationResult {
 };
 
 // Agreement per task of the episodes under `options` (Eq. 2 applied).
-std::vector<Agreement> MeasureAgreement(const std::vector<ScoredEpisode>& episodes,
-                                        const StabilizationOptions& options, int num_tasks);
+std::vector<Agreement> MeasureAgreement(const std::vector<ScoredEpisode>& episodes, const StabilizationOptions& options,
+                                        int num_tasks);
 
 // Throws std::invalid_argument when there is no episode, no success, a task
 // out of range, or an invalid window.
-CalibrationResult CalibrateStabilization(const std::vector<ScoredEpisode>& episodes,
-                                         const CalibrationOptions& options);
+CalibrationResult CalibrateStabilization(const std::vector<ScoredEpisode>& episodes, const CalibrationOptions& options);
 
 }  // namespace lift::reward

@@ -24,8 +24,8 @@ namespace lift::reward {
 
 struct StabilizationOptions {
   double a = 0.005;
-  double b = 5.0;    // raw-score units (exp(logit_scale) * cos), see reward_config.proto
-  int window = 50;   // W >= 1
+  double b = 5.0;   // raw-score units (exp(logit_scale) * cos), see reward_config.proto
+  int window = 50;  // W >= 1
   bool enabled = true;
 };
 
@@ -58,7 +58,6 @@ class EpisodeStabilizer {
 };
 
 // Stabilizes one whole episode's raw scores.
-std::vector<float> StabilizeEpisode(const std::vector<float>& raw,
-                                    const StabilizationOptions& options);
+std::vector<float> StabilizeEpisode(const std::vector<float>& raw, const StabilizationOptions& options);
 
 }  // namespace lift::reward

@@ -14,8 +14,7 @@
 
 namespace lift::reward {
 
-StabilizationOptions StabilizationFromConfig(const config::StabilizationConfig& c,
-                                             const ConfigSource& source,
+StabilizationOptions StabilizationFromConfig(const config::StabilizationConfig& c, const ConfigSource& source,
                                              const std::string& path = "reward.stabilization");
 
 }  // namespace lift::reward

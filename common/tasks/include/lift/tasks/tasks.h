@@ -33,8 +33,8 @@ Result<world::StartState> ParseTaskId(const std::string& task_id);
 // Setup-major: each setup of `setup_names` (empty: all 8) x the first
 // `per_setup` seeds (at most the table's 5) of `training_seed`'s seed table.
 // Throws std::invalid_argument on an unknown setup name or training seed.
-std::vector<world::StartState> StartStates(const std::vector<std::string>& setup_names,
-                                           int training_seed, size_t per_setup);
+std::vector<world::StartState> StartStates(const std::vector<std::string>& setup_names, int training_seed,
+                                           size_t per_setup);
 
 // The run's training start states: StartStates(world.setups,
 // world.training_seed, learner.training_seeds_per_setup). Throws like it.

@@ -26,8 +26,7 @@ struct Action {
   uint8_t pitch = 0;
   uint8_t functional = 0;
   bool operator==(const Action& o) const {
-    return move == o.move && jump == o.jump && yaw == o.yaw && pitch == o.pitch &&
-           functional == o.functional;
+    return move == o.move && jump == o.jump && yaw == o.yaw && pitch == o.pitch && functional == o.functional;
   }
 };
 
@@ -42,9 +41,9 @@ enum Yaw : uint8_t { kYawNone = 0, kYawLeft, kYawRight };
 enum Pitch : uint8_t { kPitchNone = 0, kPitchUp, kPitchDown };
 enum Functional : uint8_t { kFunctionalNoop = 0, kFunctionalAttack, kFunctionalUse };
 
-const std::vector<int>& ActionHeadSizes();      // {5, 2, 3, 3, 3}
+const std::vector<int>& ActionHeadSizes();          // {5, 2, 3, 3, 3}
 const std::vector<std::string>& ActionHeadNames();  // {"move","jump","yaw","pitch","functional"}
-int NumActions();                               // 270
+int NumActions();                                   // 270
 inline constexpr uint16_t kNoopAction = 0;
 // Throws std::out_of_range naming the head when a component is out of range.
 uint16_t EncodeAction(const Action& action);

@@ -69,7 +69,10 @@ class Environments {
   virtual SceneDescription DescribeStartState(Setup setup, uint32_t world_seed) = 0;
 
   // The embedded worlds, or null for environments in another process.
-  virtual const World* world(int env) const { (void)env; return nullptr; }
+  virtual const World* world(int env) const {
+    (void)env;
+    return nullptr;
+  }
 };
 
 // K embedded worlds of the same options.

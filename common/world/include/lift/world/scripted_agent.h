@@ -59,8 +59,8 @@ struct EpisodeRecord {
   std::vector<std::vector<uint8_t>> frames;
   std::vector<uint16_t> actions;
   std::vector<Event> events;
-  bool success = false;        // TaskSuccess(task) at the end
-  int first_success_step = -1; // step after which the task first succeeded
+  bool success = false;         // TaskSuccess(task) at the end
+  int first_success_step = -1;  // step after which the task first succeeded
   bool terminal = false;
   bool truncated = false;
   Counters counters;

@@ -26,21 +26,21 @@
 namespace lift::world {
 
 struct WorldOptions {
-  int height = 64;          // frame height in pixels, 16..256 (160 for MineCLIP)
-  int width = 64;           // frame width in pixels, 16..256 (256 for MineCLIP)
-  int max_steps = 200;      // time limit: Step() reports truncated at this step
-  bool render_hud = true;   // hotbar, held-item sprite, health, crosshair
-  float view_distance = 20; // blocks (the paper's lidar range); fog towards it
+  int height = 64;           // frame height in pixels, 16..256 (160 for MineCLIP)
+  int width = 64;            // frame width in pixels, 16..256 (256 for MineCLIP)
+  int max_steps = 200;       // time limit: Step() reports truncated at this step
+  bool render_hud = true;    // hotbar, held-item sprite, health, crosshair
+  float view_distance = 20;  // blocks (the paper's lidar range); fog towards it
   // InvalidArgument naming the field when a value is out of range.
   Status Validate() const;
 };
 
 // MineDojo-style per-episode statistics, all deltas since Reset.
 struct Counters {
-  std::array<int32_t, kNumItems> inventory{};     // net change of the count held
-  std::array<int32_t, kNumSpecies> kill_entity{}; // kills per species
-  std::array<int32_t, kNumItems> use_item{};      // effective uses per item
-  std::array<int32_t, kNumBlocks> mine_block{};   // blocks broken per type
+  std::array<int32_t, kNumItems> inventory{};      // net change of the count held
+  std::array<int32_t, kNumSpecies> kill_entity{};  // kills per species
+  std::array<int32_t, kNumItems> use_item{};       // effective uses per item
+  std::array<int32_t, kNumBlocks> mine_block{};    // blocks broken per type
 
   int32_t Inventory(Item item) const { return inventory[static_cast<int>(item)]; }
   int32_t KillEntity(Species s) const { return kill_entity[static_cast<int>(s)]; }
@@ -115,11 +115,11 @@ struct AgentState {
   float pitch_deg = 0;        // [-kMaxPitchDeg, kMaxPitchDeg]
   float vy = 0;               // vertical velocity (jumps)
   bool on_ground = true;
-  int health = 20;            // 0..20; 0 = dead
-  int selected_slot = 0;      // the held item is hotbar[selected_slot]
+  int health = 20;        // 0..20; 0 = dead
+  int selected_slot = 0;  // the held item is hotbar[selected_slot]
   std::array<InventorySlot, kHotbarSlots> hotbar{};
-  int swing_timer = 0;        // > 0 while the hand swings (attack / use)
-  int hurt_timer = 0;         // > 0 while the screen flashes red
+  int swing_timer = 0;  // > 0 while the hand swings (attack / use)
+  int hurt_timer = 0;   // > 0 while the screen flashes red
   Item held() const { return hotbar[selected_slot].item; }
 };
 inline constexpr float kEyeHeight = 1.62f;
@@ -131,14 +131,14 @@ struct EntityState {
   float x = 0, y = 0, z = 0;  // feet centre
   float yaw_deg = 0;          // facing
   int health = 0;
-  bool alive = true;          // false from the killing blow on
-  bool sheared = false;       // sheep only
-  int hurt_timer = 0;         // > 0: red flash, invulnerable
-  int death_timer = 0;        // counts up from the killing blow; removed at kDeathFrames
-  int flee_timer = 0;         // > 0: passive mob runs from the agent
-  float half_width = 0.5f;    // bounding box half size in x and z
+  bool alive = true;        // false from the killing blow on
+  bool sheared = false;     // sheep only
+  int hurt_timer = 0;       // > 0: red flash, invulnerable
+  int death_timer = 0;      // counts up from the killing blow; removed at kDeathFrames
+  int flee_timer = 0;       // > 0: passive mob runs from the agent
+  float half_width = 0.5f;  // bounding box half size in x and z
   float box_height = 1.0f;
-  bool removed() const;       // dead and the death animation is over
+  bool removed() const;  // dead and the death animation is over
 };
 inline constexpr int kDeathFrames = 10;
 
@@ -153,7 +153,7 @@ inline constexpr int kPickupDelay = 6;
 // What the crosshair ray hits within reach.
 struct CrosshairHit {
   enum class Kind { kNothing, kEntity, kBlock } kind = Kind::kNothing;
-  int entity = -1;           // index into entities() when kEntity
+  int entity = -1;             // index into entities() when kEntity
   int bx = 0, by = 0, bz = 0;  // block coordinates when kBlock
   Block block = Block::kAir;
   float distance = 0;

@@ -47,8 +47,7 @@ class Representation {
 };
 
 // The VAE encoder mean (`apt`). Throws std::runtime_error naming the path.
-std::unique_ptr<Representation> MakeVaeRepresentation(const std::string& vae_path,
-                                                      int encode_chunk = 256);
+std::unique_ptr<Representation> MakeVaeRepresentation(const std::string& vae_path, int encode_chunk = 256);
 
 // What Relabel needs from one episode (lift::ppo::Episode has these fields).
 struct EpisodeFrames {
@@ -60,11 +59,11 @@ struct EpisodeFrames {
 
 struct RelabelStats {
   int64_t steps = 0;
-  int64_t particles = 0;       // particle set size of the last chunk
-  double mean_reward = 0;      // after scale
-  double mean_distance = 0;    // mean kNN distance before normalization
-  double running_mean = 0;     // normalizer after this iteration
-  int64_t buffer = 0;          // buffered representations after this iteration
+  int64_t particles = 0;     // particle set size of the last chunk
+  double mean_reward = 0;    // after scale
+  double mean_distance = 0;  // mean kNN distance before normalization
+  double running_mean = 0;   // normalizer after this iteration
+  int64_t buffer = 0;        // buffered representations after this iteration
   double seconds = 0;
 };
 
@@ -72,8 +71,7 @@ class IntrinsicReward {
  public:
   // Throws std::invalid_argument on a bad option (MakeIntrinsicReward
   // validates the config first, with file:line).
-  IntrinsicReward(std::unique_ptr<Representation> representation,
-                  const lift::config::AptConfig& cfg);
+  IntrinsicReward(std::unique_ptr<Representation> representation, const lift::config::AptConfig& cfg);
 
   // Works with any episode type that has observations (uint8), height,
   // width, actions and rewards like lift::ppo::Episode.
@@ -89,8 +87,7 @@ class IntrinsicReward {
       const int64_t frame_bytes = static_cast<int64_t>(e.height) * e.width * 3;
       v.frames = frame_bytes > 0 ? static_cast<int64_t>(e.observations.size()) / frame_bytes : 0;
       if (v.frames != static_cast<int64_t>(e.actions.size())) {
-        throw std::invalid_argument("apt: episode " + e.task_id + " has " +
-                                    std::to_string(v.frames) + " frames for " +
+        throw std::invalid_argument("apt: episode " + e.task_id + " has " + std::to_string(v.frames) + " frames for " +
                                     std::to_string(e.actions.size()) + " actions");
       }
       v.rewards = &e.rewards;
@@ -109,8 +106,7 @@ class IntrinsicReward {
   int64_t buffered() const { return buffer_count_; }
 
  private:
-  torch::Tensor SampleOthers(const torch::Tensor& current, int64_t begin, int64_t end,
-                             int64_t count);
+  torch::Tensor SampleOthers(const torch::Tensor& current, int64_t begin, int64_t end, int64_t count);
   void PushBuffer(const torch::Tensor& reps);
 
   std::unique_ptr<Representation> representation_;

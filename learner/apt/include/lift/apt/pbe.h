@@ -20,9 +20,9 @@
 namespace lift::apt {
 
 struct PbeOptions {
-  int k = 12;            // neighbours, self included (>= 1)
-  double clip = 1e-4;    // url_benchmark knn_clip
-  bool normalize = true; // url_benchmark knn_rms
+  int k = 12;             // neighbours, self included (>= 1)
+  double clip = 1e-4;     // url_benchmark knn_clip
+  bool normalize = true;  // url_benchmark knn_rms
 };
 
 // url_benchmark's RMS: running mean and variance of a scalar stream, with
@@ -34,7 +34,11 @@ class RunningMeanStd {
   double mean() const { return mean_; }
   double var() const { return var_; }
   double count() const { return count_; }
-  void Restore(double mean, double var, double count) { mean_ = mean; var_ = var; count_ = count; }
+  void Restore(double mean, double var, double count) {
+    mean_ = mean;
+    var_ = var;
+    count_ = count;
+  }
 
  private:
   double mean_ = 0.0;

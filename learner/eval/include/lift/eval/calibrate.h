@@ -28,20 +28,20 @@ class RunConfig;
 namespace lift::eval {
 
 struct CalibrationRunOptions {
-  std::string prior_path;             // behaviour prior blob (lift-prior train)
-  int prior_episodes_per_setup = 24;  // rollouts of the prior
+  std::string prior_path;               // behaviour prior blob (lift-prior train)
+  int prior_episodes_per_setup = 24;    // rollouts of the prior
   int scripted_episodes_per_setup = 3;  // of each scripted kind
   int parallel_envs = 8;
   uint64_t seed = 1;
-  std::string out_dir;                // report.md, calibration.textproto, episodes.csv
+  std::string out_dir;  // report.md, calibration.textproto, episodes.csv
 };
 
 struct CalibrationRun {
-  lift::reward::CalibrationResult result;       // fitted on every episode
-  std::vector<lift::reward::Agreement> prior;   // per task, the prior's rollouts only
+  lift::reward::CalibrationResult result;      // fitted on every episode
+  std::vector<lift::reward::Agreement> prior;  // per task, the prior's rollouts only
   std::vector<lift::reward::ScoredEpisode> episodes;
   std::string report_path;
-  std::string snippet_path;                     // reward { stabilization { ... } }
+  std::string snippet_path;  // reward { stabilization { ... } }
 };
 
 // Records, scores and calibrates; writes the report. Throws

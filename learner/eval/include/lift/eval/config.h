@@ -33,8 +33,7 @@ lift::config::RunConfig ComposeConfig(const std::string& base_path, const std::s
 // Text format of the set fields (a complete config file), with a header
 // comment naming the inputs.
 std::string ComposedConfigText(const lift::config::RunConfig& cfg, const std::string& base_path,
-                               const std::string& overlay_path,
-                               const std::vector<std::string>& overrides);
+                               const std::string& overlay_path, const std::vector<std::string>& overrides);
 
 // The methods of the paper's two tables, in table order:
 // prior apt apt_vlm lift lift_oracle lift_no_stabilization lift_no_prior lift_softmax.

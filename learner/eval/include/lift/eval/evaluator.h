@@ -53,28 +53,28 @@ PolicyFactory ScriptedDemoFactory();
 PolicyFactory NoopFactory();
 
 struct EvalOptions {
-  int episodes = 20;             // per task
-  uint64_t seed = 20240;         // evaluation world seeds and episode randomness
+  int episodes = 20;      // per task
+  uint64_t seed = 20240;  // evaluation world seeds and episode randomness
   int parallel_envs = 8;
   int threads = 1;
-  int max_steps = 0;             // 0: world.max_steps
+  int max_steps = 0;  // 0: world.max_steps
   lift::world::WorldOptions world;
-  int record = 0;                // episodes per task saved as GIF
-  std::string gif_dir;           // where GIFs go (required when record > 0)
-  std::string gif_prefix;        // file name prefix, e.g. "lift_"
+  int record = 0;          // episodes per task saved as GIF
+  std::string gif_dir;     // where GIFs go (required when record > 0)
+  std::string gif_prefix;  // file name prefix, e.g. "lift_"
   int gif_delay_cs = 10;
-  bool progress = true;          // log a progress line every few seconds
+  bool progress = true;  // log a progress line every few seconds
 };
 
 struct EpisodeResult {
-  int task = 0;                  // index into the task list
-  int episode = 0;               // 0..episodes-1
+  int task = 0;     // index into the task list
+  int episode = 0;  // 0..episodes-1
   uint32_t world_seed = 0;
   uint64_t episode_seed = 0;
   bool success = false;
-  bool terminal = false;         // died
+  bool terminal = false;  // died
   int steps = 0;
-  std::string gif;               // path, when recorded
+  std::string gif;  // path, when recorded
 };
 
 struct TaskResult {
@@ -87,13 +87,13 @@ struct TaskResult {
 };
 
 struct RunResult {
-  std::string policy;            // EvalPolicy::Name()
-  std::string label;             // e.g. the checkpoint path
-  std::vector<TaskResult> tasks; // in task-list order
+  std::string policy;                   // EvalPolicy::Name()
+  std::string label;                    // e.g. the checkpoint path
+  std::vector<TaskResult> tasks;        // in task-list order
   std::vector<EpisodeResult> episodes;  // sorted by (task, episode)
   int64_t env_steps = 0;
   double seconds = 0;
-  double mean() const;           // mean over tasks of the success rate
+  double mean() const;  // mean over tasks of the success rate
 };
 
 // The world seeds of the evaluation episodes (the same list for every task):
@@ -101,7 +101,6 @@ struct RunResult {
 std::vector<uint32_t> EvaluationSeeds(const EvalOptions& options);
 
 // Throws std::invalid_argument on bad options (episodes < 1, ...).
-RunResult Evaluate(const PolicyFactory& factory, const std::vector<TaskSpec>& tasks,
-                   const EvalOptions& options);
+RunResult Evaluate(const PolicyFactory& factory, const std::vector<TaskSpec>& tasks, const EvalOptions& options);
 
 }  // namespace lift::eval

@@ -40,8 +40,7 @@ using InstructionEmbeddings = std::map<std::string, std::vector<float>>;
 // Embeds every task's instruction with the reward model's text encoder
 // (reward.model_path, default <run_dir>/../models/vlm.pt). Throws
 // std::runtime_error when the model cannot be loaded.
-InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg,
-                                           const std::vector<TaskSpec>& tasks);
+InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg, const std::vector<TaskSpec>& tasks);
 // Zero vectors of size dim: only for the bare prior (its adapters are 0, so
 // the instruction cannot change its output).
 InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim);
@@ -52,7 +51,7 @@ std::string RewardModelPath(const lift::config::RunConfig& cfg);
 // `path`) acting in that thread's BatchedRollout. sample: the paper's
 // stochastic evaluation; seed makes the sampling reproducible.
 // reset_adapters: the `prior` method (g = 0 in every adapter).
-PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings,
-                               bool sample, uint64_t seed, bool reset_adapters);
+PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings, bool sample, uint64_t seed,
+                               bool reset_adapters);
 
 }  // namespace lift::eval

@@ -17,8 +17,8 @@ namespace lift::eval {
 
 // The checkpoints of one training seed.
 struct SeedRuns {
-  std::string seed_label;        // e.g. "seed1"
-  std::vector<RunResult> runs;   // one per checkpoint, same task list
+  std::string seed_label;       // e.g. "seed1"
+  std::vector<RunResult> runs;  // one per checkpoint, same task list
 };
 
 struct Estimate {
@@ -55,8 +55,7 @@ std::string FormatMarkdown(const MethodSummary& summary);
 // CSV files in `dir` (created): episodes.csv (every episode of every
 // checkpoint), per_task.csv (per checkpoint and task), summary.csv (per task
 // and "mean": mean, se, seeds) and summary.md. Files are written atomically.
-void WriteReport(const std::string& dir, const std::vector<SeedRuns>& seeds,
-                 const MethodSummary& summary);
+void WriteReport(const std::string& dir, const std::vector<SeedRuns>& seeds, const MethodSummary& summary);
 
 // "Did training beat the prior?": two evaluations (directories written by
 // WriteReport) compared episode by episode. Rates are over all episodes of
@@ -70,15 +69,14 @@ struct Comparison {
   int baseline_episodes = 0, candidate_episodes = 0;
   double baseline_se = 0, candidate_se = 0, difference_se = 0;
   double difference() const { return candidate - baseline; }
-  double ratio() const;                                // candidate / baseline (inf when 0)
+  double ratio() const;  // candidate / baseline (inf when 0)
 };
 // Throws std::runtime_error on a missing or malformed episodes.csv.
 Comparison CompareEvaluations(const std::string& baseline_dir, const std::string& candidate_dir);
 // Markdown table per task plus verdict lines: candidate >= min_rate, >=
 // min_ratio x baseline, difference > sigmas standard errors (each "yes" or
 // "NO").
-std::string FormatComparison(const Comparison& c, const std::string& baseline_name,
-                             const std::string& candidate_name, double min_rate = 0.35,
-                             double min_ratio = 2.0, double sigmas = 3.0);
+std::string FormatComparison(const Comparison& c, const std::string& baseline_name, const std::string& candidate_name,
+                             double min_rate = 0.35, double min_ratio = 2.0, double sigmas = 3.0);
 
 }  // namespace lift::eval

@@ -26,8 +26,7 @@ std::vector<TaskSpec> DefaultTasks(const std::vector<std::string>& names = {});
 // be quoted with "..." and contain commas). Throws std::invalid_argument
 // with "name:line: reason" on an unknown task, a duplicate or an empty
 // instruction.
-std::map<std::string, std::string> ParseInstructionsCsv(const std::string& text,
-                                                        const std::string& name);
+std::map<std::string, std::string> ParseInstructionsCsv(const std::string& text, const std::string& name);
 // Reads the file and replaces the instructions of the tasks it names.
 // Throws std::runtime_error when the file cannot be read.
 void ApplyInstructionsFile(const std::string& path, std::vector<TaskSpec>* tasks);

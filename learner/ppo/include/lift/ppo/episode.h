@@ -20,7 +20,7 @@ namespace lift::ppo {
 
 struct Episode {
   std::string task_id;
-  std::vector<float> instruction;          // D, L2-normalized (TaskEmbedding)
+  std::vector<float> instruction;  // D, L2-normalized (TaskEmbedding)
   int height = 0, width = 0;
   std::vector<uint8_t> observations;       // L*H*W*3
   std::vector<uint16_t> actions;           // L (flat, lift::world::EncodeAction)
@@ -32,7 +32,7 @@ struct Episode {
   bool truncated = false;                  // ended by the time limit: bootstrap_value
   float bootstrap_value = 0;
   uint64_t policy_version = 0;
-  bool success = false;                    // simulator diagnostic only, never a reward
+  bool success = false;  // simulator diagnostic only, never a reward
 
   int length() const { return static_cast<int>(actions.size()); }
 };
@@ -44,9 +44,9 @@ Status ValidateEpisode(const Episode& e, int instruction_dim, int height, int wi
 // GAE over one episode: delta_t = r_t + gamma V(s_{t+1}) - V(s_t),
 // A_t = delta_t + gamma lambda A_{t+1}, with V(s_L) = bootstrap as above;
 // returns_t = A_t + V(s_t). Outputs are resized to L.
-void ComputeGae(const std::vector<float>& rewards, const std::vector<float>& values,
-                bool truncated, float bootstrap_value, double gamma, double lambda,
-                std::vector<float>* advantages, std::vector<float>* returns);
+void ComputeGae(const std::vector<float>& rewards, const std::vector<float>& values, bool truncated,
+                float bootstrap_value, double gamma, double lambda, std::vector<float>* advantages,
+                std::vector<float>* returns);
 void ComputeGae(const Episode& e, double gamma, double lambda, std::vector<float>* advantages,
                 std::vector<float>* returns);
 
@@ -59,12 +59,11 @@ void ComputeGae(const Episode& e, double gamma, double lambda, std::vector<float
 // unit scale and push the policy along noise.
 struct BatchGae {
   std::vector<std::vector<float>> advantages, returns;
-  double mean = 0, stddev = 0;      // of the raw advantages
-  double explained_variance = 0;    // 1 - Var(returns - V) / Var(returns)
-  bool no_reward = false;           // every reward of the batch was 0
+  double mean = 0, stddev = 0;    // of the raw advantages
+  double explained_variance = 0;  // 1 - Var(returns - V) / Var(returns)
+  bool no_reward = false;         // every reward of the batch was 0
 };
-BatchGae ComputeBatchGae(const std::vector<Episode>& episodes,
-                         const std::vector<std::vector<float>>* values, double gamma,
-                         double lambda, bool normalize);
+BatchGae ComputeBatchGae(const std::vector<Episode>& episodes, const std::vector<std::vector<float>>* values,
+                         double gamma, double lambda, bool normalize);
 
 }  // namespace lift::ppo

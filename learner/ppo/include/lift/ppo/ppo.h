@@ -37,22 +37,22 @@
 namespace lift::ppo {
 
 struct UpdateStats {
-  double policy_loss = 0;    // mean over minibatches run
+  double policy_loss = 0;  // mean over minibatches run
   double value_loss = 0;
-  double kl_old = 0;         // approx-KL to the behaviour policy, last minibatch run
-  double kl_prior = 0;       // mean joint KL(pi || prior) per step
-  double clip_fraction = 0;  // fraction of steps with |ratio - 1| > clip
-  double entropy = 0;        // mean joint entropy per step
-  double kl_coefficient = 0; // the coefficient used in this update
+  double kl_old = 0;              // approx-KL to the behaviour policy, last minibatch run
+  double kl_prior = 0;            // mean joint KL(pi || prior) per step
+  double clip_fraction = 0;       // fraction of steps with |ratio - 1| > clip
+  double entropy = 0;             // mean joint entropy per step
+  double kl_coefficient = 0;      // the coefficient used in this update
   double explained_variance = 0;  // of the value targets, before the update
-  int epochs = 0;            // epochs started
-  int minibatches = 0;       // gradient steps taken
-  int64_t steps = 0;         // env steps in the batch
-  int64_t samples = 0;       // steps * passes actually trained (sum of minibatch sizes)
-  double seconds = 0;        // wall time of Update
-  double encode_seconds = 0; // of which: frame features + no-grad prior/old pass
+  int epochs = 0;                 // epochs started
+  int minibatches = 0;            // gradient steps taken
+  int64_t steps = 0;              // env steps in the batch
+  int64_t samples = 0;            // steps * passes actually trained (sum of minibatch sizes)
+  double seconds = 0;             // wall time of Update
+  double encode_seconds = 0;      // of which: frame features + no-grad prior/old pass
   bool early_stopped = false;
-  bool no_reward = false;    // no reward in the batch: zero advantages (see BatchGae)
+  bool no_reward = false;  // no reward in the batch: zero advantages (see BatchGae)
   // The update left a non-finite parameter or Adam moment: parameters and
   // optimizer state are back to what they were before it (the KL coefficient still decays
   // and the iteration counter still advances).

@@ -38,9 +38,9 @@ struct ServerStats {
   uint64_t frames_encoded = 0;
   uint64_t batches = 0;
   uint64_t embeddings_published = 0;
-  double mean_batch_fill = 0;     // segments per batch / max_batch_segments
-  int queue_depth = 0;            // segments held now
-  double latency_p50_ms = 0;      // DDS source timestamp -> Reward written
+  double mean_batch_fill = 0;  // segments per batch / max_batch_segments
+  int queue_depth = 0;         // segments held now
+  double latency_p50_ms = 0;   // DDS source timestamp -> Reward written
   double latency_p99_ms = 0;
   std::map<std::string, uint64_t> counters;  // "dropped.<reason>", ...
 };

@@ -14,7 +14,7 @@ namespace lift::reward {
 
 struct OwnedTrajectory {
   lift_msgs_Trajectory msg{};
-  std::vector<uint8_t> frames;   // (T + H - 1) * h * w * 3
+  std::vector<uint8_t> frames;  // (T + H - 1) * h * w * 3
   std::vector<uint16_t> actions;
   std::vector<float> log_probs;
   std::vector<float> values;
@@ -33,7 +33,7 @@ struct SyntheticSegment {
   uint64_t episode_id = 0;
   uint32_t segment_index = 0;
   int num_steps = 50;
-  int window = 16;   // H: H-1 context frames
+  int window = 16;  // H: H-1 context frames
   int height = 64;
   int width = 64;
   uint64_t pixel_seed = 0;  // frames are a deterministic function of it
@@ -46,8 +46,7 @@ struct OwnedTask {
   lift_msgs_Task msg{};
   std::vector<std::array<char, 257>> negatives_storage;
 };
-OwnedTask MakeTask(const std::string& run_id, const std::string& task_id,
-                   const std::string& instruction, const std::vector<std::string>& negatives = {},
-                   uint32_t revision = 1);
+OwnedTask MakeTask(const std::string& run_id, const std::string& task_id, const std::string& instruction,
+                   const std::vector<std::string>& negatives = {}, uint32_t revision = 1);
 
 }  // namespace lift::reward

@@ -35,16 +35,14 @@ struct EpisodeData {
   std::vector<lift::world::Event> events;
   bool success = false;
   int first_success_step = -1;
-  const uint8_t* Frame(int i) const {
-    return frames.data() + static_cast<size_t>(i) * height * width * 3;
-  }
+  const uint8_t* Frame(int i) const { return frames.data() + static_cast<size_t>(i) * height * width * 3; }
 };
 
 struct Clip {
   int episode = 0;
-  int end_frame = 0;   // window = frames end-H+1 .. end (clamped at 0)
-  int label = -1;      // caption class, or kNoCaption
-  bool hard = false;   // hard negative
+  int end_frame = 0;  // window = frames end-H+1 .. end (clamped at 0)
+  int label = -1;     // caption class, or kNoCaption
+  bool hard = false;  // hard negative
 };
 
 struct DataOptions {

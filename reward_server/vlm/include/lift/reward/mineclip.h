@@ -65,25 +65,24 @@ struct MineClipArchitecture {
   int text_heads = 8;
   int context_length = 77;
   int vocab_size = 49408;
-  int temporal_depth = 2;      // attention + feed-forward pairs
+  int temporal_depth = 2;  // attention + feed-forward pairs
   int temporal_heads = 8;
   int temporal_dim_head = 64;
-  int temporal_max_len = 32;   // rows of the positional table
+  int temporal_max_len = 32;  // rows of the positional table
   int temporal_ff_mult = 4;
   static MineClipArchitecture Official() { return {}; }
 };
 
 // Every parameter the model needs, with its shape, unprefixed canonical
 // names (the copies named in the header are extra).
-std::vector<std::pair<std::string, std::vector<int64_t>>> MineClipParameterShapes(
-    const MineClipArchitecture& arch);
+std::vector<std::pair<std::string, std::vector<int64_t>>> MineClipParameterShapes(const MineClipArchitecture& arch);
 
 struct MineClipOptions {
-  std::string checkpoint;   // attn.pth
-  std::string vocabulary;   // bpe_simple_vocab_16e6.txt.gz
+  std::string checkpoint;  // attn.pth
+  std::string vocabulary;  // bpe_simple_vocab_16e6.txt.gz
   std::string device = "cpu";
-  int frame_batch = 4;      // frames per image-encoder forward
-  int window = 16;          // H
+  int frame_batch = 4;  // frames per image-encoder forward
+  int window = 16;      // H
   MineClipArchitecture arch = MineClipArchitecture::Official();
 };
 

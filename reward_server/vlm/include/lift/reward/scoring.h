@@ -24,7 +24,7 @@ namespace lift::reward {
 // A borrowed view of one segment's frames (T+H-1 frames of h*w*3 bytes).
 struct SegmentView {
   const uint8_t* frames = nullptr;
-  int num_steps = 0;   // T
+  int num_steps = 0;  // T
   int height = 0;
   int width = 0;
 };
@@ -41,20 +41,16 @@ torch::Tensor EncodeSegmentWindows(VideoTextModel& model, const std::vector<Segm
 // TinyClip::temporal_indices(), the frames its temporal encoder reads; the
 // other positions get zero features). Same numbers as EncodeSegmentWindows;
 // for benchmarks and tests only.
-torch::Tensor EncodeSegmentWindowsNaive(VideoTextModel& model,
-                                        const std::vector<SegmentView>& segments,
-                                        int windows_per_forward = 64,
-                                        const std::vector<int64_t>& only = {});
+torch::Tensor EncodeSegmentWindowsNaive(VideoTextModel& model, const std::vector<SegmentView>& segments,
+                                        int windows_per_forward = 64, const std::vector<int64_t>& only = {});
 
 // logit scores [T] of video embeddings [T, D] against text [D].
 torch::Tensor LogitScores(const torch::Tensor& video, const torch::Tensor& text, double scale);
 // softmax scores [T]; candidates [N, D], row 0 the instruction.
-torch::Tensor SoftmaxScores(const torch::Tensor& video, const torch::Tensor& candidates,
-                            double scale);
+torch::Tensor SoftmaxScores(const torch::Tensor& video, const torch::Tensor& candidates, double scale);
 
 // Convenience for tests and tools: logit scores of one segment with one
 // instruction.
-std::vector<float> ScoreSegment(VideoTextModel& model, const SegmentView& segment,
-                                const std::string& instruction);
+std::vector<float> ScoreSegment(VideoTextModel& model, const SegmentView& segment, const std::string& instruction);
 
 }  // namespace lift::reward

@@ -44,7 +44,7 @@ class VideoTextModel {
   virtual int frame_height() const = 0;
   virtual int frame_width() const = 0;
   virtual uint64_t content_hash() const = 0;
-  virtual std::string name() const = 0;    // "tiny-clip", "mineclip", ...
+  virtual std::string name() const = 0;  // "tiny-clip", "mineclip", ...
 };
 
 // Words and hashed features of free text (lower-case ASCII words; each word
@@ -116,8 +116,7 @@ struct ExpectedModel {
   config::VlmArchitecture arch;
   int window = 16;
 };
-std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path,
-                                       const ExpectedModel* expected = nullptr);
+std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path, const ExpectedModel* expected = nullptr);
 
 // The model a process should use for a RewardConfig, by reward.model:
 // TINY_CLIP loads the lift checkpoint at `path` (required to exist)
@@ -125,8 +124,7 @@ std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path,
 // released MineCLIP checkpoint at `path` with reward.mineclip.vocabulary
 // (mineclip.h) on `device` ("cpu" unless the caller is the reward server,
 // which passes reward.mineclip.device or its --device flag).
-std::unique_ptr<VideoTextModel> LoadRewardModel(const std::string& path,
-                                                const config::RewardConfig& cfg,
+std::unique_ptr<VideoTextModel> LoadRewardModel(const std::string& path, const config::RewardConfig& cfg,
                                                 const std::string& device = "cpu");
 
 // The reward-model part of a run config, checked before loading: for

@@ -24,7 +24,7 @@ struct TrainOptions {
 struct TrainResult {
   int steps = 0;
   double seconds = 0;
-  double cpu_seconds = 0;   // process CPU time of the optimization loop
+  double cpu_seconds = 0;  // process CPU time of the optimization loop
   double data_seconds = 0;
   double clips_per_s = 0;
   double final_loss = 0;
@@ -46,11 +46,11 @@ struct ReportOptions {
 };
 
 struct ReportResult {
-  std::vector<double> auc;          // per task (8), success vs hard negatives
+  std::vector<double> auc;  // per task (8), success vs hard negatives
   double mean_auc = 0;
-  double r1 = 0;                    // 8 human instructions, class-balanced
-  double r1_paraphrase = 0;         // held-out paraphrases, class-balanced
-  double recommended_b = 0;         // p95 of negatives' raw scores
+  double r1 = 0;             // 8 human instructions, class-balanced
+  double r1_paraphrase = 0;  // held-out paraphrases, class-balanced
+  double recommended_b = 0;  // p95 of negatives' raw scores
   double positive_median = 0;
   double negative_median = 0;
   std::string report_path;
