@@ -693,11 +693,12 @@ LearnerResult Learner::Impl::Run() {
   if (Status s = weights_writer->WaitForReaders(1, FromSeconds(cfg.learner().weights_match_wait_s())); !s.ok()) {
     Log()->info("no actor matched yet; Model and Weights wait for them (transient-local)");
   }
-  QueueWeights();
+  const uint64_t total = cfg.learner().iterations();
+  // A learner resumed with nothing left to do publishes its last version as such.
+  QueueWeights(iteration >= total);
   workers.Spawn("receive", [this] { ReceiveLoop(); });
   status->SetState("running");
 
-  const uint64_t total = cfg.learner().iterations();
   const uint64_t first_iteration = iteration;
   const auto run_start = Clock::now();
   LearningSummary learning(first_iteration + 1);
