@@ -142,7 +142,9 @@ class ServiceTest : public ::testing::Test {
     ASSERT_EQ(access((bin_ + "/lift-proposer").c_str(), X_OK), 0) << "no lift-proposer in " << bin_;
     run_ = UniqueRun();
     dir_ = ::testing::TempDir() + "/" + run_;
-    ASSERT_EQ(std::system(("mkdir -p " + dir_).c_str()), 0);
+    // Fresh: the name is pid-based, and pids come round again on a busy machine (a directory left
+    // by an earlier process with this pid held a filled proposal cache once).
+    ASSERT_EQ(std::system(("rm -rf '" + dir_ + "' && mkdir -p '" + dir_ + "'").c_str()), 0);
   }
   std::string WriteConfig(const std::string& proposer_body) {
     const std::string path = dir_ + "/run.textproto";
