@@ -112,6 +112,9 @@ TEST_F(CheckpointTest, KillLoopChild) {
 // SIGKILL at random moments while a process writes checkpoints back to
 // back (so nearly every kill lands inside one): after each kill the newest
 // good checkpoint loads, and it is never older than the one before the kill.
+// Each round waits for the child's next completed checkpoint (`latest`
+// changes) before its random delay, so a slow start on a loaded machine
+// cannot make every kill land before the first checkpoint.
 TEST_F(CheckpointTest, KilledInsideCheckpointingTheLatestGoodOneLoads) {
   std::mt19937 rng(20261220);
   uint64_t last = 0;
@@ -124,8 +127,17 @@ TEST_F(CheckpointTest, KilledInsideCheckpointingTheLatestGoodOneLoads) {
       execl("/proc/self/exe", "checkpoint_kill_child", "--gtest_filter=CheckpointTest.KillLoopChild", nullptr);
       _exit(127);
     }
-    // Some rounds kill before the first checkpoint of the child, most after.
-    std::this_thread::sleep_for(std::chrono::milliseconds(std::uniform_int_distribution<int>(150, 900)(rng)));
+    const auto latest = [&] {
+      auto text = ReadFile(dir_ + "/latest");
+      return text.ok() ? *text : std::string();
+    };
+    const std::string before = latest();
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (latest() == before && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    // A checkpoint takes ~20 ms here: the kill lands anywhere in the next one or two.
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::uniform_int_distribution<int>(0, 40)(rng)));
     ASSERT_EQ(kill(child, SIGKILL), 0);
     int status = 0;
     ASSERT_EQ(waitpid(child, &status, 0), child);
