@@ -63,6 +63,11 @@ function(lift_add_binary)
   endif()
 endfunction()
 
+# What every test process gets: where the sources and the binaries are, one
+# BLAS/OpenMP thread (the suites run side by side).
+set(LIFT_TEST_ENVIRONMENT
+    "LIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR};LIFT_BIN_DIR=${CMAKE_BINARY_DIR}/bin;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
+
 # lift_add_test(NAME lift_foo_tests SOURCES a_test.cc DEPS ... [TORCH] [LABELS ...]
 #               [NEEDS binary ...] [TIMEOUT s] [SERIAL])
 # Registers every TEST with ctest (gtest_discover_tests), each with a timeout.
@@ -101,9 +106,31 @@ function(lift_add_test)
   file(WRITE ${env_file}
     "if(${L_NAME}_TESTS)\n"
     "  set_tests_properties(\${${L_NAME}_TESTS} PROPERTIES ENVIRONMENT\n"
-    "    \"LIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR};LIFT_BIN_DIR=${CMAKE_BINARY_DIR}/bin;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1\")\n"
+    "    \"${LIFT_TEST_ENVIRONMENT}\")\n"
     "endif()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${env_file})
+endfunction()
+
+# lift_add_shell_test(NAME lift_foo_test SCRIPT path.sh TIMEOUT s LABELS ...
+#                     [SERIAL] [SKIP_RETURN_CODE c])
+# A test that runs a script of tests/ (over the prebuilt binaries), with the
+# environment of every test.
+function(lift_add_shell_test)
+  if(NOT LIFT_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(L "SERIAL" "NAME;SCRIPT;TIMEOUT;SKIP_RETURN_CODE" "LABELS" ${ARGN})
+  add_test(NAME ${L_NAME} COMMAND ${L_SCRIPT})
+  # ENVIRONMENT is a list: a call of its own (in a props list it would split).
+  set_tests_properties(${L_NAME} PROPERTIES ENVIRONMENT "${LIFT_TEST_ENVIRONMENT}")
+  set(props TIMEOUT ${L_TIMEOUT} LABELS "${L_LABELS}")
+  if(L_SERIAL)
+    list(APPEND props RUN_SERIAL TRUE)
+  endif()
+  if(DEFINED L_SKIP_RETURN_CODE)
+    list(APPEND props SKIP_RETURN_CODE ${L_SKIP_RETURN_CODE})
+  endif()
+  set_tests_properties(${L_NAME} PROPERTIES ${props})
 endfunction()
 
 # --- Layering: no dependency runs from a lower folder up ---------------------

@@ -29,9 +29,6 @@ namespace lift::actors {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using std::chrono::duration;
-using std::chrono::duration_cast;
-using std::chrono::milliseconds;
 
 uint64_t Mix(uint64_t a, uint64_t b) {
   uint64_t x = a ^ (b + 0x9e3779b97f4a7c15ULL + (a << 6) + (a >> 2));
@@ -135,7 +132,6 @@ struct ActorCore::Impl {
   uint64_t round_version = 0;    // sync: version of the current round
   bool version_is_last = false;  // the applied Weights are the learner's last
   bool pending_is_last = false;
-  bool announced_run_over = false;  // sync: the last version was logged
   uint64_t round_incarnation = 0;
 
   uint64_t next_episode_id = 0;
@@ -303,7 +299,7 @@ void ActorCore::Impl::ApplyPendingWeights() {
   }
   version = pending_version;
   version_is_last = pending_is_last;
-  if (!version_is_last) announced_run_over = false;
+  if (version_is_last && sync) Log()->info("v{} is the learner's last version: no more rounds", version);
   learner_incarnation = pending_incarnation;
   status_version = version;
   have_weights = true;
@@ -494,10 +490,6 @@ ActorStats ActorCore::Impl::Run() {
     // metadata "last"); a round at that version would be written for nobody.
     // Newer weights (a learner resumed for more) get their rounds again.
     const bool run_over = sync && version_is_last;
-    if (run_over && !announced_run_over) {
-      announced_run_over = true;
-      Log()->info("v{} is the learner's last version: no more rounds", version);
-    }
     // Hand tasks to idle environments.
     for (int k = 0; k < num_envs && !run_over; ++k) {
       if (rollout.active(k)) continue;

@@ -40,13 +40,6 @@
 
 namespace lift::learner {
 
-namespace {
-
-using std::chrono::duration;
-using std::chrono::duration_cast;
-
-}  // namespace
-
 void ValidateLearnerConfig(const config::RunConfig& cfg, const ConfigSource& source) {
   apt::ValidateAptConfig(cfg, &source);
   const auto& l = cfg.learner();
@@ -700,6 +693,10 @@ LearnerResult Learner::Impl::Run() {
   status->SetState("running");
 
   const uint64_t first_iteration = iteration;
+  // learner.stop_after: this process stops once it has done that many iterations.
+  auto stop_after_reached = [&](uint64_t done) {
+    return cfg.learner().stop_after() > 0 && done - first_iteration >= cfg.learner().stop_after();
+  };
   const auto run_start = Clock::now();
   LearningSummary learning(first_iteration + 1);
   const double iteration_deadline = cfg.learner().iteration_deadline_s();
@@ -737,9 +734,7 @@ LearnerResult Learner::Impl::Run() {
       counts = CounterMetrics();
       steps_received = counters.Get("env_steps.received");
     }
-    const bool stops_after =
-        cfg.learner().stop_after() > 0 && iteration + 1 - first_iteration >= cfg.learner().stop_after();
-    QueueWeights(iteration + 1 >= total || stops_after);
+    QueueWeights(iteration + 1 >= total || stop_after_reached(iteration + 1));
     ++iteration;
     env_steps_total += static_cast<uint64_t>(built.steps);
 
@@ -787,7 +782,7 @@ LearnerResult Learner::Impl::Run() {
       checkpoint_due = !SaveCheckpoint("");
       if (!checkpoint_due) last_checkpoint = iteration;
     }
-    if (cfg.learner().stop_after() > 0 && iteration - first_iteration >= cfg.learner().stop_after()) {
+    if (stop_after_reached(iteration)) {
       Log()->info("learner.stop_after = {} reached", cfg.learner().stop_after());
       break;
     }
