@@ -42,22 +42,6 @@ void CheckSizes(const lift::config::RunConfig& cfg, const lift::ConfigSource& so
   }
 }
 
-// The cache key of the prior: exactly what Train reads (play data from the
-// world, then cloning).
-std::string PriorFingerprint(const lift::config::RunConfig& cfg) {
-  lift::config::RunConfig defining;
-  defining.mutable_world()->set_height(cfg.world().height());
-  defining.mutable_world()->set_width(cfg.world().width());
-  defining.mutable_world()->set_max_steps(cfg.world().max_steps());
-  *defining.mutable_learner()->mutable_policy() = cfg.learner().policy();
-  defining.mutable_learner()->mutable_policy()->clear_no_prior();  // not read by Train
-  *defining.mutable_learner()->mutable_prior() = cfg.learner().prior();
-  // The key spells out the whole RunConfig, so fields added after the
-  // shipped prior (none of them read by Train) are left out to keep its key;
-  // tests/models fails when a new one changes it.
-  return lift::ConfigFingerprint(defining, {"actor.bridge", "reward.model", "reward.mineclip"});
-}
-
 int Train(const lift::config::RunConfig& cfg, const std::string& out) {
   auto log = lift::Log();
   const auto& pc = cfg.learner().prior();
@@ -83,7 +67,7 @@ int Train(const lift::config::RunConfig& cfg, const std::string& out) {
   log->info("marginal action entropy (the loss of a prior blind to its frames): mean {:.4f} ({})", mean_entropy,
             per_head);
   const std::string state_dir = out + ".train";
-  auto stats = lift::policy::TrainPrior(net, data, pc, &metrics, state_dir, PriorFingerprint(cfg));
+  auto stats = lift::policy::TrainPrior(net, data, pc, &metrics, state_dir, lift::policy::PriorFingerprint(cfg));
   log->info(
       "behaviour cloning: {} steps{} in {:.1f} s, loss {:.4f} -> {:.4f} ({:.2f}x the marginal "
       "entropy {:.4f}), accuracy {:.3f}{}",
@@ -214,7 +198,7 @@ int main(int argc, char** argv) {
     lift::policy::ThrowIfInvalid(lift::policy::ValidatePriorConfig(cfg.learner().prior()), source, "learner.prior");
     CheckSizes(cfg, source);
     if (*fingerprint) {
-      std::printf("%s\n", PriorFingerprint(cfg).c_str());
+      std::printf("%s\n", lift::policy::PriorFingerprint(cfg).c_str());
       return lift::kExitOk;
     }
     torch::set_num_threads(int(cfg.torch_threads()));

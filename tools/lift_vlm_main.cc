@@ -94,6 +94,9 @@ int main(int argc, char** argv) {
     train->add_option("--out", out, "checkpoint path")->required();
     train->add_option("--metrics", metrics_dir, "TensorBoard + CSV directory (default: <out>.metrics)");
     train->add_option("--steps", steps, "override reward.training.steps");
+    std::string prior_path;
+    train->add_option("--prior", prior_path,
+                      "behaviour prior blob for reward.training.prior_episodes > 0 (default: learner.prior_path)");
 
     auto* report = app.add_subcommand("report", "reward quality on held-out world seeds: ROC-AUC, R@1, plots");
     std::string model_path;
@@ -127,6 +130,10 @@ int main(int argc, char** argv) {
 
     auto* fingerprint = app.add_subcommand(
         "fingerprint", "print the cache key of the model the config defines (reward.window, architecture, training)");
+    bool needs_prior = false;
+    fingerprint->add_flag("--needs-prior", needs_prior,
+                          "print 1 when training this model needs the behaviour prior "
+                          "(reward.training.prior_episodes > 0), else 0");
 
     LIFT_PARSE_CLI(app, argc, argv);
     if (flags.help_config) {
@@ -140,17 +147,12 @@ int main(int argc, char** argv) {
     }
     lift::config::RunConfig cfg;
     lift::LoadRunConfig(flags, &cfg);
+    if (*fingerprint && needs_prior) {
+      std::printf("%d\n", cfg.reward().training().prior_episodes() > 0 ? 1 : 0);
+      return lift::kExitOk;
+    }
     if (*fingerprint) {
-      // Exactly what TrainVlm reads; nothing else (stabilization, score,
-      // server) changes the trained weights.
-      lift::config::RewardConfig defining;
-      defining.set_window(cfg.reward().window());
-      *defining.mutable_architecture() = cfg.reward().architecture();
-      *defining.mutable_training() = cfg.reward().training();
-      // reward.model / reward.mineclip came after the shipped model files
-      // and choose another model, not TinyClip's weights: left out so the
-      // shipped files' keys hold (tests/models checks them).
-      std::printf("%s\n", lift::ConfigFingerprint(defining, {"model", "mineclip"}).c_str());
+      std::printf("%s\n", lift::reward::VlmFingerprint(cfg).c_str());
       return lift::kExitOk;
     }
     lift::InitLogging({"vlm", flags.id, flags.log_level, ""});
@@ -161,6 +163,7 @@ int main(int argc, char** argv) {
       o.out_path = out;
       o.metrics_dir = metrics_dir.empty() ? out + ".metrics" : metrics_dir;
       o.steps_override = steps;
+      o.prior_path = prior_path.empty() ? cfg.learner().prior_path() : prior_path;
       const auto r = lift::reward::TrainVlm(cfg.reward(), o);
       std::printf("trained %s: %d steps in %.0f s (+%.0f s data), %.0f clips/s, %.3f CPU s/step, loss %.3f, hash %s\n",
                   out.c_str(), r.steps, r.seconds, r.data_seconds, r.clips_per_s, r.cpu_seconds / std::max(1, r.steps),

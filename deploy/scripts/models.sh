@@ -7,7 +7,8 @@
 #   ./deploy/lift models [--preset default] [--config FILE] [--only vlm|prior]
 #
 # The prior takes about half an hour on 2 cores, the video-text model about
-# ten minutes; both run side by side, one torch thread each.
+# ten minutes; both run side by side, one torch thread each, unless the
+# reward model learns from rollouts of the prior (then the prior first).
 set -euo pipefail
 
 ROOT="${LIFT_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}"
@@ -46,7 +47,7 @@ prior_key="$("$BIN/lift-prior" --config "$config" fingerprint)"
 vlm_file="$out/vlm-$vlm_key.pt"
 prior_file="$out/prior-$prior_key.blob"
 sets=(--set torch_threads=1 --set "run_dir=$work")
-vlm_cmd=("$BIN/lift-vlm" --config "$config" "${sets[@]}" train --out "$vlm_file.partial")
+vlm_cmd=("$BIN/lift-vlm" --config "$config" "${sets[@]}" train --out "$vlm_file.partial" --prior "$prior_file")
 prior_cmd=("$BIN/lift-prior" --config "$config" "${sets[@]}" train --out "$prior_file.partial")
 
 pids=()
@@ -59,9 +60,20 @@ start() {  # start NAME CMD...: in the background, timed, log under $work
   pids+=($!)
 }
 trap 'kill "${pids[@]}" 2>/dev/null; say "interrupted (the prior resumes from $prior_file.partial.train)"; exit 130' INT TERM
-[ "$only" = "prior" ] || start vlm "${vlm_cmd[@]}"
+# A reward model trained on rollouts of the prior (reward.training.
+# prior_episodes > 0) waits for the prior; otherwise both run side by side.
+vlm_needs_prior="$("$BIN/lift-vlm" --config "$config" fingerprint --needs-prior)"
+wait_all() { for p in "${pids[@]}"; do wait "$p" || die "a training failed (logs in $work)"; done; pids=(); }
 [ "$only" = "vlm" ] || start prior "${prior_cmd[@]}"
-for p in "${pids[@]}"; do wait "$p" || die "a training failed (logs in $work)"; done
+if [ "$only" != "prior" ]; then
+  if [ "$vlm_needs_prior" = 1 ]; then
+    wait_all
+    [ "$only" = "vlm" ] || mv "$prior_file.partial" "$prior_file"
+    [ -f "$prior_file" ] || die "the reward model needs the prior $prior_file: build it first (--only prior)"
+  fi
+  start vlm "${vlm_cmd[@]}"
+fi
+wait_all
 
 if [ "$only" != "prior" ]; then
   mv "$vlm_file.partial" "$vlm_file"
@@ -70,12 +82,12 @@ if [ "$only" != "prior" ]; then
   quality="$(grep -E 'mean per-task ROC-AUC|R@1 among' "$work/vlm-report/report.md" | sed -E 's/\| *([^|]*) *\| *([^|]*) *\|.*/\1 \2/' | tr '\n' ';')"
   "$BIN/lift-models" write --kind vlm --file "$vlm_file" --fingerprint "$vlm_key" \
     --command "${vlm_cmd[*]%.partial}" --commit "$commit" \
-    --data "captioned clips of the scripted agents (reward.training)" \
+    --data "$(grep -oE 'data: [0-9]+ episodes.*' "$work/vlm.log" | tail -1 | sed 's/^data: //'): captioned clips of the scripted agents$([ "$vlm_needs_prior" = 1 ] && echo " and of rollouts of the prior $prior_file") (reward.training)" \
     --training-seconds "$(cat "$work/vlm.seconds")" --quality "$quality" --out "$out/vlm-$vlm_key.manifest" >/dev/null
   say "shipped $vlm_file ($quality)"
 fi
 if [ "$only" != "vlm" ]; then
-  mv "$prior_file.partial" "$prior_file"
+  [ -f "$prior_file" ] || mv "$prior_file.partial" "$prior_file"
   "$BIN/lift-prior" --config "$config" --set torch_threads=2 eval --model "$prior_file" \
     >"$work/prior-eval.md" 2>"$work/prior-eval.log" || die "lift-prior eval failed ($work/prior-eval.log)"
   mean="$(grep -E '^mean ' "$work/prior-eval.md" | head -1 | awk '{print $2}')"

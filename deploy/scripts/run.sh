@@ -105,18 +105,23 @@ if [ -x "$BIN/lift-models" ]; then
   use_shipped vlm "$vlm_key" "$vlm" || true
   use_shipped prior "$prior_key" "$prior" || true
 fi
+# A reward model trained on rollouts of the prior (reward.training.
+# prior_episodes > 0) needs the prior first: then they train in turn.
+vlm_needs_prior="$("$BIN/lift-vlm" --config "$config" "${sets[@]}" fingerprint --needs-prior)"
 missing=()
-[ -f "$vlm" ] && say "video-text model: $vlm (cached)" || missing+=(vlm)
 [ -f "$prior" ] && say "behaviour prior: $prior (cached)" || missing+=(prior)
+[ -f "$vlm" ] && say "video-text model: $vlm (cached)" || missing+=(vlm)
 declare -A model_out=([vlm]="$vlm" [prior]="$prior")
 declare -A model_what=([vlm]="the video-text reward model" [prior]="the behaviour prior")
 parallel=0
-if [ ${#missing[@]} -eq 2 ] && [ $((2 * threads)) -le "$cores" ]; then parallel=1; fi
+if [ ${#missing[@]} -eq 2 ] && [ $((2 * threads)) -le "$cores" ] && [ "$vlm_needs_prior" = 0 ]; then parallel=1; fi
 training_pids=()
 start_training() {  # start_training NAME: lift-NAME train in the background, its log followed
   local m="$1" log="$run_dir/logs/$1-train.log"
   say "training ${model_what[$m]} (once; cached as ${model_out[$m]}; log $log)"
-  "$BIN/lift-$m" --config "$config" "${sets[@]}" train --out "${model_out[$m]}.partial" >"$log" 2>&1 &
+  local extra=()
+  [ "$m" = vlm ] && extra=(--prior "$prior")  # read only with reward.training.prior_episodes > 0
+  "$BIN/lift-$m" --config "$config" "${sets[@]}" train --out "${model_out[$m]}.partial" "${extra[@]}" >"$log" 2>&1 &
   training_pids+=($!)
   # Its lines on the terminal, prefixed; tail ends by itself with the training.
   tail -n +1 -F --pid="$!" "$log" 2>/dev/null | sed -u "s/^/[$m] /" >&2 &

@@ -12,7 +12,7 @@ lift_add_library(NAME lift_vlm TORCH
 
 lift_add_library(NAME lift_vlm_train TORCH
   SOURCES src/captions.cc src/clip_data.cc src/train.cc src/report.cc
-  DEPS lift::vlm lift::world lift::reward_stabilization lift::common)
+  DEPS lift::vlm lift::world lift::policy lift::reward_stabilization lift::common)
 
 lift_add_test(NAME lift_vlm_tests TORCH
   SOURCES src/video_text_model_test.cc src/clip_data_test.cc

@@ -11,12 +11,14 @@
 #include <stdexcept>
 #include <thread>
 
+#include "lift/common/config.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/progress.h"
 #include "lift/world/action.h"
 #include "lift/world/scripted_agent.h"
 #include "lift/world/setup.h"
+#include "run_config.pb.h"
 
 namespace lift::policy {
 
@@ -285,6 +287,22 @@ BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::Pri
   }
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return stats;
+}
+
+std::string PriorFingerprint(const lift::config::RunConfig& cfg) {
+  lift::config::RunConfig defining;
+  defining.mutable_world()->set_height(cfg.world().height());
+  defining.mutable_world()->set_width(cfg.world().width());
+  defining.mutable_world()->set_max_steps(cfg.world().max_steps());
+  *defining.mutable_learner()->mutable_policy() = cfg.learner().policy();
+  defining.mutable_learner()->mutable_policy()->clear_no_prior();  // not read by training
+  *defining.mutable_learner()->mutable_prior() = cfg.learner().prior();
+  // The key spells out the whole RunConfig, so fields added after the
+  // shipped prior (none of them read by training) are left out to keep its
+  // key; tests/models fails when a new one changes it.
+  return lift::ConfigFingerprint(defining,
+                                 {"actor.bridge", "reward.model", "reward.mineclip", "reward.training.prior_episodes",
+                                  "reward.training.prior_max_episode_steps"});
 }
 
 }  // namespace lift::policy

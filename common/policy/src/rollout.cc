@@ -125,6 +125,7 @@ const std::vector<EnvStep>& BatchedRollout::StepWorlds(const std::vector<uint16_
     s.value = values ? (*values)[k] : 0.f;
     s.terminal = o.terminal;
     s.truncated = o.truncated;
+    s.events.swap(outcomes_[k].events);
     if (s.ended()) active_[k] = false;  // the world is closed until Reset
   }
   return steps_;

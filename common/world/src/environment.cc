@@ -39,6 +39,7 @@ void EmbeddedEnvironments::Step(const std::vector<uint16_t>& actions, const std:
     o.stepped = true;
     o.terminal = result->terminal;
     o.truncated = result->truncated;
+    o.events = std::move(result->events);  // allocates only when there are events
   }
 }
 

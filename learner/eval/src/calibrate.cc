@@ -13,6 +13,7 @@
 #include "lift/common/logging.h"
 #include "lift/eval/net_policy.h"
 #include "lift/policy/policy.h"
+#include "lift/policy/record.h"
 #include "lift/reward/scoring.h"
 #include "lift/reward/video_text_model.h"
 #include "lift/world/scripted_agent.h"
@@ -50,63 +51,18 @@ uint64_t EpisodeSeed(uint64_t seed, int setup, int i, const char* kind) {
 std::vector<RecordedEpisode> RecordPriorRollouts(const std::string& prior_path, const std::vector<Job>& jobs,
                                                  const w::WorldOptions& world, int num_envs, uint64_t seed) {
   LoadedPolicy loaded = LoadPolicyCheckpoint(prior_path);
-  lift::policy::PolicyNet net = loaded.net;
-  net->eval();
-  const int k_envs = std::max(1, std::min<int>(num_envs, int(jobs.size())));
-  lift::policy::ActingPolicy acting(net, k_envs);
-  const torch::Tensor no_instruction = torch::zeros({k_envs, net->instruction_dim()});
-  const size_t bytes = size_t(world.height) * world.width * 3;
-  const w::World blank(world);
-  std::vector<w::World> worlds(static_cast<size_t>(k_envs), blank);
-  std::vector<int> slot_job(size_t(k_envs), -1);
-  std::vector<RecordedEpisode> out(jobs.size());
-  size_t next = 0, done = 0;
-  auto start = [&](int k) {
-    if (next >= jobs.size()) {
-      slot_job[size_t(k)] = -1;
-      return;
-    }
-    const Job& j = jobs[next];
-    slot_job[size_t(k)] = int(next);
-    RecordedEpisode& e = out[next++];
-    e.setup = j.setup;
+  loaded.net->eval();
+  std::vector<lift::policy::RecordJob> record_jobs;
+  for (const Job& j : jobs) record_jobs.push_back({j.setup, j.world_seed, j.episode_seed});
+  std::vector<RecordedEpisode> out;
+  for (auto& r : lift::policy::RecordRollouts(loaded.net, record_jobs, world, num_envs, seed)) {
+    RecordedEpisode e;
+    e.setup = r.job.setup;
     e.source = "prior";
-    worlds[size_t(k)].Reset(j.setup, j.world_seed, j.episode_seed);
-    e.frames = worlds[size_t(k)].RenderFrame();
-    e.num_frames = 1;
-    acting.ResetEnv(k);
-  };
-  for (int k = 0; k < k_envs; ++k) start(k);
-  torch::NoGradGuard no_grad;
-  uint64_t call = 0;
-  while (done < jobs.size()) {
-    std::vector<const uint8_t*> frames(size_t(k_envs), nullptr);
-    std::vector<bool> active(size_t(k_envs), false);
-    for (int k = 0; k < k_envs; ++k) {
-      const int j = slot_job[size_t(k)];
-      if (j < 0) continue;
-      active[size_t(k)] = true;
-      const RecordedEpisode& e = out[size_t(j)];
-      frames[size_t(k)] = e.frames.data() + size_t(e.num_frames - 1) * bytes;
-    }
-    auto step = acting.Act(frames, no_instruction, active, /*sample=*/true,
-                           lift::Hash64(fmt::format("calibrate-act/{}/{}", seed, call++)));
-    for (int k = 0; k < k_envs; ++k) {
-      const int j = slot_job[size_t(k)];
-      if (j < 0) continue;
-      RecordedEpisode& e = out[size_t(j)];
-      w::World& wd = worlds[size_t(k)];
-      auto r = wd.Step(step.actions[size_t(k)]);
-      if (!r.ok()) throw std::runtime_error("calibrate: world step failed: " + r.status().ToString());
-      const auto frame = wd.RenderFrame();
-      e.frames.insert(e.frames.end(), frame.begin(), frame.end());
-      ++e.num_frames;
-      e.success = e.success || wd.Success(e.setup);
-      if (wd.done()) {
-        ++done;
-        start(k);
-      }
-    }
+    e.success = r.success;
+    e.num_frames = r.num_frames;
+    e.frames = std::move(r.frames);
+    out.push_back(std::move(e));
   }
   return out;
 }

@@ -4,10 +4,13 @@
 #include <algorithm>
 #include <atomic>
 #include <set>
+#include <stdexcept>
 #include <thread>
 
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
+#include "lift/policy/policy.h"
+#include "lift/policy/record.h"
 #include "lift/reward/captions.h"
 
 namespace lift::reward {
@@ -57,12 +60,57 @@ void LabelEpisode(const EpisodeData& e, int episode_index, int window, std::vect
       continue;  // ambiguous: the result of the event is still in view
     } else {
       clip.label = kNoCaption;
-      clip.hard =
-          e.kind == AgentKind::kNearMiss || e.task != e.setup || (e.kind == AgentKind::kDemo && end > first - 40);
+      clip.hard = e.prior || e.kind == AgentKind::kNearMiss || e.task != e.setup ||
+                  (e.kind == AgentKind::kDemo && end > first - 40);
     }
     clips->push_back(clip);
   }
 }
+
+namespace {
+
+// The behaviour prior in the same scenes as the scripted agents, each
+// episode to the time limit (success does not end it, as in a run).
+void AppendPriorRollouts(const DataOptions& o, const std::vector<Setup>& setups, ClipDataset* data) {
+  if (o.prior_path.empty()) throw std::invalid_argument("clip data: prior_episodes > 0 needs the prior's path");
+  auto net = lift::policy::LoadPolicy(o.prior_path);
+  if (!net.ok())
+    throw std::runtime_error("clip data: cannot load the prior " + o.prior_path + ": " + net.status().ToString());
+  (*net)->eval();
+  std::vector<lift::policy::RecordJob> jobs;
+  for (Setup setup : setups) {
+    for (uint32_t ws : o.world_seeds) {
+      for (int i = 0; i < o.prior_episodes; ++i) {
+        jobs.push_back({setup, ws,
+                        Hash64(std::to_string(o.seed) + "/prior/" + lift::world::SetupName(setup) + "/" +
+                               std::to_string(ws) + "/" + std::to_string(i))});
+      }
+    }
+  }
+  lift::world::WorldOptions world;
+  world.height = o.height;
+  world.width = o.width;
+  world.max_steps = o.prior_max_steps;
+  auto rollouts = lift::policy::RecordRollouts(*net, jobs, world, /*num_envs=*/16, o.seed);
+  for (auto& r : rollouts) {
+    EpisodeData e;
+    e.setup = r.job.setup;
+    e.task = r.job.setup;
+    e.kind = AgentKind::kPlay;  // the behaviour the prior cloned
+    e.prior = true;
+    e.world_seed = r.job.world_seed;
+    e.height = o.height;
+    e.width = o.width;
+    e.num_frames = r.num_frames;
+    e.frames = std::move(r.frames);
+    e.events = std::move(r.events);
+    e.success = r.success;
+    e.first_success_step = r.first_success_step;
+    data->episodes.push_back(std::move(e));
+  }
+}
+
+}  // namespace
 
 ClipDataset BuildClipDataset(const DataOptions& o) {
   struct Job {
@@ -129,6 +177,7 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
     }
   };
   RunOnThreads(o.threads, [&](int) { worker(); });
+  if (o.prior_episodes > 0) AppendPriorRollouts(o, setups, &data);
   for (size_t i = 0; i < data.episodes.size(); ++i) {
     LabelEpisode(data.episodes[i], static_cast<int>(i), o.window, &data.clips);
   }

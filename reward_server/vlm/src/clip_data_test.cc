@@ -11,6 +11,7 @@
 
 #include "lift/reward/captions.h"
 #include "lift/reward/vlm_tools.h"
+#include "run_config.pb.h"
 
 namespace lift::reward {
 namespace {
@@ -49,6 +50,67 @@ TEST(ClipData, LabelsFollowTheEventLog) {
   EXPECT_EQ(label.at(20 + kPositiveFrames - 1), kCaptionKillCow);
   EXPECT_EQ(label.count(20 + kPositiveFrames), 0u);  // ambiguous: skipped
   EXPECT_EQ(label.at(10), kNoCaption);               // a hit is not a kill
+}
+
+TEST(ClipData, PriorRolloutsAreLabelledByTheirEventsWithHardNegatives) {
+  EpisodeData e;
+  e.kind = lift::world::AgentKind::kPlay;
+  e.prior = true;
+  e.num_frames = 40;
+  e.events = {{25, "collect", "hand", "log"}};
+  std::vector<Clip> clips;
+  LabelEpisode(e, 0, 16, &clips);
+  int positives = 0;
+  for (const auto& c : clips) {
+    if (c.end_frame < 25) {
+      EXPECT_EQ(c.label, kNoCaption) << c.end_frame;
+      EXPECT_TRUE(c.hard) << c.end_frame;  // the prior's near-misses and wandering
+    } else {
+      EXPECT_EQ(c.label, kCaptionCollectLogs) << c.end_frame;
+      ++positives;
+    }
+  }
+  EXPECT_EQ(positives, kPositiveFrames);
+  // The same episode from scripted play: its negatives are not hard.
+  e.prior = false;
+  clips.clear();
+  LabelEpisode(e, 0, 16, &clips);
+  for (const auto& c : clips) EXPECT_FALSE(c.hard) << c.end_frame;
+}
+
+TEST(ClipData, PriorRolloutsNeedThePrior) {
+  DataOptions o;
+  o.world_seeds = {TrainingDataSeeds(1, 7, kReportSeedRng)[0]};
+  o.setups = {lift::world::Setup::kKillCow};
+  o.demo_episodes = o.near_miss_episodes = o.play_episodes = o.cross_task_episodes = 0;
+  o.prior_episodes = 1;
+  EXPECT_THROW(BuildClipDataset(o), std::invalid_argument);
+  o.prior_path = "/nonexistent/prior.blob";
+  EXPECT_THROW(BuildClipDataset(o), std::runtime_error);
+}
+
+TEST(VlmFingerprint, CoversThePriorOnlyWhenTrainingOnItsRollouts) {
+  lift::config::RunConfig cfg;
+  const std::string scripted = VlmFingerprint(cfg);
+  // Without prior rollouts the prior's recipe does not define the model.
+  lift::config::RunConfig other_prior = cfg;
+  other_prior.mutable_learner()->mutable_prior()->set_episodes(cfg.learner().prior().episodes() + 1);
+  EXPECT_EQ(VlmFingerprint(other_prior), scripted);
+  // With them it does, and the rollouts' count and length define it too.
+  cfg.mutable_reward()->mutable_training()->set_prior_episodes(3);
+  other_prior.mutable_reward()->mutable_training()->set_prior_episodes(3);
+  const std::string with_prior = VlmFingerprint(cfg);
+  EXPECT_NE(with_prior, scripted);
+  EXPECT_NE(VlmFingerprint(other_prior), with_prior);
+  lift::config::RunConfig longer = cfg;
+  longer.mutable_reward()->mutable_training()->set_prior_max_episode_steps(300);
+  EXPECT_NE(VlmFingerprint(longer), with_prior);
+  // Fields TrainVlm never reads leave it alone.
+  lift::config::RunConfig stabilized = cfg;
+  stabilized.mutable_reward()->mutable_stabilization()->set_b(1.5);
+  stabilized.mutable_learner()->set_prior_path("/elsewhere/prior.blob");
+  EXPECT_EQ(VlmFingerprint(stabilized), with_prior);
+  EXPECT_EQ(with_prior.size(), 16u);
 }
 
 TEST(ClipData, SeedsAvoidTheReportSeeds) {

@@ -4,13 +4,16 @@
 #include <limits>
 #include <random>
 
+#include "lift/common/config.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/metrics.h"
 #include "lift/common/progress.h"
+#include "lift/policy/prior.h"
 #include "lift/reward/captions.h"
 #include "lift/reward/clip_data.h"
 #include "lift/reward/vlm_tools.h"
+#include "run_config.pb.h"
 
 namespace lift::reward {
 namespace {
@@ -55,6 +58,16 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   d.width = static_cast<int>(arch.frame_width());
   d.window = window;
   d.seed = tc.seed();
+  d.prior_episodes = static_cast<int>(tc.prior_episodes());
+  d.prior_max_steps = static_cast<int>(tc.prior_max_episode_steps());
+  d.prior_path = options.prior_path;
+  if (d.prior_episodes > 0 && d.prior_path.empty()) {
+    throw std::invalid_argument("reward.training.prior_episodes > 0 needs the behaviour prior (--prior FILE)");
+  }
+  if (d.prior_episodes > 0) {
+    log->info("  + {} rollouts of the prior {} per (setup, world seed), {} steps", d.prior_episodes, d.prior_path,
+              d.prior_max_steps);
+  }
   log->info("generating training episodes: 8 setups x {} world seeds, {} threads", d.world_seeds.size(), d.threads);
   ClipDataset data = BuildClipDataset(d);
   result.data_seconds = Seconds(t0, Clock::now());
@@ -178,6 +191,25 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
             options.out_path, HashHex(result.content_hash), steps, result.seconds, result.clips_per_s,
             result.cpu_seconds / std::max(1, steps), loss_ema);
   return result;
+}
+
+std::string VlmFingerprint(const config::RunConfig& cfg) {
+  // Exactly what TrainVlm reads; nothing else (stabilization, score, server)
+  // changes the trained weights.
+  config::RewardConfig defining;
+  defining.set_window(cfg.reward().window());
+  *defining.mutable_architecture() = cfg.reward().architecture();
+  *defining.mutable_training() = cfg.reward().training();
+  // reward.model / reward.mineclip came after the shipped model files and
+  // choose another model, not TinyClip's weights; training.prior_* came
+  // later too: left out (with no prior rollouts) so the shipped files' keys
+  // hold (tests/models checks them).
+  if (cfg.reward().training().prior_episodes() == 0) {
+    return ConfigFingerprint(defining,
+                             {"model", "mineclip", "training.prior_episodes", "training.prior_max_episode_steps"});
+  }
+  const std::string own = ConfigFingerprint(defining, {"model", "mineclip"});
+  return HashHex(Hash64(own + "/prior-" + lift::policy::PriorFingerprint(cfg)));
 }
 
 }  // namespace lift::reward

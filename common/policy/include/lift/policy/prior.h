@@ -16,6 +16,10 @@
 #include "lift/world/world.h"
 #include "policy_config.pb.h"
 
+namespace lift::config {
+class RunConfig;
+}
+
 namespace lift::policy {
 
 // Play episodes: frames[e] holds L_e observations (L_e*H*W*3, the frame
@@ -74,5 +78,10 @@ std::vector<double> MarginalActionEntropy(const PlayData& data);
 // float rounding. Throws std::invalid_argument on empty data or a bad config.
 BcStats TrainPrior(PolicyNet& net, const PlayData& data, const lift::config::PriorConfig& cfg,
                    lift::MetricsWriter* metrics, const std::string& state_dir = "", const std::string& state_tag = "");
+
+// The cache key of the prior a config defines (16 hex digits): exactly what
+// lift-prior train reads (the world's frame size and time limit, the policy
+// and prior sections); the shipped prior's file name.
+std::string PriorFingerprint(const lift::config::RunConfig& cfg);
 
 }  // namespace lift::policy

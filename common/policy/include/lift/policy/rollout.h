@@ -52,6 +52,8 @@ struct EnvStep {
   // The environment could not step it (world::EnvOutcome::failed): stepped is
   // false, the episode is over without a last observation.
   bool failed = false;
+  // The step's world events (EnvOutcome::events; embedded worlds only).
+  std::vector<lift::world::Event> events;
   bool ended() const { return terminal || truncated; }
   // The Trajectory `done` flag: 0 running, 1 terminal, 2 truncated.
   uint8_t done_flag() const { return terminal ? 1 : truncated ? 2 : 0; }

@@ -39,6 +39,9 @@ struct EnvOutcome {
   // answered malformed): the episode is over without a last observation;
   // frame(k) and counters(k) are still the last good ones.
   bool failed = false;
+  // What happened in the step (World::Step's events); the embedded worlds
+  // report them, bridged environments leave this empty.
+  std::vector<Event> events;
 };
 
 class Environments {

@@ -9,6 +9,13 @@
 // its class; windows before any captioned event are negatives (hard when
 // from a near-miss, a cross-task demo, or a demo's approach); windows after
 // an event but outside its positive range are ambiguous and skipped.
+//
+// Optionally (DataOptions::prior_episodes > 0) rollouts of the behaviour
+// prior too, labelled the same way from their world events, every window
+// before an event a hard negative: the reward then sees the prior's kind of
+// behaviour, the behaviour PPO starts from, its successes and its failures.
+// The simulator's events label the clips (as captions label MineCLIP's
+// videos); nothing of the learner's runs is used.
 #pragma once
 
 #include <cstdint>
@@ -35,6 +42,7 @@ struct EpisodeData {
   std::vector<lift::world::Event> events;
   bool success = false;
   int first_success_step = -1;
+  bool prior = false;  // a rollout of the behaviour prior, not a scripted agent
   const uint8_t* Frame(int i) const { return frames.data() + static_cast<size_t>(i) * height * width * 3; }
 };
 
@@ -58,6 +66,12 @@ struct DataOptions {
   int width = 64;
   int window = 16;
   uint64_t seed = 7;
+  // Rollouts of the behaviour prior per (setup, world seed), each to the
+  // time limit prior_max_steps; prior_path is its policy blob (required when
+  // prior_episodes > 0).
+  int prior_episodes = 0;
+  int prior_max_steps = 200;
+  std::string prior_path;
 };
 
 struct ClipDataset {

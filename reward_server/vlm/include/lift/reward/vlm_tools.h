@@ -9,6 +9,10 @@
 #include "lift/reward/video_text_model.h"
 #include "reward_config.pb.h"
 
+namespace lift::config {
+class RunConfig;
+}
+
 namespace lift::reward {
 
 // Seed of the report's held-out world seeds (EvaluationWorldSeeds(n, it));
@@ -19,6 +23,7 @@ struct TrainOptions {
   std::string out_path;     // checkpoint
   std::string metrics_dir;  // TensorBoard + CSV ("" = none)
   int steps_override = -1;  // >= 0: replaces training.steps (tests)
+  std::string prior_path;   // the behaviour prior (training.prior_episodes > 0)
 };
 
 struct TrainResult {
@@ -36,6 +41,13 @@ struct TrainResult {
 
 // Builds the data set, trains, saves the checkpoint. Throws on failure.
 TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& options);
+
+// The cache key of the reward model a config defines (16 hex digits; the
+// shipped file's name): exactly what TrainVlm reads (reward.window,
+// architecture, training). With training.prior_episodes > 0 the model
+// depends on the behaviour prior, so the key combines the prior's
+// (lift::policy::PriorFingerprint).
+std::string VlmFingerprint(const config::RunConfig& cfg);
 
 struct ReportOptions {
   std::string model_path;
