@@ -5,7 +5,7 @@
 # The embedded world and models.
 lift_add_binary(NAME lift-world SOURCES lift_world_main.cc
   DEPS lift::world lift::image lift::common CLI11::CLI11)
-lift_add_binary(NAME lift-prior TORCH SOURCES lift_prior_main.cc DEPS lift::policy)
+lift_add_binary(NAME lift-prior TORCH SOURCES lift_prior_main.cc DEPS lift::policy lift::eval)
 lift_add_binary(NAME lift-vlm TORCH SOURCES lift_vlm_main.cc DEPS lift::vlm_train)
 lift_add_binary(NAME lift-mineclip TORCH SOURCES lift_mineclip_main.cc DEPS lift::vlm)
 lift_add_binary(NAME lift-apt TORCH SOURCES lift_apt_main.cc DEPS lift::apt lift::policy)

@@ -3,7 +3,11 @@
 //   task-agnostic rollouts (apt.vae.rollout_policy: scripted "play", or the
 //   behaviour "prior" at apt.vae.prior_path, as the paper) on the training
 //   worlds and writes it to apt.vae_path (or --out).
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #include <torch/torch.h>
 
@@ -11,9 +15,11 @@
 #include "lift/apt/vae.h"
 #include "lift/common/cli.h"
 #include "lift/common/files.h"
+#include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/progress.h"
-#include "lift/policy/evaluate.h"
+#include "lift/policy/record.h"
+#include "lift/world/setup.h"
 #include "run_config.pb.h"
 
 #include <filesystem>
@@ -29,25 +35,39 @@ torch::Tensor CollectPriorFrames(const lift::apt::RolloutOptions& ro, const std:
   if (!loaded.ok()) throw std::runtime_error("apt.vae.prior_path " + prior_path + ": " + loaded.status().ToString());
   lift::policy::PolicyNet net = loaded.value();
   net->ResetAdapters();
-  lift::policy::EvalOptions eo;
-  eo.episodes_per_setup = std::max(1, (ro.rollouts + lift::world::kNumSetups - 1) / lift::world::kNumSetups);
-  eo.seed = ro.seed;
-  eo.training_seed = ro.training_seed;
-  eo.world.height = ro.height;
-  eo.world.width = ro.width;
-  eo.world.max_steps = ro.max_steps;
+  // Episodes spread over the 8 setups on the training seed's worlds, each to
+  // its end (lift::policy::RecordRollouts); every frame_stride-th frame the
+  // prior acted on is kept.
+  const int per_setup = std::max(1, (ro.rollouts + lift::world::kNumSetups - 1) / lift::world::kNumSetups);
+  std::vector<lift::policy::RecordJob> jobs;
+  for (lift::world::Setup setup : lift::world::AllSetups()) {
+    const auto& seeds = lift::world::TrainingWorldSeeds(ro.training_seed, setup);
+    for (int e = 0; e < per_setup; ++e) {
+      jobs.push_back({setup, seeds[size_t(e) % seeds.size()],
+                      lift::Hash64("apt-prior/" + std::to_string(ro.seed) + "/" + lift::world::SetupName(setup) + "/" +
+                                   std::to_string(e))});
+    }
+  }
+  lift::world::WorldOptions world;
+  world.height = ro.height;
+  world.width = ro.width;
+  world.max_steps = ro.max_steps;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto rollouts = lift::policy::RecordRollouts(net, jobs, world, /*num_envs=*/8, ro.seed);
   const size_t frame_bytes = size_t(ro.height) * ro.width * 3;
   std::vector<std::vector<uint8_t>> kept;
-  std::vector<int64_t> seen(size_t(eo.num_envs), 0);
-  eo.on_frame = [&](int env, const uint8_t* rgb) {
-    if (seen[size_t(env)]++ % ro.frame_stride == 0) kept.emplace_back(rgb, rgb + frame_bytes);
-  };
-  const int d = net->instruction_dim();
-  const auto result =
-      lift::policy::EvaluateInWorld(net, eo, [d](lift::world::Setup) { return std::vector<float>(size_t(d), 0.0f); });
-  lift::Log()->info("prior rollouts: {} episodes, {} env steps in {:.1f} s ({} torch threads), mean success {:.2f}",
-                    eo.episodes_per_setup * lift::world::kNumSetups, result.env_steps, result.seconds, torch_threads,
-                    result.mean_success);
+  int64_t steps = 0, successes = 0;
+  for (const auto& r : rollouts) {
+    for (int t = 0; t + 1 < r.num_frames; t += ro.frame_stride) {
+      const uint8_t* f = r.frames.data() + size_t(t) * frame_bytes;
+      kept.emplace_back(f, f + frame_bytes);
+    }
+    steps += r.num_frames - 1;
+    successes += r.success ? 1 : 0;
+  }
+  lift::Log()->info(
+      "prior rollouts: {} episodes, {} env steps in {:.1f} s ({} torch threads), {} succeeded", rollouts.size(), steps,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), torch_threads, successes);
   return lift::apt::StackFrames(kept, ro.height, ro.width);
 }
 

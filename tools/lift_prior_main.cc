@@ -15,8 +15,10 @@
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/metrics.h"
+#include "lift/eval/evaluator.h"
+#include "lift/eval/net_policy.h"
+#include "lift/eval/tasks.h"
 #include "lift/policy/config_check.h"
-#include "lift/policy/evaluate.h"
 #include "lift/policy/policy.h"
 #include "lift/policy/prior.h"
 #include "lift/world/action.h"
@@ -93,24 +95,31 @@ int Train(const lift::config::RunConfig& cfg, const std::string& out) {
   return 0;
 }
 
+// The prior alone on the 8 target tasks through the one evaluator
+// (lift::eval::Evaluate, as `lift-eval --policy prior`): the evaluation
+// world seeds of eval.seed, adapters at g = 0, no instruction.
 int Eval(const lift::config::RunConfig& cfg, const std::string& model, int episodes, int envs, bool argmax) {
-  auto net = lift::policy::LoadPolicy(model);
-  if (!net.ok()) throw std::runtime_error(net.status().ToString());
-  lift::policy::EvalOptions o;
-  o.episodes_per_setup = episodes;
-  o.num_envs = envs;
-  o.sample = !argmax;
-  o.seed = cfg.seed();
+  const auto tasks = lift::eval::DefaultTasks();
+  const auto probe = lift::eval::LoadPolicyCheckpoint(model);
+  lift::eval::EvalOptions o;
+  o.episodes = episodes;
+  o.parallel_envs = envs;
+  o.seed = cfg.eval().seed();
   o.world = WorldFromConfig(cfg);
-  const int d = (*net)->instruction_dim();
-  lift::Log()->info("evaluating {} on 8 setups x {} episodes ({} envs, {})", model, episodes, envs,
-                    argmax ? "argmax" : "sampled");
-  // The bare prior ignores the instruction; with adapters it would need one.
-  auto result =
-      lift::policy::EvaluateInWorld(*net, o, [d](lift::world::Setup) { return std::vector<float>(size_t(d), 0.f); });
-  std::cout << lift::policy::FormatEvalTable(result);
-  std::printf("%lld env steps in %.1f s (%.0f steps/s)\n", (long long)result.env_steps, result.seconds,
-              result.env_steps / std::max(result.seconds, 1e-9));
+  o.progress = false;
+  lift::Log()->info("evaluating {} on {} tasks x {} episodes ({} envs, {}, eval.seed {})", model, tasks.size(),
+                    episodes, envs, argmax ? "argmax" : "sampled", o.seed);
+  const auto run = lift::eval::Evaluate(
+      lift::eval::NetPolicyFactory(model, lift::eval::ZeroEmbeddings(tasks, probe.net->instruction_dim()), !argmax,
+                                   o.seed, /*reset_adapters=*/true),
+      tasks, o);
+  std::printf("%-14s %9s %7s %8s\n", "task", "success", "rate", "length");
+  for (const auto& t : run.tasks) {
+    std::printf("%-14s %4d/%-4d %7.2f %8.1f\n", t.task.c_str(), t.successes, t.episodes, t.rate(), t.mean_steps);
+  }
+  std::printf("%-14s %9s %7.3f\n", "mean", "", run.mean());
+  std::printf("%lld env steps in %.1f s (%.0f steps/s)\n", static_cast<long long>(run.env_steps), run.seconds,
+              run.env_steps / std::max(run.seconds, 1e-9));
   return 0;
 }
 

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <filesystem>
 
-#include "lift/policy/evaluate.h"
 #include "lift/policy/testing.h"
 #include "lift/world/action.h"
 
@@ -128,31 +127,6 @@ TEST(Prior, PlayDataIsDeterministicAndShaped) {
     EXPECT_EQ(a.frames[e], b.frames[e]);
   }
   EXPECT_EQ(a.steps(), b.steps());
-}
-
-TEST(EvaluateInWorld, OnFrameSeesEveryActedFrameOnTrainingWorlds) {
-  PolicyNet net(testing::TinyConfig());  // 16x16 frames
-  EvalOptions o;
-  o.episodes_per_setup = 7;  // more than the 5 training worlds per setup: cycled
-  o.setups = {lift::world::Setup::kMilkCow, lift::world::Setup::kShearSheep};
-  o.num_envs = 2;
-  o.world.height = 16;
-  o.world.width = 16;
-  o.world.max_steps = 6;
-  o.training_seed = 2;
-  int64_t frames = 0;
-  bool bad_env = false;
-  o.on_frame = [&](int env, const uint8_t* rgb) {
-    ++frames;
-    bad_env |= env < 0 || env >= o.num_envs || rgb == nullptr;
-  };
-  const int d = net->instruction_dim();
-  const EvalResult r = EvaluateInWorld(net, o, [d](lift::world::Setup) { return std::vector<float>(size_t(d), 0.0f); });
-  EXPECT_FALSE(bad_env);
-  EXPECT_EQ(frames, r.env_steps);  // one frame per step the policy acted on
-  ASSERT_EQ(r.per_setup.size(), 2u);
-  EXPECT_EQ(r.per_setup[0].episodes, 7);
-  EXPECT_EQ(r.per_setup[1].episodes, 7);
 }
 
 }  // namespace

@@ -13,14 +13,6 @@ namespace {
 
 namespace w = lift::world;
 
-w::WorldOptions SmallWorld(int max_steps) {
-  w::WorldOptions o;
-  o.height = 16;  // TinyConfig's frames
-  o.width = 16;
-  o.max_steps = max_steps;
-  return o;
-}
-
 std::vector<RecordJob> Jobs(int n) {
   std::vector<RecordJob> jobs;
   for (int i = 0; i < n; ++i) {
@@ -33,7 +25,7 @@ std::vector<RecordJob> Jobs(int n) {
 TEST(RecordRollouts, EveryEpisodeRunsToItsEndWithEveryFrame) {
   PolicyNet net(testing::TinyConfig());
   net->eval();
-  const auto world = SmallWorld(30);
+  const auto world = testing::TinyWorld(30);
   const auto jobs = Jobs(7);  // more jobs than envs: slots are reused
   const auto out = RecordRollouts(net, jobs, world, /*num_envs=*/3, /*seed=*/11);
   ASSERT_EQ(out.size(), jobs.size());
@@ -69,7 +61,7 @@ TEST(RecordRollouts, EveryEpisodeRunsToItsEndWithEveryFrame) {
 
 TEST(RecordRollouts, RefusesAWorldOfAnotherFrameSize) {
   PolicyNet net(testing::TinyConfig());
-  auto world = SmallWorld(10);
+  auto world = testing::TinyWorld(10);
   world.height = world.width = 32;
   EXPECT_THROW(RecordRollouts(net, Jobs(1), world, 1, 1), std::invalid_argument);
 }

@@ -18,14 +18,6 @@ using testing::TinyConfig;
 
 constexpr int kEnvs = 3;
 
-w::WorldOptions SmallWorld(int max_steps) {
-  w::WorldOptions o;
-  o.height = 16;  // TinyConfig's frames
-  o.width = 16;
-  o.max_steps = max_steps;
-  return o;
-}
-
 // A net whose adapters act, so the instruction changes the actions.
 PolicyNet AdaptedNet() {
   PolicyNet net(TinyConfig());
@@ -66,7 +58,7 @@ bool MayBegin(int t, int env) { return env != 1 || t >= 5; }
 // The loop as the four call sites wrote it before BatchedRollout: worlds,
 // frames, an ActingPolicy and an instruction tensor, by hand.
 std::vector<Observed> ReferenceLoop(PolicyNet net, int steps, int max_steps) {
-  const w::WorldOptions wo = SmallWorld(max_steps);
+  const w::WorldOptions wo = testing::TinyWorld(max_steps);
   std::vector<w::World> worlds(kEnvs, w::World(wo));
   std::vector<std::vector<uint8_t>> frames(kEnvs, std::vector<uint8_t>(16 * 16 * 3));
   std::vector<bool> active(kEnvs, false);
@@ -124,7 +116,7 @@ std::vector<Observed> ReferenceLoop(PolicyNet net, int steps, int max_steps) {
 }
 
 std::vector<Observed> WithRollout(PolicyNet net, int steps, int max_steps) {
-  BatchedRollout envs(net, {kEnvs, SmallWorld(max_steps), /*sample=*/true});
+  BatchedRollout envs(net, {kEnvs, testing::TinyWorld(max_steps), /*sample=*/true});
   int next_episode = 0;
   auto begin = [&](int k) {
     const int e = next_episode++;
@@ -176,7 +168,7 @@ TEST(BatchedRollout, SameActionsLogProbsValuesAndFramesAsAStraightforwardLoop) {
 }
 
 TEST(BatchedRollout, AnEndedEpisodeIdlesItsEnvUntilBegin) {
-  BatchedRollout envs(AdaptedNet(), {2, SmallWorld(3), true});
+  BatchedRollout envs(AdaptedNet(), {2, testing::TinyWorld(3), true});
   const std::vector<float> instruction = InstructionOf(0, TinyConfig().instruction_dim());
   EXPECT_EQ(envs.num_active(), 0);
   envs.Begin(0, w::Setup::kMilkCow, WorldSeedOf(0), 1, instruction);
@@ -201,8 +193,8 @@ TEST(BatchedRollout, AnEndedEpisodeIdlesItsEnvUntilBegin) {
 }
 
 TEST(BatchedRollout, GivenActionsStepTheWorldsAsWorldStepDoes) {
-  BatchedRollout envs(PolicyNet(nullptr), {2, SmallWorld(20), true});
-  w::World reference(SmallWorld(20));
+  BatchedRollout envs(PolicyNet(nullptr), {2, testing::TinyWorld(20), true});
+  w::World reference(testing::TinyWorld(20));
   envs.Begin(0, w::Setup::kHuntChicken, WorldSeedOf(2), 5, {});  // no net: no instruction
   reference.Reset(w::Setup::kHuntChicken, WorldSeedOf(2), 5);
   std::vector<uint16_t> actions = {0, 0};
@@ -221,7 +213,7 @@ TEST(BatchedRollout, GivenActionsStepTheWorldsAsWorldStepDoes) {
 }
 
 TEST(BatchedRollout, SetNetIdlesEveryEnv) {
-  BatchedRollout envs(PolicyNet(nullptr), {2, SmallWorld(20), true});
+  BatchedRollout envs(PolicyNet(nullptr), {2, testing::TinyWorld(20), true});
   envs.Begin(0, w::Setup::kMilkCow, WorldSeedOf(0), 1, {});
   envs.Begin(1, w::Setup::kMilkCow, WorldSeedOf(0), 2, {});
   PolicyNet net = AdaptedNet();
@@ -236,16 +228,16 @@ TEST(BatchedRollout, SetNetIdlesEveryEnv) {
 }
 
 TEST(BatchedRollout, RejectsBadOptionsFrameSizesAndInstructions) {
-  EXPECT_THROW({ BatchedRollout r(PolicyNet(nullptr), {0, SmallWorld(20), true}); }, std::invalid_argument);
-  w::WorldOptions bad = SmallWorld(20);
+  EXPECT_THROW({ BatchedRollout r(PolicyNet(nullptr), {0, testing::TinyWorld(20), true}); }, std::invalid_argument);
+  w::WorldOptions bad = testing::TinyWorld(20);
   bad.height = 1;
   EXPECT_THROW({ BatchedRollout r(PolicyNet(nullptr), {1, bad, true}); }, std::invalid_argument);
-  w::WorldOptions big = SmallWorld(20);
+  w::WorldOptions big = testing::TinyWorld(20);
   big.height = big.width = 32;  // the policy wants 16x16
   EXPECT_THROW({ BatchedRollout r(AdaptedNet(), {1, big, true}); }, std::invalid_argument);
   BatchedRollout other(PolicyNet(nullptr), {1, big, true});
   EXPECT_THROW(other.SetNet(AdaptedNet()), std::invalid_argument);
-  BatchedRollout envs(AdaptedNet(), {1, SmallWorld(20), true});
+  BatchedRollout envs(AdaptedNet(), {1, testing::TinyWorld(20), true});
   EXPECT_THROW(envs.Begin(0, w::Setup::kMilkCow, WorldSeedOf(0), 1, std::vector<float>(3, 0.f)), std::invalid_argument);
   EXPECT_FALSE(envs.active(0));
 }

@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include "lift/policy/policy.h"
+#include "lift/world/world.h"
 
 namespace lift::policy::testing {
 
@@ -21,6 +22,15 @@ inline lift::config::PolicyConfig TinyConfig() {
   c.set_cnn_width(4);
   c.set_mlp_ratio(2);
   return c;
+}
+
+// World options of TinyConfig's frame size (16x16) and the given time limit.
+inline lift::world::WorldOptions TinyWorld(int max_steps) {
+  lift::world::WorldOptions o;
+  o.height = 16;
+  o.width = 16;
+  o.max_steps = max_steps;
+  return o;
 }
 
 inline torch::Tensor Instructions(int64_t n, int64_t d, uint64_t seed) {
