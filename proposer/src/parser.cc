@@ -252,7 +252,11 @@ std::string Asciify(std::string s) {
   ReplaceAll(&s, "\xe2\x80\x93", " - ");  // en dash
   ReplaceAll(&s, "\xe2\x80\x94", " - ");  // em dash
   ReplaceAll(&s, "\xe2\x80\xa2", "-");    // bullet
-  ReplaceAll(&s, "\xef\xbc\x9a", ":");    // full-width colon
+  // Arrows as separators ("Target task \u2192 shear a sheep"): -> and =>.
+  for (const char* arrow : {"\xe2\x86\x92", "\xe2\x9e\x9c", "\xe2\x9e\x94", "\xe2\x9f\xb6"})
+    ReplaceAll(&s, arrow, " -> ");
+  for (const char* arrow : {"\xe2\x87\x92", "\xe2\x9f\xb9"}) ReplaceAll(&s, arrow, " => ");
+  ReplaceAll(&s, "\xef\xbc\x9a", ":");  // full-width colon
   for (const char* quote :
        {"\xc2\xab", "\xc2\xbb", "\xe2\x80\x9e", "\xe2\x80\xb9", "\xe2\x80\xba", "\xe3\x80\x8c", "\xe3\x80\x8d"}) {
     ReplaceAll(&s, quote, "\"");  // guillemets, low-9 and CJK corner quotes
