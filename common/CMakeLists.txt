@@ -6,7 +6,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/lift/common/vers
 lift_add_library(NAME lift_common
   SOURCES src/status.cc src/logging.cc src/config.cc src/cli.cc
           src/hash.cc src/files.cc src/metrics.cc src/progress.cc src/model_manifest.cc
-          src/stop.cc src/strings.cc src/workers.cc src/tensor_set.cc
+          src/stop.cc src/strings.cc src/workers.cc src/tensor_set.cc src/drop_log.cc
   DEPS spdlog::spdlog fmt::fmt Threads::Threads CLI11::CLI11 protobuf::libprotobuf lift::proto)
 target_include_directories(lift_common PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/include)
 

@@ -12,56 +12,11 @@
 #include "lift/common/time.h"
 #include "lift/dds/checks.h"
 #include "lift/dds/endpoint.h"
+#include "lift/dds/ports.h"
 #include "lift/dds/status_publisher.h"
 #include "lift/dds/wire.h"
 
 namespace lift::actors {
-
-namespace {
-
-// A DDS reader as a Source of decoded values. `check` (may be empty) drops a
-// malformed sample before decoding, counted as dropped.<reason>.
-template <typename Sample, typename Value>
-class ReaderSource : public Source<Value> {
- public:
-  ReaderSource(dds::Reader<Sample>& reader, Counters& counters, std::function<Status(const Sample&)> check = {})
-      : reader_(reader), counters_(counters), check_(std::move(check)) {}
-  Result<int> Take(const std::function<void(Value&&)>& on_item, std::chrono::nanoseconds timeout,
-                   int max_items) override {
-    int handed = 0;
-    auto on_sample = [&](const Sample& sample, const dds_sample_info_t&) {
-      if (check_) {
-        if (Status s = check_(sample); !s.ok()) return counters_.Add("dropped." + dds::DropReason(s));
-      }
-      on_item(wire::FromSample(sample));
-      ++handed;
-    };
-    auto r = reader_.Take(on_sample, timeout, max_items);
-    if (!r.ok()) return r.status();
-    return handed;
-  }
-
- private:
-  dds::Reader<Sample>& reader_;
-  Counters& counters_;
-  std::function<Status(const Sample&)> check_;
-};
-
-// A DDS writer as a Sink: deadline 0 writes once, else retries until it.
-template <typename Sample, typename Value>
-class WriterSink : public Sink<Value> {
- public:
-  explicit WriterSink(dds::Writer<Sample>& writer) : writer_(writer) {}
-  Status Write(const Value& item, std::chrono::nanoseconds deadline) override {
-    const auto encoded = wire::ToSample(item);  // borrows item's buffers
-    return deadline.count() > 0 ? writer_.WriteWithRetry(encoded.sample, deadline) : writer_.Write(encoded.sample);
-  }
-
- private:
-  dds::Writer<Sample>& writer_;
-};
-
-}  // namespace
 
 // The DDS adapter: topics -> ports -> ActorCore, and the Status heartbeat.
 struct Actor::Impl {
@@ -118,12 +73,12 @@ struct Actor::Impl {
   dds::Reader<lift_msgs_TaskEmbedding> embedding_reader;
   dds::Writer<lift_msgs_Scene> scene_writer;
   dds::Writer<lift_msgs_Trajectory> trajectory_writer;
-  ReaderSource<lift_msgs_Model, wire::Model> models;
-  ReaderSource<lift_msgs_Weights, wire::Weights> weights;
-  ReaderSource<lift_msgs_Task, wire::Task> tasks;
-  ReaderSource<lift_msgs_TaskEmbedding, wire::TaskEmbedding> embeddings;
-  WriterSink<lift_msgs_Scene, wire::Scene> scenes;
-  WriterSink<lift_msgs_Trajectory, wire::Trajectory> trajectories;
+  dds::ReaderSource<lift_msgs_Model, wire::Model> models;
+  dds::ReaderSource<lift_msgs_Weights, wire::Weights> weights;
+  dds::ReaderSource<lift_msgs_Task, wire::Task> tasks;
+  dds::ReaderSource<lift_msgs_TaskEmbedding, wire::TaskEmbedding> embeddings;
+  dds::WriterSink<lift_msgs_Scene, wire::Scene> scenes;
+  dds::WriterSink<lift_msgs_Trajectory, wire::Trajectory> trajectories;
   ActorCore core;
   // After core: its heartbeat reads core, so it goes first at destruction.
   std::unique_ptr<dds::StatusPublisher> status;

@@ -10,7 +10,6 @@ lift_add_library(NAME lift_wire
 
 lift_add_library(NAME lift_dds
   SOURCES src/participant.cc src/topics.cc src/endpoint.cc src/checks.cc src/status_publisher.cc
-          src/validating_reader.cc
   DEPS lift::common lift::msgs lift::wire CycloneDDS::ddsc)
 target_include_directories(lift_dds PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/include)
 

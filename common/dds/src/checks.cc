@@ -86,11 +86,4 @@ Status CheckTaskEmbedding(const lift_msgs_TaskEmbedding& e, const std::string& r
   return Status::Ok();
 }
 
-std::string DropReason(const Status& status) {
-  const std::string& m = status.message();
-  const auto colon = m.find(':');
-  if (colon == std::string::npos) return "invalid";
-  return m.substr(0, colon);
-}
-
 }  // namespace lift::dds

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "lift/common/drop_log.h"
 #include "lift/common/status.h"
 #include "lift/dds/topics.h"
 
@@ -21,7 +22,8 @@ Status CheckTrajectory(const lift_msgs_Trajectory& t, const std::string& run_id,
 Status CheckReward(const lift_msgs_Reward& r, const std::string& run_id);
 Status CheckTaskEmbedding(const lift_msgs_TaskEmbedding& e, const std::string& run_id);
 
-// Short reason key for a failed check ("bad_size", "bad_value", "wrong_run").
-std::string DropReason(const Status& status);
+// Short reason key for a failed check ("bad_size", "bad_value", "wrong_run"):
+// lift/common/drop_log.h.
+using lift::DropReason;
 
 }  // namespace lift::dds

@@ -23,6 +23,7 @@
 #include <string>
 
 #include "lift/common/counters.h"
+#include "lift/common/drop_log.h"
 #include "lift/common/status.h"
 #include "lift/dds/checks.h"
 #include "lift/dds/endpoint.h"
@@ -47,27 +48,8 @@ Status CheckSample(const T& s, const std::string& run_id, int) {
   return Status::Ok();
 }
 
-// Counts and logs dropped samples of one topic (thread-safe).
-class DropLog {
- public:
-  DropLog(std::string topic, Counters* counters, Duration log_interval);
-  // Counts "dropped.<reason>" and logs (rate-limited per reason).
-  void Drop(const Status& why);
-  uint64_t total() const;
-
- private:
-  struct PerReason {
-    std::chrono::steady_clock::time_point last_log{};
-    uint64_t suppressed = 0;
-    bool logged = false;
-  };
-  std::string topic_;
-  Counters* counters_;
-  Duration log_interval_;
-  mutable std::mutex mutex_;
-  std::map<std::string, PerReason> reasons_;
-  uint64_t total_ = 0;
-};
+// Counts and logs dropped samples of one topic (lift/common/drop_log.h).
+using lift::DropLog;
 
 struct ValidatingReaderOptions {
   // Samples of another run are dropped ("wrong_run"); empty: any run.
