@@ -24,19 +24,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// One segment held by the server: keys and its frames.
+// One segment held by the server: the decoded sample and its arrival.
 struct Segment {
-  uint32_t actor_id = 0;
-  uint32_t env_id = 0;
-  uint64_t incarnation = 0;
-  uint64_t seq = 0;
-  uint64_t episode_id = 0;
-  uint32_t segment_index = 0;
-  std::string task_id;
-  int num_steps = 0;
-  int height = 0;
-  int width = 0;
-  std::vector<uint8_t> frames;
+  wire::Trajectory t;
   Clock::time_point received;
   int64_t source_time_ns = 0;  // when the writer wrote it (wall clock)
 };
@@ -124,17 +114,7 @@ struct RewardCore::Impl {
           return;
         }
         Segment s;
-        s.actor_id = w.actor_id;
-        s.env_id = w.env_id;
-        s.incarnation = w.incarnation;
-        s.seq = w.seq;
-        s.episode_id = w.episode_id;
-        s.segment_index = w.segment_index;
-        s.task_id = std::move(w.task_id);
-        s.num_steps = static_cast<int>(w.num_steps);
-        s.height = w.height;
-        s.width = w.width;
-        s.frames = std::move(w.frames);
+        s.t = std::move(w);
         s.received = Clock::now();
         s.source_time_ns = in.source_time_ns;
         got.push_back(std::move(s));
@@ -235,8 +215,8 @@ struct RewardCore::Impl {
     std::vector<SegmentView> views;
     int64_t frames = 0;
     for (const auto& s : batch) {
-      views.push_back({s.frames.data(), s.num_steps, s.height, s.width});
-      frames += s.num_steps + model->window() - 1;
+      views.push_back({s.t.frames.data(), static_cast<int>(s.t.num_steps), s.t.height, s.t.width});
+      frames += s.t.num_steps + model->window() - 1;
     }
     const torch::Tensor video = EncodeSegmentWindows(*model, views, static_cast<int>(scfg.frame_chunk()));
     const double scale = model->LogitScale();
@@ -246,15 +226,15 @@ struct RewardCore::Impl {
     if (kind == config::SCORE_SOFTMAX_BATCH) {
       std::set<std::string> seen;
       for (const auto& s : batch) {
-        const std::string& ins = known_tasks.at(s.task_id).info.instruction;
+        const std::string& ins = known_tasks.at(s.t.task_id).info.instruction;
         if (seen.insert(ins).second) batch_instructions.push_back(ins);
       }
     }
     int64_t offset = 0;
     for (auto& s : batch) {
-      TaskEntry& task = known_tasks.at(s.task_id);
-      const torch::Tensor v = video.narrow(0, offset, s.num_steps);
-      offset += s.num_steps;
+      TaskEntry& task = known_tasks.at(s.t.task_id);
+      const torch::Tensor v = video.narrow(0, offset, s.t.num_steps);
+      offset += s.t.num_steps;
       torch::Tensor scores;
       if (kind == config::SCORE_LOGIT) {
         scores = LogitScores(v, task.embedding, scale);
@@ -269,7 +249,7 @@ struct RewardCore::Impl {
         }
         if (cands.size() == 1 && !task.warned_no_negatives) {
           task.warned_no_negatives = true;
-          Log("reward")->warn("task '{}': softmax reward without negatives scores 0", s.task_id);
+          Log("reward")->warn("task '{}': softmax reward without negatives scores 0", s.t.task_id);
         }
         scores = SoftmaxScores(v, torch::stack(cands), scale);
       }
@@ -278,18 +258,18 @@ struct RewardCore::Impl {
       bool finite = true;
       for (float x : out) finite = finite && std::isfinite(x);
       if (!finite) {
-        drops.Drop(Status::InvalidArgument("non_finite: a score of segment actor " + std::to_string(s.actor_id) +
-                                           " seq " + std::to_string(s.seq) + " is not finite"));
+        drops.Drop(Status::InvalidArgument("non_finite: a score of segment actor " + std::to_string(s.t.actor_id) +
+                                           " seq " + std::to_string(s.t.seq) + " is not finite"));
         continue;
       }
       wire::Reward r;
-      r.actor_id = s.actor_id;
-      r.env_id = s.env_id;
+      r.actor_id = s.t.actor_id;
+      r.env_id = s.t.env_id;
       r.run_id = run_id;
-      r.incarnation = s.incarnation;
-      r.seq = s.seq;
-      r.episode_id = s.episode_id;
-      r.segment_index = s.segment_index;
+      r.incarnation = s.t.incarnation;
+      r.seq = s.t.seq;
+      r.episode_id = s.t.episode_id;
+      r.segment_index = s.t.segment_index;
       r.reward_server_id = shard;
       r.reward_model_hash = model_hash;
       r.scores = std::move(out);
@@ -304,7 +284,7 @@ struct RewardCore::Impl {
       latencies.push_back(latency_ms);
       if (latencies.size() > 2048) latencies.pop_front();
       stats.segments_scored += 1;
-      stats.steps_scored += static_cast<uint64_t>(s.num_steps);
+      stats.steps_scored += static_cast<uint64_t>(s.t.num_steps);
     }
     std::lock_guard<std::mutex> lock(stats_mutex);
     stats.frames_encoded += static_cast<uint64_t>(frames);
@@ -345,7 +325,7 @@ struct RewardCore::Impl {
       const auto now = Clock::now();
       int released = 0;
       for (auto it = awaiting.begin(); it != awaiting.end();) {
-        if (known_tasks.count(it->task_id) != 0) {
+        if (known_tasks.count(it->t.task_id) != 0) {
           const Clock::time_point arrived = it->received;
           if (!ready.TryPush(std::move(*it), arrived)) {
             drops.Drop(Status::Unavailable("overflow: the batch queue is full"));
@@ -353,7 +333,7 @@ struct RewardCore::Impl {
           }
           it = awaiting.erase(it);
         } else if (now - it->received > task_deadline) {
-          drops.Drop(Status::NotFound("unknown_task: no Task '" + it->task_id + "' within " +
+          drops.Drop(Status::NotFound("unknown_task: no Task '" + it->t.task_id + "' within " +
                                       std::to_string(scfg.unknown_task_deadline_s()) + " s"));
           it = awaiting.erase(it);
           ++released;
