@@ -11,8 +11,8 @@
 #include <chrono>
 #include <functional>
 #include <stdexcept>
-#include <utility>
 #include <type_traits>
+#include <utility>
 
 #include "lift/common/counters.h"
 #include "lift/common/ports.h"
