@@ -64,11 +64,13 @@ trap 'kill "${pids[@]}" 2>/dev/null; say "interrupted (the prior resumes from $p
 # prior_episodes > 0) waits for the prior; otherwise both run side by side.
 vlm_needs_prior="$("$BIN/lift-vlm" --config "$config" fingerprint --needs-prior)"
 wait_all() { for p in "${pids[@]}"; do wait "$p" || die "a training failed (logs in $work)"; done; pids=(); }
+# The freshly trained prior replaces the file (also a shipped one of the same key).
+move_prior() { if [ -f "$prior_file.partial" ]; then mv "$prior_file.partial" "$prior_file"; fi; }
 [ "$only" = "vlm" ] || start prior "${prior_cmd[@]}"
 if [ "$only" != "prior" ]; then
   if [ "$vlm_needs_prior" = 1 ]; then
     wait_all
-    [ "$only" = "vlm" ] || mv "$prior_file.partial" "$prior_file"
+    move_prior
     [ -f "$prior_file" ] || die "the reward model needs the prior $prior_file: build it first (--only prior)"
   fi
   start vlm "${vlm_cmd[@]}"
@@ -87,7 +89,7 @@ if [ "$only" != "prior" ]; then
   say "shipped $vlm_file ($quality)"
 fi
 if [ "$only" != "vlm" ]; then
-  [ -f "$prior_file" ] || mv "$prior_file.partial" "$prior_file"
+  move_prior
   "$BIN/lift-prior" --config "$config" --set torch_threads=2 eval --model "$prior_file" \
     >"$work/prior-eval.md" 2>"$work/prior-eval.log" || die "lift-prior eval failed ($work/prior-eval.log)"
   mean="$(grep -E '^mean ' "$work/prior-eval.md" | head -1 | awk '{print $2}')"
