@@ -231,7 +231,8 @@ TEST(RewardCore, SegmentsWaitForTheirTaskUntilTheDeadline) {
   ASSERT_TRUE(h.WaitFor([&] { return h.counters.Get("dropped.unknown_task") == 1; }));
   ASSERT_TRUE(h.WaitFor([&] { return h.rewards.items().size() == 1; }));
   EXPECT_EQ(h.rewards.items()[0].seq, 0u);
-  EXPECT_EQ(h.core.Stats().queue_depth, 0);
+  // The depth is published after the drop is counted: wait for it, bounded.
+  EXPECT_TRUE(h.WaitFor([&] { return h.core.Stats().queue_depth == 0; }));
 }
 
 TEST(RewardCore, TaskReplaysChangeNothingNewRevisionsRepublishOtherRunsAreIgnored) {
