@@ -1,6 +1,7 @@
 // lift-bench-ppo: learner PPO samples/s vs raw forward+backward of the
 // trainable model on the same minibatches (docs/benchmarks.md).
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <random>
 
@@ -64,10 +65,13 @@ int main(int argc, char** argv) {
     CLI::App app{"lift-bench-ppo: PPO update samples/s vs raw forward+backward"};
     lift::CommonFlags flags;
     lift::AddCommonFlags(app, &flags);
-    int episodes = 8, steps = 200, repeats = 3;
+    int episodes = 8, steps = 200, repeats = 3, prepare_threads = 0;
     app.add_option("--episodes", episodes, "episodes per PPO iteration");
     app.add_option("--steps", steps, "steps per episode");
     app.add_option("--repeats", repeats, "measurements (the median is reported)");
+    app.add_option("--prepare-threads", prepare_threads,
+                   "torch threads of the update's preparation, as learner.prepare_threads (0: torch_threads); "
+                   "the epochs and the preparation ahead run on torch_threads, as in the learner");
     LIFT_PARSE_CLI(app, argc, argv);
     if (flags.help_config) {
       lift::PrintConfigFields();
@@ -85,14 +89,31 @@ int main(int argc, char** argv) {
     auto ppo_cfg = cfg.learner().ppo();
     ppo_cfg.set_target_kl(1e30);  // every epoch runs: the same work as the raw loop
     const int passes = int(ppo_cfg.max_epochs());
-    std::vector<double> update_rate, loop_rate, raw_rate, encode_s;
+    const int threads = int(cfg.torch_threads());
+    std::vector<double> update_rate, loop_rate, raw_rate, encode_s, ahead_rate, ahead_s;
+    bool ahead_identical = true;
     for (int r = 0; r < repeats; ++r) {
       lift::policy::PolicyNet fresh(cfg.learner().policy());
       lift::ppo::PpoTrainer trainer(fresh, ppo_cfg);
+      trainer.SetPhaseThreads(prepare_threads, threads);
       auto stats = trainer.Update(batch);
       update_rate.push_back(stats.samples / stats.seconds);
       loop_rate.push_back(stats.samples / (stats.seconds - stats.encode_seconds));
       encode_s.push_back(stats.encode_seconds);
+      // The learner's path (learner.prepare_ahead): every episode prepared
+      // while the actors act, untimed here; then the update.
+      lift::policy::PolicyNet ahead_net(cfg.learner().policy());
+      lift::ppo::PpoTrainer ahead(ahead_net, ppo_cfg);
+      ahead.SetPhaseThreads(prepare_threads, threads);
+      std::vector<lift::ppo::PreparedEpisodePtr> prepared;
+      const auto t0 = std::chrono::steady_clock::now();
+      for (const auto& e : batch) prepared.push_back(ahead.PrepareEpisode(e, threads));
+      ahead_s.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      auto ahead_stats = ahead.Update(batch, prepared);
+      ahead_rate.push_back(ahead_stats.samples / ahead_stats.seconds);
+      auto pa = fresh->TrainableNamed(), pb = ahead_net->TrainableNamed();
+      for (size_t i = 0; i < pa.size(); ++i)
+        ahead_identical = ahead_identical && torch::equal(pa[i].second, pb[i].second);
       lift::policy::PolicyNet raw_net(cfg.learner().policy());
       lift::ppo::PpoTrainer raw(raw_net, ppo_cfg);
       int64_t samples = 0;
@@ -102,14 +123,19 @@ int main(int argc, char** argv) {
     const auto& pc = cfg.learner().policy();
     std::printf(
         "PPO learner benchmark: %d episodes x %d steps, %d epochs, minibatch %u (segment %u), "
-        "policy hidden %u layers %u context %u, %d torch threads\n",
+        "policy hidden %u layers %u context %u, %d torch threads (preparation %d)\n",
         episodes, steps, passes, ppo_cfg.minibatch(), ppo_cfg.segment(), pc.hidden(), pc.layers(), pc.context(),
-        torch::get_num_threads());
+        threads, prepare_threads > 0 ? prepare_threads : threads);
     const double u = Median(update_rate), l = Median(loop_rate), w = Median(raw_rate);
     std::printf("raw forward+backward      %10.0f samples/s\n", w);
     std::printf("PPO epochs (no encode)    %10.0f samples/s   ratio %.3f\n", l, l / w);
     std::printf("PPO Update (all included) %10.0f samples/s   ratio %.3f   (encode+prior pass %.2f s)\n", u, u / w,
                 Median(encode_s));
+    const double a = Median(ahead_rate);
+    std::printf(
+        "PPO Update, prepared ahead %9.0f samples/s   ratio %.3f   (preparation ahead %.2f s on %d threads; "
+        "parameters bit for bit those of the Update above: %s)\n",
+        a, a / w, Median(ahead_s), threads, ahead_identical ? "yes" : "NO");
     return 0;
   });
 }

@@ -89,8 +89,98 @@ PpoTrainer::PpoTrainer(lift::policy::PolicyNet net, const lift::config::PpoConfi
 
 PpoTrainer::~PpoTrainer() = default;
 
-std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Episode>& episodes, UpdateStats* stats) {
+struct PreparedEpisode {
+  uint64_t content = 0;                        // EpisodeContent of the episode it was made from
+  int64_t iteration = 0;                       // the trainer's update count when it was made
+  torch::Tensor features;                      // [L,hidden]; undefined when the encoder trains
+  std::vector<torch::Tensor> prior_log_probs;  // per head [L,n]; empty without the KL term
+  torch::Tensor old_log_prob;                  // [L], recompute_old_policy only
+  std::vector<float> values;                   // L, recompute_old_policy only
+};
+
+namespace {
+
+// What the preparation reads of an episode: frames, actions, instruction.
+uint64_t EpisodeContent(const Episode& e) {
+  Hasher h;
+  const int64_t len = e.length();
+  h.Update(&len, sizeof(len));
+  h.Update(e.observations.data(), e.observations.size());
+  h.Update(e.actions.data(), e.actions.size() * sizeof(e.actions[0]));
+  h.Update(e.instruction.data(), e.instruction.size() * sizeof(e.instruction[0]));
+  return h.Digest();
+}
+
+}  // namespace
+
+PreparedEpisodePtr PpoTrainer::PrepareOne(const Episode& e, const torch::Tensor& frames, uint64_t content) {
+  torch::NoGradGuard no_grad;
+  auto out = std::make_shared<PreparedEpisode>();
+  out->content = content;
+  out->iteration = iteration_;
+  const int64_t len = e.length();
+  const bool kl_on = !net_->no_prior();
+  torch::Tensor feats;
+  if (kl_on || cfg_.recompute_old_policy() || !net_->encoder_trainable()) {
+    std::vector<torch::Tensor> chunks;
+    for (int64_t s = 0; s < len; s += kEncodeChunk) {
+      chunks.push_back(net_->EncodeFrames(frames.slice(0, s, std::min(len, s + kEncodeChunk))));
+    }
+    feats = torch::cat(chunks, 0);
+  }
+  if (!net_->encoder_trainable()) out->features = feats;
+  // One full-episode pass: the banded mask gives every step exactly the
+  // memory the actor had.
+  auto seq = feats.defined() ? feats.unsqueeze(0) : torch::Tensor();
+  auto tau = torch::tensor(e.instruction).unsqueeze(0);
+  if (kl_on) {
+    auto prior = net_->Forward(seq, tau, /*use_adapters=*/false);
+    for (auto& l : prior.logits) out->prior_log_probs.push_back(torch::log_softmax(l.squeeze(0), -1));
+  }
+  if (cfg_.recompute_old_policy()) {
+    std::vector<int64_t> acts(e.actions.begin(), e.actions.end());
+    auto cur = net_->Forward(seq, tau, /*use_adapters=*/true);
+    out->old_log_prob = lift::policy::ActionLogProb(cur, torch::tensor(acts).unsqueeze(0)).squeeze(0);
+    auto v = cur.value.squeeze(0).contiguous();
+    out->values.assign(v.data_ptr<float>(), v.data_ptr<float>() + len);
+  }
+  return out;
+}
+
+bool PpoTrainer::StillValid(const PreparedEpisode& ahead, uint64_t content) const {
+  if (ahead.content != content) return false;
+  // The prior and a frozen encoder never change; the adapters do, per update.
+  const bool reads_trainable = cfg_.recompute_old_policy() || net_->encoder_trainable();
+  return !reads_trainable || ahead.iteration == iteration_;
+}
+
+PreparedEpisodePtr PpoTrainer::PrepareEpisode(const Episode& e, int threads) {
+  const auto& pc = net_->config();
+  const int h = int(pc.height()), w = int(pc.width());
+  if (Status s = ValidateEpisode(e, net_->instruction_dim(), h, w); !s.ok()) throw std::invalid_argument(s.message());
+  struct Restore {
+    lift::policy::PolicyNet& net;
+    int threads = torch::get_num_threads();
+    ~Restore() {
+      torch::set_num_threads(threads);
+      net->eval();
+    }
+  } restore{net_};
+  if (threads <= 0) threads = prepare_threads_;
+  if (threads > 0) torch::set_num_threads(threads);
+  net_->train();  // the mode Update prepares in
+  auto frames = torch::from_blob(const_cast<uint8_t*>(e.observations.data()), {e.length(), h, w, 3}, torch::kUInt8);
+  return PrepareOne(e, frames, EpisodeContent(e));
+}
+
+std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Episode>& episodes,
+                                                          const std::vector<PreparedEpisodePtr>& ahead,
+                                                          UpdateStats* stats) {
   if (episodes.empty()) throw std::invalid_argument("PPO update without episodes");
+  if (!ahead.empty() && ahead.size() != episodes.size()) {
+    throw std::invalid_argument("PPO update: " + std::to_string(ahead.size()) + " preparations for " +
+                                std::to_string(episodes.size()) + " episodes");
+  }
   const auto& pc = net_->config();
   const int h = int(pc.height()), w = int(pc.width());
   for (const Episode& e : episodes) {
@@ -109,30 +199,19 @@ std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Epis
     p->instruction.push_back(torch::tensor(e.instruction));
     std::vector<int64_t> acts(e.actions.begin(), e.actions.end());
     p->actions.push_back(torch::tensor(acts));
-    torch::Tensor feats;
-    if (kl_on || cfg_.recompute_old_policy() || !net_->encoder_trainable()) {
-      std::vector<torch::Tensor> chunks;
-      for (int64_t s = 0; s < len; s += kEncodeChunk) {
-        chunks.push_back(net_->EncodeFrames(p->frames.back().slice(0, s, std::min(len, s + kEncodeChunk))));
-      }
-      feats = torch::cat(chunks, 0);
+    const PreparedEpisode* pre = ahead.empty() ? nullptr : ahead[i].get();
+    PreparedEpisodePtr own;
+    if (pre != nullptr && StillValid(*pre, EpisodeContent(e))) {
+      ++stats->prepared_ahead;
+    } else {
+      own = PrepareOne(e, p->frames.back(), 0);
+      pre = own.get();
     }
-    p->features.push_back(net_->encoder_trainable() ? torch::Tensor() : feats);
-    // One full-episode pass: the banded mask gives every step exactly the
-    // memory the actor had.
-    auto seq = feats.defined() ? feats.unsqueeze(0) : torch::Tensor();
-    auto tau = p->instruction.back().unsqueeze(0);
-    if (kl_on) {
-      auto prior = net_->Forward(seq, tau, /*use_adapters=*/false);
-      std::vector<torch::Tensor> lps;
-      for (auto& l : prior.logits) lps.push_back(torch::log_softmax(l.squeeze(0), -1));
-      p->prior_log_probs.push_back(std::move(lps));
-    }
+    p->features.push_back(pre->features);
+    if (kl_on) p->prior_log_probs.push_back(pre->prior_log_probs);
     if (cfg_.recompute_old_policy()) {
-      auto cur = net_->Forward(seq, tau, /*use_adapters=*/true);
-      p->old_log_prob.push_back(lift::policy::ActionLogProb(cur, p->actions.back().unsqueeze(0)).squeeze(0));
-      auto v = cur.value.squeeze(0).contiguous();
-      values[i].assign(v.data_ptr<float>(), v.data_ptr<float>() + len);
+      p->old_log_prob.push_back(pre->old_log_prob);
+      values[i] = pre->values;
     } else {
       p->old_log_prob.push_back(torch::tensor(e.behaviour_log_probs));
       values[i] = e.values;
@@ -230,7 +309,9 @@ void PpoTrainer::SetPhaseThreads(int prepare_threads, int epoch_threads) {
   epoch_threads_ = std::max(0, epoch_threads);
 }
 
-UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
+UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) { return Update(episodes, {}); }
+
+UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes, const std::vector<PreparedEpisodePtr>& ahead) {
   const auto start = Clock::now();
   UpdateStats stats;
   stats.kl_coefficient = net_->no_prior() ? 0.0 : kl_coefficient_;
@@ -241,7 +322,7 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
     ~ThreadsRestore() { torch::set_num_threads(saved); }
   } restore;
   if (prepare_threads_ > 0) torch::set_num_threads(prepare_threads_);
-  auto prepared = Prepare(episodes, &stats);
+  auto prepared = Prepare(episodes, ahead, &stats);
   if (epoch_threads_ > 0) torch::set_num_threads(epoch_threads_);
   stats.encode_seconds = Since(start);
   stats.steps = prepared->steps;
@@ -354,7 +435,7 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) {
 
 double PpoTrainer::RawForwardBackward(const std::vector<Episode>& episodes, int passes, int64_t* samples) {
   UpdateStats unused;
-  auto prepared = Prepare(episodes, &unused);
+  auto prepared = Prepare(episodes, {}, &unused);
   std::mt19937_64 rng(lift::Hash64(std::to_string(cfg_.seed()) + ":" + std::to_string(iteration_)));
   std::vector<Minibatch> batches;
   for (int pass = 0; pass < passes; ++pass) {

@@ -277,6 +277,52 @@ TEST(Ppo, SaveLoadContinuesIdentically) {
   EXPECT_THROW(tb.Load(dir), std::runtime_error);
 }
 
+// The learner prepares episodes while the rest of the batch is acted: the
+// update must be the one it would have been, bit for bit, and a preparation
+// that no longer holds (other content; made before an update that changed
+// what it read) must be redone, not used.
+TEST(Ppo, PreparedAheadGivesTheSameUpdateBitForBit) {
+  for (const bool recompute : {false, true}) {
+    SCOPED_TRACE(recompute ? "recompute_old_policy" : "behaviour log-probs");
+    lift::config::PpoConfig cfg;
+    cfg.set_learning_rate(1e-3);
+    cfg.set_minibatch(20);
+    cfg.set_segment(10);
+    cfg.set_target_kl(10);
+    cfg.set_recompute_old_policy(recompute);
+    lift::policy::PolicyNet a(Tiny());
+    lift::policy::PolicyNet b(Tiny());
+    ASSERT_TRUE(b->LoadTrainable(a->TrainableNamed()).ok());
+    PpoTrainer ta(a, cfg), tb(b, cfg);
+    auto first = Collect(a, 3, 20, 20);
+    auto second = Collect(a, 3, 20, 21);
+    std::vector<PreparedEpisodePtr> first_ahead, second_ahead;
+    for (const auto& e : first) first_ahead.push_back(tb.PrepareEpisode(e));
+    first_ahead[1] = tb.PrepareEpisode(Collect(a, 1, 20, 99)[0]);  // another episode's
+    first_ahead[2] = nullptr;                                      // none
+    // Made before the first update: the adapters it read change there.
+    for (const auto& e : second) second_ahead.push_back(tb.PrepareEpisode(e));
+
+    const UpdateStats a1 = ta.Update(first), b1 = tb.Update(first, first_ahead);
+    EXPECT_EQ(b1.prepared_ahead, 1);
+    const UpdateStats a2 = ta.Update(second), b2 = tb.Update(second, second_ahead);
+    EXPECT_EQ(b2.prepared_ahead, recompute ? 0 : 3);
+    for (const auto& [x, y] : {std::pair{a1, b1}, std::pair{a2, b2}}) {
+      EXPECT_EQ(x.policy_loss, y.policy_loss);
+      EXPECT_EQ(x.value_loss, y.value_loss);
+      EXPECT_EQ(x.kl_prior, y.kl_prior);
+      EXPECT_EQ(x.explained_variance, y.explained_variance);
+      EXPECT_EQ(x.minibatches, y.minibatches);
+    }
+    auto pa = a->TrainableNamed(), pb = b->TrainableNamed();
+    for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(torch::equal(pa[i].second, pb[i].second)) << pa[i].first;
+    EXPECT_THROW(tb.Update(first, {first_ahead[0]}), std::invalid_argument);  // one per episode
+    auto bad = first[0];
+    bad.actions.pop_back();
+    EXPECT_THROW(tb.PrepareEpisode(bad), std::invalid_argument);
+  }
+}
+
 TEST(Ppo, NoPriorTrainsTheEncoderWithoutKl) {
   auto pc = Tiny();
   pc.set_no_prior(true);

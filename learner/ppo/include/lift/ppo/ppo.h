@@ -51,6 +51,7 @@ struct UpdateStats {
   int64_t samples = 0;            // steps * passes actually trained (sum of minibatch sizes)
   double seconds = 0;             // wall time of Update
   double encode_seconds = 0;      // of which: frame features + no-grad prior/old pass
+  int prepared_ahead = 0;         // episodes whose preparation came from PrepareEpisode
   bool early_stopped = false;
   bool no_reward = false;  // no reward in the batch: zero advantages (see BatchGae)
   // The update left a non-finite parameter or Adam moment: parameters and
@@ -64,6 +65,15 @@ struct UpdateStats {
 // InvalidArgument "field: reason" for a bad PPO section.
 Status ValidatePpoConfig(const lift::config::PpoConfig& cfg);
 
+// The per-episode part of Update's preparation, computed ahead of Update:
+// frame features (frozen encoder), the no-grad prior pass and, with
+// recompute_old_policy, the old policy's log-probabilities and values. It
+// reads the episode's frames, instruction and actions, never its rewards,
+// so the learner computes it while the rest of the batch is still being
+// acted. Opaque; made by PpoTrainer::PrepareEpisode.
+struct PreparedEpisode;
+using PreparedEpisodePtr = std::shared_ptr<const PreparedEpisode>;
+
 class PpoTrainer {
  public:
   // Throws std::invalid_argument on a bad config (clip <= 0, minibatch 0, ...).
@@ -71,6 +81,20 @@ class PpoTrainer {
   ~PpoTrainer();
 
   UpdateStats Update(const std::vector<Episode>& episodes);
+  // The same update, with prepared[i] (may be null) standing in for the
+  // preparation of episodes[i] where it still holds: made from the same
+  // frames, instruction and actions (checked by content hash) and, when it
+  // depends on the trainable parameters (recompute_old_policy, a trainable
+  // encoder), at the same update count. Anything else is prepared here. The
+  // results are bit for bit those of Update(episodes) with the same thread
+  // settings. prepared is empty or episodes.size() long.
+  UpdateStats Update(const std::vector<Episode>& episodes, const std::vector<PreparedEpisodePtr>& prepared);
+  // Prepares one episode as Update would, on `threads` torch threads (0: the
+  // preparation's, SetPhaseThreads; bit for bit the same as Update's where
+  // the kernels do not depend on the thread count, lift-bench-ppo checks).
+  // Throws std::invalid_argument on an inconsistent episode. Not concurrent
+  // with Update or another PrepareEpisode on this trainer.
+  PreparedEpisodePtr PrepareEpisode(const Episode& episode, int threads = 0);
 
   // Torch threads of each phase of Update (0: leave the process's setting):
   // the preparation (frame features and the prior pass over the whole batch,
@@ -99,7 +123,10 @@ class PpoTrainer {
  private:
   struct Prepared;
   struct Minibatch;
-  std::unique_ptr<Prepared> Prepare(const std::vector<Episode>& episodes, UpdateStats* stats);
+  std::unique_ptr<Prepared> Prepare(const std::vector<Episode>& episodes, const std::vector<PreparedEpisodePtr>& ahead,
+                                    UpdateStats* stats);
+  PreparedEpisodePtr PrepareOne(const Episode& e, const torch::Tensor& frames, uint64_t content);
+  bool StillValid(const PreparedEpisode& ahead, uint64_t content) const;
   Minibatch Build(const Prepared& p, const std::vector<int>& segments) const;
   std::vector<std::vector<int>> Schedule(const Prepared& p, std::mt19937_64* rng) const;
 
