@@ -5,6 +5,7 @@
 #include "lift/actors/actor.h"
 #include "lift/common/cli.h"
 #include "lift/common/logging.h"
+#include "lift/common/process.h"
 #include "lift/common/stop.h"
 #include "run_config.pb.h"
 
@@ -21,7 +22,11 @@ int main(int argc, char** argv) {
     lift::config::RunConfig cfg;
     const lift::ConfigSource source = lift::LoadRunConfig(flags, &cfg);
     lift::actors::ValidateActorConfig(cfg, source);
+    // Before any thread starts: threads inherit it.
+    const lift::Status nice = lift::SetNiceness(static_cast<int>(cfg.actor().niceness()));
     lift::InitLogging({"actor", flags.id, flags.log_level, ""});
+    if (!nice.ok()) lift::Log()->warn("actor.niceness {} not applied: {}", cfg.actor().niceness(), nice.ToString());
+    if (nice.ok() && cfg.actor().niceness() > 0) lift::Log()->info("niceness {}", cfg.actor().niceness());
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
     lift::InstallStopSignals();
     lift::actors::Actor actor(cfg, static_cast<uint32_t>(flags.id));

@@ -6,14 +6,14 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/lift/common/vers
 lift_add_library(NAME lift_common
   SOURCES src/status.cc src/logging.cc src/config.cc src/cli.cc
           src/hash.cc src/files.cc src/metrics.cc src/progress.cc src/model_manifest.cc
-          src/stop.cc src/strings.cc src/workers.cc src/tensor_set.cc src/drop_log.cc
+          src/stop.cc src/strings.cc src/workers.cc src/tensor_set.cc src/drop_log.cc src/process.cc
   DEPS spdlog::spdlog fmt::fmt Threads::Threads CLI11::CLI11 protobuf::libprotobuf lift::proto)
 target_include_directories(lift_common PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/include)
 
 lift_add_test(NAME lift_common_tests
   SOURCES src/hash_test.cc src/files_test.cc src/metrics_test.cc src/progress_test.cc
           src/config_test.cc src/model_manifest_test.cc src/workers_test.cc src/batch_queue_test.cc
-          src/ports_test.cc
+          src/ports_test.cc src/process_test.cc
   DEPS lift::common
   TIMEOUT 60)
 

@@ -7,6 +7,7 @@
 #include "lift/common/cli.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
+#include "lift/common/process.h"
 #include "lift/common/stop.h"
 #include "lift/common/time.h"
 #include "lift/dds/participant.h"
@@ -49,7 +50,12 @@ int main(int argc, char** argv) {
       throw lift::ConfigError("--id", "shard " + std::to_string(flags.id) + " outside 0.." +
                                           std::to_string(cfg.reward_shards() - 1) + " (reward_shards)");
     }
+    // Before any thread starts: threads inherit it.
+    const lift::Status nice = lift::SetNiceness(static_cast<int>(cfg.reward().server().niceness()));
     lift::InitLogging({"reward", flags.id, flags.log_level, ""});
+    const uint32_t niceness = cfg.reward().server().niceness();
+    if (!nice.ok()) lift::Log()->warn("reward.server.niceness {} not applied: {}", niceness, nice.ToString());
+    if (nice.ok() && niceness > 0) lift::Log()->info("niceness {}", niceness);
     lift::reward::ValidateRewardModelConfig(cfg, source);
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
     model_path = cfg.reward().model_path();

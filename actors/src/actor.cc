@@ -99,6 +99,7 @@ void ValidateActorConfig(const config::RunConfig& cfg, const ConfigSource& sourc
     throw ConfigError(source.Where("actor.write_deadline_s"), "must be > 0");
   }
   if (!(a.sync_wait_s() > 0)) throw ConfigError(source.Where("actor.sync_wait_s"), "must be > 0");
+  if (a.niceness() > 19) throw ConfigError(source.Where("actor.niceness"), "must be in 0-19");
   if (!(a.log_every_s() > 0)) throw ConfigError(source.Where("actor.log_every_s"), "must be > 0");
   if (cfg.num_actors() < 1) throw ConfigError(source.Where("num_actors"), "must be >= 1");
   if (a.has_bridge()) {

@@ -102,6 +102,9 @@ struct ActorCore::Impl {
   uint32_t actor_id;
   std::string run_id;
   bool sync;
+  // SYNC: rounds this actor may act beyond its newest version
+  // (learner.sync_rounds_ahead; the scheduler's credits enforce it).
+  uint32_t rounds_ahead;
   int num_envs;
   int window;
   uint64_t incarnation;
@@ -151,6 +154,7 @@ ActorCore::Impl::Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnat
       actor_id(id),
       run_id(c.run_id()),
       sync(c.learner().mode() == config::SYNC),
+      rounds_ahead(sync ? c.learner().sync_rounds_ahead() : 0),
       num_envs(static_cast<int>(c.actor().envs_per_actor())),
       window(static_cast<int>(c.reward().window())),
       incarnation(incarnation_in),
@@ -181,7 +185,7 @@ ActorCore::Impl::Impl(const config::RunConfig& c, uint32_t id, uint64_t incarnat
                           static_cast<int>(c.actor().segment_steps()));
   }
   env_task.assign(static_cast<size_t>(num_envs), -1);
-  scheduler = std::make_unique<TaskScheduler>(tasks.size(), sync);
+  scheduler = std::make_unique<TaskScheduler>(tasks.size(), sync, rounds_ahead);
   Log()->info("actor {} of {}: {} {} envs, {} start states ({}), shard {}, mode {}, incarnation {:016x}", id,
               c.num_actors(), num_envs, envs.Name(), tasks.size(), tasks.front().task_id,
               id % std::max(1u, c.reward_shards()), sync ? "sync" : "async", incarnation);
@@ -475,14 +479,20 @@ ActorStats ActorCore::Impl::Run() {
     if (pending_weights) {
       const bool new_learner = pending_incarnation != learner_incarnation;
       bool apply = new_learner || per_step;
-      if (!apply && sync) apply = AllIdle();  // the round is done
-      if (!apply && !sync) {                  // some env is between episodes
+      if (!apply && sync && rounds_ahead == 0) apply = AllIdle();  // the round is done
+      if (!apply && (!sync || rounds_ahead > 0)) {                 // some env is between episodes
         apply = rollout.num_active() < num_envs;
       }
       if (apply) ApplyPendingWeights();
     }
     if (sync && (version != round_version || learner_incarnation != round_incarnation)) {
-      scheduler->NewRound();
+      if (rounds_ahead == 0 || learner_incarnation != round_incarnation || version < round_version) {
+        scheduler->NewRound();
+      } else {
+        // The learner took one episode per task: one more each, and the
+        // round in progress goes on with the new weights.
+        scheduler->Grant(version - round_version);
+      }
       round_version = version;
       round_incarnation = learner_incarnation;
     }

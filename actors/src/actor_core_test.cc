@@ -277,6 +277,48 @@ TEST(ActorCore, SyncActsNoRoundAtTheLearnersLastVersion) {
   EXPECT_TRUE(said_done);
 }
 
+TEST(ActorCore, SyncRoundsAheadActsOneRoundBeyondItsVersionAndNoMoreThanTheLearnerTakes) {
+  config::RunConfig c = SmallRun(0);
+  c.mutable_learner()->set_mode(config::SYNC);
+  c.mutable_learner()->set_sync_rounds_ahead(1);
+  c.mutable_actor()->set_sync_wait_s(60);  // no re-run of a round in this test
+  Harness h(c);
+  h.PushModelAndWeights(2);
+  h.PushTasks();
+  auto count_at = [&](uint64_t version) {
+    size_t n = 0;
+    for (const auto& s : h.trajectories.items()) n += s.policy_version == version && s.last_segment;
+    return n;
+  };
+  size_t at2_settled = 0, at3_settled = 0;
+  std::thread learner([&] {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    auto wait = [&](const std::function<bool()>& done) {
+      while (!done() && std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    };
+    wait([&] { return count_at(2) >= 4; });  // the round at v2 and the one ahead
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    at2_settled = count_at(2);
+    h.weights.Push(Harness::Weights(3, kLearner));
+    wait([&] { return count_at(3) >= 2; });
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    at3_settled = count_at(3);
+    h.stop.Request();
+  });
+  h.Run();
+  learner.join();
+  EXPECT_EQ(at2_settled, 4u);  // 2 start states x (1 + 1 round ahead), then it waits
+  // One version later the learner took one episode per task: one more
+  // each, not another two rounds.
+  EXPECT_EQ(at3_settled, 2u);
+  EXPECT_EQ(h.counters.Get("sync_wait_timeouts"), 0u);
+  bool waited = false;
+  for (const auto& st : h.states) waited |= st == "waiting for weights after v2";
+  EXPECT_TRUE(waited);
+}
+
 TEST(ActorCore, AStopWhileWaitingForTheModelEndsCleanly) {
   Harness h(SmallRun(0));
   h.stop.Request();

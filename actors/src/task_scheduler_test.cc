@@ -39,6 +39,25 @@ TEST(Tasks, SyncSchedulerHandsEachTaskOncePerRound) {
   }
 }
 
+TEST(Tasks, RoundsAheadAreCreditsTheLearnersVersionsReplenish) {
+  TaskScheduler s(3, true, /*rounds_ahead=*/1);
+  std::vector<size_t> got;
+  while (auto t = s.Next()) got.push_back(*t);
+  EXPECT_EQ(got, (std::vector<size_t>{0, 1, 2, 0, 1, 2}));  // the round and one ahead
+  EXPECT_TRUE(s.RoundHandedOut());
+  s.Grant();  // a new version: one more episode per task
+  got.clear();
+  while (auto t = s.Next()) got.push_back(*t);
+  EXPECT_EQ(got, (std::vector<size_t>{0, 1, 2}));
+  EXPECT_EQ(*(s.Grant(), s.Next()), 0u);  // a version while task 0 runs
+  s.Grant(5);                             // never more than 1 + rounds_ahead
+  got.clear();
+  while (auto t = s.Next()) got.push_back(*t);
+  EXPECT_EQ(got, (std::vector<size_t>{1, 2, 0, 1, 2, 0}));
+  s.NewRound();
+  EXPECT_EQ(*s.Next(), 0u);
+}
+
 TEST(Tasks, AsyncSchedulerIsRoundRobin) {
   TaskScheduler s(3, false);
   std::vector<size_t> got;

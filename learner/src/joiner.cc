@@ -310,7 +310,9 @@ void IterationBatch::Offer(JoinedEpisode episode, uint64_t current_version, uint
     held_.emplace(episode.task_id, std::move(episode));
     return;
   }
-  if (!async_) {
+  // Sync: the first episode of a task stays, unless one of a newer version
+  // comes (with rounds ahead, the first may lag a version).
+  if (!async_ && episode.policy_version <= it->second.policy_version) {
     counters_->Add(DroppedCounter("surplus"), n);
     return;
   }
@@ -340,6 +342,11 @@ std::vector<JoinedEpisode> IterationBatch::TakeAndMarkUsed() {
   }
   held_.clear();
   return out;
+}
+
+const JoinedEpisode* IterationBatch::Held(const std::string& task_id) const {
+  auto it = held_.find(task_id);
+  return it == held_.end() ? nullptr : &it->second;
 }
 
 size_t IterationBatch::PendingSegments() const {

@@ -291,6 +291,23 @@ TEST(IterationBatch, SyncKeepsTheFirstEpisodePerTask) {
   EXPECT_TRUE(b.empty());
 }
 
+TEST(IterationBatch, SyncWithRoundsAheadTakesALaggingEpisodeUntilANewerOneComes) {
+  Counters c;
+  IterationBatch b({"a", "b"}, /*async=*/false, &c);
+  b.Offer(Episode("a", 3), 4, 1);  // acted during the update of v4: lag 1
+  ASSERT_NE(b.Held("a"), nullptr);
+  EXPECT_EQ(b.Held("a")->policy_version, 3u);
+  b.Offer(Episode("a", 4), 4, 1);  // the current version supersedes it
+  EXPECT_EQ(c.Get(DroppedCounter("superseded")), 2u);
+  EXPECT_EQ(b.Held("a")->policy_version, 4u);
+  b.Offer(Episode("a", 4), 4, 1);  // same version: the first stays
+  b.Offer(Episode("a", 3), 4, 1);
+  EXPECT_EQ(c.Get(DroppedCounter("surplus")), 4u);
+  b.Offer(Episode("b", 2), 4, 1);  // lag 2
+  EXPECT_EQ(c.Get(DroppedCounter("stale")), 2u);
+  EXPECT_EQ(b.Held("b"), nullptr);
+}
+
 TEST(IterationBatch, AsyncReplacesAndDropsStale) {
   Counters c;
   IterationBatch b({"a", "b"}, /*async=*/true, &c);

@@ -104,10 +104,11 @@ policy::PolicyNet LoadPrior(const config::RunConfig& cfg) {
 
 // Threads of the PPO preparation: learner.prepare_threads, or with 0 every
 // core in SYNC mode (the actors are idle while they wait for the new
-// weights) and torch_threads in ASYNC mode (the actors keep acting).
+// weights) and torch_threads in ASYNC mode or with rounds ahead (the actors
+// keep acting).
 int PrepareThreads(const config::RunConfig& cfg) {
   if (cfg.learner().prepare_threads() > 0) return static_cast<int>(cfg.learner().prepare_threads());
-  if (cfg.learner().mode() == config::SYNC) {
+  if (cfg.learner().mode() == config::SYNC && cfg.learner().sync_rounds_ahead() == 0) {
     return std::max<int>(1, static_cast<int>(std::thread::hardware_concurrency()));
   }
   return std::max<int>(1, static_cast<int>(cfg.torch_threads()));
@@ -140,8 +141,9 @@ struct Learner::Impl {
   };
   struct Built {
     std::vector<ppo::Episode> episodes;
-    std::vector<reward::Agreement> agreement;  // per setup
-    reward::Agreement agreement_all;           // over every setup
+    std::vector<ppo::PreparedEpisodePtr> prepared;  // per episode: made while waiting, or null
+    std::vector<reward::Agreement> agreement;       // per setup
+    reward::Agreement agreement_all;                // over every setup
     double raw_sum = 0, return_sum = 0, length_sum = 0, lag_sum = 0, lag_max = 0;
     int successes = 0;
     int64_t steps = 0;
@@ -152,17 +154,21 @@ struct Learner::Impl {
   };
   struct IterationTimes {
     double iteration_s = 0, wait_s = 0, batch_s = 0, prepare_s = 0, epochs_s = 0, other_s = 0;
+    double prepare_ahead_s = 0;  // part of wait_s: preparation while the actors act
     double env_rate = 0, samples_rate = 0;
     double total_s() const { return std::max(iteration_s, 1e-9); }
   };
   // One episode per training task, or what came before the deadline that
   // runs from the first; nullopt when stopping.
   std::optional<Collected> CollectEpisodes(Clock::time_point iter_start, double iteration_deadline);
+  // learner.prepare_ahead: prepares one held episode that has no
+  // preparation yet (unlocking `lock` meanwhile); false when none is left.
+  bool PrepareOneAhead(std::unique_lock<std::mutex>& lock);
   // Stabilized PPO episodes (an invalid one dropped and counted), APT's
   // relabel, the reward/success agreement and the batch's sums.
   Built BuildPpoBatch(Collected& collected, uint64_t version_now);
   // The update; counted when rolled back or skipped (nothing valid).
-  ppo::UpdateStats UpdatePolicy(const std::vector<ppo::Episode>& episodes);
+  ppo::UpdateStats UpdatePolicy(const Built& built);
   // The metrics row of an iteration: `counts` plus everything measured.
   std::map<std::string, double> IterationMetrics(const Built& built, bool partial, const ppo::UpdateStats& stats,
                                                  const IterationTimes& times, std::map<std::string, double> counts);
@@ -180,6 +186,14 @@ struct Learner::Impl {
   policy::PolicyNet net{nullptr};
   std::unique_ptr<ppo::PpoTrainer> trainer;
   reward::StabilizationOptions stabilization;
+  // Preparations made while waiting, by task, with the episode they are of
+  // (training thread only); consumed by BuildPpoBatch.
+  struct Ahead {
+    EpisodeKey key;
+    ppo::PreparedEpisodePtr prepared;  // null: that episode failed to prepare
+  };
+  std::map<std::string, Ahead> prepared_ahead;
+  double prepare_ahead_s = 0;  // this iteration's
   // APT baselines replace the VLM reward by an intrinsic one (nullptr: VLM).
   std::unique_ptr<apt::IntrinsicReward> intrinsic;
   std::vector<std::string> task_ids;
@@ -226,7 +240,7 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
       options(o),
       run_id(c.run_id()),
       sync(c.learner().mode() == config::SYNC),
-      lag(sync ? 0 : c.learner().max_policy_lag()),
+      lag(sync ? c.learner().sync_rounds_ahead() : c.learner().max_policy_lag()),
       checkpoint_dir(c.learner().checkpoint_dir().empty() ? c.run_dir() + "/checkpoints"
                                                           : c.learner().checkpoint_dir()),
       metrics_dir(c.learner().metrics_dir().empty() ? c.run_dir() + "/metrics" : c.learner().metrics_dir()),
@@ -310,7 +324,9 @@ Learner::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, StopTok
     }
   });
   Log()->info("learner: run '{}', {} training tasks, mode {}{}, {} iterations, incarnation {:016x}", run_id,
-              task_ids.size(), sync ? "sync" : "async", sync ? "" : " (max_policy_lag " + std::to_string(lag) + ")",
+              task_ids.size(), sync ? "sync" : "async",
+              sync ? (lag == 0 ? "" : " (rounds ahead " + std::to_string(lag) + ")")
+                   : " (max_policy_lag " + std::to_string(lag) + ")",
               cfg.learner().iterations(), incarnation);
 }
 
@@ -522,6 +538,7 @@ std::optional<Learner::Impl::Collected> Learner::Impl::CollectEpisodes(Clock::ti
           iteration.load() + 1, batch->size(), batch->num_tasks(), joiner->PendingSegments(),
           joiner->unjoined_rewards(), iteration_deadline);
     }
+    if (PrepareOneAhead(lock)) continue;
     batch_cv.wait_for(lock, std::chrono::milliseconds(200));
   }
   if (Stopping()) return std::nullopt;
@@ -538,6 +555,32 @@ std::optional<Learner::Impl::Collected> Learner::Impl::CollectEpisodes(Clock::ti
   return c;
 }
 
+bool Learner::Impl::PrepareOneAhead(std::unique_lock<std::mutex>& lock) {
+  if (!cfg.learner().prepare_ahead()) return false;
+  for (const std::string& task : batch->task_ids()) {
+    const JoinedEpisode* held = batch->Held(task);
+    if (held == nullptr) continue;
+    if (auto it = prepared_ahead.find(task); it != prepared_ahead.end() && it->second.key == held->key) continue;
+    // A copy: in ASYNC mode the receive thread may replace the held episode.
+    JoinedEpisode copy = *held;
+    const std::vector<float> instruction = embeddings[task];
+    lock.unlock();
+    const auto start = Clock::now();
+    Ahead ahead{copy.key, nullptr};
+    try {
+      ahead.prepared = trainer->PrepareEpisode(MakePpoEpisode(std::move(copy), instruction, stabilization),
+                                               static_cast<int>(cfg.torch_threads()));
+    } catch (const std::invalid_argument&) {
+      // BuildPpoBatch drops the episode and says why.
+    }
+    prepare_ahead_s += Seconds(Clock::now() - start);
+    lock.lock();
+    prepared_ahead[task] = std::move(ahead);
+    return true;
+  }
+  return false;
+}
+
 Learner::Impl::Built Learner::Impl::BuildPpoBatch(Collected& collected, uint64_t v) {
   Built b;
   b.episodes.reserve(collected.joined.size());
@@ -546,6 +589,10 @@ Learner::Impl::Built Learner::Impl::BuildPpoBatch(Collected& collected, uint64_t
     b.lag_sum += episode_lag;
     b.lag_max = std::max(b.lag_max, episode_lag);
     const std::string task = e.task_id;
+    ppo::PreparedEpisodePtr prepared;
+    if (auto it = prepared_ahead.find(task); it != prepared_ahead.end() && it->second.key == e.key) {
+      prepared = it->second.prepared;
+    }
     ppo::Episode p = MakePpoEpisode(std::move(e), collected.instructions[task], stabilization);
     // The arrival checks saw each segment; this sees the whole episode
     // (lengths, instruction width, finite values). One bad episode is
@@ -559,7 +606,9 @@ Learner::Impl::Built Learner::Impl::BuildPpoBatch(Collected& collected, uint64_t
       continue;
     }
     b.episodes.push_back(std::move(p));
+    b.prepared.push_back(std::move(prepared));
   }
+  prepared_ahead.clear();
   if (intrinsic) intrinsic->Relabel(&b.episodes);
   // Does "earned stabilized reward" agree with "the simulator says
   // success"? Per setup; a diagnostic of the reward, never a reward.
@@ -583,11 +632,12 @@ Learner::Impl::Built Learner::Impl::BuildPpoBatch(Collected& collected, uint64_t
   return b;
 }
 
-ppo::UpdateStats Learner::Impl::UpdatePolicy(const std::vector<ppo::Episode>& episodes) {
+ppo::UpdateStats Learner::Impl::UpdatePolicy(const Built& built) {
+  const std::vector<ppo::Episode>& episodes = built.episodes;
   status->SetState("training iteration " + std::to_string(iteration.load() + 1));
   ppo::UpdateStats stats;
   if (!episodes.empty()) {
-    stats = trainer->Update(episodes);
+    stats = trainer->Update(episodes, built.prepared);
     if (stats.rolled_back) {
       // The parameters are the previous version's again: publishing them
       // as the next version keeps SYNC actors going, and nothing
@@ -658,6 +708,8 @@ std::map<std::string, double> Learner::Impl::IterationMetrics(const Built& b, bo
   m["time/wait_episodes_s"] = t.wait_s;
   m["time/batch_s"] = t.batch_s;
   m["time/ppo_prepare_s"] = t.prepare_s;
+  m["time/ppo_prepare_ahead_s"] = t.prepare_ahead_s;
+  m["ppo/prepared_ahead"] = stats.prepared_ahead;
   m["time/ppo_epochs_s"] = t.epochs_s;
   m["time/other_s"] = t.other_s;
   m["time_share/wait_episodes"] = t.wait_s / t.total_s();
@@ -720,7 +772,7 @@ LearnerResult Learner::Impl::Run() {
     const uint64_t v = version;
     const Built built = BuildPpoBatch(*collected, v);
     // 3. PPO.
-    const ppo::UpdateStats stats = UpdatePolicy(built.episodes);
+    const ppo::UpdateStats stats = UpdatePolicy(built);
     const auto updated_at = Clock::now();
 
     // 4. New version.
@@ -749,6 +801,8 @@ LearnerResult Learner::Impl::Run() {
     times.wait_s = Seconds(collected->joined_at - iter_start);
     times.batch_s = Seconds(built.built_at - collected->joined_at);
     times.prepare_s = stats.encode_seconds;
+    times.prepare_ahead_s = prepare_ahead_s;
+    prepare_ahead_s = 0;
     times.epochs_s = std::max(0.0, Seconds(updated_at - built.built_at) - times.prepare_s);
     times.other_s = std::max(0.0, times.iteration_s - times.wait_s - times.batch_s - times.prepare_s - times.epochs_s);
     times.env_rate = static_cast<double>(steps_received - steps_at_last) / std::max(1e-9, times.iteration_s);
@@ -768,13 +822,14 @@ LearnerResult Learner::Impl::Run() {
     Log()->info(
         "iteration {}/{} v{} | env steps/s {:.1f} | reward raw {:.3f} stabilized return {:.4f} | "
         "success (train) {:.2f} | rewarded {}/{} successes, {} failures | kl prior {:.4f} "
-        "old {:.4f} | {} eps {:.1f}s (wait {:.0f}% batch {:.0f}% prep {:.0f}% epochs {:.0f}%) | ETA {}",
+        "old {:.4f} | {} eps {:.1f}s (wait {:.0f}% [prep ahead {:.0f}%] batch {:.0f}% prep {:.0f}% epochs "
+        "{:.0f}%) | ETA {}",
         iteration.load(), total, version.load(), times.env_rate, built.PerStep(built.raw_sum),
         built.PerEpisode(built.return_sum), built.PerEpisode(built.successes), agreement.rewarded_successes,
         agreement.successes(), agreement.rewarded_failures, stats.kl_prior, stats.kl_old, built.episodes.size(),
-        times.iteration_s, 100 * times.wait_s / times.total_s(), 100 * times.batch_s / times.total_s(),
-        100 * times.prepare_s / times.total_s(), 100 * times.epochs_s / times.total_s(),
-        FormatDuration(per_iter * static_cast<double>(total - iteration)));
+        times.iteration_s, 100 * times.wait_s / times.total_s(), 100 * times.prepare_ahead_s / times.total_s(),
+        100 * times.batch_s / times.total_s(), 100 * times.prepare_s / times.total_s(),
+        100 * times.epochs_s / times.total_s(), FormatDuration(per_iter * static_cast<double>(total - iteration)));
 
     // 6. Checkpoint (a failed write is retried at the next iteration).
     const uint32_t every = cfg.learner().checkpoint_every();

@@ -188,6 +188,48 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   for (const auto& row : rows) EXPECT_GT(row.at("episode/count"), 0) << "at step " << row.at("step");
   // Tiny: 4 training tasks (2 setups x 2 seeds), one episode each per iteration.
   EXPECT_EQ(rows.back().at("episode/count"), 4);
+  // learner.prepare_ahead: the episodes of the first actor to finish are
+  // prepared while the other acts (never more than the batch).
+  double prepared_ahead = 0;
+  for (const auto& row : rows) {
+    EXPECT_LE(row.at("ppo/prepared_ahead"), row.at("episode/count")) << "at step " << row.at("step");
+    prepared_ahead += row.at("ppo/prepared_ahead");
+  }
+  EXPECT_GT(prepared_ahead, 0) << "no episode was prepared while the actors acted";
+}
+
+TEST_F(TrainingE2e, RoundsAheadActDuringTheUpdateAndTheRunStillAddsUp) {
+  // learner.sync_rounds_ahead = 1: the actors act the next round while the
+  // learner updates; every episode lags at most one version and the
+  // accounting still balances. Niced actors and reward server, as the
+  // launch would set them on a machine shared with the learner.
+  ASSERT_NO_FATAL_FAILURE(InitRewardModel());
+  for (const char* set : {"learner.sync_rounds_ahead=1", "actor.niceness=3", "reward.server.niceness=3"}) {
+    sets_.insert(sets_.end(), {"--set", set});
+  }
+  const std::string csv = run_dir_ + "/metrics/learner.csv";
+  auto proposer = Start("proposer", "lift-proposer", {});
+  auto reward = Start("reward", "lift-reward", {"--id", "0"});
+  auto learner = Start("learner", "lift-learner", {"--set", "learner.iterations=6"});
+  auto actor0 = Start("actor0", "lift-actor", {"--id", "0"});
+  auto actor1 = Start("actor1", "lift-actor", {"--id", "1"});
+  ASSERT_TRUE(WaitUntil("6 iterations with rounds ahead", std::chrono::seconds(120),
+                        [&] { return !learner->Running(); },
+                        {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
+  EXPECT_EQ(learner->ExitCode(), 0);
+  for (Child* c : {actor0.get(), actor1.get(), reward.get(), proposer.get()}) {
+    EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
+    EXPECT_EQ(c->ExitCode(), 0) << c->name();
+  }
+  const auto rows = ReadMetricsCsv(csv);
+  ASSERT_EQ(rows.size(), 6u);
+  EXPECT_GT(ExpectRowsBalance(rows), 0);
+  for (const auto& row : rows) {
+    EXPECT_EQ(row.at("episode/count"), 4) << "at step " << row.at("step");
+    EXPECT_LE(row.at("policy_lag/max"), 1) << "at step " << row.at("step");
+  }
+  const std::string log = ReadFile(root_ + "/actor0.log");
+  EXPECT_NE(log.find("niceness 3"), std::string::npos);
 }
 
 TEST_F(TrainingE2e, PoisonedSamplesAreDroppedAndTheRunGoesOn) {

@@ -302,7 +302,8 @@ std::string PriorFingerprint(const lift::config::RunConfig& cfg) {
   // key; tests/models fails when a new one changes it.
   return lift::ConfigFingerprint(defining,
                                  {"actor.bridge", "reward.model", "reward.mineclip", "reward.training.prior_episodes",
-                                  "reward.training.prior_max_episode_steps"});
+                                  "reward.training.prior_max_episode_steps", "learner.prepare_ahead",
+                                  "learner.sync_rounds_ahead", "actor.niceness", "reward.server.niceness"});
 }
 
 }  // namespace lift::policy

@@ -42,6 +42,7 @@ void ValidateServerConfig(const config::RunConfig& cfg, const ConfigSource& sour
     throw ConfigError(source.Where("reward.server.unknown_task_deadline_s"), "must be > 0");
   }
   if (s.frame_chunk() < 1) throw ConfigError(source.Where("reward.server.frame_chunk"), "must be >= 1");
+  if (s.niceness() > 19) throw ConfigError(source.Where("reward.server.niceness"), "must be in 0-19");
   if (!(s.write_deadline_s() > 0)) {
     throw ConfigError(source.Where("reward.server.write_deadline_s"), "must be > 0");
   }

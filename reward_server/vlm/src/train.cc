@@ -203,12 +203,12 @@ std::string VlmFingerprint(const config::RunConfig& cfg) {
   // reward.model / reward.mineclip came after the shipped model files and
   // choose another model, not TinyClip's weights; training.prior_* came
   // later too: left out (with no prior rollouts) so the shipped files' keys
-  // hold (tests/models checks them).
+  // hold (tests/models checks them); so did server.niceness.
   if (cfg.reward().training().prior_episodes() == 0) {
-    return ConfigFingerprint(defining,
-                             {"model", "mineclip", "training.prior_episodes", "training.prior_max_episode_steps"});
+    return ConfigFingerprint(defining, {"model", "mineclip", "training.prior_episodes",
+                                        "training.prior_max_episode_steps", "server.niceness"});
   }
-  const std::string own = ConfigFingerprint(defining, {"model", "mineclip"});
+  const std::string own = ConfigFingerprint(defining, {"model", "mineclip", "server.niceness"});
   return HashHex(Hash64(own + "/prior-" + lift::policy::PriorFingerprint(cfg)));
 }
 

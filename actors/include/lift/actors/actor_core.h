@@ -25,9 +25,11 @@
 //   abandoned, counted `dropped.lost_episode` (bridge.* say why), and its
 //   task is handed out again; a bridge beyond recovery throws.
 // - SYNC: each task once per policy version, then wait for the next
-//   version (actor.sync_wait_s, then the round runs again); ASYNC: weights
-//   apply when some env is between episodes (or every step with
-//   weights_refresh PER_STEP).
+//   version (actor.sync_wait_s, then the round runs again); with
+//   learner.sync_rounds_ahead = n, up to n more rounds at a version before
+//   waiting, new weights applying at an episode boundary and the round in
+//   progress going on with them; ASYNC: weights apply when some env is
+//   between episodes (or every step with weights_refresh PER_STEP).
 // - Same config, incarnation and samples give the same trajectories.
 // Thread-safety: Run on one thread; StatusValues and policy_version from
 // any thread (the Status heartbeat).

@@ -63,6 +63,10 @@ struct EpisodeKey {
     return std::tie(actor_id, env_id, incarnation, episode_id) <
            std::tie(o.actor_id, o.env_id, o.incarnation, o.episode_id);
   }
+  bool operator==(const EpisodeKey& o) const {
+    return std::tie(actor_id, env_id, incarnation, episode_id) ==
+           std::tie(o.actor_id, o.env_id, o.incarnation, o.episode_id);
+  }
 };
 
 // One Trajectory sample reduced to what the learner trains on: the T
@@ -206,7 +210,8 @@ class Joiner {
 class IterationBatch {
  public:
   // async: a newer episode of a task replaces the held one ("superseded");
-  // sync: the first one stays and later ones are "surplus".
+  // sync: the first one stays and later ones are "surplus", unless of a
+  // newer policy version (learner.sync_rounds_ahead): that one supersedes.
   IterationBatch(std::vector<std::string> task_ids, bool async, Counters* counters);
   // Takes the episode or counts it dropped (unknown_task, stale, surplus).
   // `current_version` and `max_policy_lag` decide staleness.
@@ -217,6 +222,9 @@ class IterationBatch {
   size_t size() const { return held_.size(); }
   size_t num_tasks() const { return task_ids_.size(); }
   bool empty() const { return held_.empty(); }
+  // The episode held for a task, or null; valid until the next Offer,
+  // DropStale or TakeAndMarkUsed.
+  const JoinedEpisode* Held(const std::string& task_id) const;
   // The held episodes in task order; counts their segments "segments.used".
   std::vector<JoinedEpisode> TakeAndMarkUsed();
   size_t PendingSegments() const;

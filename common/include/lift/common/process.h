@@ -1,0 +1,15 @@
+// Process-wide settings a role applies to itself at start.
+#pragma once
+
+#include "lift/common/status.h"
+
+namespace lift {
+
+// Lowers this process's CPU priority to `niceness` (0-19; 0 leaves it),
+// so that on a machine it shares with the learner the PPO update keeps
+// its core (actor.niceness, reward.server.niceness). Call it before any
+// thread is started: on Linux a thread's niceness is its own, inherited by
+// the threads it starts. Unavailable on failure (the errno text).
+Status SetNiceness(int niceness);
+
+}  // namespace lift
