@@ -44,6 +44,14 @@ config::RunConfig SmallRun(uint32_t max_episodes) {
 
 std::vector<uint8_t> Bytes(const std::string& s) { return std::vector<uint8_t>(s.begin(), s.end()); }
 
+// Polls `done` until it holds or `until` passes (bounded, for the threads
+// that play the learner).
+void WaitUntil(std::chrono::steady_clock::time_point until, const std::function<bool()>& done) {
+  while (!done() && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
 // The transport side of one actor: in-memory ports, fed like the learner,
 // proposer and reward server would.
 struct Harness {
@@ -97,6 +105,12 @@ struct Harness {
   ActorStats Run() {
     ActorCore core(cfg, 0, kIncarnation, Ports(), stop);
     return core.Run();
+  }
+  // Episodes written whole at this policy version (their last segment).
+  size_t EpisodesAt(uint64_t version) const {
+    size_t n = 0;
+    for (const auto& s : trajectories.items()) n += s.policy_version == version && s.last_segment;
+    return n;
   }
 
   config::RunConfig cfg;
@@ -216,11 +230,7 @@ TEST(ActorCore, ANewLearnerIncarnationIsFollowedAtOnceWhateverItsVersion) {
   };
   std::thread learner([&] {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    auto wait = [&](const std::function<bool()>& done) {
-      while (!done() && std::chrono::steady_clock::now() < until) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-    };
+    auto wait = [&](const std::function<bool()>& done) { WaitUntil(until, done); };
     wait([&] { return h.trajectories.items().size() >= 2; });
     h.weights.Push(Harness::Weights(1, kLearner + 1));  // restarted from scratch: version 1
     wait([&] { return written_at(1); });
@@ -245,19 +255,11 @@ TEST(ActorCore, SyncActsNoRoundAtTheLearnersLastVersion) {
   Harness h(c);
   h.PushModelAndWeights(2);
   h.PushTasks();
-  auto count_at = [&](uint64_t version) {
-    size_t n = 0;
-    for (const auto& s : h.trajectories.items()) n += s.policy_version == version && s.last_segment;
-    return n;
-  };
+  auto count_at = [&](uint64_t version) { return h.EpisodesAt(version); };
   uint64_t timeouts_before_last = 0, timeouts_at_last = 0;
   std::thread learner([&] {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    auto wait = [&](const std::function<bool()>& done) {
-      while (!done() && std::chrono::steady_clock::now() < until) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-    };
+    auto wait = [&](const std::function<bool()>& done) { WaitUntil(until, done); };
     wait([&] { return count_at(2) >= 2; });  // the round at v2: both start states
     timeouts_before_last = h.counters.Get("sync_wait_timeouts");
     h.weights.Push(Harness::Weights(3, kLearner, /*last=*/true));
@@ -285,19 +287,11 @@ TEST(ActorCore, SyncRoundsAheadActsOneRoundBeyondItsVersionAndNoMoreThanTheLearn
   Harness h(c);
   h.PushModelAndWeights(2);
   h.PushTasks();
-  auto count_at = [&](uint64_t version) {
-    size_t n = 0;
-    for (const auto& s : h.trajectories.items()) n += s.policy_version == version && s.last_segment;
-    return n;
-  };
+  auto count_at = [&](uint64_t version) { return h.EpisodesAt(version); };
   size_t at2_settled = 0, at3_settled = 0;
   std::thread learner([&] {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    auto wait = [&](const std::function<bool()>& done) {
-      while (!done() && std::chrono::steady_clock::now() < until) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-    };
+    auto wait = [&](const std::function<bool()>& done) { WaitUntil(until, done); };
     wait([&] { return count_at(2) >= 4; });  // the round at v2 and the one ahead
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     at2_settled = count_at(2);

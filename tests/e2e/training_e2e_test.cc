@@ -98,6 +98,30 @@ class TrainingE2e : public ::testing::Test {
   std::unique_ptr<Child> Start(const std::string& name, const std::string& binary, std::vector<std::string> extra) {
     return std::make_unique<Child>(name, Args(binary, std::move(extra)), root_ + "/" + name + ".log");
   }
+  // The five processes of a run, the learner with learner.iterations = N.
+  struct System {
+    std::unique_ptr<Child> proposer, reward, learner, actor0, actor1;
+    std::vector<Child*> peers() const { return {proposer.get(), reward.get(), actor0.get(), actor1.get()}; }
+    std::vector<Child*> all() const {
+      return {proposer.get(), reward.get(), learner.get(), actor0.get(), actor1.get()};
+    }
+    // SIGTERM to all but the learner: each exits 0.
+    void StopPeers() const {
+      for (Child* c : {actor0.get(), actor1.get(), reward.get(), proposer.get()}) {
+        EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
+        EXPECT_EQ(c->ExitCode(), 0) << c->name();
+      }
+    }
+  };
+  System StartSystem(uint64_t iterations) {
+    System s;
+    s.proposer = Start("proposer", "lift-proposer", {});
+    s.reward = Start("reward", "lift-reward", {"--id", "0"});
+    s.learner = Start("learner", "lift-learner", {"--set", "learner.iterations=" + std::to_string(iterations)});
+    s.actor0 = Start("actor0", "lift-actor", {"--id", "0"});
+    s.actor1 = Start("actor1", "lift-actor", {"--id", "1"});
+    return s;
+  }
   // A tiny randomly initialised video-text model (the config sizes it) at
   // reward.model_path: these tests check the plumbing, not learning.
   void InitRewardModel() {
@@ -208,19 +232,12 @@ TEST_F(TrainingE2e, RoundsAheadActDuringTheUpdateAndTheRunStillAddsUp) {
     sets_.insert(sets_.end(), {"--set", set});
   }
   const std::string csv = run_dir_ + "/metrics/learner.csv";
-  auto proposer = Start("proposer", "lift-proposer", {});
-  auto reward = Start("reward", "lift-reward", {"--id", "0"});
-  auto learner = Start("learner", "lift-learner", {"--set", "learner.iterations=6"});
-  auto actor0 = Start("actor0", "lift-actor", {"--id", "0"});
-  auto actor1 = Start("actor1", "lift-actor", {"--id", "1"});
-  ASSERT_TRUE(WaitUntil("6 iterations with rounds ahead", std::chrono::seconds(120),
-                        [&] { return !learner->Running(); },
-                        {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
-  EXPECT_EQ(learner->ExitCode(), 0);
-  for (Child* c : {actor0.get(), actor1.get(), reward.get(), proposer.get()}) {
-    EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
-    EXPECT_EQ(c->ExitCode(), 0) << c->name();
-  }
+  const System sys = StartSystem(6);
+  ASSERT_TRUE(WaitUntil(
+      "6 iterations with rounds ahead", std::chrono::seconds(120), [&] { return !sys.learner->Running(); },
+      sys.peers()));
+  EXPECT_EQ(sys.learner->ExitCode(), 0);
+  sys.StopPeers();
   const auto rows = ReadMetricsCsv(csv);
   ASSERT_EQ(rows.size(), 6u);
   EXPECT_GT(ExpectRowsBalance(rows), 0);
@@ -489,23 +506,16 @@ TEST_P(MethodPresetE2e, TheWholeSystemTrainsOneIteration) {
     ASSERT_EQ(train.ExitCode(), 0) << Tail(train.log());
   }
   const std::string csv = run_dir_ + "/metrics/learner.csv";
-  auto proposer = Start("proposer", "lift-proposer", {});
-  auto reward = Start("reward", "lift-reward", {"--id", "0"});
-  auto learner = Start("learner", "lift-learner", {"--set", "learner.iterations=1"});
-  auto actor0 = Start("actor0", "lift-actor", {"--id", "0"});
-  auto actor1 = Start("actor1", "lift-actor", {"--id", "1"});
-  ASSERT_TRUE(WaitUntil("the learner to finish 1 iteration", std::chrono::seconds(150),
-                        [&] { return !learner->Running(); },
-                        {proposer.get(), reward.get(), actor0.get(), actor1.get()}));
-  EXPECT_EQ(learner->ExitCode(), 0) << Tail(learner->log());
+  const System sys = StartSystem(1);
+  ASSERT_TRUE(WaitUntil(
+      "the learner to finish 1 iteration", std::chrono::seconds(150), [&] { return !sys.learner->Running(); },
+      sys.peers()));
+  EXPECT_EQ(sys.learner->ExitCode(), 0) << Tail(sys.learner->log());
   const auto rows = ReadMetricsCsv(csv);
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0].at("episode/count"), 4);  // one episode per tiny training task
   EXPECT_EQ(rows[0].count("apt/mean_reward"), method.rfind("apt", 0) == 0 ? 1u : 0u);
-  for (Child* c : {actor0.get(), actor1.get(), reward.get(), proposer.get()}) {
-    EXPECT_TRUE(c->Stop(SIGTERM, std::chrono::seconds(15))) << c->name() << " ignored SIGTERM";
-    EXPECT_EQ(c->ExitCode(), 0) << c->name();
-  }
+  sys.StopPeers();
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, MethodPresetE2e,
