@@ -300,10 +300,10 @@ std::string PriorFingerprint(const lift::config::RunConfig& cfg) {
   // The key spells out the whole RunConfig, so fields added after the
   // shipped prior (none of them read by training) are left out to keep its
   // key; tests/models fails when a new one changes it.
-  return lift::ConfigFingerprint(defining,
-                                 {"actor.bridge", "reward.model", "reward.mineclip", "reward.training.prior_episodes",
-                                  "reward.training.prior_max_episode_steps", "learner.prepare_ahead",
-                                  "learner.sync_rounds_ahead", "actor.niceness", "reward.server.niceness"});
+  return lift::ConfigFingerprint(
+      defining, {"actor.bridge", "reward.model", "reward.mineclip", "reward.training.prior_episodes",
+                 "reward.training.prior_max_episode_steps", "learner.prepare_ahead", "learner.sync_rounds_ahead",
+                 "actor.niceness", "reward.server.niceness"});
 }
 
 }  // namespace lift::policy
