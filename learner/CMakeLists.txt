@@ -1,8 +1,10 @@
 # learner/: PPO core (ppo/), the baselines' intrinsic rewards (apt/), zero-shot
 # evaluation (eval/), and the learner process (lift_learner_core: arrival
 # checks, the segment/reward join, the checkpoint manifest and the learning
-# summary, plain C++ without torch or DDS entities; lift_learner: the
-# learner over DDS and the single-process benchmark loop; lift-learner).
+# summary, plain C++ without torch or DDS entities; lift_learner_loop:
+# LearnerCore, the join -> PPO -> publish loop behind ports, no DDS;
+# lift_learner: its DDS adapter and the single-process benchmark loop;
+# lift-learner).
 add_subdirectory(ppo)
 add_subdirectory(apt)
 add_subdirectory(eval)
@@ -26,16 +28,21 @@ lift_add_fuzzer(NAME lift_fuzz_arrivals SOURCES src/arrivals_fuzz.cc DEPS lift::
 lift_add_fuzzer(NAME lift_fuzz_checkpoint_manifest SOURCES src/checkpoint_manifest_fuzz.cc DEPS lift::learner_core
   SEEDS tests/fuzz/seeds/checkpoint_manifest)
 
+lift_add_library(NAME lift_learner_loop TORCH
+  SOURCES src/learner_core.cc src/checkpoint.cc src/episodes.cc
+  DEPS lift::learner_core lift::ppo lift::policy lift::tasks lift::dds lift::common_torch
+       lift::reward_stabilization lift::apt)
+
 lift_add_library(NAME lift_learner TORCH
-  SOURCES src/learner.cc src/checkpoint.cc src/episodes.cc src/bench_local.cc
-  DEPS lift::learner_core lift::ppo lift::policy lift::tasks lift::actors_core lift::dds lift::msgs
-       lift::common_torch lift::reward_stabilization lift::vlm lift::apt)
+  SOURCES src/learner.cc src/bench_local.cc
+  DEPS lift::learner_loop lift::learner_core lift::policy lift::tasks lift::actors_core lift::dds lift::msgs
+       lift::common_torch lift::reward_stabilization lift::vlm)
 
 lift_add_binary(NAME lift-learner TORCH
   SOURCES main.cc
   DEPS lift::learner CLI11::CLI11)
 
 lift_add_test(NAME lift_learner_tests TORCH
-  SOURCES src/episodes_test.cc src/checkpoint_test.cc
-  DEPS lift::learner lift::actors_core
+  SOURCES src/episodes_test.cc src/checkpoint_test.cc src/learner_core_test.cc
+  DEPS lift::learner_loop lift::actors_core
   TIMEOUT 120)

@@ -46,23 +46,12 @@ struct Actor::Impl {
                         [this](const std::string& state) { status->SetState(state); }, [this] { Flush(); }, counters},
              stop) {
     status = std::make_unique<dds::StatusPublisher>(pp, run_id, "actor", id, FromSeconds(c.dds().status_period_s()));
-    status->SetProvider([this](dds::StatusReport* r) {
-      r->policy_version = core.policy_version();
-      for (const auto& [name, v] : core.StatusValues()) r->values[name] = v;
-      for (const auto& [name, v] : counters.Snapshot()) {
-        if (r->values.size() < 60) r->values[name] = static_cast<double>(v);
-      }
-    });
+    status->ProvideCoreStatus([this] { return core.policy_version(); }, [this] { return core.StatusValues(); },
+                              counters);
   }
 
-  void Flush() {
-    // Let the readers acknowledge what was written before the participant goes.
-    if (Status s = trajectory_writer.WaitForAcks(std::chrono::seconds(2)); !s.ok()) {
-      Log()->debug("trajectory acks: {}", s.ToString());
-    }
-    status->SetState("stopped");
-    status->PublishNow();
-  }
+  // Let the readers acknowledge what was written before the participant goes.
+  void Flush() { status->StopAfterAcks(trajectory_writer); }
 
   std::string run_id;
   Counters counters;

@@ -8,10 +8,9 @@
 
 namespace lift::learner {
 
-Arrivals::Arrivals(ArrivalLimits limits, Joiner* joiner, Counters* counters)
-    : limits_(std::move(limits)), joiner_(joiner), counters_(counters) {}
+Arrivals::Arrivals(ArrivalLimits limits, Counters* counters) : limits_(std::move(limits)), counters_(counters) {}
 
-bool Arrivals::OnTrajectory(const lift_msgs_Trajectory& t, Clock::time_point now) {
+std::optional<Segment> Arrivals::AcceptTrajectory(const lift_msgs_Trajectory& t) {
   // A refused segment of the run still took its seq: it is received, not a gap.
   if (dds::GetString(t.run_id) == limits_.run_id) TrackSequence(t);
   Status s = dds::CheckTrajectory(t, limits_.run_id, limits_.num_actions);
@@ -22,12 +21,11 @@ bool Arrivals::OnTrajectory(const lift_msgs_Trajectory& t, Clock::time_point now
   if (!s.ok()) {
     const std::string reason = dds::DropReason(s);
     Log()->warn("trajectory from actor {} dropped: {}", t.actor_id, s.ToString());
-    joiner_->DropInvalid(reason.empty() ? "bad_value" : reason);
-    return false;
+    CountRefusedSegment(counters_, reason.empty() ? "bad_value" : reason);
+    return std::nullopt;
   }
   counters_->Add("env_steps.received", t.num_steps);
-  joiner_->AddSegment(SegmentFromWire(wire::FromSample(t)), now);
-  return true;
+  return SegmentFromWire(wire::FromSample(t));
 }
 
 void Arrivals::TrackSequence(const lift_msgs_Trajectory& t) {
@@ -49,14 +47,13 @@ void Arrivals::TrackSequence(const lift_msgs_Trajectory& t) {
   it->second = t.seq;
 }
 
-bool Arrivals::OnReward(const lift_msgs_Reward& r, Clock::time_point now) {
+std::optional<SegmentReward> Arrivals::AcceptReward(const lift_msgs_Reward& r) {
   if (Status s = dds::CheckReward(r, limits_.run_id); !s.ok()) {
     counters_->Add("ignored.bad_reward");
     Log()->warn("reward from server {} for actor {} dropped: {}", r.reward_server_id, r.actor_id, s.ToString());
-    return false;
+    return std::nullopt;
   }
-  joiner_->AddReward(RewardFromWire(wire::FromSample(r)), now);
-  return true;
+  return RewardFromWire(wire::FromSample(r));
 }
 
 Segment SegmentFromWire(wire::Trajectory&& t) {

@@ -143,7 +143,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   options.max_policy_lag = lag;
   options.max_pending_segments = in.ConsumeIntegralInRange<size_t>(1, 12);
   Joiner joiner(options, &counters);
-  Arrivals arrivals({kRun, kActions, kHeight, kWidth}, &joiner, &counters);
+  Arrivals arrivals({kRun, kActions, kHeight, kWidth}, &counters);
   IterationBatch batch({"milk_cow/1", "shear_sheep/2"}, async, &counters);
   uint64_t version = 0;
   Clock::time_point now{};
@@ -153,12 +153,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       case 0:
       case 1: {
         const lift::wire::Trajectory t = AnyTrajectory(in);
-        arrivals.OnTrajectory(lift::wire::ToSample(t).sample, now);
+        if (auto s = arrivals.AcceptTrajectory(lift::wire::ToSample(t).sample)) joiner.AddSegment(std::move(*s), now);
         break;
       }
       case 2: {
         const lift::wire::Reward r = AnyReward(in);
-        arrivals.OnReward(lift::wire::ToSample(r).sample, now);
+        if (auto a = arrivals.AcceptReward(lift::wire::ToSample(r).sample)) joiner.AddReward(std::move(*a), now);
         break;
       }
       case 3:

@@ -48,10 +48,20 @@ class ArrivalsTest : public ::testing::Test {
  protected:
   Counters counters;
   Joiner joiner{JoinerOptions{}, &counters};
-  Arrivals arrivals{{"run", kActions, kH, kW}, &joiner, &counters};
+  Arrivals arrivals{{"run", kActions, kH, kW}, &counters};
   Clock::time_point now{};
 
-  bool Offer(const wire::Trajectory& t) { return arrivals.OnTrajectory(wire::ToSample(t).sample, now); }
+  // Accepted samples go on to the joiner, as in the learner.
+  bool Offer(const wire::Trajectory& t) {
+    auto segment = arrivals.AcceptTrajectory(wire::ToSample(t).sample);
+    if (segment) joiner.AddSegment(std::move(*segment), now);
+    return segment.has_value();
+  }
+  bool OfferReward(const wire::Reward& r) {
+    auto reward = arrivals.AcceptReward(wire::ToSample(r).sample);
+    if (reward) joiner.AddReward(std::move(*reward), now);
+    return reward.has_value();
+  }
   void ExpectDropped(const std::string& reason, uint64_t n) {
     EXPECT_EQ(counters.Get(DroppedCounter(reason)), n) << reason;
   }
@@ -60,7 +70,7 @@ class ArrivalsTest : public ::testing::Test {
 TEST_F(ArrivalsTest, AGoodSegmentAndItsRewardMakeAnEpisode) {
   const wire::Trajectory t = GoodTrajectory();
   EXPECT_TRUE(Offer(t));
-  EXPECT_TRUE(arrivals.OnReward(wire::ToSample(RewardFor(t)).sample, now));
+  EXPECT_TRUE(OfferReward(RewardFor(t)));
   const auto episodes = joiner.TakeEpisodes();
   ASSERT_EQ(episodes.size(), 1u);
   EXPECT_EQ(episodes[0].length(), 3u);
@@ -106,10 +116,10 @@ TEST_F(ArrivalsTest, ABadRewardIsIgnoredAndTheSegmentWaitsForAGoodOne) {
   ASSERT_TRUE(Offer(t));
   wire::Reward bad = RewardFor(t);
   bad.scores[1] = std::numeric_limits<float>::infinity();
-  EXPECT_FALSE(arrivals.OnReward(wire::ToSample(bad).sample, now));
+  EXPECT_FALSE(OfferReward(bad));
   EXPECT_EQ(counters.Get("ignored.bad_reward"), 1u);
   EXPECT_TRUE(joiner.TakeEpisodes().empty());
-  EXPECT_TRUE(arrivals.OnReward(wire::ToSample(RewardFor(t)).sample, now));
+  EXPECT_TRUE(OfferReward(RewardFor(t)));
   EXPECT_EQ(joiner.TakeEpisodes().size(), 1u);
 }
 

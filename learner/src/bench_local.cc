@@ -12,7 +12,7 @@
 #include "lift/common/metrics.h"
 #include "lift/common/time.h"
 #include "lift/learner/episodes.h"
-#include "lift/learner/learner.h"
+#include "lift/learner/learner_core.h"
 #include "lift/policy/policy.h"
 #include "lift/policy/rollout.h"
 #include "lift/ppo/ppo.h"

@@ -34,9 +34,9 @@ void Joiner::Drop(const std::string& reason, uint64_t n) {
   if (n > 0) counters_->Add(DroppedCounter(reason), n);
 }
 
-void Joiner::DropInvalid(const std::string& reason) {
-  counters_->Add(kReceived);
-  Drop(reason);
+void CountRefusedSegment(Counters* counters, const std::string& reason) {
+  counters->Add(kReceived);
+  counters->Add(DroppedCounter(reason));
 }
 
 void Joiner::Finish(const SegmentKey& key, Finished how, Clock::time_point now) { finished_[key] = {how, now}; }

@@ -48,6 +48,26 @@ void StatusPublisher::SetProvider(std::function<void(StatusReport*)> provider) {
   provider_ = std::move(provider);
 }
 
+void StatusPublisher::ProvideCoreStatus(std::function<uint64_t()> policy_version,
+                                        std::function<std::map<std::string, double>()> values,
+                                        const Counters& counters) {
+  SetProvider([policy_version = std::move(policy_version), values = std::move(values), &counters](StatusReport* r) {
+    r->policy_version = policy_version();
+    for (const auto& [name, v] : values()) r->values[name] = v;
+    for (const auto& [name, v] : counters.Snapshot()) {
+      if (r->values.size() < 60) r->values[name] = static_cast<double>(v);
+    }
+  });
+}
+
+void StatusPublisher::StopAfterAcks(const WriterBase& writer) {
+  if (Status s = writer.WaitForAcks(std::chrono::seconds(2)); !s.ok()) {
+    Log()->debug("{} acks: {}", writer.topic_name(), s.ToString());
+  }
+  SetState("stopped");
+  PublishNow();
+}
+
 void StatusPublisher::SetState(const std::string& state) {
   {
     MutexLock lock(mutex_);

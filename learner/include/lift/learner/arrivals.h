@@ -1,11 +1,12 @@
 // What the learner does with each Trajectory and Reward sample as it
 // arrives, before any join: the DDS arrival checks (lift/dds/checks.h), the
-// learner's own (context frames present, frames the policy's size), the
-// conversion to the joiner's Segment / SegmentReward, and the hand-off to
-// the Joiner. A refused trajectory is counted received and dropped by
-// reason (Joiner::DropInvalid), a refused reward "ignored.bad_reward"; both
-// are logged and the caller goes on. No DDS entities, no torch: the learner
-// process and the arrival fuzzer run the same code.
+// learner's own (context frames present, frames the policy's size) and the
+// conversion to the joiner's Segment / SegmentReward, which the learner's
+// DDS adapter hands to its core (learner_core.h). A refused trajectory is
+// counted received and dropped by reason (CountRefusedSegment), a refused
+// reward "ignored.bad_reward"; both are logged and the caller goes on. No DDS
+// entities, no torch: the learner process and the arrival fuzzer run the
+// same code.
 //
 // Sequence accounting: every segment an actor builds takes the next `seq` of
 // its stream (actor, env, incarnation), written or not. For each trajectory
@@ -19,6 +20,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <tuple>
 
@@ -38,17 +40,16 @@ struct ArrivalLimits {
 
 class Arrivals {
  public:
-  // `joiner` and `counters` outlive this object.
-  Arrivals(ArrivalLimits limits, Joiner* joiner, Counters* counters);
-  // True when the sample reached the joiner.
-  bool OnTrajectory(const lift_msgs_Trajectory& t, Clock::time_point now);
-  bool OnReward(const lift_msgs_Reward& r, Clock::time_point now);
+  // `counters` outlives this object.
+  Arrivals(ArrivalLimits limits, Counters* counters);
+  // The segment or reward for the Joiner; nullopt when refused (counted).
+  std::optional<Segment> AcceptTrajectory(const lift_msgs_Trajectory& t);
+  std::optional<SegmentReward> AcceptReward(const lift_msgs_Reward& r);
 
  private:
   void TrackSequence(const lift_msgs_Trajectory& t);
 
   ArrivalLimits limits_;
-  Joiner* joiner_;
   Counters* counters_;
   // Last seq seen per stream (actor, env, incarnation).
   std::map<std::tuple<uint32_t, uint32_t, uint64_t>, uint64_t> last_seq_;
@@ -59,7 +60,7 @@ inline constexpr const char* kSeqBeforeFirstCounter = "segments.seq_before_first
 
 // A checked Trajectory (wire::FromSample) as a Segment: the T policy
 // observations, not the reward context. REQUIRES: dds::CheckTrajectory
-// passed on its sample, context >= 1 (Arrivals::OnTrajectory checks both).
+// passed on its sample, context >= 1 (Arrivals::AcceptTrajectory checks both).
 Segment SegmentFromWire(wire::Trajectory&& t);
 SegmentReward RewardFromWire(wire::Reward&& r);
 

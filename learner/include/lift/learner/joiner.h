@@ -22,7 +22,7 @@
 // (inconsistent steps/sizes across segments), unknown_task, surplus (sync:
 // the iteration already has an episode for the task), superseded (async: a
 // newer episode of the task replaced it), overflow (too many pending), and
-// the DDS checks' bad_size / bad_value / wrong_run (DropInvalid).
+// the arrival checks' bad_size / bad_value / wrong_run (CountRefusedSegment).
 //
 // Not thread-safe: the learner calls it from one thread.
 #pragma once
@@ -137,6 +137,9 @@ struct JoinerOptions {
 std::string DroppedCounter(const std::string& reason);  // "dropped.<reason>"
 inline constexpr const char* kReceived = "segments.received";
 inline constexpr const char* kUsed = "segments.used";
+// A sample refused before the join (the arrival checks): counted received
+// and dropped.<reason>, as the accounting above wants.
+void CountRefusedSegment(Counters* counters, const std::string& reason);
 // Every drop reason the learner can report (metrics columns are fixed).
 const std::vector<std::string>& AllDropReasons();
 
@@ -150,8 +153,6 @@ class Joiner {
 
   void AddSegment(Segment segment, Clock::time_point now);
   void AddReward(SegmentReward reward, Clock::time_point now);
-  // A sample that failed the DDS checks (counted received + dropped).
-  void DropInvalid(const std::string& reason);
   // Drops what passed its deadline.
   void Expire(Clock::time_point now);
   // Episodes completed since the last call, in completion order.

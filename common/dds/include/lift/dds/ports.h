@@ -10,11 +10,13 @@
 
 #include <chrono>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <type_traits>
 #include <utility>
 
 #include "lift/common/counters.h"
+#include "lift/common/logging.h"
 #include "lift/common/ports.h"
 #include "lift/common/status.h"
 #include "lift/dds/checks.h"
@@ -66,13 +68,43 @@ class ReaderSource : public Source<Value> {
   Decode decode_;
 };
 
+// A reader as a Source of what `accept` makes of each sample: nullopt
+// refuses the sample (accept counts and logs its own refusals, e.g. the
+// learner's Arrivals with its received/dropped accounting).
+template <typename Sample, typename Value, typename ReaderT = Reader<Sample>>
+class AcceptingReaderSource : public Source<Value> {
+ public:
+  using Accept = std::function<std::optional<Value>(const Sample&, const dds_sample_info_t&)>;
+  AcceptingReaderSource(ReaderT& reader, Accept accept) : reader_(reader), accept_(std::move(accept)) {}
+  Result<int> Take(const std::function<void(Value&&)>& on_item, std::chrono::nanoseconds timeout,
+                   int max_items) override {
+    int handed = 0;
+    auto r = reader_.Take(
+        [&](const Sample& sample, const dds_sample_info_t& info) {
+          if (std::optional<Value> v = accept_(sample, info)) {
+            on_item(std::move(*v));
+            ++handed;
+          }
+        },
+        timeout, max_items);
+    if (!r.ok()) return r.status();
+    return handed;
+  }
+
+ private:
+  ReaderT& reader_;
+  Accept accept_;
+};
+
 // A DDS writer as a Sink: deadline 0 writes once, else retries until it.
+// A value with a field longer than its IDL bound is written cut, and said so.
 template <typename Sample, typename Value>
 class WriterSink : public Sink<Value> {
  public:
   explicit WriterSink(Writer<Sample>& writer) : writer_(writer) {}
   Status Write(const Value& item, std::chrono::nanoseconds deadline) override {
     const auto encoded = wire::ToSample(item);  // borrows item's buffers
+    if (!encoded.truncated.empty()) Log()->critical("field {} exceeds its IDL bound (written cut)", encoded.truncated);
     return deadline.count() > 0 ? writer_.WriteWithRetry(encoded.sample, deadline) : writer_.Write(encoded.sample);
   }
 

@@ -19,6 +19,7 @@
 #include <string>
 #include <thread>
 
+#include "lift/common/counters.h"
 #include "lift/common/thread_annotations.h"
 #include "lift/dds/endpoint.h"
 
@@ -49,6 +50,14 @@ class StatusPublisher {
   // Called on the publisher thread before each sample; must be thread-safe
   // with respect to the caller's state.
   void SetProvider(std::function<void(StatusReport*)> provider);
+  // The provider of a process core's heartbeat (actor, learner): the core's
+  // policy version and status values, then the counters the core and its
+  // transport share, while the report has room (60 values).
+  void ProvideCoreStatus(std::function<uint64_t()> policy_version,
+                         std::function<std::map<std::string, double>()> values, const Counters& counters);
+  // A process's last words: lets `writer`'s readers acknowledge what it
+  // wrote (up to 2 s), then publishes the state "stopped" at once.
+  void StopAfterAcks(const WriterBase& writer);
   void SetState(const std::string& state);
   // Publishes right away (e.g. on a state change).
   void PublishNow();
