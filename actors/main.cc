@@ -25,8 +25,7 @@ int main(int argc, char** argv) {
     // Before any thread starts: threads inherit it.
     const lift::Status nice = lift::SetNiceness(static_cast<int>(cfg.actor().niceness()));
     lift::InitLogging({"actor", flags.id, flags.log_level, ""});
-    if (!nice.ok()) lift::Log()->warn("actor.niceness {} not applied: {}", cfg.actor().niceness(), nice.ToString());
-    if (nice.ok() && cfg.actor().niceness() > 0) lift::Log()->info("niceness {}", cfg.actor().niceness());
+    lift::LogNiceness(nice, "actor.niceness", static_cast<int>(cfg.actor().niceness()));
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
     lift::InstallStopSignals();
     lift::actors::Actor actor(cfg, static_cast<uint32_t>(flags.id));

@@ -53,9 +53,7 @@ int main(int argc, char** argv) {
     // Before any thread starts: threads inherit it.
     const lift::Status nice = lift::SetNiceness(static_cast<int>(cfg.reward().server().niceness()));
     lift::InitLogging({"reward", flags.id, flags.log_level, ""});
-    const uint32_t niceness = cfg.reward().server().niceness();
-    if (!nice.ok()) lift::Log()->warn("reward.server.niceness {} not applied: {}", niceness, nice.ToString());
-    if (nice.ok() && niceness > 0) lift::Log()->info("niceness {}", niceness);
+    lift::LogNiceness(nice, "reward.server.niceness", static_cast<int>(cfg.reward().server().niceness()));
     lift::reward::ValidateRewardModelConfig(cfg, source);
     torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
     model_path = cfg.reward().model_path();

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lift/actors/testing.h"
 #include "lift/common/tensor_blob.h"
 #include "lift/policy/policy.h"
 #include "lift/policy/testing.h"
@@ -23,26 +24,7 @@ constexpr char kRun[] = "core-test";
 constexpr uint64_t kIncarnation = 42;
 constexpr uint64_t kLearner = 77;
 
-config::RunConfig SmallRun(uint32_t max_episodes) {
-  config::RunConfig c;
-  c.set_run_id(kRun);
-  c.set_num_actors(1);
-  c.mutable_world()->set_height(16);  // TinyConfig's frames
-  c.mutable_world()->set_width(16);
-  c.mutable_world()->set_max_steps(6);
-  c.mutable_world()->add_setups("milk_cow");
-  c.mutable_learner()->set_training_seeds_per_setup(2);  // 2 start states
-  c.mutable_learner()->set_mode(config::ASYNC);
-  c.mutable_reward()->set_window(2);
-  c.mutable_actor()->set_envs_per_actor(2);
-  c.mutable_actor()->set_segment_steps(4);
-  c.mutable_actor()->set_max_episodes(max_episodes);
-  c.mutable_actor()->set_write_deadline_s(1);
-  c.mutable_dds()->set_startup_deadline_s(5);
-  return c;
-}
-
-std::vector<uint8_t> Bytes(const std::string& s) { return std::vector<uint8_t>(s.begin(), s.end()); }
+config::RunConfig SmallRun(uint32_t max_episodes) { return testing::SmallRun(kRun, max_episodes); }
 
 // Polls `done` until it holds or `until` passes (bounded, for the threads
 // that play the learner).
@@ -54,41 +36,23 @@ void WaitUntil(std::chrono::steady_clock::time_point until, const std::function<
 
 // The transport side of one actor: in-memory ports, fed like the learner,
 // proposer and reward server would.
-struct Harness {
-  explicit Harness(const config::RunConfig& c) : cfg(c) {}
+struct Harness : testing::ActorTransport {
+  explicit Harness(const config::RunConfig& c) : ActorTransport(c) {}
 
   static policy::PolicyNet Net() {
     policy::PolicyNet net(policy::testing::TinyConfig());
     policy::testing::PerturbAdapters(net, 0.5, 3);
     return net;
   }
-  static wire::Weights Weights(uint64_t version, uint64_t learner_incarnation, bool last = false) {
-    std::map<std::string, std::string> meta;
-    if (last) meta[wire::kLastWeightsKey] = "1";
-    const TensorBlob trainable = EncodeTensors(Net()->TrainableNamed(), meta);
-    return {"policy", kRun, version, learner_incarnation, trainable.content_hash, Bytes(trainable.bytes)};
+  wire::Weights Weights(uint64_t version, uint64_t learner_incarnation, bool last = false) const {
+    return MakeWeights(Net(), version, learner_incarnation, last);
   }
   void PushModelAndWeights(uint64_t version) {
-    policy::PolicyNet net = Net();
-    const TensorBlob frozen = EncodeTensors(net->FrozenNamed());
-    models.Push({"policy", kRun, policy::PolicyConfigToText(net->config()), frozen.content_hash, Bytes(frozen.bytes)});
+    PushModel(Net());
     weights.Push(Weights(version, kLearner));
   }
   void PushTasks() {
-    for (const std::string& id : tasks::TrainingTaskIds(cfg)) {
-      wire::Task t;
-      t.task_id = id;
-      t.run_id = kRun;
-      t.instruction = "milk a cow";
-      tasks.Push(t);
-      wire::TaskEmbedding e;
-      e.task_id = id;
-      e.run_id = kRun;
-      e.instruction = t.instruction;
-      e.embedding.assign(8, 0.f);
-      e.embedding[id.size() % 8] = 1.f;
-      embeddings.Push(e);
-    }
+    ActorTransport::PushTasks([](const std::string& id) { return id.size(); });
   }
   ActorPorts Ports() {
     return ActorPorts{models,
@@ -113,17 +77,8 @@ struct Harness {
     return n;
   }
 
-  config::RunConfig cfg;
-  MemorySource<wire::Model> models;
-  MemorySource<wire::Weights> weights;
-  MemorySource<wire::Task> tasks;
-  MemorySource<wire::TaskEmbedding> embeddings;
-  MemorySink<wire::Scene> scenes;
-  MemorySink<wire::Trajectory> trajectories;
-  Counters counters;
   std::vector<std::string> states;
   int flushes = 0;
-  StopToken stop;
 };
 
 TEST(ActorCore, WritesEveryEpisodeAsNumberedSegmentsOfOneVersion) {
@@ -232,7 +187,7 @@ TEST(ActorCore, ANewLearnerIncarnationIsFollowedAtOnceWhateverItsVersion) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     auto wait = [&](const std::function<bool()>& done) { WaitUntil(until, done); };
     wait([&] { return h.trajectories.items().size() >= 2; });
-    h.weights.Push(Harness::Weights(1, kLearner + 1));  // restarted from scratch: version 1
+    h.weights.Push(h.Weights(1, kLearner + 1));  // restarted from scratch: version 1
     wait([&] { return written_at(1); });
     h.stop.Request();
   });
@@ -262,10 +217,10 @@ TEST(ActorCore, SyncActsNoRoundAtTheLearnersLastVersion) {
     auto wait = [&](const std::function<bool()>& done) { WaitUntil(until, done); };
     wait([&] { return count_at(2) >= 2; });  // the round at v2: both start states
     timeouts_before_last = h.counters.Get("sync_wait_timeouts");
-    h.weights.Push(Harness::Weights(3, kLearner, /*last=*/true));
+    h.weights.Push(h.Weights(3, kLearner, /*last=*/true));
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // 5 x sync_wait_s
     timeouts_at_last = h.counters.Get("sync_wait_timeouts");
-    h.weights.Push(Harness::Weights(4, kLearner));  // a learner resumed for more
+    h.weights.Push(h.Weights(4, kLearner));  // a learner resumed for more
     wait([&] { return count_at(4) >= 2; });
     h.stop.Request();
   });
@@ -295,7 +250,7 @@ TEST(ActorCore, SyncRoundsAheadActsOneRoundBeyondItsVersionAndNoMoreThanTheLearn
     wait([&] { return count_at(2) >= 4; });  // the round at v2 and the one ahead
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     at2_settled = count_at(2);
-    h.weights.Push(Harness::Weights(3, kLearner));
+    h.weights.Push(h.Weights(3, kLearner));
     wait([&] { return count_at(3) >= 2; });
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     at3_settled = count_at(3);

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <string>
 
+#include "lift/common/logging.h"
+
 namespace lift {
 
 Status SetNiceness(int niceness) {
@@ -17,6 +19,14 @@ Status SetNiceness(int niceness) {
     return Status::Unavailable(std::string("setpriority: ") + std::strerror(errno));
   }
   return Status::Ok();
+}
+
+void LogNiceness(const Status& applied, const char* field, int niceness) {
+  if (!applied.ok()) {
+    Log()->warn("{} {} not applied: {}", field, niceness, applied.ToString());
+  } else if (niceness > 0) {
+    Log()->info("niceness {}", niceness);
+  }
 }
 
 }  // namespace lift

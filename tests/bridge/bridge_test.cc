@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "lift/actors/actor_core.h"
+#include "lift/actors/testing.h"
 #include "lift/bridge/bridge.h"
 #include "lift/common/ports.h"
 #include "lift/common/tensor_blob.h"
@@ -370,53 +371,20 @@ TEST(Bridge, TheMineDojoAdapterMapsLiftActionsOntoMineDojosNnActionSpace) {
 // actor reaches max_episodes.
 namespace harness {
 
-constexpr char kRun[] = "bridge-test";
-
-std::vector<uint8_t> Bytes(const std::string& s) { return std::vector<uint8_t>(s.begin(), s.end()); }
-
 config::RunConfig BridgedRun(const std::string& command) {
-  config::RunConfig c;
-  c.set_run_id(kRun);
-  c.set_num_actors(1);
-  c.mutable_world()->set_height(16);  // TinyConfig's frames
-  c.mutable_world()->set_width(16);
-  c.mutable_world()->set_max_steps(6);
-  c.mutable_world()->add_setups("milk_cow");
-  c.mutable_learner()->set_training_seeds_per_setup(2);
-  c.mutable_learner()->set_mode(config::ASYNC);
-  c.mutable_reward()->set_window(2);
-  c.mutable_actor()->set_envs_per_actor(2);
-  c.mutable_actor()->set_segment_steps(4);
-  c.mutable_actor()->set_max_episodes(4);
-  c.mutable_actor()->set_write_deadline_s(1);
+  config::RunConfig c = actors::testing::SmallRun("bridge-test", /*max_episodes=*/4);
   c.mutable_actor()->mutable_bridge()->set_command(command);
   c.mutable_actor()->mutable_bridge()->set_timeout_s(10);
   c.mutable_actor()->mutable_bridge()->set_start_timeout_s(30);
-  c.mutable_dds()->set_startup_deadline_s(5);
   return c;
 }
 
-struct Harness {
-  explicit Harness(const config::RunConfig& c) : cfg(c) {
+struct Harness : actors::testing::ActorTransport {
+  explicit Harness(const config::RunConfig& c) : ActorTransport(c) {
     policy::PolicyNet net(policy::testing::TinyConfig());
-    const TensorBlob frozen = EncodeTensors(net->FrozenNamed());
-    models.Push({"policy", kRun, policy::PolicyConfigToText(net->config()), frozen.content_hash, Bytes(frozen.bytes)});
-    const TensorBlob trainable = EncodeTensors(net->TrainableNamed());
-    weights.Push({"policy", kRun, 1, 77, trainable.content_hash, Bytes(trainable.bytes)});
-    for (const std::string& id : tasks::TrainingTaskIds(cfg)) {
-      wire::Task t;
-      t.task_id = id;
-      t.run_id = kRun;
-      t.instruction = "milk a cow";
-      tasks.Push(t);
-      wire::TaskEmbedding e;
-      e.task_id = id;
-      e.run_id = kRun;
-      e.instruction = t.instruction;
-      e.embedding.assign(8, 0.f);
-      e.embedding[0] = 1.f;
-      embeddings.Push(e);
-    }
+    PushModel(net);
+    weights.Push(MakeWeights(net, 1, 77));
+    PushTasks([](const std::string&) { return 0; });
   }
   actors::ActorStats Run() {
     actors::ActorPorts ports{
@@ -425,16 +393,6 @@ struct Harness {
     actors::ActorCore core(cfg, 0, 42, ports, stop);
     return core.Run();
   }
-
-  config::RunConfig cfg;
-  MemorySource<wire::Model> models;
-  MemorySource<wire::Weights> weights;
-  MemorySource<wire::Task> tasks;
-  MemorySource<wire::TaskEmbedding> embeddings;
-  MemorySink<wire::Scene> scenes;
-  MemorySink<wire::Trajectory> trajectories;
-  Counters counters;
-  StopToken stop;
 };
 
 }  // namespace harness

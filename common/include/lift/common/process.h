@@ -12,4 +12,8 @@ namespace lift {
 // the threads it starts. Unavailable on failure (the errno text).
 Status SetNiceness(int niceness);
 
+// Says in the log (once logging is up) what SetNiceness did: a warning
+// naming `field` (the config key) when it failed, the niceness when set.
+void LogNiceness(const Status& applied, const char* field, int niceness);
+
 }  // namespace lift
