@@ -6,8 +6,10 @@
 #include <string>
 
 #include "lift/actors/actor_core.h"
+#include "lift/actors/segment_ledger.h"
 #include "lift/common/config.h"
 #include "lift/common/counters.h"
+#include "lift/common/files.h"
 #include "lift/common/logging.h"
 #include "lift/common/time.h"
 #include "lift/dds/checks.h"
@@ -40,8 +42,20 @@ struct Actor::Impl {
                    [this](const lift_msgs_TaskEmbedding& s) { return dds::CheckTaskEmbedding(s, run_id); }),
         scenes(scene_writer),
         trajectories(trajectory_writer),
+        ledger(
+            trajectories,
+            [&] {
+              // The ledger lives on the actor's machine, beside the run's
+              // metrics; where the folder cannot be made the ledger says so.
+              try {
+                MakeDirs(c.run_dir() + "/metrics");
+              } catch (const std::exception&) {
+              }
+              return LedgerPath(c.run_dir() + "/metrics", id, dds::ProcessIncarnation());
+            }(),
+            id, dds::ProcessIncarnation(), static_cast<int>(c.actor().envs_per_actor())),
         core(c, id, dds::ProcessIncarnation(),
-             ActorPorts{models, weights, tasks, embeddings, scenes, trajectories,
+             ActorPorts{models, weights, tasks, embeddings, scenes, ledger,
                         [this] { return trajectory_writer.MatchedReaders() >= 2; },
                         [this](const std::string& state) { status->SetState(state); }, [this] { Flush(); }, counters},
              stop) {
@@ -68,6 +82,7 @@ struct Actor::Impl {
   dds::ReaderSource<lift_msgs_TaskEmbedding, wire::TaskEmbedding> embeddings;
   dds::WriterSink<lift_msgs_Scene, wire::Scene> scenes;
   dds::WriterSink<lift_msgs_Trajectory, wire::Trajectory> trajectories;
+  SegmentLedger ledger;  // in front of `trajectories`: what was built, written, refused
   ActorCore core;
   // After core: its heartbeat reads core, so it goes first at destruction.
   std::unique_ptr<dds::StatusPublisher> status;

@@ -1,5 +1,8 @@
 #include "lift/learner/arrivals.h"
 
+#include <cinttypes>
+#include <cstdio>
+#include <string>
 #include <utility>
 
 #include "lift/common/logging.h"
@@ -30,21 +33,43 @@ std::optional<Segment> Arrivals::AcceptTrajectory(const lift_msgs_Trajectory& t)
 
 void Arrivals::TrackSequence(const lift_msgs_Trajectory& t) {
   const auto stream = std::make_tuple(t.actor_id, t.env_id, t.incarnation);
-  const auto it = last_seq_.find(stream);
-  if (it == last_seq_.end()) {
+  const auto it = streams_.find(stream);
+  if (it == streams_.end()) {
     if (t.seq > 0) counters_->Add(kSeqBeforeFirstCounter, t.seq);
-    last_seq_.emplace(stream, t.seq);
+    streams_.emplace(stream, Seen{t.seq, t.seq, 1});
     return;
   }
+  Seen& seen = it->second;
   // A seq at or behind the last one is a duplicate (the joiner ignores it).
-  if (t.seq <= it->second) return;
-  if (t.seq > it->second + 1) {
-    const uint64_t missing = t.seq - it->second - 1;
+  if (t.seq <= seen.last) return;
+  if (t.seq > seen.last + 1) {
+    const uint64_t missing = t.seq - seen.last - 1;
     counters_->Add(kSeqGapCounter, missing);
     Log()->warn("trajectory stream actor {} env {}: {} segment(s) missing before seq {}", t.actor_id, t.env_id, missing,
                 t.seq);
   }
-  it->second = t.seq;
+  seen.last = t.seq;
+  ++seen.received;
+}
+
+std::vector<Arrivals::Stream> Arrivals::Streams() const {
+  std::vector<Stream> out;
+  out.reserve(streams_.size());
+  for (const auto& [key, seen] : streams_) {
+    out.push_back({std::get<0>(key), std::get<1>(key), std::get<2>(key), seen.first, seen.last, seen.received});
+  }
+  return out;
+}
+
+std::string StreamsCsv(const std::vector<Arrivals::Stream>& streams) {
+  std::string csv = "actor,env,incarnation,first_seq,last_seq,received\n";
+  char line[128];
+  for (const Arrivals::Stream& s : streams) {
+    std::snprintf(line, sizeof(line), "%u,%u,%016" PRIx64 ",%" PRIu64 ",%" PRIu64 ",%" PRIu64 "\n", s.actor_id,
+                  s.env_id, s.incarnation, s.first_seq, s.last_seq, s.received);
+    csv += line;
+  }
+  return csv;
 }
 
 std::optional<SegmentReward> Arrivals::AcceptReward(const lift_msgs_Reward& r) {

@@ -161,5 +161,27 @@ TEST_F(ArrivalsTest, MissingSequenceNumbersAreCountedAsGapsPerStream) {
   EXPECT_EQ(counters.Get(kSeqGapCounter), 2u);
 }
 
+TEST_F(ArrivalsTest, TheStreamTableSaysWhatEachStreamDelivered) {
+  EXPECT_TRUE(Offer(GoodTrajectory(0)));
+  EXPECT_TRUE(Offer(GoodTrajectory(1)));
+  EXPECT_TRUE(Offer(GoodTrajectory(4)));
+  Offer(GoodTrajectory(4));  // a duplicate
+  wire::Trajectory refused = GoodTrajectory(5);
+  refused.actions[0] = kActions;
+  EXPECT_FALSE(Offer(refused));
+  const auto streams = arrivals.Streams();
+  ASSERT_EQ(streams.size(), 1u);
+  EXPECT_EQ(streams[0].first_seq, 0u);
+  EXPECT_EQ(streams[0].last_seq, 5u);
+  EXPECT_EQ(streams[0].received, 4u);  // 0, 1, 4 and the refused 5
+  // received + gaps + before first = the stream's span, last seq + 1.
+  EXPECT_EQ(streams[0].received + counters.Get(kSeqGapCounter) + counters.Get(kSeqBeforeFirstCounter),
+            streams[0].last_seq + 1);
+  EXPECT_EQ(counters.Get(kReceived), streams[0].received);
+  const std::string csv = StreamsCsv(streams);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "actor,env,incarnation,first_seq,last_seq,received");
+  EXPECT_NE(csv.find(",0,5,4\n"), std::string::npos) << csv;
+}
+
 }  // namespace
 }  // namespace lift::learner

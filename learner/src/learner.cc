@@ -7,6 +7,7 @@
 #include <string>
 
 #include "lift/common/counters.h"
+#include "lift/common/files.h"
 #include "lift/common/logging.h"
 #include "lift/common/time.h"
 #include "lift/dds/checks.h"
@@ -24,6 +25,7 @@ namespace lift::learner {
 struct Learner::Impl {
   Impl(const config::RunConfig& c, const LearnerOptions& options, StopToken& stop_token)
       : stop(stop_token),
+        cfg(c),
         run_id(c.run_id()),
         pp([&] {
           auto p = dds::MakeParticipant({c.dds().domain(), c.dds().cyclone_config()});
@@ -73,7 +75,19 @@ struct Learner::Impl {
   // Let the readers acknowledge what was written before the participant goes.
   void Flush() { status->StopAfterAcks(weights_writer); }
 
+  // The stream table beside the metrics (the other half of the actors'
+  // segment ledgers): a diagnostic, so a failed write is only logged.
+  void WriteStreams() {
+    const std::string path = LearnerMetricsDir(cfg) + "/learner-streams.csv";
+    try {
+      WriteFileAtomic(path, StreamsCsv(arrivals.Streams()));
+    } catch (const std::exception& e) {
+      Log()->warn("{} not written: {}", path, e.what());
+    }
+  }
+
   StopToken& stop;
+  config::RunConfig cfg;
   std::string run_id;
   Counters counters;
   std::shared_ptr<dds::Participant> pp;
@@ -96,6 +110,10 @@ struct Learner::Impl {
 Learner::Learner(const config::RunConfig& cfg, const LearnerOptions& options, StopToken& stop)
     : impl_(std::make_unique<Impl>(cfg, options, stop)) {}
 Learner::~Learner() = default;
-LearnerResult Learner::Run() { return impl_->core.Run(impl_->stop); }
+LearnerResult Learner::Run() {
+  const LearnerResult result = impl_->core.Run(impl_->stop);
+  impl_->WriteStreams();  // the receive thread has ended: Arrivals is ours now
+  return result;
+}
 
 }  // namespace lift::learner

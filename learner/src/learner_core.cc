@@ -73,6 +73,10 @@ void ValidateLearnerConfig(const config::RunConfig& cfg, const ConfigSource& sou
   }
 }
 
+std::string LearnerMetricsDir(const config::RunConfig& cfg) {
+  return cfg.learner().metrics_dir().empty() ? cfg.run_dir() + "/metrics" : cfg.learner().metrics_dir();
+}
+
 policy::PolicyNet LoadPrior(const config::RunConfig& cfg) {
   if (cfg.learner().random_prior()) {
     Log()->warn("learner.random_prior: the prior is randomly initialised (tests only)");
@@ -256,7 +260,7 @@ LearnerCore::Impl::Impl(const config::RunConfig& c, const LearnerOptions& o, uin
       lag(sync ? c.learner().sync_rounds_ahead() : c.learner().max_policy_lag()),
       checkpoint_dir(c.learner().checkpoint_dir().empty() ? c.run_dir() + "/checkpoints"
                                                           : c.learner().checkpoint_dir()),
-      metrics_dir(c.learner().metrics_dir().empty() ? c.run_dir() + "/metrics" : c.learner().metrics_dir()),
+      metrics_dir(LearnerMetricsDir(c)),
       incarnation(incarnation_id),
       counters(ports.counters) {
   task_ids = tasks::TrainingTaskIds(cfg);

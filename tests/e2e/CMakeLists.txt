@@ -3,7 +3,7 @@
 # binary built (ctest runs it after the full build).
 lift_add_test(NAME lift_e2e_tests
   SOURCES training_e2e_test.cc
-  DEPS lift::testing
+  DEPS lift::testing lift::segment_ledger
   NEEDS lift-proposer lift-reward lift-learner lift-actor lift-vlm lift-eval lift-apt lift-dds-probe
   TIMEOUT 300
   LABELS e2e

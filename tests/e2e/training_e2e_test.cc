@@ -16,16 +16,20 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <numeric>
 #include <random>
+#include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "lift/actors/segment_ledger.h"
 #include "lift/testing/process.h"
 #include "lift/testing/run_checks.h"
 
@@ -348,6 +352,74 @@ TEST_F(TrainingE2e, AnActorStopsCleanlyWhileWaitingForTheLearner) {
 // order; every row's accounting holds; and each row's policy version is its
 // step, so no version went back past the checkpoint a learner resumed from.
 // LIFT_CHAOS_SEED picks another schedule.
+// The accounting across kills (docs/reliability.md): the final learner's
+// stream table (learner-streams.csv) against the actors' segment ledgers
+// (lift/actors/segment_ledger.h). Per stream the learner saw: it never saw
+// a seq the actor did not build, and what the actor built after the last
+// one it saw (in flight at a kill, or after the learner stopped) is at most
+// `tail_bound`; over all streams, received + gaps + before first = the
+// streams' spans, as the learner counted them.
+struct StreamCheck {
+  int streams = 0, unseen_incarnations = 0;
+  uint64_t max_tail = 0, tail_sum = 0;
+};
+StreamCheck ExpectStreamsMatchLedgers(const std::string& metrics_dir, const lift::testing::LearnerTotals& totals,
+                                      uint64_t tail_bound) {
+  StreamCheck c;
+  std::map<std::pair<uint32_t, uint64_t>, lift::actors::Ledger> ledgers;
+  for (const auto& entry : std::filesystem::directory_iterator(metrics_dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("actor-", 0) != 0 || entry.path().extension() != ".segments") continue;
+    auto parsed = lift::actors::ParseLedger(ReadFile(entry.path().string()));
+    EXPECT_TRUE(parsed.ok()) << name << ": " << parsed.status().ToString();
+    if (parsed.ok()) ledgers[{parsed->actor_id, parsed->incarnation}] = *parsed;
+  }
+  std::istringstream csv(ReadFile(metrics_dir + "/learner-streams.csv"));
+  std::string line;
+  EXPECT_TRUE(std::getline(csv, line)) << "no learner-streams.csv in " << metrics_dir;
+  std::set<std::pair<uint32_t, uint64_t>> seen;
+  uint64_t received = 0, spans = 0;
+  while (std::getline(csv, line)) {
+    std::istringstream row(line);
+    std::string actor, env, incarnation, first, last, n;
+    if (!std::getline(row, actor, ',') || !std::getline(row, env, ',') || !std::getline(row, incarnation, ',') ||
+        !std::getline(row, first, ',') || !std::getline(row, last, ',') || !std::getline(row, n)) {
+      ADD_FAILURE() << "learner-streams.csv: bad line '" << line << "'";
+      continue;
+    }
+    const std::pair<uint32_t, uint64_t> key{static_cast<uint32_t>(std::stoul(actor)),
+                                            std::stoull(incarnation, nullptr, 16)};
+    const uint64_t last_seq = std::stoull(last);
+    received += std::stoull(n);
+    spans += last_seq + 1;
+    ++c.streams;
+    seen.insert(key);
+    const auto it = ledgers.find(key);
+    if (it == ledgers.end()) {
+      ADD_FAILURE() << "stream actor " << actor << " incarnation " << incarnation << ": no ledger";
+      continue;
+    }
+    const size_t e = std::stoul(env);
+    if (e >= it->second.envs.size()) {
+      ADD_FAILURE() << "stream actor " << actor << " env " << env << ": not in its ledger";
+      continue;
+    }
+    const uint64_t built = it->second.envs[e].built;
+    EXPECT_GE(built, last_seq + 1) << "actor " << actor << " env " << env << ": the learner saw seq " << last_seq
+                                   << " of " << built << " built";
+    const uint64_t tail = built > last_seq + 1 ? built - (last_seq + 1) : 0;
+    EXPECT_LE(tail, tail_bound) << "actor " << actor << " env " << env << ": " << tail
+                                << " segments built after the last one the learner saw";
+    c.max_tail = std::max(c.max_tail, tail);
+    c.tail_sum += tail;
+  }
+  for (const auto& [key, ledger] : ledgers) c.unseen_incarnations += seen.count(key) ? 0 : 1;
+  EXPECT_EQ(static_cast<double>(received), totals.received) << "the stream table vs the closing line";
+  EXPECT_EQ(static_cast<double>(received) + totals.seq_gaps + totals.before_first, static_cast<double>(spans))
+      << "received + gaps + before first vs the streams' spans";
+  return c;
+}
+
 TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
   const std::string seed_text = Env("LIFT_CHAOS_SEED");
   const unsigned seed = seed_text.empty() ? 20261220u : static_cast<unsigned>(std::stoul(seed_text));
@@ -417,6 +489,17 @@ TEST_F(TrainingE2e, RandomKillsOfAnyRoleAndTheRunStillAddsUp) {
   const auto rows = ReadMetricsCsv(csv);
   ASSERT_NO_FATAL_FAILURE(ExpectEveryStepOnce(rows, kIterations));
   EXPECT_GT(ExpectRowsBalance(rows), 0);
+  // What every actor incarnation built against what the last learner saw:
+  // a tail of at most two episodes' segments per stream (3 each).
+  const auto totals = lift::testing::ParseLearnerTotals(running["learner"]->LogText());
+  ASSERT_TRUE(totals.has_value()) << "no closing accounting line";
+  const StreamCheck streams = ExpectStreamsMatchLedgers(run_dir_ + "/metrics", *totals, /*tail_bound=*/6);
+  EXPECT_GT(streams.streams, 0);
+  std::fprintf(stderr,
+               "chaos (seed %u): %d streams checked against their ledgers, tails %llu in all (at most %llu), %d actor "
+               "incarnations the last learner never saw\n",
+               seed, streams.streams, static_cast<unsigned long long>(streams.tail_sum),
+               static_cast<unsigned long long>(streams.max_tail), streams.unseen_incarnations);
 }
 
 // Two processes of one role and id in one run (two actors started with one

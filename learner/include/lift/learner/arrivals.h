@@ -23,6 +23,7 @@
 #include <optional>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include "lift.h"
 #include "lift/common/counters.h"
@@ -46,13 +47,28 @@ class Arrivals {
   std::optional<Segment> AcceptTrajectory(const lift_msgs_Trajectory& t);
   std::optional<SegmentReward> AcceptReward(const lift_msgs_Reward& r);
 
+  // Every trajectory stream of the run seen so far: its first and last seq
+  // and how many distinct seqs arrived (refused ones included).
+  struct Stream {
+    uint32_t actor_id = 0;
+    uint32_t env_id = 0;
+    uint64_t incarnation = 0;
+    uint64_t first_seq = 0;
+    uint64_t last_seq = 0;
+    uint64_t received = 0;
+  };
+  std::vector<Stream> Streams() const;
+
  private:
   void TrackSequence(const lift_msgs_Trajectory& t);
 
   ArrivalLimits limits_;
   Counters* counters_;
-  // Last seq seen per stream (actor, env, incarnation).
-  std::map<std::tuple<uint32_t, uint32_t, uint64_t>, uint64_t> last_seq_;
+  struct Seen {
+    uint64_t first = 0, last = 0, received = 0;
+  };
+  // Per stream (actor, env, incarnation).
+  std::map<std::tuple<uint32_t, uint32_t, uint64_t>, Seen> streams_;
 };
 
 inline constexpr const char* kSeqGapCounter = "segments.seq_gap";
@@ -63,5 +79,11 @@ inline constexpr const char* kSeqBeforeFirstCounter = "segments.seq_before_first
 // passed on its sample, context >= 1 (Arrivals::AcceptTrajectory checks both).
 Segment SegmentFromWire(wire::Trajectory&& t);
 SegmentReward RewardFromWire(wire::Reward&& r);
+
+// The stream table as CSV (actor,env,incarnation,first_seq,last_seq,received;
+// incarnation in 16 hex digits): what lift-learner writes at exit to
+// <metrics>/learner-streams.csv, the other half of the actors' segment
+// ledgers (lift/actors/segment_ledger.h).
+std::string StreamsCsv(const std::vector<Arrivals::Stream>& streams);
 
 }  // namespace lift::learner

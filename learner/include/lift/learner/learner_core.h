@@ -60,6 +60,10 @@ policy::PolicyNet LoadPrior(const config::RunConfig& cfg);
 // Throws ConfigError with file:line for a bad learner section.
 void ValidateLearnerConfig(const config::RunConfig& cfg, const ConfigSource& source);
 
+// Where the learner writes its metrics: learner.metrics_dir, or
+// <run_dir>/metrics.
+std::string LearnerMetricsDir(const config::RunConfig& cfg);
+
 struct LearnerOptions {
   bool resume = false;  // continue from the latest checkpoint (if any)
 };
