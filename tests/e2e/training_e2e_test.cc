@@ -182,7 +182,11 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   ASSERT_TRUE(learner->Stop(SIGKILL, std::chrono::seconds(10)));
   const long resumed_from = LatestCheckpointVersion(checkpoints);
   ASSERT_GE(resumed_from, 2);
-  const size_t rows_before = ReadMetricsCsv(csv).size();
+  // The first learner may have logged an iteration it did not checkpoint;
+  // the resumed one drops such rows and re-does the iterations, so the CSV
+  // ends with one row per iteration: the checkpoint's, then two more.
+  const size_t rows_before = static_cast<size_t>(resumed_from);
+  ASSERT_GE(ReadMetricsCsv(csv).size(), rows_before);
   auto learner2 = Start("learner2", "lift-learner",
                         {"--resume", "--set", "learner.iterations=" + std::to_string(resumed_from + 2)});
   all[2] = learner2.get();
@@ -199,7 +203,7 @@ TEST_F(TrainingE2e, FiveProcessesTrainAndTheLearnerResumes) {
   }
 
   const auto rows = ReadMetricsCsv(csv);
-  ASSERT_GE(rows.size(), rows_before + 2);
+  ASSERT_EQ(rows.size(), rows_before + 2);
   // Versions: strictly increasing within each learner process, and the
   // resumed one continues from its checkpoint's version.
   for (size_t i = 1; i < rows_before; ++i) {
