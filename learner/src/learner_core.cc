@@ -692,6 +692,8 @@ std::map<std::string, double> LearnerCore::Impl::IterationMetrics(const Built& b
   m["ppo/kl_old"] = stats.kl_old;
   m["ppo/kl_prior"] = stats.kl_prior;
   m["ppo/clip_fraction"] = stats.clip_fraction;
+  m["ppo/behaviour_weight"] = stats.behaviour_weight;
+  m["ppo/behaviour_weight_truncated"] = stats.behaviour_weight_truncated;
   m["ppo/entropy"] = stats.entropy;
   m["ppo/kl_coefficient"] = stats.kl_coefficient;
   m["ppo/explained_variance"] = stats.explained_variance;

@@ -303,7 +303,8 @@ std::string PriorFingerprint(const lift::config::RunConfig& cfg) {
   return lift::ConfigFingerprint(
       defining, {"actor.bridge", "reward.model", "reward.mineclip", "reward.training.prior_episodes",
                  "reward.training.prior_max_episode_steps", "learner.prepare_ahead", "learner.sync_rounds_ahead",
-                 "actor.niceness", "reward.server.niceness"});
+                 "actor.niceness", "reward.server.niceness", "learner.ppo.behaviour_weight_clip",
+                 "reward.training.positive_frames"});
 }
 
 }  // namespace lift::policy

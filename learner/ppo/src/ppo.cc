@@ -49,6 +49,10 @@ Status ValidatePpoConfig(const lift::config::PpoConfig& c) {
   if (!(c.entropy_coefficient() >= 0)) return bad("entropy_coefficient", "must be >= 0");
   if (!(c.max_grad_norm() >= 0)) return bad("max_grad_norm", "must be >= 0");
   if (c.segment() < 1) return bad("segment", "must be >= 1");
+  if (!(c.behaviour_weight_clip() >= 0)) return bad("behaviour_weight_clip", "must be >= 0");
+  if (c.behaviour_weight_clip() > 0 && !c.recompute_old_policy()) {
+    return bad("behaviour_weight_clip", "needs recompute_old_policy (it weights by pi_start / pi_behaviour)");
+  }
   return Status::Ok();
 }
 
@@ -65,6 +69,7 @@ struct PpoTrainer::Prepared {
   std::vector<torch::Tensor> instruction;                      // [D]
   std::vector<torch::Tensor> actions;                          // int64 [L]
   std::vector<torch::Tensor> old_log_prob, advantage, target;  // [L]
+  std::vector<torch::Tensor> behaviour_weight;                 // [L], behaviour_weight_clip > 0 only
   std::vector<std::vector<torch::Tensor>> prior_log_probs;     // per head [L,n]
   std::vector<Segment> segments;
   int64_t steps = 0;
@@ -76,6 +81,7 @@ struct PpoTrainer::Minibatch {
   torch::Tensor valid;     // bool [B,T]
   torch::Tensor mask;      // float [B,T]: loss steps
   torch::Tensor instruction, actions, old_log_prob, advantage, target;
+  torch::Tensor behaviour_weight;  // [B,T], behaviour_weight_clip > 0 only
   std::vector<torch::Tensor> prior_log_probs;
   int64_t samples = 0;
 };
@@ -192,6 +198,8 @@ std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Epis
   torch::NoGradGuard no_grad;
   const bool kl_on = !net_->no_prior();
   std::vector<std::vector<float>> values(episodes.size());
+  double weight_sum = 0;
+  int64_t truncated = 0;
   for (size_t i = 0; i < episodes.size(); ++i) {
     const Episode& e = episodes[i];
     const int64_t len = e.length();
@@ -212,11 +220,22 @@ std::unique_ptr<PpoTrainer::Prepared> PpoTrainer::Prepare(const std::vector<Epis
     if (cfg_.recompute_old_policy()) {
       p->old_log_prob.push_back(pre->old_log_prob);
       values[i] = pre->values;
+      if (cfg_.behaviour_weight_clip() > 0) {
+        auto w = (pre->old_log_prob - torch::tensor(e.behaviour_log_probs)).exp();
+        truncated += w.gt(cfg_.behaviour_weight_clip()).sum().item<int64_t>();
+        w = w.clamp_max(cfg_.behaviour_weight_clip());
+        weight_sum += w.sum().item<double>();
+        p->behaviour_weight.push_back(w);
+      }
     } else {
       p->old_log_prob.push_back(torch::tensor(e.behaviour_log_probs));
       values[i] = e.values;
     }
     p->steps += len;
+  }
+  if (!p->behaviour_weight.empty()) {
+    stats->behaviour_weight = weight_sum / double(p->steps);
+    stats->behaviour_weight_truncated = double(truncated) / double(p->steps);
   }
   // GAE per episode, then advantages normalised over the whole iteration
   // (minibatches are contiguous segments, so per-minibatch statistics would
@@ -274,6 +293,8 @@ PpoTrainer::Minibatch PpoTrainer::Build(const Prepared& p, const std::vector<int
   mb.old_log_prob = torch::zeros({b, t});
   mb.advantage = torch::zeros({b, t});
   mb.target = torch::zeros({b, t});
+  const bool weighted = !p.behaviour_weight.empty();
+  if (weighted) mb.behaviour_weight = torch::zeros({b, t});
   const bool kl_on = !p.prior_log_probs.empty();
   if (kl_on) {
     for (auto& lp : p.prior_log_probs[0]) mb.prior_log_probs.push_back(torch::zeros({b, t, lp.size(1)}));
@@ -294,6 +315,9 @@ PpoTrainer::Minibatch PpoTrainer::Build(const Prepared& p, const std::vector<int
     mb.old_log_prob[r].slice(0, o, t).copy_(p.old_log_prob[s.episode].slice(0, s.first, s.end));
     mb.advantage[r].slice(0, o, t).copy_(p.advantage[s.episode].slice(0, s.first, s.end));
     mb.target[r].slice(0, o, t).copy_(p.target[s.episode].slice(0, s.first, s.end));
+    if (weighted) {
+      mb.behaviour_weight[r].slice(0, o, t).copy_(p.behaviour_weight[s.episode].slice(0, s.first, s.end));
+    }
     if (kl_on) {
       for (size_t k = 0; k < mb.prior_log_probs.size(); ++k) {
         mb.prior_log_probs[k][r].slice(0, o, t).copy_(p.prior_log_probs[s.episode][k].slice(0, s.first, s.end));
@@ -371,7 +395,9 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes, const std::
       }
       auto s1 = ratio * mb.advantage;
       auto s2 = ratio.clamp(1 - clip, 1 + clip) * mb.advantage;
-      auto pg = -(torch::min(s1, s2) * mb.mask).sum() / n;
+      auto surrogate = torch::min(s1, s2);
+      if (mb.behaviour_weight.defined()) surrogate = surrogate * mb.behaviour_weight;
+      auto pg = -(surrogate * mb.mask).sum() / n;
       auto vl = ((out.value - mb.target).pow(2) * mb.mask).sum() / n;
       auto ent = (lift::policy::Entropy(out) * mb.mask).sum() / n;
       auto loss = pg + cfg_.value_loss_scale() * vl - cfg_.entropy_coefficient() * ent;

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <random>
 
@@ -321,6 +322,52 @@ TEST(Ppo, PreparedAheadGivesTheSameUpdateBitForBit) {
     bad.actions.pop_back();
     EXPECT_THROW(tb.PrepareEpisode(bad), std::invalid_argument);
   }
+}
+
+// ppo.behaviour_weight_clip: on episodes the policy itself acted the weights
+// are 1 (the update is the unweighted one); on episodes of an older version
+// they differ from 1 and the truncation caps them.
+TEST(Ppo, BehaviourWeightsCorrectEpisodesOfAnOlderVersion) {
+  lift::config::PpoConfig base;
+  base.set_learning_rate(3e-3);
+  base.set_minibatch(20);
+  base.set_segment(10);
+  base.set_target_kl(10);
+  base.set_recompute_old_policy(true);
+  lift::config::PpoConfig weighted = base;
+  weighted.set_behaviour_weight_clip(2.0);
+  lift::policy::PolicyNet a(Tiny()), b(Tiny());
+  ASSERT_TRUE(b->LoadTrainable(a->TrainableNamed()).ok());
+  PpoTrainer plain(a, base), corrected(b, weighted);
+
+  const auto fresh = Collect(a, 3, 20, 31);
+  const UpdateStats p1 = plain.Update(fresh), c1 = corrected.Update(fresh);
+  EXPECT_NEAR(c1.behaviour_weight, 1.0, 1e-4);
+  EXPECT_EQ(c1.behaviour_weight_truncated, 0.0);
+  EXPECT_EQ(p1.behaviour_weight, 1.0);
+  EXPECT_NEAR(c1.policy_loss, p1.policy_loss, 1e-4);
+  EXPECT_EQ(c1.minibatches, p1.minibatches);
+
+  // Acted before both trainers' first update: one version old.
+  lift::policy::PolicyNet old_net(Tiny());
+  const auto stale = Collect(old_net, 3, 20, 32);
+  lift::config::PpoConfig capped = weighted;
+  capped.set_behaviour_weight_clip(1.0);
+  lift::policy::PolicyNet d(Tiny());
+  ASSERT_TRUE(d->LoadTrainable(b->TrainableNamed()).ok());
+  PpoTrainer capped_trainer(d, capped);
+  const UpdateStats c2 = corrected.Update(stale), d2 = capped_trainer.Update(stale);
+  EXPECT_GT(std::abs(c2.behaviour_weight - 1.0), 1e-3) << "weights of another policy's episodes";
+  EXPECT_GT(d2.behaviour_weight_truncated, 0.0);
+  EXPECT_LE(d2.behaviour_weight, 1.0);
+  EXPECT_TRUE(std::isfinite(c2.policy_loss));
+
+  lift::config::PpoConfig bad = weighted;
+  bad.set_recompute_old_policy(false);
+  EXPECT_FALSE(ValidatePpoConfig(bad).ok()) << "weights need the recomputed old policy";
+  bad = weighted;
+  bad.set_behaviour_weight_clip(-1);
+  EXPECT_FALSE(ValidatePpoConfig(bad).ok());
 }
 
 TEST(Ppo, NoPriorTrainsTheEncoderWithoutKl) {

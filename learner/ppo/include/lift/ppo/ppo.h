@@ -39,9 +39,14 @@ namespace lift::ppo {
 struct UpdateStats {
   double policy_loss = 0;  // mean over minibatches run
   double value_loss = 0;
-  double kl_old = 0;              // approx-KL to the behaviour policy, last minibatch run
-  double kl_prior = 0;            // mean joint KL(pi || prior) per step
-  double clip_fraction = 0;       // fraction of steps with |ratio - 1| > clip
+  double kl_old = 0;         // approx-KL to the behaviour policy, last minibatch run
+  double kl_prior = 0;       // mean joint KL(pi || prior) per step
+  double clip_fraction = 0;  // fraction of steps with |ratio - 1| > clip
+  // ppo.behaviour_weight_clip > 0: mean per-step weight pi_start/pi_behaviour
+  // (truncated) over the batch, and the fraction of steps truncated; 1 and 0
+  // without the correction.
+  double behaviour_weight = 1;
+  double behaviour_weight_truncated = 0;
   double entropy = 0;             // mean joint entropy per step
   double kl_coefficient = 0;      // the coefficient used in this update
   double explained_variance = 0;  // of the value targets, before the update
