@@ -34,21 +34,20 @@ Setup CrossTask(Setup setup) {
   return setup;
 }
 
-void LabelEpisode(const EpisodeData& e, int episode_index, int window, std::vector<Clip>* clips) {
+void LabelEpisode(const EpisodeData& e, int episode_index, int positive_frames, std::vector<Clip>* clips) {
   std::vector<std::pair<int, int>> captioned;  // (step, class)
   for (const auto& ev : e.events) {
     const int c = EventCaption(ev);
     if (c != kNoCaption) captioned.emplace_back(ev.step, c);
   }
   const int first = captioned.empty() ? 1 << 30 : captioned.front().first;
-  (void)window;
   for (int end = 0; end < e.num_frames; ++end) {
     // frames[end] is the frame after step `end`: event at step s shows first
     // in frames[s].
     int label = kNoCaption;
     bool after_event = false;
     for (const auto& [s, c] : captioned) {
-      if (end >= s && end < s + kPositiveFrames) label = c;
+      if (end >= s && end < s + positive_frames) label = c;
       if (end >= s) after_event = true;
     }
     Clip clip;
@@ -179,7 +178,7 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
   RunOnThreads(o.threads, [&](int) { worker(); });
   if (o.prior_episodes > 0) AppendPriorRollouts(o, setups, &data);
   for (size_t i = 0; i < data.episodes.size(); ++i) {
-    LabelEpisode(data.episodes[i], static_cast<int>(i), o.window, &data.clips);
+    LabelEpisode(data.episodes[i], static_cast<int>(i), o.positive_frames, &data.clips);
   }
   data.positives_by_class.assign(kNumCaptionClasses, {});
   for (size_t i = 0; i < data.clips.size(); ++i) {

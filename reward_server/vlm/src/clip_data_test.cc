@@ -42,7 +42,7 @@ TEST(ClipData, LabelsFollowTheEventLog) {
   e.num_frames = 30;
   e.events = {{10, "hit", "diamond_sword", "cow"}, {20, "kill", "diamond_sword", "cow"}};
   std::vector<Clip> clips;
-  LabelEpisode(e, 0, 16, &clips);
+  LabelEpisode(e, 0, kPositiveFrames, &clips);
   std::map<int, int> label;
   for (const auto& c : clips) label[c.end_frame] = c.label;
   EXPECT_EQ(label.at(19), kNoCaption);       // before the kill shows
@@ -50,6 +50,13 @@ TEST(ClipData, LabelsFollowTheEventLog) {
   EXPECT_EQ(label.at(20 + kPositiveFrames - 1), kCaptionKillCow);
   EXPECT_EQ(label.count(20 + kPositiveFrames), 0u);  // ambiguous: skipped
   EXPECT_EQ(label.at(10), kNoCaption);               // a hit is not a kill
+  // reward.training.positive_frames: every window that holds the event frame.
+  clips.clear();
+  LabelEpisode(e, 0, 10, &clips);
+  label.clear();
+  for (const auto& c : clips) label[c.end_frame] = c.label;
+  EXPECT_EQ(label.at(29), kCaptionKillCow);
+  EXPECT_EQ(label.at(19), kNoCaption);
 }
 
 TEST(ClipData, PriorRolloutsAreLabelledByTheirEventsWithHardNegatives) {
@@ -59,7 +66,7 @@ TEST(ClipData, PriorRolloutsAreLabelledByTheirEventsWithHardNegatives) {
   e.num_frames = 40;
   e.events = {{25, "collect", "hand", "log"}};
   std::vector<Clip> clips;
-  LabelEpisode(e, 0, 16, &clips);
+  LabelEpisode(e, 0, kPositiveFrames, &clips);
   int positives = 0;
   for (const auto& c : clips) {
     if (c.end_frame < 25) {
@@ -74,7 +81,7 @@ TEST(ClipData, PriorRolloutsAreLabelledByTheirEventsWithHardNegatives) {
   // The same episode from scripted play: its negatives are not hard.
   e.prior = false;
   clips.clear();
-  LabelEpisode(e, 0, 16, &clips);
+  LabelEpisode(e, 0, kPositiveFrames, &clips);
   for (const auto& c : clips) EXPECT_FALSE(c.hard) << c.end_frame;
 }
 

@@ -57,6 +57,11 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   d.height = static_cast<int>(arch.frame_height());
   d.width = static_cast<int>(arch.frame_width());
   d.window = window;
+  d.positive_frames = static_cast<int>(tc.positive_frames());
+  if (d.positive_frames < 1 || d.positive_frames > window) {
+    throw std::invalid_argument("reward.training.positive_frames must be in 1..reward.window (" +
+                                std::to_string(window) + ")");
+  }
   d.seed = tc.seed();
   d.prior_episodes = static_cast<int>(tc.prior_episodes());
   d.prior_max_steps = static_cast<int>(tc.prior_max_episode_steps());
@@ -204,11 +209,14 @@ std::string VlmFingerprint(const config::RunConfig& cfg) {
   // choose another model, not TinyClip's weights; training.prior_* came
   // later too: left out (with no prior rollouts) so the shipped files' keys
   // hold (tests/models checks them); so did server.niceness.
+  // training.positive_frames came later too: left out at its default.
+  std::vector<std::string> later = {"model", "mineclip", "server.niceness"};
+  if (cfg.reward().training().positive_frames() == kPositiveFrames) later.push_back("training.positive_frames");
   if (cfg.reward().training().prior_episodes() == 0) {
-    return ConfigFingerprint(defining, {"model", "mineclip", "training.prior_episodes",
-                                        "training.prior_max_episode_steps", "server.niceness"});
+    later.insert(later.end(), {"training.prior_episodes", "training.prior_max_episode_steps"});
+    return ConfigFingerprint(defining, later);
   }
-  const std::string own = ConfigFingerprint(defining, {"model", "mineclip", "server.niceness"});
+  const std::string own = ConfigFingerprint(defining, later);
   return HashHex(Hash64(own + "/prior-" + lift::policy::PriorFingerprint(cfg)));
 }
 

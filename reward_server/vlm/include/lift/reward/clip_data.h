@@ -5,7 +5,7 @@
 // same scene (milk vs kill a cow, shear vs kill a sheep, spider vs zombie,
 // ...). A clip is the H-frame window ending at frame e (frames clamped at 0,
 // as in Trajectory). Labels come from the event log (captions.h): windows
-// ending 0..kPositiveFrames-1 frames after a captioned event are positives of
+// ending 0..positive_frames-1 frames after a captioned event are positives of
 // its class; windows before any captioned event are negatives (hard when
 // from a near-miss, a cross-task demo, or a demo's approach); windows after
 // an event but outside its positive range are ambiguous and skipped.
@@ -28,6 +28,8 @@
 
 namespace lift::reward {
 
+// Windows after an event trained as its positives, unless configured
+// (reward.training.positive_frames).
 inline constexpr int kPositiveFrames = 7;
 
 struct EpisodeData {
@@ -65,6 +67,7 @@ struct DataOptions {
   int height = 64;
   int width = 64;
   int window = 16;
+  int positive_frames = kPositiveFrames;
   uint64_t seed = 7;
   // Rollouts of the behaviour prior per (setup, world seed), each to the
   // time limit prior_max_steps; prior_path is its policy blob (required when
@@ -93,8 +96,9 @@ lift::world::Setup CrossTask(lift::world::Setup setup);
 // Runs the episodes (threads in parallel, deterministic for a seed) and
 // labels every window.
 ClipDataset BuildClipDataset(const DataOptions& options);
-// Labels the windows of one episode (appends to clips).
-void LabelEpisode(const EpisodeData& e, int episode_index, int window, std::vector<Clip>* clips);
+// Labels the windows of one episode (appends to clips): the windows ending
+// 0..positive_frames-1 frames after an event are its positives.
+void LabelEpisode(const EpisodeData& e, int episode_index, int positive_frames, std::vector<Clip>* clips);
 
 // uint8 [clips.size() * positions.size(), h, w, 3]: for each clip, the frames
 // at the given window positions (0..H-1, H-1 = the window's last frame).
