@@ -261,5 +261,37 @@ TEST(Render, LogBreakingShowsCracks) {
   EXPECT_GE(cracks, 3);
 }
 
+// The exact pixels are part of the interface: the models in deploy/models/
+// were trained on them. Random play through every setup at both frame sizes
+// (HUD on and off) hashes to a pinned value; a renderer change that moves a
+// single pixel fails here. Update the hash only for an intended visual change.
+TEST(Render, FramesArePinned) {
+  struct Case {
+    int h, w;
+    bool hud;
+    int steps;
+  };
+  uint64_t hash = 1469598103934665603ULL;  // FNV-1a
+  uint64_t rng = 12345;
+  for (const Case& c : {Case{64, 64, true, 150}, Case{64, 64, false, 30}, Case{160, 256, true, 30}}) {
+    WorldOptions o;
+    o.height = c.h;
+    o.width = c.w;
+    o.render_hud = c.hud;
+    World world(o);
+    std::vector<uint8_t> frame(static_cast<size_t>(c.h) * c.w * 3);
+    for (world::Setup setup : AllSetups()) {
+      world.Reset(setup, TrainingWorldSeeds(1, setup)[0], 7);
+      for (int i = 0; i < c.steps && !world.done(); ++i) {
+        rng = rng * 6364136223846793005ULL + 1442695040888963407ULL;
+        ASSERT_TRUE(world.Step(static_cast<uint16_t>((rng >> 33) % NumActions())).ok());
+        world.Render(frame.data());
+        for (uint8_t b : frame) hash = (hash ^ b) * 1099511628211ULL;
+      }
+    }
+  }
+  EXPECT_EQ(hash, 0xac839499b217933bULL) << std::hex << hash;
+}
+
 }  // namespace
 }  // namespace lift::world
