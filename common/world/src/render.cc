@@ -499,7 +499,7 @@ void BuildSprites(const Frame& f, SpriteInst* out, int* n, int only_entity = -1)
   *n = count;
 }
 
-void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sprites, const uint32_t* sky) {
+void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sprites) {
   const WorldState& s = *f.s;
   ColumnMask m;
   m.Init(f.h);
@@ -622,25 +622,23 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
     }
   }
   while (next < nl) DrawSprite(f, m, col, sprites[list[next++]]);
-  // Sky in the free rows.
-  if (m.max_free >= 0) {
-    const bool night = SetupIsNight(s.setup);
-    const int ab = night ? static_cast<int>((s.agent.yaw_deg + std::atan(sx) / kDegToRad) * 3.0f + 10000.0f) : 0;
+  // Stars in the free rows (the sky colour is already there, see RenderWorld);
+  // elev falls with the row, so the first row at or below 0.08 ends the scan.
+  if (m.max_free >= 0 && SetupIsNight(s.setup)) {
+    const int ab = static_cast<int>((s.agent.yaw_deg + std::atan(sx) / kDegToRad) * 3.0f + 10000.0f);
     for (int w = 0; w <= (m.max_free >> 6); ++w) {
       uint64_t free = ~m.bits[w];
       while (free) {
         const int r = w * 64 + __builtin_ctzll(free);
         free &= free - 1;
-        uint32_t c = sky[r];
-        if (night) {
-          const float elev = (f.horizon - r - 0.5f) / f.fy;
-          const int eb = static_cast<int>(elev * 40.0f + 1000.0f);
-          if (elev > 0.08f && Hash3(ab, eb, 5, 991u) % 211u == 0) c = 0xD2D2E6u;
-        }
+        const float elev = (f.horizon - r - 0.5f) / f.fy;
+        if (elev <= 0.08f) return;
+        const int eb = static_cast<int>(elev * 40.0f + 1000.0f);
+        if (Hash3(ab, eb, 5, 991u) % 211u != 0) continue;
         uint8_t* p = f.rgb + (static_cast<size_t>(r) * f.w + col) * 3;
-        p[0] = static_cast<uint8_t>(c >> 16);
-        p[1] = static_cast<uint8_t>(c >> 8);
-        p[2] = static_cast<uint8_t>(c);
+        p[0] = 0xD2;
+        p[1] = 0xD2;
+        p[2] = 0xE6;
       }
     }
   }
@@ -796,16 +794,26 @@ void RenderWorld(const WorldState& s, uint8_t* rgb) {
   Frame f = MakeFrame(s, rgb);
   const AgentState& ag = s.agent;
   const bool night = SetupIsNight(s.setup);
-  uint32_t sky[256];
   for (int r = 0; r < f.h; ++r) {
     Color c;
     SkyColor(night, (f.horizon - r - 0.5f) / f.fy, &c);
-    sky[r] = Pack(c);
+    // Sky first: the columns write each pixel they draw exactly once, over it.
+    const uint32_t packed = Pack(c);
+    uint8_t eight[24];  // 8 pixels, copied in fixed-size blocks
+    for (int i = 0; i < 24; i += 3) {
+      eight[i] = static_cast<uint8_t>(packed >> 16);
+      eight[i + 1] = static_cast<uint8_t>(packed >> 8);
+      eight[i + 2] = static_cast<uint8_t>(packed);
+    }
+    uint8_t* row = rgb + static_cast<size_t>(r) * f.w * 3;
+    int x = 0;
+    for (; x + 8 <= f.w; x += 8) std::memcpy(row + x * 3, eight, 24);
+    std::memcpy(row + x * 3, eight, (f.w - x) * 3);
   }
   SpriteInst sprites[kMaxSprites];
   int num_sprites = 0;
   BuildSprites(f, sprites, &num_sprites);
-  for (int col = 0; col < f.w; ++col) RenderColumn(f, col, sprites, num_sprites, sky);
+  for (int col = 0; col < f.w; ++col) RenderColumn(f, col, sprites, num_sprites);
 
   // Eye under water: blue tint.
   const Block eye_block = s.GetBlock(static_cast<int>(std::floor(f.ex)), static_cast<int>(std::floor(f.ey)),
