@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "sprites.h"
 #include "world_state.h"
@@ -52,9 +53,12 @@ struct Frame {
   Color fog;                 // fog colour (sky at the horizon)
   float view;
   float fog_start;
-  float fog_scale;  // fog levels per block beyond fog_start
+  float fog_scale;                 // fog levels per block beyond fog_start
+  float top_rise[kSizeY + 1];      // (ey - top) * fy per column top, +inf for 0
+  bool top_above_eye[kSizeY + 1];  // top > ey
   const uint32_t (*palette)[kNumFaceKinds][kTintLevels][kFogLevels];
   uint8_t* rgb;
+  size_t stride;  // bytes per row
   const WorldState* s;
 };
 
@@ -108,31 +112,36 @@ inline uint32_t Pack(const Color& c) {
   return (static_cast<uint32_t>(ToByte(c.r)) << 16) | (static_cast<uint32_t>(ToByte(c.g)) << 8) | ToByte(c.b);
 }
 
-// Fills the free rows of [ra, rb) with one packed 0xRRGGBB colour.
+// Fills the free rows of [ra, rb) with one packed 0xRRGGBB colour (pointers
+// in locals: the byte stores may alias anything reached through f or m).
 inline void FillSpan(const Frame& f, ColumnMask& m, int col, int ra, int rb, uint32_t packed) {
   if (ra < 0) ra = 0;
   if (rb > f.h) rb = f.h;
   if (ra >= rb) return;
   const uint8_t r = static_cast<uint8_t>(packed >> 16), g = static_cast<uint8_t>(packed >> 8),
                 b = static_cast<uint8_t>(packed);
+  uint8_t* const column = f.rgb + static_cast<size_t>(col) * 3;
+  const size_t stride = f.stride;
   bool wrote = false;
-  for (int w = ra >> 6; w <= (rb - 1) >> 6; ++w) {
+  const int last_word = (rb - 1) >> 6;
+  for (int w = ra >> 6; w <= last_word; ++w) {
     const int lo = std::max(ra - w * 64, 0), hi = std::min(rb - w * 64, 64);
     const uint64_t range = (hi >= 64 ? ~0ULL : ((1ULL << hi) - 1)) & (~0ULL << lo);
     uint64_t free = range & ~m.bits[w];
     if (free == 0) continue;
     m.bits[w] |= range;
     wrote = true;
+    uint8_t* const word_rows = column + static_cast<size_t>(w) * 64 * stride;
     while (free) {
-      const int row = w * 64 + __builtin_ctzll(free);
+      uint8_t* p = word_rows + static_cast<size_t>(__builtin_ctzll(free)) * stride;
       free &= free - 1;
-      uint8_t* p = f.rgb + (static_cast<size_t>(row) * f.w + col) * 3;
       p[0] = r;
       p[1] = g;
       p[2] = b;
     }
   }
-  if (wrote) m.UpdateMaxFree();
+  // Rows only fill up: the largest free row moves only when it was covered.
+  if (wrote && m.max_free >= ra && m.max_free < rb) m.UpdateMaxFree();
 }
 
 inline bool AnyFree(const ColumnMask& m, int ra, int rb) {
@@ -499,20 +508,86 @@ void BuildSprites(const Frame& f, SpriteInst* out, int* n, int only_entity = -1)
   *n = count;
 }
 
+// One screen column's ray: its occlusion mask and the sprites it crosses,
+// front to back.
+struct ColumnRay {
+  ColumnMask m;
+  int col;
+  float dirx, dirz;
+  const SpriteInst* sprites;
+  int list[kMaxSprites];
+  int num_listed;
+  int next;
+  float next_depth;
+
+  void DrawSpritesBefore(const Frame& f, float t) {
+    while (next_depth < t) {
+      DrawSprite(f, m, col, sprites[list[next++]]);
+      next_depth = next < num_listed ? sprites[list[next]].depth : 1e30f;
+    }
+  }
+};
+
+// A visible block column between depths t0 and t1: front faces, the sprites
+// in the cell, plants, then top and bottom faces. Out of line, so that the
+// march over the (mostly hidden) cells keeps its state in registers.
+__attribute__((noinline)) void DrawCell(const Frame& f, ColumnRay& ray, int ix, int iz, float t0, float t1,
+                                        float inv_t0, float inv_t1, bool side_x) {
+  const WorldState& s = *f.s;
+  ColumnMask& m = ray.m;
+  const int col = ray.col;
+  const size_t ci = static_cast<size_t>(ix) * kSizeZ + iz;
+  const Column& c = s.columns[ci];
+  const float tc0 = t0 > 0.02f ? t0 : 0.02f;
+  const int fog = FogLevel(f, tc0);
+  const uint8_t* voxels = &s.blocks[ci * kSizeY];
+  if (t0 > 0.0f) {
+    const float hit = side_x ? f.ez + ray.dirz * t0 : f.ex + ray.dirx * t0;
+    for (int r = c.num_segments - 1; r >= 0; --r) {
+      DrawFront(f, m, col, ix, iz, c.segments[r], voxels, tc0, inv_t0, side_x, hit, fog);
+    }
+  }
+  ray.DrawSpritesBefore(f, t1);
+  for (int r = 0; r < c.num_plants; ++r) {
+    DrawPlant(f, m, col, ix, iz, c.plants[r], 0.5f * (t0 + t1), ray.dirx, ray.dirz);
+  }
+  for (int r = c.num_segments - 1; r >= 0; --r) {
+    const Run& seg = c.segments[r];
+    if (f.ey > seg.y1) {
+      const float d = (f.ey - seg.y1) * f.fy;
+      const int ra = RowStart(f.horizon + d * inv_t1), rb = RowStart(f.horizon + d * inv_t0);
+      if (ra < rb && ra <= m.max_free) {
+        const Block b = static_cast<Block>(voxels[seg.y1 - 1]);
+        FillSpan(f, m, col, ra, rb, TerrainColor(f, b, kFaceTop, TintLevel(ix, seg.y1 - 1, iz), fog));
+      }
+    } else if (f.ey < seg.y0) {
+      const float d = (f.ey - seg.y0) * f.fy;
+      const int ra = RowStart(f.horizon + d * inv_t0), rb = RowStart(f.horizon + d * inv_t1);
+      if (AnyFree(m, ra, rb)) {
+        const Block b = static_cast<Block>(voxels[seg.y0]);
+        FillSpan(f, m, col, ra, rb, TerrainColor(f, b, kFaceBottom, TintLevel(ix, seg.y0, iz), fog));
+      }
+    }
+  }
+}
+
 void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sprites) {
   const WorldState& s = *f.s;
-  ColumnMask m;
+  ColumnRay ray;
+  ColumnMask& m = ray.m;
   m.Init(f.h);
+  ray.col = col;
   const float sx = (col + 0.5f - f.w * 0.5f) / f.fx;
   const float dirx = f.dfx + f.drx * sx, dirz = f.dfz + f.drz * sx;
-  // Sprites covering this column, front to back.
-  int list[kMaxSprites];
-  int nl = 0;
+  ray.dirx = dirx;
+  ray.dirz = dirz;
+  ray.sprites = sprites;
+  ray.num_listed = 0;
   for (int i = 0; i < num_sprites; ++i) {
-    if (col >= sprites[i].c0 && col <= sprites[i].c1) list[nl++] = i;
+    if (col >= sprites[i].c0 && col <= sprites[i].c1) ray.list[ray.num_listed++] = i;
   }
-  int next = 0;
-  float next_depth = nl > 0 ? sprites[list[0]].depth : 1e30f;
+  ray.next = 0;
+  ray.next_depth = ray.num_listed > 0 ? sprites[ray.list[0]].depth : 1e30f;
 
   int ix = static_cast<int>(std::floor(f.ex)), iz = static_cast<int>(std::floor(f.ez));
   const int stx = dirx > 0 ? 1 : -1, stz = dirz > 0 ? 1 : -1;
@@ -528,6 +603,9 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
   // Rows above the eye level of the highest block anywhere (scaled by 1/t).
   const float max_rise = (static_cast<float>(s.max_top) - f.ey) * f.fy;
   const uint8_t* tops = s.tops.data();
+  const float horizon = f.horizon, view = f.view;
+  // The lowest free row relative to the horizon; changes only when drawing.
+  float free_below = static_cast<float>(m.max_free) + 0.5f - horizon;
   int check = 0;
   for (;;) {
     const float t1 = tmx < tmz ? tmx : tmz;
@@ -535,79 +613,38 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
     const bool inside = static_cast<unsigned>(ix) < static_cast<unsigned>(kSizeX) &&
                         static_cast<unsigned>(iz) < static_cast<unsigned>(kSizeZ);
     if (inside) {
-      const size_t ci = static_cast<size_t>(ix) * kSizeZ + iz;
-      const float top = tops[ci];
+      const int top = tops[static_cast<size_t>(ix) * kSizeZ + iz];
       // Visible iff the highest screen row of the column, horizon + (ey -
       // top) * fy / t (t = t0 above the eye, t1 below), is at most the
-      // lowest free row: division-free form.
-      const float rise = (f.ey - top) * f.fy;
-      const bool visible =
-          top > 0 && rise <= (static_cast<float>(m.max_free) + 0.5f - f.horizon) * (top > f.ey ? t0 : t1);
-      if (visible) {
+      // lowest free row: division-free form (rise is +inf for empty columns).
+      if (f.top_rise[top] <= free_below * (f.top_above_eye[top] ? t0 : t1)) {
         inv_t1 = 1.0f / t1;
         if (inv_t0 < 0) inv_t0 = 1.0f / t0;
-        const Column& c = s.columns[ci];
-        const float tc0 = t0 > 0.02f ? t0 : 0.02f;
-        const int fog = FogLevel(f, tc0);
-        const uint8_t* voxels = &s.blocks[ci * kSizeY];
-        if (t0 > 0.0f) {
-          const float hit = side_x ? f.ez + dirz * t0 : f.ex + dirx * t0;
-          for (int r = c.num_segments - 1; r >= 0; --r) {
-            DrawFront(f, m, col, ix, iz, c.segments[r], voxels, tc0, inv_t0, side_x, hit, fog);
-          }
-        }
-        while (next_depth < t1) {
-          DrawSprite(f, m, col, sprites[list[next++]]);
-          next_depth = next < nl ? sprites[list[next]].depth : 1e30f;
-        }
-        for (int r = 0; r < c.num_plants; ++r) {
-          DrawPlant(f, m, col, ix, iz, c.plants[r], 0.5f * (t0 + t1), dirx, dirz);
-        }
-        for (int r = c.num_segments - 1; r >= 0; --r) {
-          const Run& seg = c.segments[r];
-          if (f.ey > seg.y1) {
-            const float d = (f.ey - seg.y1) * f.fy;
-            const int ra = RowStart(f.horizon + d * inv_t1), rb = RowStart(f.horizon + d * inv_t0);
-            if (ra < rb && ra <= m.max_free) {
-              const Block b = static_cast<Block>(voxels[seg.y1 - 1]);
-              FillSpan(f, m, col, ra, rb, TerrainColor(f, b, kFaceTop, TintLevel(ix, seg.y1 - 1, iz), fog));
-            }
-          } else if (f.ey < seg.y0) {
-            const float d = (f.ey - seg.y0) * f.fy;
-            const int ra = RowStart(f.horizon + d * inv_t0), rb = RowStart(f.horizon + d * inv_t1);
-            if (AnyFree(m, ra, rb)) {
-              const Block b = static_cast<Block>(voxels[seg.y0]);
-              FillSpan(f, m, col, ra, rb, TerrainColor(f, b, kFaceBottom, TintLevel(ix, seg.y0, iz), fog));
-            }
-          }
-        }
-      } else {
-        while (next_depth < t1) {
-          DrawSprite(f, m, col, sprites[list[next++]]);
-          next_depth = next < nl ? sprites[list[next]].depth : 1e30f;
-        }
+        DrawCell(f, ray, ix, iz, t0, t1, inv_t0, inv_t1, side_x);
+        free_below = static_cast<float>(m.max_free) + 0.5f - horizon;
+      } else if (ray.next_depth < t1) {
+        ray.DrawSpritesBefore(f, t1);
+        free_below = static_cast<float>(m.max_free) + 0.5f - horizon;
       }
     } else {
       inv_t1 = 1.0f / t1;
       if (inv_t0 < 0) inv_t0 = 1.0f / t0;
-      while (next_depth < t1) {
-        DrawSprite(f, m, col, sprites[list[next++]]);
-        next_depth = next < nl ? sprites[list[next]].depth : 1e30f;
-      }
+      ray.DrawSpritesBefore(f, t1);
       // Outside the world: an endless sea at kSeaLevel.
       if (f.ey > kSeaLevel) {
         const float d = (f.ey - kSeaLevel) * f.fy;
         const float tc0 = t0 > 0.02f ? t0 : 0.02f;
-        FillSpan(f, m, col, RowStart(f.horizon + d * inv_t1), RowStart(f.horizon + d * inv_t0),
+        FillSpan(f, m, col, RowStart(horizon + d * inv_t1), RowStart(horizon + d * inv_t0),
                  TerrainColor(f, Block::kWater, kFaceTop, 1, FogLevel(f, tc0)));
       }
+      free_below = static_cast<float>(m.max_free) + 0.5f - horizon;
     }
-    if (m.max_free < 0 || t1 > f.view) break;
+    if (m.max_free < 0 || t1 > view) break;
     // Nothing farther can reach a free row: beyond t1 every block projects
     // below horizon - max_rise / t1.
     if (++check == 4) {
       check = 0;
-      if ((f.horizon - static_cast<float>(m.max_free) - 0.5f) * t1 > max_rise) break;
+      if ((horizon - static_cast<float>(m.max_free) - 0.5f) * t1 > max_rise) break;
     }
     t0 = t1;
     inv_t0 = inv_t1;  // -1: computed on demand
@@ -621,7 +658,7 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
       side_x = false;
     }
   }
-  while (next < nl) DrawSprite(f, m, col, sprites[list[next++]]);
+  while (ray.next < ray.num_listed) DrawSprite(f, m, col, sprites[ray.list[ray.next++]]);
   // Stars in the free rows (the sky colour is already there, see RenderWorld);
   // elev falls with the row, so the first row at or below 0.08 ends the scan.
   if (m.max_free >= 0 && SetupIsNight(s.setup)) {
@@ -740,6 +777,7 @@ Frame MakeFrame(const WorldState& s, uint8_t* rgb) {
   f.h = s.options.height;
   f.w = s.options.width;
   f.rgb = rgb;
+  f.stride = static_cast<size_t>(f.w) * 3;
   f.fx = (f.w * 0.5f) / std::tan(kHFovDeg * 0.5f * kDegToRad);
   f.fy = (f.h * 0.5f) / std::tan(kVFovDeg * 0.5f * kDegToRad);
   const AgentState& ag = s.agent;
@@ -760,6 +798,10 @@ Frame MakeFrame(const WorldState& s, uint8_t* rgb) {
   f.fog_start = f.view * 0.5f;
   f.fog_scale = (kFogLevels - 1) / (f.view - f.fog_start);
   f.palette = Palette().c[night ? 1 : 0];
+  for (int top = 0; top <= kSizeY; ++top) {
+    f.top_rise[top] = top == 0 ? std::numeric_limits<float>::infinity() : (f.ey - static_cast<float>(top)) * f.fy;
+    f.top_above_eye[top] = static_cast<float>(top) > f.ey;
+  }
   return f;
 }
 
