@@ -691,15 +691,38 @@ void Blend(const Frame& f, int row, int col, const Color& c, float a) {
   p[2] = static_cast<uint8_t>(p[2] + (((cb - p[2]) * ai) >> 8));
 }
 
+// Blend over columns [c0, c1) of one row: the same arithmetic per pixel.
+void BlendSpan(const Frame& f, int row, int c0, int c1, const Color& c, float a) {
+  if (row < 0 || row >= f.h) return;
+  c0 = std::max(c0, 0);
+  c1 = std::min(c1, f.w);
+  const int ai = static_cast<int>(a * 256.0f);
+  const int cr = static_cast<int>(c.r), cg = static_cast<int>(c.g), cb = static_cast<int>(c.b);
+  uint8_t* p = f.rgb + (static_cast<size_t>(row) * f.w + c0) * 3;
+  for (int x = c0; x < c1; ++x, p += 3) {
+    p[0] = static_cast<uint8_t>(p[0] + (((cr - p[0]) * ai) >> 8));
+    p[1] = static_cast<uint8_t>(p[1] + (((cg - p[1]) * ai) >> 8));
+    p[2] = static_cast<uint8_t>(p[2] + (((cb - p[2]) * ai) >> 8));
+  }
+}
+
+// Opaque texels (Blend at alpha 1 is a plain store).
 void BlitIcon(const Frame& f, const Sprite& sp, int x0, int y0, int scale) {
   for (int y = 0; y < sp.h; ++y) {
     for (int x = 0; x < sp.w; ++x) {
       const uint32_t t = sp.At(x, y);
       if (t == 0) continue;
-      const Color c{static_cast<float>((t >> 16) & 255), static_cast<float>((t >> 8) & 255),
-                    static_cast<float>(t & 255)};
       for (int dy = 0; dy < scale; ++dy) {
-        for (int dx = 0; dx < scale; ++dx) Blend(f, y0 + y * scale + dy, x0 + x * scale + dx, c, 1.0f);
+        const int row = y0 + y * scale + dy;
+        if (row < 0 || row >= f.h) continue;
+        for (int dx = 0; dx < scale; ++dx) {
+          const int col = x0 + x * scale + dx;
+          if (col < 0 || col >= f.w) continue;
+          uint8_t* p = f.rgb + (static_cast<size_t>(row) * f.w + col) * 3;
+          p[0] = static_cast<uint8_t>(t >> 16);
+          p[1] = static_cast<uint8_t>(t >> 8);
+          p[2] = static_cast<uint8_t>(t);
+        }
       }
     }
   }
@@ -713,15 +736,17 @@ void DrawHud(const Frame& f) {
   const int bar_w = 9 * 7 * sc + sc;
   const int x0 = (f.w - bar_w) / 2, y0 = f.h - 8 * sc;
   const Color border{118, 118, 118}, sel{245, 245, 245}, inner{30, 30, 30};
+  const int bar_end = x0 + bar_w;
   for (int y = y0; y < f.h; ++y) {
-    for (int x = x0; x < x0 + bar_w; ++x) {
-      const int lx = (x - x0) % (7 * sc), ly = y - y0;
-      const bool edge = lx < sc || ly < sc || ly >= 7 * sc;
-      if (edge) {
-        Blend(f, y, x, border, 0.9f);
-      } else {
-        Blend(f, y, x, inner, 0.55f);
-      }
+    const int ly = y - y0;
+    if (ly < sc || ly >= 7 * sc) {
+      BlendSpan(f, y, x0, bar_end, border, 0.9f);
+      continue;
+    }
+    // Each slot: a border of sc columns, then the interior.
+    for (int xs = x0; xs < bar_end; xs += 7 * sc) {
+      BlendSpan(f, y, xs, std::min(xs + sc, bar_end), border, 0.9f);
+      BlendSpan(f, y, xs + sc, std::min(xs + 7 * sc, bar_end), inner, 0.55f);
     }
   }
   for (int i = 0; i < kHotbarSlots; ++i) {
