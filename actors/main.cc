@@ -4,6 +4,7 @@
 
 #include "lift/actors/actor.h"
 #include "lift/common/cli.h"
+#include "lift/common/compute_threads.h"
 #include "lift/common/logging.h"
 #include "lift/common/process.h"
 #include "lift/common/stop.h"
@@ -26,7 +27,7 @@ int main(int argc, char** argv) {
     const lift::Status nice = lift::SetNiceness(static_cast<int>(cfg.actor().niceness()));
     lift::InitLogging({"actor", flags.id, flags.log_level, ""});
     lift::LogNiceness(nice, "actor.niceness", static_cast<int>(cfg.actor().niceness()));
-    torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
+    lift::SetComputeThreads(static_cast<int>(cfg.torch_threads()));
     lift::InstallStopSignals();
     lift::actors::Actor actor(cfg, static_cast<uint32_t>(flags.id));
     actor.Run();

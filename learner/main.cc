@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
+#include "lift/common/compute_threads.h"
 #include "lift/common/logging.h"
 #include "lift/learner/bench_local.h"
 #include "lift/learner/learner.h"
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
     const lift::ConfigSource source = lift::LoadRunConfig(flags, &cfg);
     lift::learner::ValidateLearnerConfig(cfg, source);
     lift::InitLogging({"learner", flags.id, flags.log_level, ""});
-    torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
+    lift::SetComputeThreads(static_cast<int>(cfg.torch_threads()));
     lift::InstallStopSignals();
     if (bench->parsed()) {
       const auto r = lift::learner::RunBenchLocal(cfg, bench_options);

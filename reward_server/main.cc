@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
+#include "lift/common/compute_threads.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/process.h"
@@ -55,7 +56,7 @@ int main(int argc, char** argv) {
     lift::InitLogging({"reward", flags.id, flags.log_level, ""});
     lift::LogNiceness(nice, "reward.server.niceness", static_cast<int>(cfg.reward().server().niceness()));
     lift::reward::ValidateRewardModelConfig(cfg, source);
-    torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
+    lift::SetComputeThreads(static_cast<int>(cfg.torch_threads()));
     model_path = cfg.reward().model_path();
     if (model_path.empty()) {
       model_path = (std::filesystem::path(cfg.run_dir()).parent_path() / "models" / "vlm.pt").string();

@@ -14,6 +14,7 @@
 #include "lift/apt/intrinsic_reward.h"
 #include "lift/apt/vae.h"
 #include "lift/common/cli.h"
+#include "lift/common/compute_threads.h"
 #include "lift/common/files.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
@@ -98,7 +99,7 @@ int main(int argc, char** argv) {
     lift::config::RunConfig cfg;
     auto source = lift::LoadRunConfig(flags, &cfg);
     lift::apt::ValidateAptConfig(cfg, &source);
-    torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
+    lift::SetComputeThreads(static_cast<int>(cfg.torch_threads()));
     const auto& v = cfg.apt().vae();
     if (out.empty()) out = lift::apt::VaePath(cfg);
     lift::apt::RolloutOptions ro;

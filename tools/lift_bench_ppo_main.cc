@@ -8,6 +8,7 @@
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
+#include "lift/common/compute_threads.h"
 #include "lift/common/logging.h"
 #include "lift/policy/config_check.h"
 #include "lift/policy/policy.h"
@@ -83,7 +84,7 @@ int main(int argc, char** argv) {
     lift::policy::ThrowIfInvalid(lift::policy::ValidatePolicyConfig(cfg.learner().policy()), source, "learner.policy");
     lift::policy::ThrowIfInvalid(lift::ppo::ValidatePpoConfig(cfg.learner().ppo()), source, "learner.ppo");
     if (episodes < 1 || steps < 1 || repeats < 1) throw std::invalid_argument("counts must be >= 1");
-    torch::set_num_threads(int(cfg.torch_threads()));
+    lift::SetComputeThreads(int(cfg.torch_threads()));
     lift::policy::PolicyNet net(cfg.learner().policy());
     auto batch = MakeEpisodes(net, episodes, steps);
     auto ppo_cfg = cfg.learner().ppo();

@@ -18,6 +18,7 @@
 
 #include "lift/apt/intrinsic_reward.h"
 #include "lift/common/cli.h"
+#include "lift/common/compute_threads.h"
 #include "lift/common/files.h"
 #include "lift/common/logging.h"
 #include "lift/eval/calibrate.h"
@@ -132,7 +133,7 @@ int main(int argc, char** argv) {
     lift::config::RunConfig cfg;
     auto source = lift::LoadRunConfig(flags, &cfg);
     lift::eval::ValidateEvalConfig(cfg, &source);
-    torch::set_num_threads(static_cast<int>(cfg.torch_threads()));
+    lift::SetComputeThreads(static_cast<int>(cfg.torch_threads()));
     const auto& ec = cfg.eval();
     if (calibrate->parsed()) {
       if (cal.out_dir.empty()) cal.out_dir = (std::filesystem::path(cfg.run_dir()) / "calibration").string();

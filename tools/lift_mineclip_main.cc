@@ -14,6 +14,7 @@
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
+#include "lift/common/compute_threads.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/reward/mineclip.h"
@@ -75,7 +76,7 @@ int Bench(lift::reward::MineClip& m, int frames, int reps, bool sync_cuda) {
   const torch::Tensor feats = m.EncodeFrames(window).unsqueeze(0);
 
   std::printf("lift-mineclip bench: device %s, torch threads %d, frame batch %d frames, median [min, max] of %d\n",
-              m.device().str().c_str(), torch::get_num_threads(), frames, reps);
+              m.device().str().c_str(), lift::ComputeThreads(), frames, reps);
   auto line = [](const char* what, const Stats& st, int n_frames) {
     std::printf("  %-34s %8.4f s [%.4f, %.4f] wall, %8.4f s CPU", what, st.median, st.lo, st.hi, st.cpu);
     if (n_frames > 0)
@@ -144,7 +145,7 @@ int main(int argc, char** argv) {
     lift::config::RunConfig cfg;
     lift::LoadRunConfig(flags, &cfg);
     lift::InitLogging({"mineclip", flags.id, flags.log_level, ""});
-    torch::set_num_threads(threads > 0 ? threads : static_cast<int>(cfg.torch_threads()));
+    lift::SetComputeThreads(threads > 0 ? threads : static_cast<int>(cfg.torch_threads()));
     if (frames < 1 || reps < 1) throw std::invalid_argument("--frames and --reps must be >= 1");
 
     lift::reward::MineClipOptions o;

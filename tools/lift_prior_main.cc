@@ -12,6 +12,7 @@
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
+#include "lift/common/compute_threads.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/common/metrics.h"
@@ -134,8 +135,7 @@ int BenchAct(const lift::config::RunConfig& cfg, const std::string& model, const
   const auto& pc = net->config();
   std::mt19937 rng(1);
   std::printf("acting cost (policy hidden %u, layers %u, context %u, %ux%u, cnn_width %u, %d torch threads)\n",
-              pc.hidden(), pc.layers(), pc.context(), pc.height(), pc.width(), pc.cnn_width(),
-              torch::get_num_threads());
+              pc.hidden(), pc.layers(), pc.context(), pc.height(), pc.width(), pc.cnn_width(), lift::ComputeThreads());
   std::printf("%6s %12s %16s %20s\n", "envs", "ms/step", "ms/env-step", "cpu ms/env-step");
   for (int k : env_counts) {
     lift::policy::ActingPolicy acting(net, k);
@@ -210,7 +210,7 @@ int main(int argc, char** argv) {
       std::printf("%s\n", lift::policy::PriorFingerprint(cfg).c_str());
       return lift::kExitOk;
     }
-    torch::set_num_threads(int(cfg.torch_threads()));
+    lift::SetComputeThreads(int(cfg.torch_threads()));
     if (*train) return Train(cfg, out);
     if (*eval) {
       if (episodes <= 0) episodes = int(cfg.learner().prior().eval_episodes());

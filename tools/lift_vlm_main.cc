@@ -13,6 +13,7 @@
 #include <torch/torch.h>
 
 #include "lift/common/cli.h"
+#include "lift/common/compute_threads.h"
 #include "lift/common/hash.h"
 #include "lift/common/logging.h"
 #include "lift/reward/scoring.h"
@@ -55,7 +56,7 @@ int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batc
   };
   const double frame_once = run([&](const auto& b) { lift::reward::EncodeSegmentWindows(model, b, 512); });
   std::printf("lift-vlm bench: %d segments x %d steps (H=%d), batches of %d segments, torch threads %d, median of %d\n",
-              segments, steps, h, batch, torch::get_num_threads(), reps);
+              segments, steps, h, batch, lift::ComputeThreads(), reps);
   std::printf("  frame-once (batched encoder forward): %9.0f scored steps/s\n", frame_once);
   if (frame_once_only) return 0;
   const double naive = run([&](const auto& b) { lift::reward::EncodeSegmentWindowsNaive(model, b, 64); });
@@ -156,7 +157,7 @@ int main(int argc, char** argv) {
       return lift::kExitOk;
     }
     lift::InitLogging({"vlm", flags.id, flags.log_level, ""});
-    torch::set_num_threads(threads > 0 ? threads : static_cast<int>(cfg.torch_threads()));
+    lift::SetComputeThreads(threads > 0 ? threads : static_cast<int>(cfg.torch_threads()));
 
     if (*train) {
       lift::reward::TrainOptions o;

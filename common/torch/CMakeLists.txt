@@ -1,10 +1,11 @@
-# lift_common_torch: named libtorch tensors <-> bytes (tensor_blob.h).
+# lift_common_torch: named libtorch tensors <-> bytes (tensor_blob.h) and the
+# math libraries' threads as one setting (compute_threads.h).
 lift_add_library(NAME lift_common_torch TORCH
-  SOURCES src/tensor_blob.cc
+  SOURCES src/tensor_blob.cc src/compute_threads.cc
   DEPS lift::common lift::proto)
 
 lift_add_test(NAME lift_common_torch_tests TORCH
-  SOURCES src/tensor_blob_test.cc
+  SOURCES src/tensor_blob_test.cc src/compute_threads_test.cc
   DEPS lift::common_torch
   TIMEOUT 120)
 if(TARGET lift_common_torch_tests)

@@ -21,7 +21,8 @@ CONFIG="${1:-$ROOT/deploy/configs/default.textproto}"
 ITERS="${2:-4}"
 WORK="$(mktemp -d /tmp/lift_bench_e2e.XXXXXX)"
 RUN="bench$$"
-export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+# No OPENBLAS_NUM_THREADS here: the binaries set the BLAS threads with
+# torch_threads themselves (lift/common/compute_threads.h), as in a real run.
 sets=(--set "run_id=$RUN" --set "run_dir=$WORK/run" --set "reward.model_path=$WORK/vlm.pt"
       --set learner.random_prior=true --set "learner.iterations=$ITERS" --set learner.checkpoint_every=0)
 [ -z "${LIFT_BENCH_DOMAIN:-}" ] || sets+=(--set "dds.domain=$LIFT_BENCH_DOMAIN")

@@ -1,4 +1,5 @@
 #include "lift/ppo/ppo.h"
+#include "lift/common/compute_threads.h"
 
 #include <algorithm>
 #include <chrono>
@@ -166,14 +167,14 @@ PreparedEpisodePtr PpoTrainer::PrepareEpisode(const Episode& e, int threads) {
   if (Status s = ValidateEpisode(e, net_->instruction_dim(), h, w); !s.ok()) throw std::invalid_argument(s.message());
   struct Restore {
     lift::policy::PolicyNet& net;
-    int threads = torch::get_num_threads();
+    int threads = lift::ComputeThreads();
     ~Restore() {
-      torch::set_num_threads(threads);
+      lift::SetComputeThreads(threads);
       net->eval();
     }
   } restore{net_};
   if (threads <= 0) threads = prepare_threads_;
-  if (threads > 0) torch::set_num_threads(threads);
+  if (threads > 0) lift::SetComputeThreads(threads);
   net_->train();  // the mode Update prepares in
   auto frames = torch::from_blob(const_cast<uint8_t*>(e.observations.data()), {e.length(), h, w, 3}, torch::kUInt8);
   return PrepareOne(e, frames, EpisodeContent(e));
@@ -342,12 +343,12 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes, const std::
   net_->train();
   // Threads per phase; the process's own count comes back on every exit.
   struct ThreadsRestore {
-    int saved = torch::get_num_threads();
-    ~ThreadsRestore() { torch::set_num_threads(saved); }
+    int saved = lift::ComputeThreads();
+    ~ThreadsRestore() { lift::SetComputeThreads(saved); }
   } restore;
-  if (prepare_threads_ > 0) torch::set_num_threads(prepare_threads_);
+  if (prepare_threads_ > 0) lift::SetComputeThreads(prepare_threads_);
   auto prepared = Prepare(episodes, ahead, &stats);
-  if (epoch_threads_ > 0) torch::set_num_threads(epoch_threads_);
+  if (epoch_threads_ > 0) lift::SetComputeThreads(epoch_threads_);
   stats.encode_seconds = Since(start);
   stats.steps = prepared->steps;
   const auto& pr = *prepared;
