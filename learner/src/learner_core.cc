@@ -746,9 +746,14 @@ void LearnerCore::Impl::Start(MetricsWriter& metrics) {
   SetState("running");
   first_iteration = iteration;
   const int prepare_threads = PrepareThreads(cfg);
-  trainer->SetPhaseThreads(prepare_threads, static_cast<int>(cfg.torch_threads()));
-  Log()->info("PPO threads: preparation {} (learner.prepare_threads {}, mode {}), epochs {} (torch_threads)",
-              prepare_threads, cfg.learner().prepare_threads(), sync ? "SYNC" : "ASYNC", cfg.torch_threads());
+  // The epochs' own kernels on torch_threads; their GEMMs on as many BLAS
+  // threads as the preparation gets (the cores the actors leave the learner
+  // in this mode): measured faster than one (docs/benchmarks.md, session 13).
+  trainer->SetPhaseThreads(prepare_threads, static_cast<int>(cfg.torch_threads()), prepare_threads);
+  Log()->info(
+      "PPO threads: preparation {} (learner.prepare_threads {}, mode {}), epochs {} (torch_threads) with {} BLAS "
+      "threads",
+      prepare_threads, cfg.learner().prepare_threads(), sync ? "SYNC" : "ASYNC", cfg.torch_threads(), prepare_threads);
   std::lock_guard<std::mutex> lock(mu);
   steps_at_last = counters.Get("env_steps.received");
 }

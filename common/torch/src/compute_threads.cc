@@ -24,10 +24,10 @@ GetThreadsFn OpenBlasGetThreads() {
 
 }  // namespace
 
-void SetComputeThreads(int threads) {
+void SetComputeThreads(int threads, int blas_threads) {
   threads = std::max(1, threads);
   torch::set_num_threads(threads);
-  if (SetThreadsFn set = OpenBlasSetThreads()) set(threads);
+  if (SetThreadsFn set = OpenBlasSetThreads()) set(blas_threads > 0 ? blas_threads : threads);
 }
 
 int ComputeThreads() { return torch::get_num_threads(); }

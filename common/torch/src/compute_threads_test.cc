@@ -18,6 +18,11 @@ TEST(ComputeThreads, OneSettingReachesTorchAndTheBlas) {
   if (BlasThreads() != 0) {
     EXPECT_EQ(BlasThreads(), 2);
   }
+  SetComputeThreads(1, 2);  // torch and the BLAS apart
+  EXPECT_EQ(ComputeThreads(), 1);
+  if (BlasThreads() != 0) {
+    EXPECT_EQ(BlasThreads(), 2);
+  }
   SetComputeThreads(0);  // clamped: at least one thread
   EXPECT_EQ(ComputeThreads(), 1);
   SetComputeThreads(saved);

@@ -168,8 +168,9 @@ PreparedEpisodePtr PpoTrainer::PrepareEpisode(const Episode& e, int threads) {
   struct Restore {
     lift::policy::PolicyNet& net;
     int threads = lift::ComputeThreads();
+    int blas_threads = lift::BlasThreads();
     ~Restore() {
-      lift::SetComputeThreads(threads);
+      lift::SetComputeThreads(threads, blas_threads);
       net->eval();
     }
   } restore{net_};
@@ -329,9 +330,10 @@ PpoTrainer::Minibatch PpoTrainer::Build(const Prepared& p, const std::vector<int
   return mb;
 }
 
-void PpoTrainer::SetPhaseThreads(int prepare_threads, int epoch_threads) {
+void PpoTrainer::SetPhaseThreads(int prepare_threads, int epoch_threads, int epoch_blas_threads) {
   prepare_threads_ = std::max(0, prepare_threads);
   epoch_threads_ = std::max(0, epoch_threads);
+  epoch_blas_threads_ = std::max(0, epoch_blas_threads);
 }
 
 UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes) { return Update(episodes, {}); }
@@ -344,11 +346,12 @@ UpdateStats PpoTrainer::Update(const std::vector<Episode>& episodes, const std::
   // Threads per phase; the process's own count comes back on every exit.
   struct ThreadsRestore {
     int saved = lift::ComputeThreads();
-    ~ThreadsRestore() { lift::SetComputeThreads(saved); }
+    int saved_blas = lift::BlasThreads();
+    ~ThreadsRestore() { lift::SetComputeThreads(saved, saved_blas); }
   } restore;
   if (prepare_threads_ > 0) lift::SetComputeThreads(prepare_threads_);
   auto prepared = Prepare(episodes, ahead, &stats);
-  if (epoch_threads_ > 0) lift::SetComputeThreads(epoch_threads_);
+  if (epoch_threads_ > 0) lift::SetComputeThreads(epoch_threads_, epoch_blas_threads_);
   stats.encode_seconds = Since(start);
   stats.steps = prepared->steps;
   const auto& pr = *prepared;

@@ -8,9 +8,11 @@
 // docs/benchmarks.md). SetComputeThreads sets both.
 //
 // Contract:
-// - SetComputeThreads(n), n >= 1: torch's intra-op threads and, when the BLAS
-//   in the process is OpenBLAS, its threads, to n. Process-wide, like both
-//   libraries' own settings: callers that change it per phase restore it.
+// - SetComputeThreads(n, blas = 0), n >= 1: torch's intra-op threads to n
+//   and, when the BLAS in the process is OpenBLAS, its threads to blas (0:
+//   n). Process-wide, like both libraries' own settings: callers that change
+//   it per phase restore it. (Two numbers because torch's own kernels and
+//   the BLAS scale differently on small minibatches: docs/benchmarks.md.)
 // - ComputeThreads(): torch's intra-op threads (what SetComputeThreads set).
 // - BlasThreads(): OpenBLAS's threads, or 0 when the BLAS is another one
 //   (MKL and others follow their own settings, e.g. MKL_NUM_THREADS).
@@ -18,7 +20,7 @@
 
 namespace lift {
 
-void SetComputeThreads(int threads);
+void SetComputeThreads(int threads, int blas_threads = 0);
 int ComputeThreads();
 int BlasThreads();
 

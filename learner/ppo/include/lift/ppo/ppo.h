@@ -106,7 +106,9 @@ class PpoTrainer {
   // large matmuls) and the epochs (80-step minibatches, where more threads
   // than one measured 3.6x slower on a 2-vCPU machine, docs/benchmarks.md).
   // The process's thread count is restored after Update.
-  void SetPhaseThreads(int prepare_threads, int epoch_threads);
+  // epoch_blas_threads: the BLAS's threads during the epochs (0: as
+  // epoch_threads); its GEMMs gain from cores torch's small kernels do not.
+  void SetPhaseThreads(int prepare_threads, int epoch_threads, int epoch_blas_threads = 0);
 
   // Writes <dir>/ppo_optimizer.pt and <dir>/ppo_state.blob (temp + rename).
   void Save(const std::string& dir) const;
@@ -142,6 +144,7 @@ class PpoTrainer {
   int64_t iteration_ = 0;
   int prepare_threads_ = 0;
   int epoch_threads_ = 0;
+  int epoch_blas_threads_ = 0;
 };
 
 }  // namespace lift::ppo
