@@ -58,10 +58,7 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   d.width = static_cast<int>(arch.frame_width());
   d.window = window;
   d.positive_frames = static_cast<int>(tc.positive_frames());
-  if (d.positive_frames < 1 || d.positive_frames > window) {
-    throw std::invalid_argument("reward.training.positive_frames must be in 1..reward.window (" +
-                                std::to_string(window) + ")");
-  }
+  if (d.positive_frames < 1) throw std::invalid_argument("reward.training.positive_frames must be >= 1");
   d.seed = tc.seed();
   d.prior_episodes = static_cast<int>(tc.prior_episodes());
   d.prior_max_steps = static_cast<int>(tc.prior_max_episode_steps());
