@@ -21,6 +21,17 @@ lift::config::PolicyConfig Tiny() {
   return c;
 }
 
+// A PPO config for the tiny test batches: 20-step minibatches of 10-step
+// segments, a learning rate and a KL stop the test chooses.
+lift::config::PpoConfig SmallPpo(double learning_rate, double target_kl) {
+  lift::config::PpoConfig cfg;
+  cfg.set_learning_rate(learning_rate);
+  cfg.set_minibatch(20);
+  cfg.set_segment(10);
+  cfg.set_target_kl(target_kl);
+  return cfg;
+}
+
 std::vector<float> Instruction() {
   std::vector<float> v(8, 0.f);
   v[0] = 0.6f;
@@ -88,11 +99,7 @@ double ForwardProbability(lift::policy::PolicyNet net, const std::vector<Episode
 
 TEST(Ppo, RewardedActionBecomesMoreLikely) {
   lift::policy::PolicyNet net(Tiny());
-  lift::config::PpoConfig cfg;
-  cfg.set_learning_rate(3e-3);
-  cfg.set_minibatch(20);
-  cfg.set_segment(10);
-  cfg.set_target_kl(1.0);
+  const lift::config::PpoConfig cfg = SmallPpo(3e-3, 1.0);
   PpoTrainer trainer(net, cfg);
   auto eval = Collect(net, 2, 30, 99);
   const double before = ForwardProbability(net, eval);
@@ -237,11 +244,7 @@ TEST(Ppo, AnUpdateThatBlowsUpIsRolledBack) {
 
 TEST(Ppo, SaveLoadContinuesIdentically) {
   const std::string dir = (std::filesystem::temp_directory_path() / ("ppo_test_" + std::to_string(getpid()))).string();
-  lift::config::PpoConfig cfg;
-  cfg.set_learning_rate(1e-3);
-  cfg.set_minibatch(20);
-  cfg.set_segment(10);
-  cfg.set_target_kl(10);
+  const lift::config::PpoConfig cfg = SmallPpo(1e-3, 10);
   lift::policy::PolicyNet a(Tiny());
   PpoTrainer ta(a, cfg);
   ta.Update(Collect(a, 2, 20, 9));
@@ -285,11 +288,7 @@ TEST(Ppo, SaveLoadContinuesIdentically) {
 TEST(Ppo, PreparedAheadGivesTheSameUpdateBitForBit) {
   for (const bool recompute : {false, true}) {
     SCOPED_TRACE(recompute ? "recompute_old_policy" : "behaviour log-probs");
-    lift::config::PpoConfig cfg;
-    cfg.set_learning_rate(1e-3);
-    cfg.set_minibatch(20);
-    cfg.set_segment(10);
-    cfg.set_target_kl(10);
+    lift::config::PpoConfig cfg = SmallPpo(1e-3, 10);
     cfg.set_recompute_old_policy(recompute);
     lift::policy::PolicyNet a(Tiny());
     lift::policy::PolicyNet b(Tiny());
@@ -328,11 +327,7 @@ TEST(Ppo, PreparedAheadGivesTheSameUpdateBitForBit) {
 // are 1 (the update is the unweighted one); on episodes of an older version
 // they differ from 1 and the truncation caps them.
 TEST(Ppo, BehaviourWeightsCorrectEpisodesOfAnOlderVersion) {
-  lift::config::PpoConfig base;
-  base.set_learning_rate(3e-3);
-  base.set_minibatch(20);
-  base.set_segment(10);
-  base.set_target_kl(10);
+  lift::config::PpoConfig base = SmallPpo(3e-3, 10);
   base.set_recompute_old_policy(true);
   lift::config::PpoConfig weighted = base;
   weighted.set_behaviour_weight_clip(2.0);
