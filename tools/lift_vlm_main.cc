@@ -1,6 +1,6 @@
 // lift-vlm: train, evaluate and benchmark the video-text reward model
 // (docs/reward.md).
-//   lift-vlm train  --config FILE --out PATH [--metrics DIR] [--steps N]
+//   lift-vlm train  --config FILE --out PATH [--metrics DIR] [--steps N] [--half]
 //   lift-vlm report --model PATH [--instructions FILE] --out DIR
 //   lift-vlm init   --out PATH [--seed N]         (random weights, for tests)
 //   lift-vlm bench  [--model PATH] [--segments N] [--steps T]
@@ -98,6 +98,9 @@ int main(int argc, char** argv) {
     std::string prior_path;
     train->add_option("--prior", prior_path,
                       "behaviour prior blob for reward.training.prior_episodes > 0 (default: learner.prior_path)");
+    bool half = false;
+    train->add_flag("--half", half,
+                    "store the weights in float16 (half the file; loaded back as float32: the shipped models)");
 
     auto* report = app.add_subcommand("report", "reward quality on held-out world seeds: ROC-AUC, R@1, plots");
     std::string model_path;
@@ -165,6 +168,7 @@ int main(int argc, char** argv) {
       o.metrics_dir = metrics_dir.empty() ? out + ".metrics" : metrics_dir;
       o.steps_override = steps;
       o.prior_path = prior_path.empty() ? cfg.learner().prior_path() : prior_path;
+      o.half = half;
       const auto r = lift::reward::TrainVlm(cfg.reward(), o);
       std::printf("trained %s: %d steps in %.0f s (+%.0f s data), %.0f clips/s, %.3f CPU s/step, loss %.3f, hash %s\n",
                   out.c_str(), r.steps, r.seconds, r.data_seconds, r.clips_per_s, r.cpu_seconds / std::max(1, r.steps),

@@ -47,7 +47,7 @@ prior_key="$("$BIN/lift-prior" --config "$config" fingerprint)"
 vlm_file="$out/vlm-$vlm_key.pt"
 prior_file="$out/prior-$prior_key.blob"
 sets=(--set torch_threads=1 --set "run_dir=$work")
-vlm_cmd=("$BIN/lift-vlm" --config "$config" "${sets[@]}" train --out "$vlm_file.partial" --prior "$prior_file")
+vlm_cmd=("$BIN/lift-vlm" --config "$config" "${sets[@]}" train --half --out "$vlm_file.partial" --prior "$prior_file")
 prior_cmd=("$BIN/lift-prior" --config "$config" "${sets[@]}" train --out "$prior_file.partial")
 
 pids=()

@@ -184,11 +184,12 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   result.clips_per_s = steps * static_cast<double>(batch) / std::max(result.seconds, 1e-9);
   result.final_loss = loss_ema;
   model.Train(false);
-  model.RehashWeights();
-  result.content_hash = model.content_hash();
   SaveTinyClip(model, options.out_path,
                fmt::format("lift-vlm train: {} steps, batch {}, seed {}, {} episodes, {} clips", steps, batch,
-                           tc.seed(), result.episodes, result.clips));
+                           tc.seed(), result.episodes, result.clips),
+               options.half ? Storage::kHalf : Storage::kFloat32);
+  // The hash of the model as it loads from the file (half: rounded weights).
+  result.content_hash = LoadTinyClip(options.out_path)->content_hash();
   log->info("saved {} (hash {}): {} steps in {:.0f} s ({:.0f} clips/s; {:.3f} CPU s per step), loss {:.3f}",
             options.out_path, HashHex(result.content_hash), steps, result.seconds, result.clips_per_s,
             result.cpu_seconds / std::max(1, steps), loss_ema);

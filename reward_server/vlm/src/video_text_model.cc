@@ -262,14 +262,21 @@ void TinyClip::RehashWeights() {
   content_hash_ = h.Digest();
 }
 
-void SaveTinyClip(TinyClip& model, const std::string& path, const std::string& note) {
+void SaveTinyClip(TinyClip& model, const std::string& path, const std::string& note, Storage storage) {
   std::map<std::string, std::string> meta;
   meta["format"] = kFormat;
   meta["architecture"] = ArchText(model.architecture());
   meta["window"] = std::to_string(model.window());
   meta["note"] = note;
+  meta["storage"] = storage == Storage::kHalf ? "float16" : "float32";
   // The class head is a training aid: checkpoints hold the scoring model only.
-  WriteBlobFile(path, EncodeTensors(ScoringParameters(model.module()), meta));
+  NamedTensors params = ScoringParameters(model.module());
+  if (storage == Storage::kHalf) {
+    for (auto& [name, t] : params) {
+      if (t.scalar_type() == torch::kFloat32) t = t.to(torch::kFloat16);
+    }
+  }
+  WriteBlobFile(path, EncodeTensors(params, meta));
 }
 
 std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path, const ExpectedModel* expected) {
@@ -308,6 +315,10 @@ std::unique_ptr<TinyClip> LoadTinyClip(const std::string& path, const ExpectedMo
       throw std::runtime_error("video-text model '" + path + "' does not match the configured model:" + diff +
                                " (retrain with `lift-vlm train` or fix reward.architecture)");
     }
+  }
+  // Half-precision files (Storage::kHalf) widen to the model's float32.
+  for (auto& [name, t] : *tensors) {
+    if (t.scalar_type() == torch::kFloat16) t = t.to(torch::kFloat32);
   }
   auto model = std::make_unique<TinyClip>(arch, window, 0);
   Status s = LoadIntoModule(*tensors, &model->module(), /*require_all=*/true);

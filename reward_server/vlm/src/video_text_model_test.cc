@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -97,6 +98,37 @@ TEST(TinyClip, CheckpointRoundTrip) {
   TinyClip other(SmallArch(), 8, 43);
   EXPECT_NE(other.content_hash(), m.content_hash());
   std::remove(path.c_str());
+}
+
+// Storage::kHalf: half the file; the loaded model holds exactly the
+// float16-rounded weights and scores like the float32 one within rounding.
+TEST(TinyClip, HalfPrecisionCheckpointLoadsTheRoundedWeights) {
+  torch::NoGradGuard g;
+  TinyClip m(SmallArch(), 8, 42);
+  const std::string full = TempPath("full.vlm"), half = TempPath("half.vlm");
+  SaveTinyClip(m, full);
+  SaveTinyClip(m, half, "", Storage::kHalf);
+  EXPECT_LT(std::filesystem::file_size(half), std::filesystem::file_size(full) * 6 / 10);
+  ExpectedModel expected{SmallArch(), 8};
+  auto loaded = LoadTinyClip(half, &expected);
+  auto want = m.module().named_parameters(true);
+  auto got = loaded->module().named_parameters(true);
+  int compared = 0;
+  for (const auto& item : got) {
+    if (item.key().rfind("class_head.", 0) == 0) continue;  // not saved
+    ASSERT_EQ(item.value().scalar_type(), torch::kFloat32) << item.key();
+    EXPECT_TRUE(torch::equal(item.value(), want[item.key()].to(torch::kFloat16).to(torch::kFloat32))) << item.key();
+    ++compared;
+  }
+  EXPECT_GT(compared, 0);
+  EXPECT_NE(loaded->content_hash(), m.content_hash());  // other weights, other hash
+  auto frames = RandomFrames(9, 64, 64, 5);
+  SegmentView seg{frames.data(), 2, 64, 64};
+  const std::vector<float> a = ScoreSegment(m, seg, "kill a zombie"), b = ScoreSegment(*loaded, seg, "kill a zombie");
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 0.05) << i;
+  std::remove(full.c_str());
+  std::remove(half.c_str());
 }
 
 TEST(TinyClip, MismatchOnLoadNamesTheField) {

@@ -104,9 +104,14 @@ class TinyClip : public VideoTextModel {
 };
 
 // Checkpoints: a lift tensor blob (tensor_blob.h) of every parameter with
-// metadata {format, architecture (textproto), window, classes, note}.
-// Written atomically.
-void SaveTinyClip(TinyClip& model, const std::string& path, const std::string& note = "");
+// metadata {format, architecture (textproto), window, classes, note,
+// storage}. Written atomically. Storage::kHalf stores the float32
+// parameters rounded to float16 (half the file; the shipped model files,
+// docs/models.md): loading widens them back to float32, so the loaded
+// model computes with the rounded weights and has their content hash.
+enum class Storage { kFloat32, kHalf };
+void SaveTinyClip(TinyClip& model, const std::string& path, const std::string& note = "",
+                  Storage storage = Storage::kFloat32);
 
 // Loads a checkpoint. When `expected` is non-null its architecture and
 // window must equal the checkpoint's: any difference throws

@@ -24,6 +24,7 @@ struct TrainOptions {
   std::string metrics_dir;  // TensorBoard + CSV ("" = none)
   int steps_override = -1;  // >= 0: replaces training.steps (tests)
   std::string prior_path;   // the behaviour prior (training.prior_episodes > 0)
+  bool half = false;        // store float16 weights (SaveTinyClip's Storage::kHalf)
 };
 
 struct TrainResult {
