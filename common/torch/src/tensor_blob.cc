@@ -1,5 +1,8 @@
 #include "lift/common/tensor_blob.h"
 
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
+
 #include <cstring>
 #include <unordered_map>
 
@@ -67,7 +70,15 @@ TensorBlob EncodeTensors(const NamedTensors& tensors, const std::map<std::string
   TensorBlob blob;
   blob.content_hash = TensorSetHash(set);
   set.set_content_hash(blob.content_hash);
-  blob.bytes = set.SerializeAsString();
+  // Deterministic: protobuf writes map entries (the meta) in a per-process
+  // order otherwise, and the same model would give other file bytes (the
+  // shipped models' manifests hash the file).
+  {
+    google::protobuf::io::StringOutputStream out(&blob.bytes);
+    google::protobuf::io::CodedOutputStream coded(&out);
+    coded.SetSerializationDeterministic(true);
+    if (!set.SerializeToCodedStream(&coded)) throw std::runtime_error("EncodeTensors: serialization failed");
+  }
   return blob;
 }
 

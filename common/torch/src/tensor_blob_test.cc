@@ -54,6 +54,23 @@ TEST(TensorBlob, RoundTripsDtypesShapesAndMeta) {
   EXPECT_NE(EncodeTensors(tensors).content_hash, blob.content_hash);
 }
 
+// The same tensors and meta give the same bytes in every process: the meta
+// entries are written sorted by key (protobuf's own map order varies).
+TEST(TensorBlob, EncodingIsDeterministic) {
+  NamedTensors tensors{{"w", torch::arange(6, torch::kFloat32).reshape({2, 3})}};
+  std::map<std::string, std::string> meta;
+  for (char c = 'a'; c <= 'p'; ++c) meta[std::string("key_") + c] = std::string(3, c);
+  const TensorBlob first = EncodeTensors(tensors, meta);
+  size_t last = 0;
+  for (const auto& [key, value] : meta) {
+    const size_t at = first.bytes.find(key);
+    ASSERT_NE(at, std::string::npos) << key;
+    EXPECT_GT(at, last) << key << " is not after the key before it";
+    last = at;
+  }
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(EncodeTensors(tensors, meta).bytes, first.bytes);
+}
+
 TEST(TensorBlob, CorruptionIsAClearError) {
   const TensorBlob blob = EncodeTensors({{"w", torch::ones({64, 64})}});
   // Flip a byte in the middle of the tensor data.
