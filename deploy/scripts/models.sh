@@ -47,8 +47,12 @@ prior_key="$("$BIN/lift-prior" --config "$config" fingerprint)"
 vlm_file="$out/vlm-$vlm_key.pt"
 prior_file="$out/prior-$prior_key.blob"
 sets=(--set torch_threads=1 --set "run_dir=$work")
-vlm_cmd=("$BIN/lift-vlm" --config "$config" "${sets[@]}" train --half --out "$vlm_file.partial" --prior "$prior_file")
+vlm_cmd=("$BIN/lift-vlm" --config "$config" "${sets[@]}" train --half --out "$vlm_file.partial"
+  --metrics "$work/vlm.metrics" --prior "$prior_file")
 prior_cmd=("$BIN/lift-prior" --config "$config" "${sets[@]}" train --out "$prior_file.partial")
+
+# A manifest's command as one would type it in the checkout (paths relative to it).
+as_typed() { local s="$*"; s="${s%.partial}"; s="${s//.partial /" "}"; echo "${s//$ROOT\//}"; }
 
 pids=()
 start() {  # start NAME CMD...: in the background, timed, log under $work
@@ -81,9 +85,12 @@ if [ "$only" != "prior" ]; then
   mv "$vlm_file.partial" "$vlm_file"
   "$BIN/lift-vlm" --config "$config" --set torch_threads=2 report --model "$vlm_file" --out "$work/vlm-report" \
     >"$work/vlm-report.log" 2>&1 || die "lift-vlm report failed ($work/vlm-report.log)"
-  quality="$(grep -E 'mean per-task ROC-AUC|R@1 among' "$work/vlm-report/report.md" | sed -E 's/\| *([^|]*) *\| *([^|]*) *\|.*/\1 \2/' | tr '\n' ';')"
+  metric() { grep -F "| $1" "$work/vlm-report/report.md" | head -1 | awk -F'|' '{gsub(/ /, "", $3); print $3}'; }
+  quality="lift-vlm report (held-out evaluation world seeds): mean per-task ROC-AUC $(metric 'mean per-task ROC-AUC'),"
+  quality+=" R@1 among the 8 human instructions $(metric 'R@1 among the 8')"
+  quality+=", R@1 with held-out paraphrases $(metric 'R@1 with held-out paraphrases')"
   "$BIN/lift-models" write --kind vlm --file "$vlm_file" --fingerprint "$vlm_key" \
-    --command "${vlm_cmd[*]%.partial}" --commit "$commit" \
+    --command "$(as_typed "${vlm_cmd[@]}")" --commit "$commit" \
     --data "$(grep -oE 'data: [0-9]+ episodes.*' "$work/vlm.log" | tail -1 | sed 's/^data: //'): captioned clips of the scripted agents$([ "$vlm_needs_prior" = 1 ] && echo " and of rollouts of the prior $prior_file") (reward.training)" \
     --training-seconds "$(cat "$work/vlm.seconds")" --quality "$quality" --out "$out/vlm-$vlm_key.manifest" >/dev/null
   say "shipped $vlm_file ($quality)"
@@ -95,7 +102,7 @@ if [ "$only" != "vlm" ]; then
   mean="$(grep -E '^mean ' "$work/prior-eval.md" | head -1 | awk '{print $2}')"
   bc="$(grep -E 'behaviour cloning:' "$work/prior.log" | tail -1 | sed -E 's/.*behaviour cloning: //')"
   "$BIN/lift-models" write --kind prior --file "$prior_file" --fingerprint "$prior_key" \
-    --command "${prior_cmd[*]%.partial}" --commit "$commit" \
+    --command "$(as_typed "${prior_cmd[@]}")" --commit "$commit" \
     --data "$(grep -E 'play data:' "$work/prior.log" | tail -1 | sed -E 's/.*play data: //')" \
     --training-seconds "$(cat "$work/prior.seconds")" \
     --quality "zero-shot success (lift-prior eval, 20 episodes x 8 setups, evaluation seeds) $mean; cloning $bc" \
