@@ -22,6 +22,11 @@ for manifest in "$ROOT"/deploy/models/*.manifest; do
     echo "      (a config field the fingerprint spells out changed; see docs/models.md)"
     exit 1
   fi
+  # The file itself: size and content hash as the manifest says (what the run checks).
+  if ! "$BIN/lift-models" verify --manifest "$manifest" --fingerprint "$now" >/dev/null; then
+    echo "FAIL: $manifest does not verify its file (lift-models verify)"
+    exit 1
+  fi
   echo "ok: $kind $now"
   checked=$((checked + 1))
 done
