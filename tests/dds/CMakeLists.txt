@@ -2,6 +2,6 @@
 lift_add_test(NAME lift_dds_multiprocess_tests
   SOURCES dds_multiprocess_test.cc
   DEPS lift::dds_probe_samples lift::testing
-  NEEDS lift-dds-probe
+  NEEDS lift-dds-probe lift-bench-dds
   TIMEOUT 120
   LABELS dds integration)

@@ -297,5 +297,36 @@ TEST(DdsMultiProcess, MalformedConfigFailsWithFileLineReasonAndExitCode2) {
   EXPECT_EQ(bad_flag.process->Wait(seconds(20)), 2);
 }
 
+// lift-bench-dds's latency run splits each sample's one-way latency into
+// the writer's part and the delivery, and names the slowest samples.
+TEST(DdsMultiProcess, BenchSplitsLatencyIntoWriterAndDelivery) {
+  Subprocess bench(
+      {BinDir() + "/lift-bench-dds", "--sizes", "20k", "--rounds", "1", "--seconds", "0.5", "--latency-seconds", "1",
+       "--latency-rate", "40", "--ddsperf", "", "--run", RunId("bench"), "--json"},
+      std::map<std::string, std::string>{}, TempPath("bench.err"));
+  ASSERT_EQ(bench.Wait(seconds(90)), 0) << ReadAll(TempPath("bench.err"));
+  std::filesystem::remove(TempPath("bench.err"));
+  json row;
+  for (const std::string& line : bench.lines()) {
+    json j = json::parse(line, nullptr, false);
+    if (!j.is_discarded() && j.contains("latency_split")) row = j;
+  }
+  ASSERT_FALSE(row.is_null()) << "no JSON row";
+  const json& split = row["latency_split"];
+  // 40 Hz for 1 s: about 40 samples (a loaded machine may pace fewer).
+  EXPECT_GE(split["n"].get<int>(), 10);
+  EXPECT_LE(split["n"].get<int>(), 45);
+  for (const char* part : {"total", "write", "delivery"}) {
+    EXPECT_TRUE(split[part]["p50_us"].is_number()) << part;
+    EXPECT_LE(split[part]["p50_us"].get<double>(), split[part]["max_us"].get<double>()) << part;
+  }
+  EXPECT_GT(split["write"]["p50_us"].get<double>(), 0);
+  // total = write + delivery per sample, and the writer's part is >= 0.
+  EXPECT_GE(split["total"]["max_us"].get<double>(), split["delivery"]["max_us"].get<double>());
+  ASSERT_EQ(split["slowest"].size(), 1u);
+  EXPECT_EQ(split["slowest"][0]["total_us"].get<double>(), split["total"]["max_us"].get<double>());
+  EXPECT_TRUE(row["ddsperf_back_to_back"].is_null());
+}
+
 }  // namespace
 }  // namespace lift::dds

@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -75,6 +76,13 @@ double Percentile(std::vector<double> v, double q) {
   return v[i];
 }
 
+std::string Fmt(double v, const char* format) {
+  if (std::isnan(v)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, v);
+  return buffer;
+}
+
 // Reader side bound: the profile's 64 samples, but at most ~256 MB held.
 int MaxSamplesFor(size_t size) {
   return static_cast<int>(std::clamp<size_t>((256u << 20) / std::max<size_t>(size, 1), 4, 64));
@@ -118,6 +126,7 @@ void MarkEnd(lift_msgs_Trajectory* t) {
 bool IsEnd(const lift_msgs_Trajectory& t) { return t.last_segment; }
 size_t PayloadLength(const lift_msgs_Trajectory& t) { return t.frames._length; }
 int64_t StampOf(const lift_msgs_Trajectory& t) { return static_cast<int64_t>(t.episode_id); }
+uint64_t SeqOf(const lift_msgs_Trajectory& t) { return t.seq; }
 std::string PartitionFor(const lift_msgs_Trajectory*, const std::string& run) { return ShardPartition(run, 0); }
 
 void Prepare(lift_msgs_Weights* w, const std::string& run, const std::vector<uint8_t>& payload, BenchStorage*) {
@@ -138,15 +147,19 @@ void MarkEnd(lift_msgs_Weights* w) {
 bool IsEnd(const lift_msgs_Weights& w) { return GetString(w.model_name) == "end"; }
 size_t PayloadLength(const lift_msgs_Weights& w) { return w.blob._length; }
 int64_t StampOf(const lift_msgs_Weights& w) { return static_cast<int64_t>(w.learner_incarnation); }
+uint64_t SeqOf(const lift_msgs_Weights& w) { return w.version; }
 std::string PartitionFor(const lift_msgs_Weights*, const std::string& run) { return RunPartition(run); }
 
-// The reader process: counts samples until the writer's end marker.
+// The reader process: counts samples until the writer's end marker. With
+// per_sample it also reports each sample's (seq, one-way latency), so the
+// writer can split the latency into its own part and the delivery.
 template <typename T>
-int RunReader(uint32_t domain, const std::string& run, size_t size, double max_seconds) {
+int RunReader(uint32_t domain, const std::string& run, size_t size, double max_seconds, bool per_sample) {
   ParticipantPtr pp = MakeParticipant({domain, g_cyclone_config});
   Reader<T> reader(pp, PartitionFor(static_cast<T*>(nullptr), run), BenchReaderOptions(size));
   std::cout << json{{"event", "ready"}}.dump() << "\n" << std::flush;
   std::vector<double> latency_us;
+  json samples = json::array();
   uint64_t received = 0;
   int64_t first_ns = 0;
   int64_t last_ns = 0;
@@ -166,6 +179,7 @@ int RunReader(uint32_t domain, const std::string& run, size_t size, double max_s
           last_ns = now;
           ++received;
           latency_us.push_back(static_cast<double>(now - StampOf(t)) / 1e3);
+          if (per_sample) samples.push_back({SeqOf(t), latency_us.back()});
         },
         std::chrono::milliseconds(200));
     if (!n.ok()) {
@@ -174,16 +188,15 @@ int RunReader(uint32_t domain, const std::string& run, size_t size, double max_s
     }
   }
   const double seconds = static_cast<double>(last_ns - first_ns) / 1e9;
-  std::cout << json{{"event", "result"},
-                    {"received", received},
-                    {"seconds", seconds},
-                    {"samples_per_s", received > 1 && seconds > 0 ? (received - 1) / seconds : 0.0},
-                    {"p50_us", Percentile(latency_us, 0.5)},
-                    {"p99_us", Percentile(latency_us, 0.99)},
-                    {"complete", done}}
-                   .dump()
-            << "\n"
-            << std::flush;
+  json result{{"event", "result"},
+              {"received", received},
+              {"seconds", seconds},
+              {"samples_per_s", received > 1 && seconds > 0 ? (received - 1) / seconds : 0.0},
+              {"p50_us", Percentile(latency_us, 0.5)},
+              {"p99_us", Percentile(latency_us, 0.99)},
+              {"complete", done}};
+  if (per_sample) result["samples"] = std::move(samples);
+  std::cout << result.dump() << "\n" << std::flush;
   return done ? kExitOk : 3;
 }
 
@@ -194,6 +207,47 @@ struct Measure {
   double p99_us = NAN;
   std::string note;
 };
+
+json Quantiles(const std::vector<double>& v) {
+  return {{"p50_us", Percentile(v, 0.5)},
+          {"p99_us", Percentile(v, 0.99)},
+          {"max_us", v.empty() ? NAN : *std::max_element(v.begin(), v.end())}};
+}
+
+// Splits each sample's one-way latency (reader's [seq, us] pairs) into the
+// writer's part (stamp -> dds_write returned: serialization, the write path
+// and any blocking) and the delivery (write returned -> the reader took it:
+// the receive thread, reassembly, the waitset wake-up, deserialization), and
+// names the slowest 1 % of samples (are they the first, warm-up ones?).
+json SplitLatency(const json& samples, const std::vector<double>& write_us_by_seq) {
+  struct Row {
+    uint64_t seq;
+    double total, write;
+  };
+  std::vector<Row> rows;
+  for (const json& pair : samples) {
+    const uint64_t seq = pair[0].get<uint64_t>();
+    if (seq >= write_us_by_seq.size()) continue;
+    rows.push_back({seq, pair[1].get<double>(), write_us_by_seq[seq]});
+  }
+  std::vector<double> total, write, delivery;
+  for (const Row& r : rows) {
+    total.push_back(r.total);
+    write.push_back(r.write);
+    delivery.push_back(r.total - r.write);
+  }
+  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.total > b.total; });
+  json slowest = json::array();
+  const size_t top = std::min(rows.size(), std::max<size_t>(1, rows.size() / 100));
+  for (size_t i = 0; i < top; ++i) {
+    slowest.push_back({{"seq", rows[i].seq}, {"total_us", rows[i].total}, {"write_us", rows[i].write}});
+  }
+  return {{"n", rows.size()},
+          {"total", Quantiles(total)},
+          {"write", Quantiles(write)},
+          {"delivery", Quantiles(delivery)},
+          {"slowest", slowest}};
+}
 
 std::string SelfExe() {
   char path[4096];
@@ -207,10 +261,27 @@ std::string SelfExe() {
 template <typename T>
 Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::string& run, size_t size, double seconds,
                      double rate_hz) {
-  Subprocess child({SelfExe(), "--role", "reader", "--topic", topic, "--domain", std::to_string(domain), "--run", run,
-                    "--size", std::to_string(size), "--max-seconds", std::to_string(seconds + 30),
-                    "--reader-max-samples", std::to_string(g_reader_max_samples), "--cyclone-config",
-                    g_cyclone_config});
+  // Paced (latency) runs report every sample, to split its latency.
+  const bool per_sample = rate_hz > 0;
+  std::vector<std::string> reader_args{SelfExe(),
+                                       "--role",
+                                       "reader",
+                                       "--topic",
+                                       topic,
+                                       "--domain",
+                                       std::to_string(domain),
+                                       "--run",
+                                       run,
+                                       "--size",
+                                       std::to_string(size),
+                                       "--max-seconds",
+                                       std::to_string(seconds + 30),
+                                       "--reader-max-samples",
+                                       std::to_string(g_reader_max_samples),
+                                       "--cyclone-config",
+                                       g_cyclone_config};
+  if (per_sample) reader_args.push_back("--per-sample");
+  Subprocess child(reader_args);
   if (!child.WaitForLine("\"ready\"", std::chrono::seconds(15))) {
     return Status::Unavailable("bench reader did not start");
   }
@@ -233,6 +304,7 @@ Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::strin
   uint64_t written = 0;
   uint64_t timeouts = 0;
   std::vector<double> write_us;
+  std::vector<double> write_us_by_seq;  // successful writes, index = seq
   // At least kMinSamples for a rate, even when one sample takes seconds
   // (32 MB on a loaded machine), but never past a hard bound.
   constexpr uint64_t kMinSamples = 6;
@@ -247,6 +319,7 @@ Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::strin
       continue;
     }
     if (!s.ok()) return s;
+    write_us_by_seq.push_back(write_us.back());
     ++written;
     if (rate_hz > 0) {
       next += period;
@@ -274,6 +347,10 @@ Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::strin
   result["cpu_readers_s_cumulative"] = cpu(children);
   result["write_p50_us"] = Percentile(write_us, 0.5);
   result["write_p99_us"] = Percentile(write_us, 0.99);
+  if (per_sample && result.contains("samples")) {
+    result["latency_split"] = SplitLatency(result["samples"], write_us_by_seq);
+    result.erase("samples");
+  }
   return result;
 }
 
@@ -314,40 +391,60 @@ Result<double> DdsperfThroughput(const std::string& ddsperf, uint32_t domain, si
   return (b.second - a.second) / (b.first - a.first);
 }
 
-// ddsperf pong + ping: one-way = round trip / 2, from the report with the
-// most round trips (after the first).
-Result<std::pair<double, double>> DdsperfLatency(const std::string& ddsperf, uint32_t domain, size_t size,
-                                                 double seconds) {
+struct DdsperfLatencyResult {
+  double p50_us = NAN;
+  double p99_us = NAN;
+  double round_trips = 0;
+};
+
+// ddsperf pong + ping: one-way = round trip / 2. rate_hz 0: back to back
+// (the next ping when the pong is in; hot CPUs), from the report with the
+// most round trips after the first. rate_hz > 0: paced like lift's latency
+// run, over the reports after the first: the median of their p50s and the
+// largest of their p99s (each report covers one second, rate_hz samples).
+Result<DdsperfLatencyResult> DdsperfLatency(const std::string& ddsperf, uint32_t domain, size_t size, double seconds,
+                                            double rate_hz) {
   const std::string d = std::to_string(domain);
   const int ping_s = std::max(3, static_cast<int>(std::ceil(seconds)) + 1);
   Subprocess pong({ddsperf, "-i", d, "-D", std::to_string(ping_s + 3), "pong", "waitset"}, DdsperfEnv(), "/dev/null");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  Subprocess ping({ddsperf, "-i", d, "-D", std::to_string(ping_s), "ping", "size", std::to_string(size), "waitset"},
-                  DdsperfEnv(), "/dev/null");
+  std::vector<std::string> ping_args{ddsperf, "-i", d, "-D", std::to_string(ping_s), "ping"};
+  if (rate_hz > 0) ping_args.push_back(Fmt(rate_hz, "%.0f") + "Hz");
+  for (const char* a : {"size", "", "waitset"}) ping_args.push_back(*a ? a : std::to_string(size));
+  Subprocess ping(ping_args, DdsperfEnv(), "/dev/null");
   ping.Wait(std::chrono::seconds(ping_s + 10));
   pong.Kill(SIGTERM);
   pong.Wait(std::chrono::seconds(5));
   static const std::regex kLine(
       R"(size (\d+) mean [\d.]+us min [\d.]+us 50% ([\d.]+)us 90% [\d.]+us 99% ([\d.]+)us max [\d.]+us cnt (\d+))");
-  double best_cnt = 0;
-  std::pair<double, double> best{NAN, NAN};
-  bool first = true;
+  struct Report {
+    double p50, p99, cnt;
+  };
+  std::vector<Report> reports;
   for (const std::string& line : ping.lines()) {
     std::smatch m;
-    if (!std::regex_search(line, m, kLine)) continue;
-    const double cnt = std::stod(m[4]);
-    if (first) {
-      first = false;
-      if (best_cnt == 0) best = {std::stod(m[2]) / 2, std::stod(m[3]) / 2};
-      continue;
-    }
-    if (cnt > best_cnt) {
-      best_cnt = cnt;
-      best = {std::stod(m[2]) / 2, std::stod(m[3]) / 2};
+    if (std::regex_search(line, m, kLine)) {
+      reports.push_back({std::stod(m[2]) / 2, std::stod(m[3]) / 2, std::stod(m[4])});
     }
   }
-  if (std::isnan(best.first)) return Status::Unavailable("ddsperf ping printed no latency line");
-  return best;
+  if (reports.empty()) return Status::Unavailable("ddsperf ping printed no latency line");
+  if (reports.size() >= 2) reports.erase(reports.begin());  // discovery, warm-up
+  DdsperfLatencyResult out;
+  if (rate_hz > 0) {
+    std::vector<double> p50s;
+    out.p99_us = 0;
+    for (const Report& r : reports) {
+      p50s.push_back(r.p50);
+      out.p99_us = std::max(out.p99_us, r.p99);
+      out.round_trips += r.cnt;
+    }
+    out.p50_us = Percentile(p50s, 0.5);
+  } else {
+    const Report& best = *std::max_element(reports.begin(), reports.end(),
+                                           [](const Report& x, const Report& y) { return x.cnt < y.cnt; });
+    out = {best.p50, best.p99, best.cnt};
+  }
+  return out;
 }
 
 // Kernel UDP receive-buffer overflows (all sockets), to spot dropped packets.
@@ -367,13 +464,6 @@ uint64_t UdpRcvbufErrors() {
     }
   }
   return 0;
-}
-
-std::string Fmt(double v, const char* format) {
-  if (std::isnan(v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), format, v);
-  return buffer;
 }
 
 // "min/median/max" of the rounds, "-" when there are none.
@@ -416,6 +506,8 @@ int BenchMain(int argc, char** argv) {
     size_t size = 0;
     double max_seconds = 60;
     bool json_lines = false;
+    bool per_sample = false;
+    double latency_rate = 0;
     std::string log_level;
     app.add_option("--role", role, "main | reader (internal)");
     app.add_option("--sizes", sizes_text, "comma-separated sample sizes (k/M = 1e3/1e6, KiB/MiB)");
@@ -432,14 +524,17 @@ int BenchMain(int argc, char** argv) {
     app.add_option("--max-seconds", max_seconds, "reader deadline (internal)");
     app.add_option("--reader-max-samples", g_reader_max_samples,
                    "reader resource limit (default: 64, at most ~256 MB held)");
+    app.add_option("--latency-rate", latency_rate,
+                   "paced latency rate in Hz (default: ~20 MB/s, 2..50 Hz; more samples make a steadier p99)");
+    app.add_flag("--per-sample", per_sample, "report every sample's latency (internal)");
     app.add_flag("--json", json_lines, "also print one JSON line per size");
     app.add_option("--log-level", log_level, "log level");
     app.set_version_flag("--version", std::string("lift ") + LIFT_VERSION);
     LIFT_PARSE_CLI(app, argc, argv);
     InitLogging({"bench-dds", 0, log_level.empty() ? "warn" : log_level, ""});
     if (role == "reader") {
-      return topic == "weights" ? RunReader<lift_msgs_Weights>(domain, run, size, max_seconds)
-                                : RunReader<lift_msgs_Trajectory>(domain, run, size, max_seconds);
+      return topic == "weights" ? RunReader<lift_msgs_Weights>(domain, run, size, max_seconds, per_sample)
+                                : RunReader<lift_msgs_Trajectory>(domain, run, size, max_seconds, per_sample);
     }
     if (domain == 0) domain = 200 + static_cast<uint32_t>(getpid() % 30);
     if (run.empty()) run = "bench" + std::to_string(getpid());
@@ -510,9 +605,11 @@ int BenchMain(int argc, char** argv) {
       // Latency at a low paced rate (~20 MB/s, 2..50 Hz), on the profile the
       // project uses at that size: Trajectory (keep-all) up to 1 MB, Weights
       // (keep-last 1, like ddsperf ping) from 4 MB.
-      const double rate = std::clamp(20e6 / static_cast<double>(s), 2.0, 50.0);
+      const double rate = latency_rate > 0 ? latency_rate : std::clamp(20e6 / static_cast<double>(s), 2.0, 50.0);
       const bool weights_sized = s >= 4000000;
       const std::string lat_run = run + "l" + std::to_string(s);
+      json lat_split;
+      std::optional<DdsperfLatencyResult> ddsperf_hot;
       Result<json> lat = weights_sized
                              ? RunOurs<lift_msgs_Weights>("weights", domain, lat_run, s, latency_seconds, rate)
                              : RunOurs<lift_msgs_Trajectory>("trajectory", domain, lat_run, s, latency_seconds, rate);
@@ -520,18 +617,23 @@ int BenchMain(int argc, char** argv) {
         Log()->info("lift {} B latency at {:.0f} Hz: {}", s, rate, lat->dump());
         ours.p50_us = (*lat)["p50_us"].get<double>();
         ours.p99_us = (*lat)["p99_us"].get<double>();
+        if (lat->contains("latency_split")) lat_split = (*lat)["latency_split"];
       } else {
         ours.note += " " + lat.status().ToString();
         ++failures;
       }
       if (have_ddsperf) {
-        Result<std::pair<double, double>> dlat = DdsperfLatency(ddsperf, domain, s, latency_seconds);
+        // Like for like: ddsperf pinging at lift's paced rate; and its
+        // back-to-back ping-pong (hot CPUs, what ddsperf reports by default).
+        Result<DdsperfLatencyResult> dlat = DdsperfLatency(ddsperf, domain, s, latency_seconds, rate);
         if (dlat.ok()) {
-          theirs.p50_us = dlat->first;
-          theirs.p99_us = dlat->second;
+          theirs.p50_us = dlat->p50_us;
+          theirs.p99_us = dlat->p99_us;
         } else {
           theirs.note += " " + dlat.status().ToString();
         }
+        Result<DdsperfLatencyResult> hot = DdsperfLatency(ddsperf, domain, s, latency_seconds, 0);
+        if (hot.ok()) ddsperf_hot = *hot;
       }
       const double ratio = ours.samples_per_s / theirs.samples_per_s;
       // Per-round ratios (round i of lift against round i of ddsperf, run
@@ -553,6 +655,28 @@ int BenchMain(int argc, char** argv) {
           "ratio %s; load %s\n",
           "", rounds, Spread(ours_rates, "%.0f").c_str(), Spread(theirs_rates, "%.0f").c_str(),
           Spread(round_ratios, "%.2f").c_str(), LoadAverage().c_str());
+      if (!lat_split.is_null()) {
+        auto ms = [&](const char* part) {
+          const json& q = lat_split[part];
+          return Fmt(q["p50_us"].get<double>() / 1e3, "%.2f") + "/" + Fmt(q["p99_us"].get<double>() / 1e3, "%.2f") +
+                 "/" + Fmt(q["max_us"].get<double>() / 1e3, "%.2f");
+        };
+        std::string slowest;
+        for (const json& r : lat_split["slowest"]) {
+          slowest += (slowest.empty() ? "" : ",") + std::to_string(r["seq"].get<uint64_t>());
+        }
+        std::printf(
+            "%-8s   lift latency, %zu samples at %.0f Hz, ms p50/p99/max: total %s = writer %s + delivery %s; "
+            "slowest 1%%: seq %s\n",
+            "", lat_split["n"].get<size_t>(), rate, ms("total").c_str(), ms("write").c_str(), ms("delivery").c_str(),
+            slowest.c_str());
+      }
+      if (ddsperf_hot) {
+        std::printf(
+            "%-8s   ddsperf latency back to back (ping-pong, hot CPUs): %s/%s ms p50/p99 over %.0f round trips\n", "",
+            Fmt(ddsperf_hot->p50_us / 1e3, "%.3f").c_str(), Fmt(ddsperf_hot->p99_us / 1e3, "%.3f").c_str(),
+            ddsperf_hot->round_trips);
+      }
       std::fflush(stdout);
       if (json_lines) {
         std::cout << json{{"size", s},
@@ -571,6 +695,11 @@ int BenchMain(int argc, char** argv) {
                            {{"lift_samples_per_s", ours_rates},
                             {"ddsperf_samples_per_s", theirs_rates},
                             {"ratio", round_ratios}}},
+                          {"latency_split", lat_split},
+                          {"ddsperf_back_to_back", ddsperf_hot ? json{{"p50_us", ddsperf_hot->p50_us},
+                                                                      {"p99_us", ddsperf_hot->p99_us},
+                                                                      {"round_trips", ddsperf_hot->round_trips}}
+                                                               : json()},
                           {"loadavg", LoadAverage()}}
                          .dump()
                   << "\n"
@@ -579,8 +708,8 @@ int BenchMain(int argc, char** argv) {
     }
     if (own_config_file) std::remove(g_config_file.c_str());
     std::printf(
-        "MB = 1e6 bytes. lift latency: one-way at a paced rate; ddsperf latency: ping "
-        "round trip / 2.\n");
+        "MB = 1e6 bytes. Latency columns: one-way at the same paced rate (lift: measured; ddsperf: ping "
+        "round trip / 2, p99 the largest of its per-second reports).\n");
     return failures == 0 ? kExitOk : kExitFailure;
   });
 }
