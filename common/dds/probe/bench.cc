@@ -410,7 +410,7 @@ Result<DdsperfLatencyResult> DdsperfLatency(const std::string& ddsperf, uint32_t
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   std::vector<std::string> ping_args{ddsperf, "-i", d, "-D", std::to_string(ping_s), "ping"};
   if (rate_hz > 0) ping_args.push_back(Fmt(rate_hz, "%.0f") + "Hz");
-  for (const char* a : {"size", "", "waitset"}) ping_args.push_back(*a ? a : std::to_string(size));
+  ping_args.insert(ping_args.end(), {"size", std::to_string(size), "waitset"});
   Subprocess ping(ping_args, DdsperfEnv(), "/dev/null");
   ping.Wait(std::chrono::seconds(ping_s + 10));
   pong.Kill(SIGTERM);
