@@ -75,24 +75,31 @@ struct SpriteInst {
   Color light;
 };
 
+// W = 64-row words (compile-time, so that a 64-row frame keeps its whole
+// mask in one word with no loops over words).
+template <int W>
 struct ColumnMask {
-  uint64_t bits[kMaxWords];
-  int words;
+  static constexpr int kWords = W;
+  uint64_t bits[W];
   int h;
   int max_free;  // largest free row, -1 when full
 
   void Init(int rows) {
     h = rows;
-    words = (rows + 63) >> 6;
-    for (int i = 0; i < kMaxWords; ++i) bits[i] = 0;
+    for (int i = 0; i < W; ++i) bits[i] = 0;
     // Rows >= h count as filled.
-    const int extra = words * 64 - rows;
-    if (extra > 0) bits[words - 1] = ~0ULL << (64 - extra);
+    const int extra = W * 64 - rows;
+    if (extra > 0) bits[W - 1] = ~0ULL << (64 - extra);
     max_free = rows - 1;
   }
   bool Free(int r) const { return !((bits[r >> 6] >> (r & 63)) & 1ULL); }
   void Set(int r) { bits[r >> 6] |= 1ULL << (r & 63); }
   void UpdateMaxFree() {
+    if constexpr (W == 1) {
+      const uint64_t inv = ~bits[0];
+      max_free = inv != 0 ? 63 - __builtin_clzll(inv) : -1;
+      return;
+    }
     for (int w = (max_free >> 6); w >= 0; --w) {
       const uint64_t inv = ~bits[w];
       if (inv != 0) {
@@ -104,6 +111,9 @@ struct ColumnMask {
   }
 };
 
+// Rows [lo, hi) of one word, 0 <= lo < hi <= 64.
+inline uint64_t RangeBits(int lo, int hi) { return (hi >= 64 ? ~0ULL : ((1ULL << hi) - 1)) & (~0ULL << lo); }
+
 inline uint8_t ToByte(float v) {
   return static_cast<uint8_t>(v <= 0 ? 0 : (v >= 255 ? 255 : static_cast<int>(v + 0.5f)));
 }
@@ -114,7 +124,8 @@ inline uint32_t Pack(const Color& c) {
 
 // Fills the free rows of [ra, rb) with one packed 0xRRGGBB colour (pointers
 // in locals: the byte stores may alias anything reached through f or m).
-inline void FillSpan(const Frame& f, ColumnMask& m, int col, int ra, int rb, uint32_t packed) {
+template <int W>
+inline void FillSpan(const Frame& f, ColumnMask<W>& m, int col, int ra, int rb, uint32_t packed) {
   if (ra < 0) ra = 0;
   if (rb > f.h) rb = f.h;
   if (ra >= rb) return;
@@ -123,10 +134,9 @@ inline void FillSpan(const Frame& f, ColumnMask& m, int col, int ra, int rb, uin
   uint8_t* const column = f.rgb + static_cast<size_t>(col) * 3;
   const size_t stride = f.stride;
   bool wrote = false;
-  const int last_word = (rb - 1) >> 6;
-  for (int w = ra >> 6; w <= last_word; ++w) {
-    const int lo = std::max(ra - w * 64, 0), hi = std::min(rb - w * 64, 64);
-    const uint64_t range = (hi >= 64 ? ~0ULL : ((1ULL << hi) - 1)) & (~0ULL << lo);
+  const int first_word = W == 1 ? 0 : ra >> 6, last_word = W == 1 ? 0 : (rb - 1) >> 6;
+  for (int w = first_word; w <= last_word; ++w) {
+    const uint64_t range = RangeBits(std::max(ra - w * 64, 0), std::min(rb - w * 64, 64));
     uint64_t free = range & ~m.bits[w];
     if (free == 0) continue;
     m.bits[w] |= range;
@@ -144,13 +154,14 @@ inline void FillSpan(const Frame& f, ColumnMask& m, int col, int ra, int rb, uin
   if (wrote && m.max_free >= ra && m.max_free < rb) m.UpdateMaxFree();
 }
 
-inline bool AnyFree(const ColumnMask& m, int ra, int rb) {
+template <int W>
+inline bool AnyFree(const ColumnMask<W>& m, int ra, int rb) {
   if (ra < 0) ra = 0;
   if (rb > m.h) rb = m.h;
   if (ra >= rb || ra > m.max_free) return false;
+  if constexpr (W == 1) return (RangeBits(ra, rb) & ~m.bits[0]) != 0;
   for (int w = ra >> 6; w <= (rb - 1) >> 6; ++w) {
-    const int lo = std::max(ra - w * 64, 0), hi = std::min(rb - w * 64, 64);
-    const uint64_t range = (hi >= 64 ? ~0ULL : ((1ULL << hi) - 1)) & (~0ULL << lo);
+    const uint64_t range = RangeBits(std::max(ra - w * 64, 0), std::min(rb - w * 64, 64));
     if (range & ~m.bits[w]) return true;
   }
   return false;
@@ -277,7 +288,8 @@ inline uint32_t TerrainColor(const Frame& f, Block b, int face, int tint, int fo
   return f.palette[static_cast<int>(b)][face][tint][fog];
 }
 
-void DrawSprite(const Frame& f, ColumnMask& m, int col, const SpriteInst& si) {
+template <int W>
+void DrawSprite(const Frame& f, ColumnMask<W>& m, int col, const SpriteInst& si) {
   const float u = (col + 0.5f - si.left) / si.width;
   if (u < 0 || u >= 1) return;
   const Sprite& sp = *si.sprite;
@@ -331,7 +343,8 @@ void DrawSprite(const Frame& f, ColumnMask& m, int col, const SpriteInst& si) {
 }
 
 // Plant billboard at the cell centre, facing the camera.
-void DrawPlant(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run& run, float t, float dirx,
+template <int W>
+void DrawPlant(const Frame& f, ColumnMask<W>& m, int col, int ix, int iz, const Run& run, float t, float dirx,
                float dirz) {
   const float px = f.ex + dirx * t - (ix + 0.5f), pz = f.ez + dirz * t - (iz + 0.5f);
   const float u = px * f.drx + pz * f.drz + 0.5f;
@@ -361,8 +374,9 @@ void DrawPlant(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run
   DrawSprite(f, m, col, si);
 }
 
-void DrawFront(const Frame& f, ColumnMask& m, int col, int ix, int iz, const Run& seg, const uint8_t* voxels, float t0,
-               float inv_t0, bool side_x, float hit, int fog) {
+template <int W>
+void DrawFront(const Frame& f, ColumnMask<W>& m, int col, int ix, int iz, const Run& seg, const uint8_t* voxels,
+               float t0, float inv_t0, bool side_x, float hit, int fog) {
   const WorldState& s = *f.s;
   const int face = side_x ? kFaceSideX : kFaceSideZ;
   // Texture coordinate across the face (world coordinates are >= 0 here).
@@ -510,8 +524,9 @@ void BuildSprites(const Frame& f, SpriteInst* out, int* n, int only_entity = -1)
 
 // One screen column's ray: its occlusion mask and the sprites it crosses,
 // front to back.
+template <int W>
 struct ColumnRay {
-  ColumnMask m;
+  ColumnMask<W> m;
   int col;
   float dirx, dirz;
   const SpriteInst* sprites;
@@ -531,10 +546,11 @@ struct ColumnRay {
 // A visible block column between depths t0 and t1: front faces, the sprites
 // in the cell, plants, then top and bottom faces. Out of line, so that the
 // march over the (mostly hidden) cells keeps its state in registers.
-__attribute__((noinline)) void DrawCell(const Frame& f, ColumnRay& ray, int ix, int iz, float t0, float t1,
+template <int W>
+__attribute__((noinline)) void DrawCell(const Frame& f, ColumnRay<W>& ray, int ix, int iz, float t0, float t1,
                                         float inv_t0, float inv_t1, bool side_x) {
   const WorldState& s = *f.s;
-  ColumnMask& m = ray.m;
+  ColumnMask<W>& m = ray.m;
   const int col = ray.col;
   const size_t ci = static_cast<size_t>(ix) * kSizeZ + iz;
   const Column& c = s.columns[ci];
@@ -571,10 +587,11 @@ __attribute__((noinline)) void DrawCell(const Frame& f, ColumnRay& ray, int ix, 
   }
 }
 
+template <int W>
 void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sprites) {
   const WorldState& s = *f.s;
-  ColumnRay ray;
-  ColumnMask& m = ray.m;
+  ColumnRay<W> ray;
+  ColumnMask<W>& m = ray.m;
   m.Init(f.h);
   ray.col = col;
   const float sx = (col + 0.5f - f.w * 0.5f) / f.fx;
@@ -663,7 +680,7 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
   // elev falls with the row, so the first row at or below 0.08 ends the scan.
   if (m.max_free >= 0 && SetupIsNight(s.setup)) {
     const int ab = static_cast<int>((s.agent.yaw_deg + std::atan(sx) / kDegToRad) * 3.0f + 10000.0f);
-    for (int w = 0; w <= (m.max_free >> 6); ++w) {
+    for (int w = 0; w <= (W == 1 ? 0 : m.max_free >> 6); ++w) {
       uint64_t free = ~m.bits[w];
       while (free) {
         const int r = w * 64 + __builtin_ctzll(free);
@@ -880,7 +897,20 @@ void RenderWorld(const WorldState& s, uint8_t* rgb) {
   SpriteInst sprites[kMaxSprites];
   int num_sprites = 0;
   BuildSprites(f, sprites, &num_sprites);
-  for (int col = 0; col < f.w; ++col) RenderColumn(f, col, sprites, num_sprites);
+  switch ((f.h + 63) >> 6) {
+    case 1:
+      for (int col = 0; col < f.w; ++col) RenderColumn<1>(f, col, sprites, num_sprites);
+      break;
+    case 2:
+      for (int col = 0; col < f.w; ++col) RenderColumn<2>(f, col, sprites, num_sprites);
+      break;
+    case 3:
+      for (int col = 0; col < f.w; ++col) RenderColumn<3>(f, col, sprites, num_sprites);
+      break;
+    default:
+      for (int col = 0; col < f.w; ++col) RenderColumn<kMaxWords>(f, col, sprites, num_sprites);
+      break;
+  }
 
   // Eye under water: blue tint.
   const Block eye_block = s.GetBlock(static_cast<int>(std::floor(f.ex)), static_cast<int>(std::floor(f.ey)),
