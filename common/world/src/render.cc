@@ -615,7 +615,6 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
   float tmz = dirz != 0 ? (dirz > 0 ? (iz + 1 - f.ez) : (f.ez - iz)) * tdz : inf;
   float t0 = 0;
   float inv_t0 = 1.0f / 0.02f;
-  float inv_t1 = 0;
   bool side_x = false;
   // Rows above the eye level of the highest block anywhere (scaled by 1/t).
   const float max_rise = (static_cast<float>(s.max_top) - f.ey) * f.fy;
@@ -626,7 +625,9 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
   int check = 0;
   for (;;) {
     const float t1 = tmx < tmz ? tmx : tmz;
-    inv_t1 = -1.0f;
+    // Every cell: the division starts before the visibility branch below
+    // (mispredicted often) and is ready when a visible cell needs it.
+    const float inv_t1 = 1.0f / t1;
     const bool inside = static_cast<unsigned>(ix) < static_cast<unsigned>(kSizeX) &&
                         static_cast<unsigned>(iz) < static_cast<unsigned>(kSizeZ);
     if (inside) {
@@ -635,8 +636,6 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
       // top) * fy / t (t = t0 above the eye, t1 below), is at most the
       // lowest free row: division-free form (rise is +inf for empty columns).
       if (f.top_rise[top] <= free_below * (f.top_above_eye[top] ? t0 : t1)) {
-        inv_t1 = 1.0f / t1;
-        if (inv_t0 < 0) inv_t0 = 1.0f / t0;
         DrawCell(f, ray, ix, iz, t0, t1, inv_t0, inv_t1, side_x);
         free_below = static_cast<float>(m.max_free) + 0.5f - horizon;
       } else if (ray.next_depth < t1) {
@@ -644,8 +643,6 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
         free_below = static_cast<float>(m.max_free) + 0.5f - horizon;
       }
     } else {
-      inv_t1 = 1.0f / t1;
-      if (inv_t0 < 0) inv_t0 = 1.0f / t0;
       ray.DrawSpritesBefore(f, t1);
       // Outside the world: an endless sea at kSeaLevel.
       if (f.ey > kSeaLevel) {
@@ -664,7 +661,7 @@ void RenderColumn(const Frame& f, int col, const SpriteInst* sprites, int num_sp
       if ((horizon - static_cast<float>(m.max_free) - 0.5f) * t1 > max_rise) break;
     }
     t0 = t1;
-    inv_t0 = inv_t1;  // -1: computed on demand
+    inv_t0 = inv_t1;
     if (tmx < tmz) {
       tmx += tdx;
       ix += stx;
