@@ -105,6 +105,11 @@ int main(int argc, char** argv) {
         ->add_option("--scripted-episodes", cal.scripted_episodes_per_setup,
                      "demo, near-miss and play episodes per setup (each)")
         ->capture_default_str();
+    calibrate
+        ->add_option("--disagreements", cal.disagreements_per_task,
+                     "per task, write GIFs and frame sheets of up to N prior rollouts where reward and "
+                     "success disagree (<out>/disagreements/)")
+        ->capture_default_str();
     calibrate->add_option("--calibration-seed", cal.seed, "seed of the episodes")->capture_default_str();
     calibrate->add_option("--out", cal.out_dir, "output directory (default <run_dir>/calibration)");
     std::string cmp_baseline, cmp_candidate, cmp_baseline_name = "prior", cmp_candidate_name = "trained";

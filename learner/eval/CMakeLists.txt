@@ -9,6 +9,6 @@ lift_add_library(NAME lift_eval TORCH
        lift::reward_stabilization lift::apt)
 
 lift_add_test(NAME lift_eval_tests TORCH
-  SOURCES src/evaluator_test.cc src/report_test.cc src/config_test.cc src/net_policy_test.cc
+  SOURCES src/evaluator_test.cc src/calibrate_test.cc src/report_test.cc src/config_test.cc src/net_policy_test.cc
   DEPS lift::eval
   TIMEOUT 300)

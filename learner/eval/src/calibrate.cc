@@ -1,7 +1,9 @@
 #include "lift/eval/calibrate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -10,6 +12,7 @@
 
 #include "lift/common/files.h"
 #include "lift/common/hash.h"
+#include "lift/common/image_io.h"
 #include "lift/common/logging.h"
 #include "lift/eval/net_policy.h"
 #include "lift/policy/policy.h"
@@ -32,6 +35,8 @@ struct RecordedEpisode {
   w::Setup setup = w::Setup::kMilkCow;
   std::string source;
   bool success = false;
+  int first_success_step = -1;
+  std::vector<w::Event> events;  // for the episodes.csv diagnostics only
   int num_frames = 0;
   std::vector<uint8_t> frames;
 };
@@ -60,6 +65,8 @@ std::vector<RecordedEpisode> RecordPriorRollouts(const std::string& prior_path, 
     e.setup = r.job.setup;
     e.source = "prior";
     e.success = r.success;
+    e.first_success_step = r.first_success_step;
+    e.events = std::move(r.events);
     e.num_frames = r.num_frames;
     e.frames = std::move(r.frames);
     out.push_back(std::move(e));
@@ -86,6 +93,8 @@ std::vector<RecordedEpisode> RecordScripted(const std::vector<Job>& jobs, w::Age
     e.setup = j.setup;
     e.source = w::AgentKindName(kind);
     e.success = rec.first_success_step >= 0 || rec.success;
+    e.first_success_step = rec.first_success_step;
+    e.events = std::move(rec.events);
     e.num_frames = int(rec.frames.size());
     for (const auto& f : rec.frames) e.frames.insert(e.frames.end(), f.begin(), f.end());
     out.push_back(std::move(e));
@@ -112,6 +121,66 @@ std::vector<float> ScoreEpisode(lift::reward::VideoTextModel& model, const Recor
   std::vector<float> raw(size_t(e.num_frames - 1));
   for (int t = 0; t + 1 < e.num_frames; ++t) raw[size_t(t)] = s[t + 1].item<float>();
   return raw;
+}
+
+// What happened in an episode, for episodes.csv: the outcome events
+// ("kill:zombie@57 death:agent@120") and how often the agent hit and was hurt.
+struct EpisodeNotes {
+  int first_success_step = -1;
+  std::string outcomes;
+  int hits = 0;
+  int hurts = 0;
+};
+
+EpisodeNotes SummarizeEvents(const RecordedEpisode& e) {
+  EpisodeNotes n;
+  n.first_success_step = e.first_success_step;
+  for (const w::Event& ev : e.events) {
+    if (ev.kind == "hit") {
+      ++n.hits;
+    } else if (ev.kind == "hurt") {
+      ++n.hurts;
+    } else if (ev.kind != "dig" && ev.kind != "pickup") {
+      if (!n.outcomes.empty()) n.outcomes += ' ';
+      n.outcomes += fmt::format("{}:{}@{}", ev.kind, ev.object.empty() ? ev.subject : ev.object, ev.step);
+    }
+  }
+  return n;
+}
+
+// The step (0-based) at which the trailing mean over `window` steps peaks.
+int ArgMaxTrailingMean(const std::vector<float>& raw, int window) {
+  double best = -std::numeric_limits<double>::infinity(), sum = 0;
+  int arg = -1;
+  for (size_t t = 0; t < raw.size(); ++t) {
+    sum += raw[t];
+    if (t >= size_t(window)) sum -= raw[t - size_t(window)];
+    const double mean = sum / double(std::min(t + 1, size_t(window)));
+    if (mean > best) best = mean, arg = int(t);
+  }
+  return arg;
+}
+
+// 24 frames around `key` (clamped to the episode) in a 6x4 grid, each
+// scaled 2x, so a disagreement can be looked at without a GIF viewer.
+void WriteContactSheet(const std::string& path, const RecordedEpisode& e, int key, const w::WorldOptions& world) {
+  constexpr int kCols = 6, kRows = 4, kScale = 2;
+  const int fh = world.height, fw = world.width;
+  const int first = std::clamp(key - kCols * kRows / 2, 0, std::max(0, e.num_frames - kCols * kRows));
+  const int sheet_w = kCols * fw * kScale, sheet_h = kRows * fh * kScale;
+  std::vector<uint8_t> sheet(size_t(sheet_h) * sheet_w * 3, 0);
+  const size_t frame_bytes = size_t(fh) * fw * 3;
+  for (int k = 0; k < kCols * kRows && first + k < e.num_frames; ++k) {
+    const uint8_t* f = e.frames.data() + size_t(first + k) * frame_bytes;
+    const int x0 = (k % kCols) * fw * kScale, y0 = (k / kCols) * fh * kScale;
+    for (int y = 0; y < fh * kScale; ++y) {
+      for (int x = 0; x < fw * kScale; ++x) {
+        const uint8_t* src = f + (size_t(y / kScale) * fw + size_t(x / kScale)) * 3;
+        std::copy(src, src + 3, sheet.data() + (size_t(y0 + y) * sheet_w + size_t(x0 + x)) * 3);
+      }
+    }
+  }
+  lift::image::WritePng(path, sheet, sheet_h, sheet_w);
 }
 
 std::string F(double v, int digits = 2) {
@@ -172,7 +241,9 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
   const auto kind = cfg.reward().score();
 
   CalibrationRun run;
+  std::vector<EpisodeNotes> notes;
   for (const RecordedEpisode& e : recorded) {
+    notes.push_back(SummarizeEvents(e));
     // Row 0 the setup's instruction, then the other setups' (softmax negatives).
     std::vector<int64_t> order = {int64_t(e.setup)};
     for (int c = 0; c < w::kNumSetups; ++c) {
@@ -186,7 +257,10 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
     s.raw = ScoreEpisode(*model, e, world, candidates, kind);
     run.episodes.push_back(std::move(s));
   }
-  recorded.clear();
+  // Frames are kept only where a disagreement may be written (the prior's).
+  for (RecordedEpisode& e : recorded) {
+    if (o.disagreements_per_task <= 0 || e.source != "prior") std::vector<uint8_t>().swap(e.frames);
+  }
 
   lift::reward::CalibrationOptions co;
   run.result = lift::reward::CalibrateStabilization(run.episodes, co);
@@ -244,14 +318,44 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
      << "The simulator's success only judges the calibration; it is never a reward.\n";
 
   std::ostringstream csv;
-  csv << "task,source,success,max_trailing_mean,stabilized_return\n";
-  for (const auto& e : run.episodes) {
+  csv << "task,source,success,max_trailing_mean,stabilized_return,first_success_step,max_step,hits,hurts,"
+         "events\n";
+  for (size_t i = 0; i < run.episodes.size(); ++i) {
+    const ScoredEpisode& e = run.episodes[i];
+    const EpisodeNotes& n = notes[i];
     double ret = 0;
     for (float x : lift::reward::StabilizeEpisode(e.raw, r.options)) ret += x;
     csv << w::SetupNames()[size_t(e.task)] << "," << e.source << "," << (e.success ? 1 : 0) << ","
-        << lift::reward::MaxTrailingMean(e.raw, r.options.window) << "," << ret << "\n";
+        << lift::reward::MaxTrailingMean(e.raw, r.options.window) << "," << ret << "," << n.first_success_step << ","
+        << ArgMaxTrailingMean(e.raw, r.options.window) + 1 << "," << n.hits << "," << n.hurts << "," << n.outcomes
+        << "\n";
   }
   lift::MakeDirs(o.out_dir);
+  if (o.disagreements_per_task > 0) {
+    const std::string dir = o.out_dir + "/disagreements";
+    lift::MakeDirs(dir);
+    std::vector<int> written(w::kNumSetups, 0);
+    // Missed successes first (pass 0), then rewarded failures (pass 1).
+    for (int pass = 0; pass < 2; ++pass) {
+      for (size_t i = 0; i < run.episodes.size(); ++i) {
+        const ScoredEpisode& e = run.episodes[i];
+        if (e.source != "prior" || written[size_t(e.task)] >= o.disagreements_per_task) continue;
+        const bool earned = lift::reward::EarnsReward(lift::reward::StabilizeEpisode(e.raw, r.options));
+        if (earned == e.success || e.success != (pass == 0)) continue;
+        const int key = e.success ? notes[i].first_success_step : ArgMaxTrailingMean(e.raw, r.options.window) + 1;
+        const std::string stem = fmt::format("{}/{}_{}_{}_step{}", dir, w::SetupNames()[size_t(e.task)], i,
+                                             e.success ? "missed_success" : "rewarded_failure", key);
+        const RecordedEpisode& rec = recorded[i];
+        lift::image::GifWriter gif(stem + ".gif", world.height, world.width);
+        for (int f = 0; f < rec.num_frames; ++f)
+          gif.AddFrame(rec.frames.data() + size_t(f) * world.height * world.width * 3);
+        gif.Close();
+        WriteContactSheet(stem + ".png", rec, key, world);
+        ++written[size_t(e.task)];
+      }
+    }
+    log->info("calibrate: disagreements written to {}", dir);
+  }
   run.report_path = o.out_dir + "/report.md";
   run.snippet_path = o.out_dir + "/calibration.textproto";
   lift::WriteFileAtomic(run.report_path, md.str());

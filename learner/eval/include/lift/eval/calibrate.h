@@ -34,6 +34,13 @@ struct CalibrationRunOptions {
   int parallel_envs = 8;
   uint64_t seed = 1;
   std::string out_dir;  // report.md, calibration.textproto, episodes.csv
+  // Per task, up to this many of the prior's rollouts where the reward and
+  // the simulator disagree at the chosen values (missed successes first,
+  // then rewarded failures) are written to <out_dir>/disagreements/: the
+  // whole episode as a GIF and a PNG sheet of the 24 frames around its key
+  // step (the first success, or the peak of the trailing mean). 0: none
+  // (keeping the frames costs ~2.4 MB per prior rollout).
+  int disagreements_per_task = 0;
 };
 
 struct CalibrationRun {
