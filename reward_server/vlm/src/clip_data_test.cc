@@ -118,6 +118,13 @@ TEST(VlmFingerprint, CoversThePriorOnlyWhenTrainingOnItsRollouts) {
   stabilized.mutable_learner()->set_prior_path("/elsewhere/prior.blob");
   EXPECT_EQ(VlmFingerprint(stabilized), with_prior);
   EXPECT_EQ(with_prior.size(), 16u);
+  // Oversampling the prior's positives changes the weights, so the key;
+  // left at 0 it is spelled out nowhere (the shipped keys hold).
+  lift::config::RunConfig oversampled = cfg;
+  oversampled.mutable_reward()->mutable_training()->set_prior_positive_fraction(0.5);
+  EXPECT_NE(VlmFingerprint(oversampled), with_prior);
+  oversampled.mutable_reward()->mutable_training()->set_prior_positive_fraction(0);
+  EXPECT_EQ(VlmFingerprint(oversampled), with_prior);
 }
 
 TEST(ClipData, SeedsAvoidTheReportSeeds) {

@@ -76,10 +76,19 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   result.episodes = data.episodes.size();
   result.clips = data.clips.size();
   std::vector<int> classes;  // classes with positives
+  std::vector<std::vector<int>> prior_positives_by_class(kNumCaptionClasses);
   for (int c = 0; c < kNumCaptionClasses; ++c) {
+    for (int id : data.positives_by_class[c]) {
+      if (data.episodes[data.clips[id].episode].prior) prior_positives_by_class[c].push_back(id);
+    }
     result.positives += data.positives_by_class[c].size();
-    log->info("  class {:<13} {:>6} positive clips", CaptionClassName(c), data.positives_by_class[c].size());
+    log->info("  class {:<13} {:>6} positive clips ({} from the prior's rollouts)", CaptionClassName(c),
+              data.positives_by_class[c].size(), prior_positives_by_class[c].size());
     if (!data.positives_by_class[c].empty()) classes.push_back(c);
+  }
+  const double prior_positive_fraction = tc.prior_positive_fraction();
+  if (!(prior_positive_fraction >= 0 && prior_positive_fraction <= 1)) {
+    throw std::invalid_argument("reward.training.prior_positive_fraction must be in [0, 1]");
   }
   log->info("data: {} episodes, {} clips ({} positive, {} negative, {} hard) in {:.1f} s", data.episodes.size(),
             data.clips.size(), result.positives, data.negatives.size(), data.hard_negatives.size(),
@@ -121,7 +130,10 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
     for (int i = 0; i < batch; ++i) {
       int id;
       if (i < n_pos) {
-        id = pick(data.positives_by_class[classes[i % classes.size()]]);
+        const int c = classes[i % classes.size()];
+        const bool from_prior = prior_positive_fraction > 0 && !prior_positives_by_class[c].empty() &&
+                                std::uniform_real_distribution<double>(0, 1)(rng) < prior_positive_fraction;
+        id = pick(from_prior ? prior_positives_by_class[c] : data.positives_by_class[c]);
       } else if (!data.hard_negatives.empty() && (i % 2 == 0)) {
         id = pick(data.hard_negatives);
       } else {
@@ -210,6 +222,8 @@ std::string VlmFingerprint(const config::RunConfig& cfg) {
   // training.positive_frames came later too: left out at its default.
   std::vector<std::string> later = {"model", "mineclip", "server.niceness"};
   if (cfg.reward().training().positive_frames() == kPositiveFrames) later.push_back("training.positive_frames");
+  // training.prior_positive_fraction came later still: left out at 0.
+  if (cfg.reward().training().prior_positive_fraction() == 0) later.push_back("training.prior_positive_fraction");
   if (cfg.reward().training().prior_episodes() == 0) {
     later.insert(later.end(), {"training.prior_episodes", "training.prior_max_episode_steps"});
     return ConfigFingerprint(defining, later);
