@@ -39,17 +39,20 @@ double Agreement::f1() const {
   return 2 * r * p / (r + p);
 }
 
-double MaxTrailingMean(const std::vector<float>& raw, int window) {
-  double best = -std::numeric_limits<double>::infinity();
+TrailingMeanPeak PeakTrailingMean(const std::vector<float>& raw, int window) {
+  TrailingMeanPeak peak{-std::numeric_limits<double>::infinity(), -1};
   double sum = 0;
   for (size_t t = 0; t < raw.size(); ++t) {
     sum += raw[t];
     if (t >= size_t(window)) sum -= raw[t - size_t(window)];
     const size_t n = std::min(t + 1, size_t(window));
-    best = std::max(best, sum / double(n));
+    const double mean = sum / double(n);
+    if (mean > peak.value) peak = {mean, int(t)};
   }
-  return best;
+  return peak;
 }
+
+double MaxTrailingMean(const std::vector<float>& raw, int window) { return PeakTrailingMean(raw, window).value; }
 
 bool EarnsReward(const std::vector<float>& stabilized) {
   return std::any_of(stabilized.begin(), stabilized.end(), [](float r) { return r > 0; });

@@ -37,6 +37,11 @@ TEST(Calibration, MaxTrailingMeanUsesTheShorterWindowAtTheStart) {
   EXPECT_DOUBLE_EQ(MaxTrailingMean({0, 0, 4, 4, 0}, 2), 4.0);
   EXPECT_DOUBLE_EQ(MaxTrailingMean({0, 0, 4, 4, 0}, 4), 2.0);
   EXPECT_TRUE(std::isinf(MaxTrailingMean({}, 3)));
+  // Where it peaks: the first step that reaches the maximum.
+  EXPECT_EQ(PeakTrailingMean({0, 0, 4, 4, 0}, 2).index, 3);
+  EXPECT_EQ(PeakTrailingMean({1, 0, 0, 0}, 2).index, 0);
+  EXPECT_EQ(PeakTrailingMean({0, 3, 0, 3}, 1).index, 1);
+  EXPECT_EQ(PeakTrailingMean({}, 3).index, -1);
 }
 
 TEST(Calibration, EarningRewardMatchesTheTrailingMeanAboveTheOffset) {

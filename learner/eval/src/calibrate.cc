@@ -148,19 +148,6 @@ EpisodeNotes SummarizeEvents(const RecordedEpisode& e) {
   return n;
 }
 
-// The step (0-based) at which the trailing mean over `window` steps peaks.
-int ArgMaxTrailingMean(const std::vector<float>& raw, int window) {
-  double best = -std::numeric_limits<double>::infinity(), sum = 0;
-  int arg = -1;
-  for (size_t t = 0; t < raw.size(); ++t) {
-    sum += raw[t];
-    if (t >= size_t(window)) sum -= raw[t - size_t(window)];
-    const double mean = sum / double(std::min(t + 1, size_t(window)));
-    if (mean > best) best = mean, arg = int(t);
-  }
-  return arg;
-}
-
 // 24 frames around `key` (clamped to the episode) in a 6x4 grid, each
 // scaled 2x, so a disagreement can be looked at without a GIF viewer.
 void WriteContactSheet(const std::string& path, const RecordedEpisode& e, int key, const w::WorldOptions& world) {
@@ -323,12 +310,12 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
   for (size_t i = 0; i < run.episodes.size(); ++i) {
     const ScoredEpisode& e = run.episodes[i];
     const EpisodeNotes& n = notes[i];
+    const lift::reward::TrailingMeanPeak peak = lift::reward::PeakTrailingMean(e.raw, r.options.window);
     double ret = 0;
     for (float x : lift::reward::StabilizeEpisode(e.raw, r.options)) ret += x;
-    csv << w::SetupNames()[size_t(e.task)] << "," << e.source << "," << (e.success ? 1 : 0) << ","
-        << lift::reward::MaxTrailingMean(e.raw, r.options.window) << "," << ret << "," << n.first_success_step << ","
-        << ArgMaxTrailingMean(e.raw, r.options.window) + 1 << "," << n.hits << "," << n.hurts << "," << n.outcomes
-        << "\n";
+    csv << w::SetupNames()[size_t(e.task)] << "," << e.source << "," << (e.success ? 1 : 0) << "," << peak.value << ","
+        << ret << "," << n.first_success_step << "," << peak.index + 1 << "," << n.hits << "," << n.hurts << ","
+        << n.outcomes << "\n";
   }
   lift::MakeDirs(o.out_dir);
   if (o.disagreements_per_task > 0) {
@@ -342,7 +329,8 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
         if (e.source != "prior" || written[size_t(e.task)] >= o.disagreements_per_task) continue;
         const bool earned = lift::reward::EarnsReward(lift::reward::StabilizeEpisode(e.raw, r.options));
         if (earned == e.success || e.success != (pass == 0)) continue;
-        const int key = e.success ? notes[i].first_success_step : ArgMaxTrailingMean(e.raw, r.options.window) + 1;
+        const int key =
+            e.success ? notes[i].first_success_step : lift::reward::PeakTrailingMean(e.raw, r.options.window).index + 1;
         const std::string stem = fmt::format("{}/{}_{}_{}_step{}", dir, w::SetupNames()[size_t(e.task)], i,
                                              e.success ? "missed_success" : "rewarded_failure", key);
         const RecordedEpisode& rec = recorded[i];

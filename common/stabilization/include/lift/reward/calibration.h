@@ -52,6 +52,12 @@ struct Agreement {
 
 // max over t of mean(raw[max(0, t-W+1) .. t]); -inf for an empty episode.
 double MaxTrailingMean(const std::vector<float>& raw, int window);
+// The same maximum and the first t that reaches it (-1 for an empty episode).
+struct TrailingMeanPeak {
+  double value;
+  int index;
+};
+TrailingMeanPeak PeakTrailingMean(const std::vector<float>& raw, int window);
 
 // True when the stabilized rewards of the episode pay anything (> 0).
 bool EarnsReward(const std::vector<float>& stabilized);
