@@ -59,6 +59,11 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   d.window = window;
   d.positive_frames = static_cast<int>(tc.positive_frames());
   if (d.positive_frames < 1) throw std::invalid_argument("reward.training.positive_frames must be >= 1");
+  // Checked before the data is generated (minutes).
+  const double prior_positive_fraction = tc.prior_positive_fraction();
+  if (!(prior_positive_fraction >= 0 && prior_positive_fraction <= 1)) {
+    throw std::invalid_argument("reward.training.prior_positive_fraction must be in [0, 1]");
+  }
   d.seed = tc.seed();
   d.prior_episodes = static_cast<int>(tc.prior_episodes());
   d.prior_max_steps = static_cast<int>(tc.prior_max_episode_steps());
@@ -85,10 +90,6 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
     log->info("  class {:<13} {:>6} positive clips ({} from the prior's rollouts)", CaptionClassName(c),
               data.positives_by_class[c].size(), prior_positives_by_class[c].size());
     if (!data.positives_by_class[c].empty()) classes.push_back(c);
-  }
-  const double prior_positive_fraction = tc.prior_positive_fraction();
-  if (!(prior_positive_fraction >= 0 && prior_positive_fraction <= 1)) {
-    throw std::invalid_argument("reward.training.prior_positive_fraction must be in [0, 1]");
   }
   log->info("data: {} episodes, {} clips ({} positive, {} negative, {} hard) in {:.1f} s", data.episodes.size(),
             data.clips.size(), result.positives, data.negatives.size(), data.hard_negatives.size(),
