@@ -66,11 +66,11 @@ WorldOptions MakeOptions(const std::string& size, int max_steps) {
 int CmdRender(const std::string& setup_name, uint32_t seed, uint64_t episode_seed, const std::string& size,
               const std::string& policy, int steps, int scale, const std::string& out) {
   const Setup setup = ParseSetup(setup_name);
-  const AgentKind kind = ParseAgentKind(policy);
+  const ScriptedPolicy scripted = ParseScriptedPolicy(policy);
   WorldOptions o = MakeOptions(size, std::max(steps + 1, 200));
   World world(o);
   world.Reset(setup, seed, episode_seed);
-  ScriptedAgent agent(kind, setup, episode_seed);
+  ScriptedAgent agent(scripted.kind, setup, episode_seed, scripted.style);
   for (int i = 0; i < steps && !world.done(); ++i) {
     auto r = world.Step(agent.Act(world));
     if (!r.ok()) throw std::runtime_error(r.status().ToString());
@@ -111,7 +111,9 @@ int CmdDemo(const std::string& task_name, uint32_t seed, uint64_t episode_seed, 
   EpisodeOptions eo;
   eo.setup = ParseSetup(task_name);
   eo.task = eo.setup;
-  eo.kind = ParseAgentKind(policy);
+  const ScriptedPolicy scripted = ParseScriptedPolicy(policy);
+  eo.kind = scripted.kind;
+  eo.demo_style = scripted.style;
   eo.world_seed = seed;
   eo.episode_seed = episode_seed;
   eo.agent_seed = episode_seed;
@@ -147,7 +149,7 @@ int CmdDemo(const std::string& task_name, uint32_t seed, uint64_t episode_seed, 
 // All 8 setups side by side (2 rows of 4), after `steps` policy steps.
 int CmdSheet(uint32_t seed, uint64_t episode_seed, const std::string& size, const std::string& policy, int steps,
              int scale, const std::string& out) {
-  const AgentKind kind = ParseAgentKind(policy);
+  const ScriptedPolicy scripted = ParseScriptedPolicy(policy);
   if (scale < 1 || scale > 16) throw std::invalid_argument("--scale must be in [1, 16]");
   const WorldOptions o = MakeOptions(size, std::max(steps + 1, 200));
   const int h = o.height * scale, w = o.width * scale, gap = 2;
@@ -157,7 +159,7 @@ int CmdSheet(uint32_t seed, uint64_t episode_seed, const std::string& size, cons
     const Setup setup = AllSetups()[i];
     World world(o);
     world.Reset(setup, seed, episode_seed);
-    ScriptedAgent agent(kind, setup, episode_seed);
+    ScriptedAgent agent(scripted.kind, setup, episode_seed, scripted.style);
     for (int k = 0; k < steps && !world.done(); ++k) {
       auto r = world.Step(agent.Act(world));
       if (!r.ok()) throw std::runtime_error(r.status().ToString());
@@ -275,7 +277,8 @@ double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64
 // (the scripted-demonstrator table of docs/world.md).
 int CmdSuccess(const std::string& policy, int seeds, uint64_t rng_seed) {
   if (seeds < 1 || seeds > 1000) throw std::invalid_argument("--seeds must be in [1, 1000]");
-  const AgentKind kind = ParseAgentKind(policy);
+  const ScriptedPolicy scripted = ParseScriptedPolicy(policy);
+  const AgentKind kind = scripted.kind;
   const std::vector<uint32_t> world_seeds = EvaluationWorldSeeds(seeds, rng_seed);
   std::printf("lift-world success: policy %s, %d evaluation world seeds (rng %llu), 200-step episodes\n",
               policy.c_str(), seeds, static_cast<unsigned long long>(rng_seed));
@@ -289,6 +292,7 @@ int CmdSuccess(const std::string& policy, int seeds, uint64_t rng_seed) {
       eo.setup = task;
       eo.task = task;
       eo.kind = kind;
+      eo.demo_style = scripted.style;
       eo.world_seed = world_seeds[static_cast<size_t>(i)];
       eo.episode_seed = static_cast<uint64_t>(i);
       eo.agent_seed = static_cast<uint64_t>(i);
@@ -353,7 +357,7 @@ int main(int argc, char** argv) {
   render->add_option("--episode-seed", episode_seed, "episode seed (entity placement)")->capture_default_str();
   render->add_option("--size", size, "HxW, e.g. 64x64 or 160x256")->capture_default_str();
   render->add_option("--steps", steps, "run the policy this many steps first")->capture_default_str();
-  render->add_option("--policy", policy, "demo|play|near-miss (with --steps)")->capture_default_str();
+  render->add_option("--policy", policy, "demo|demo-close|play|near-miss (with --steps)")->capture_default_str();
   render->add_option("--scale", scale, "nearest-neighbour upscale factor for viewing")->capture_default_str();
   render->add_option("--out", out, "output PNG")->required();
 
@@ -362,7 +366,7 @@ int main(int argc, char** argv) {
   sheet->add_option("--episode-seed", episode_seed, "episode seed")->capture_default_str();
   sheet->add_option("--size", size, "HxW")->capture_default_str();
   sheet->add_option("--steps", steps, "run the policy this many steps first")->capture_default_str();
-  sheet->add_option("--policy", policy, "demo|play|near-miss")->capture_default_str();
+  sheet->add_option("--policy", policy, "demo|demo-close|play|near-miss")->capture_default_str();
   sheet->add_option("--scale", scale, "upscale factor")->capture_default_str();
   sheet->add_option("--out", out, "output PNG")->required();
 
@@ -370,7 +374,7 @@ int main(int argc, char** argv) {
   demo->add_option("--task", setup_name, "task (= setup) name")->required();
   demo->add_option("--seed", seed, "world seed")->capture_default_str();
   demo->add_option("--episode-seed", episode_seed, "episode and agent seed")->capture_default_str();
-  demo->add_option("--policy", policy, "demo|play|near-miss")->capture_default_str();
+  demo->add_option("--policy", policy, "demo|demo-close|play|near-miss")->capture_default_str();
   demo->add_option("--size", size, "HxW")->capture_default_str();
   demo->add_option("--delay-cs", delay_cs, "GIF frame delay, 1/100 s")->capture_default_str();
   demo->add_option("--steps-after-success", steps_after, "stop this many steps after success (-1: run to 200)")
@@ -393,7 +397,7 @@ int main(int argc, char** argv) {
   int seeds = 20;
   uint64_t rng_seed = 1234;
   auto* success = app.add_subcommand("success", "per-task success of a scripted policy over evaluation seeds");
-  success->add_option("--policy", policy, "demo | near-miss | play")->capture_default_str();
+  success->add_option("--policy", policy, "demo | demo-close | near-miss | play")->capture_default_str();
   success->add_option("--seeds", seeds, "evaluation world seeds per task")->capture_default_str();
   success->add_option("--rng-seed", rng_seed, "seed of the evaluation world-seed draw")->capture_default_str();
 

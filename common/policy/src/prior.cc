@@ -304,7 +304,8 @@ std::string PriorFingerprint(const lift::config::RunConfig& cfg) {
       defining, {"actor.bridge", "reward.model", "reward.mineclip", "reward.training.prior_episodes",
                  "reward.training.prior_max_episode_steps", "learner.prepare_ahead", "learner.sync_rounds_ahead",
                  "actor.niceness", "reward.server.niceness", "learner.ppo.behaviour_weight_clip",
-                 "reward.training.positive_frames", "reward.training.prior_positive_fraction"});
+                 "reward.training.positive_frames", "reward.training.prior_positive_fraction",
+                 "reward.training.close_demo_episodes"});
 }
 
 }  // namespace lift::policy

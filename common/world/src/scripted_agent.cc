@@ -79,10 +79,22 @@ AgentKind ParseAgentKind(const std::string& name) {
   throw std::invalid_argument("unknown policy '" + name + "'; valid: demo, play, near-miss");
 }
 
+ScriptedPolicy ParseScriptedPolicy(const std::string& name) {
+  if (name == "demo-close") return {AgentKind::kDemo, DemoStyle::kClose};
+  try {
+    return {ParseAgentKind(name), DemoStyle::kWatchful};
+  } catch (const std::invalid_argument&) {
+    throw std::invalid_argument("unknown policy '" + name + "'; valid: demo, demo-close, play, near-miss");
+  }
+}
+
 struct ScriptedAgent::Impl {
   AgentKind kind;
   Setup task;
+  DemoStyle style;
   Rng rng;
+  // Demonstrator: how far from an entity target it stops to interact.
+  float entity_stop = 2.2f;
   // Progress tracking.
   float last_x = 0, last_z = 0;
   int stuck = 0;
@@ -97,7 +109,11 @@ struct ScriptedAgent::Impl {
   uint8_t turn_dir = 0;
   bool interact_attack = true;
 
-  Impl(AgentKind k, Setup t, uint64_t seed) : kind(k), task(t), rng(seed ^ 0xA5A5F00DULL) {}
+  Impl(AgentKind k, Setup t, uint64_t seed, DemoStyle s) : kind(k), task(t), style(s), rng(seed ^ 0xA5A5F00DULL) {
+    // Drawn after the seeding only for the close style, so watchful
+    // demonstrators keep their exact action streams.
+    if (kind == AgentKind::kDemo && style == DemoStyle::kClose) entity_stop = 1.0f + 0.6f * rng.Uniform();
+  }
 
   // --- helpers ---------------------------------------------------------------
 
@@ -121,6 +137,12 @@ struct ScriptedAgent::Impl {
     if (aim.yaw_err < -kYawStepDeg * 0.5f) a->yaw = kYawLeft;
     if (aim.pitch_err > kPitchStepDeg * 0.5f) a->pitch = kPitchUp;
     if (aim.pitch_err < -kPitchStepDeg * 0.5f) a->pitch = kPitchDown;
+  }
+
+  // Random camera turns, no movement (play's "look" mode).
+  void LookAround(Action* a) {
+    if (rng.Chance(0.5f)) a->yaw = static_cast<uint8_t>(1 + rng.Int(2));
+    if (rng.Chance(0.3f)) a->pitch = static_cast<uint8_t>(1 + rng.Int(2));
   }
 
   // Walks towards a point so that it ends `stop` blocks away; jumps when stuck.
@@ -231,11 +253,16 @@ struct ScriptedAgent::Impl {
     const bool sheared = task == Setup::kShearSheep && target >= 0 && w.entities()[target].sheared;
     if (demo && goal_item != Item::kNone && CollectItem(w, goal_item, a)) return;
     if (demo) {
-      // Watch the death animation of a killed target until it is gone.
+      // Watch the death animation of a killed target until it is gone, or
+      // (close style) look around while it runs, as play does.
       const int dying = DyingEntity(w, sp);
       if (dying >= 0) {
-        const EntityState& e = w.entities()[dying];
-        Steer(AimAt(w, e.x, e.y + 0.3f, e.z), a);
+        if (style == DemoStyle::kClose) {
+          LookAround(a);
+        } else {
+          const EntityState& e = w.entities()[dying];
+          Steer(AimAt(w, e.x, e.y + 0.3f, e.z), a);
+        }
         return;
       }
     }
@@ -248,7 +275,7 @@ struct ScriptedAgent::Impl {
     const Aim aim = AimAt(w, e.x, e.y + e.box_height * 0.5f, e.z);
     Steer(aim, a);
     const bool hostile = IsHostile(sp);
-    float stop = 2.2f;
+    float stop = demo ? entity_stop : 2.2f;
     if (!demo && hostile && hits >= NearMissHits(task)) stop = 3.5f;  // keep away
     Approach(w, aim, stop, a);
     const CrosshairHit hit = w.Crosshair();
@@ -258,6 +285,8 @@ struct ScriptedAgent::Impl {
       a->move = aim.yaw_err >= 0 ? kMoveRight : kMoveLeft;
     }
     if (!on_target) return;
+    // Close style: the blow waits until the target is within point-blank range.
+    if (demo && style == DemoStyle::kClose && aim.dist > entity_stop + 0.3f) return;
     if (demo) {
       switch (task) {
         case Setup::kMilkCow:
@@ -406,11 +435,7 @@ struct ScriptedAgent::Impl {
         }
         break;
       }
-      case Mode::kLook: {
-        if (rng.Chance(0.5f)) a->yaw = static_cast<uint8_t>(1 + rng.Int(2));
-        if (rng.Chance(0.3f)) a->pitch = static_cast<uint8_t>(1 + rng.Int(2));
-        break;
-      }
+      case Mode::kLook: LookAround(a); break;
       case Mode::kDig: {
         const CrosshairHit hit = w.Crosshair();
         if (hit.kind == CrosshairHit::Kind::kBlock && hit.block != Block::kWater) {
@@ -477,8 +502,8 @@ struct ScriptedAgent::Impl {
   }
 };
 
-ScriptedAgent::ScriptedAgent(AgentKind kind, Setup task, uint64_t seed)
-    : impl_(std::make_unique<Impl>(kind, task, seed)) {
+ScriptedAgent::ScriptedAgent(AgentKind kind, Setup task, uint64_t seed, DemoStyle style)
+    : impl_(std::make_unique<Impl>(kind, task, seed, style)) {
   (void)SetupName(task);  // validates
 }
 ScriptedAgent::~ScriptedAgent() = default;
@@ -489,7 +514,8 @@ uint16_t ScriptedAgent::Act(const World& world) { return impl_->Act(world); }
 
 std::string ScriptedAgent::Name() const {
   if (impl_->kind == AgentKind::kPlay) return "play";
-  return AgentKindName(impl_->kind) + ":" + SetupName(impl_->task);
+  const bool close = impl_->kind == AgentKind::kDemo && impl_->style == DemoStyle::kClose;
+  return AgentKindName(impl_->kind) + (close ? "-close:" : ":") + SetupName(impl_->task);
 }
 AgentKind ScriptedAgent::kind() const { return impl_->kind; }
 Setup ScriptedAgent::task() const { return impl_->task; }
@@ -499,7 +525,7 @@ EpisodeRecord RunEpisode(const EpisodeOptions& options) {
   rec.options = options;
   World world(options.world);
   world.Reset(options.setup, options.world_seed, options.episode_seed);
-  ScriptedAgent agent(options.kind, options.task, options.agent_seed);
+  ScriptedAgent agent(options.kind, options.task, options.agent_seed, options.demo_style);
   rec.agent_name = agent.Name();
   rec.initial_scene = world.DescribeScene();
   if (options.record_frames) rec.frames.push_back(world.RenderFrame());

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <stdexcept>
 
@@ -90,6 +92,77 @@ TEST_P(PerTask, DemoEventsNameTheInteraction) {
 INSTANTIATE_TEST_SUITE_P(AllTasks, PerTask, ::testing::ValuesIn(AllSetups()),
                          [](const ::testing::TestParamInfo<world::Setup>& info) { return SetupName(info.param); });
 
+// Kill distances (horizontal, to the killed entity, at the blow) and how
+// many steps after each kill the agent's camera moved away from the carcass
+// direction a watchful demonstrator keeps.
+struct KillStats {
+  std::vector<float> distances;
+  int successes = 0;
+  int steps_after_kill = 0;
+  int steps_carcass_centred = 0;  // |yaw error| to the carcass < 20 degrees
+};
+
+KillStats RunKills(world::Setup task, DemoStyle style, int episodes) {
+  KillStats out;
+  const auto seeds = EvaluationWorldSeeds(episodes, 1234);
+  for (int i = 0; i < episodes; ++i) {
+    World w;
+    w.Reset(task, seeds[i], i);
+    ScriptedAgent agent(AgentKind::kDemo, task, i, style);
+    int dead = -1;
+    while (!w.done()) {
+      std::vector<float> d(w.entities().size());
+      for (size_t k = 0; k < d.size(); ++k) {
+        d[k] = std::hypot(w.entities()[k].x - w.agent().x, w.entities()[k].z - w.agent().z);
+      }
+      std::vector<bool> alive_before;
+      for (const EntityState& e : w.entities()) alive_before.push_back(e.alive);
+      Result<StepResult> r = w.Step(agent.Act(w));
+      if (!r.ok()) break;
+      for (size_t k = 0; k < d.size() && dead < 0; ++k) {
+        if (alive_before[k] && !w.entities()[k].alive) {
+          out.distances.push_back(d[k]);
+          dead = static_cast<int>(k);
+        }
+      }
+      if (dead >= 0 && !w.entities()[dead].removed()) {
+        const EntityState& e = w.entities()[dead];
+        const float want = std::atan2(e.x - w.agent().x, e.z - w.agent().z) * 180.0f / 3.14159265f;
+        float err = std::fmod(std::fabs(want - w.agent().yaw_deg), 360.0f);
+        err = std::min(err, 360.0f - err);
+        ++out.steps_after_kill;
+        out.steps_carcass_centred += err < 20.0f;
+      }
+      if (dead >= 0 && w.entities()[dead].removed()) break;
+    }
+    out.successes += w.Success(task);
+  }
+  std::sort(out.distances.begin(), out.distances.end());
+  return out;
+}
+
+// The close style kills from nearer than the watchful demonstrator and does
+// not keep the carcass in the middle of the view; it succeeds as often.
+TEST(ScriptedAgent, CloseDemonstratorKillsAtPointBlankAndLooksAway) {
+  for (world::Setup task : {Setup::kKillCow, Setup::kKillSpider, Setup::kKillZombie}) {
+    const KillStats watchful = RunKills(task, DemoStyle::kWatchful, 12);
+    const KillStats close = RunKills(task, DemoStyle::kClose, 12);
+    ASSERT_GE(close.distances.size(), 6u) << SetupName(task);
+    ASSERT_GE(watchful.distances.size(), 6u) << SetupName(task);
+    const float close_median = close.distances[close.distances.size() / 2];
+    const float watchful_median = watchful.distances[watchful.distances.size() / 2];
+    std::printf("%s: kill distance median watchful %.2f close %.2f; successes %d %d; carcass centred %d/%d %d/%d\n",
+                SetupName(task).c_str(), watchful_median, close_median, watchful.successes, close.successes,
+                watchful.steps_carcass_centred, watchful.steps_after_kill, close.steps_carcass_centred,
+                close.steps_after_kill);
+    EXPECT_LT(close_median, watchful_median - 0.4f) << SetupName(task);
+    EXPECT_GE(close.successes, 10) << SetupName(task);
+    EXPECT_GE(watchful.steps_carcass_centred, watchful.steps_after_kill * 8 / 10) << SetupName(task);
+    EXPECT_LT(close.steps_carcass_centred, close.steps_after_kill * 8 / 10) << SetupName(task);
+  }
+  EXPECT_EQ(ScriptedAgent(AgentKind::kDemo, Setup::kKillZombie, 0, DemoStyle::kClose).Name(), "demo-close:kill_zombie");
+}
+
 TEST(ScriptedAgent, NearMissesComeClose) {
   // The near-miss approaches: it ends near its target with the item in hand.
   for (world::Setup task : {Setup::kMilkCow, Setup::kShearSheep, Setup::kHuntChicken}) {
@@ -149,6 +222,11 @@ TEST(ScriptedAgent, Names) {
   EXPECT_EQ(ParseAgentKind("near-miss"), AgentKind::kNearMiss);
   EXPECT_EQ(ParseAgentKind("near_miss"), AgentKind::kNearMiss);
   EXPECT_THROW(ParseAgentKind("expert"), std::invalid_argument);
+  EXPECT_EQ(ParseScriptedPolicy("demo-close").kind, AgentKind::kDemo);
+  EXPECT_EQ(ParseScriptedPolicy("demo-close").style, DemoStyle::kClose);
+  EXPECT_EQ(ParseScriptedPolicy("demo").style, DemoStyle::kWatchful);
+  EXPECT_EQ(ParseScriptedPolicy("play").kind, AgentKind::kPlay);
+  EXPECT_THROW(ParseScriptedPolicy("expert"), std::invalid_argument);
   EXPECT_EQ(ScriptedAgent(AgentKind::kPlay, Setup::kKillCow, 0).Name(), "play");
   EXPECT_EQ(ScriptedAgent(AgentKind::kNearMiss, Setup::kKillZombie, 0).Name(), "near-miss:kill_zombie");
 }

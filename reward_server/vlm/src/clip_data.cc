@@ -16,6 +16,7 @@
 namespace lift::reward {
 
 using lift::world::AgentKind;
+using lift::world::DemoStyle;
 using lift::world::Setup;
 
 size_t ClipDataset::FrameBytes() const { return static_cast<size_t>(height) * width * 3; }
@@ -116,6 +117,7 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
     Setup setup;
     Setup task;
     AgentKind kind;
+    lift::world::DemoStyle style;
     uint32_t world_seed;
     uint64_t episode_seed;
   };
@@ -123,20 +125,25 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
   std::vector<Job> jobs;
   for (Setup setup : setups) {
     for (uint32_t ws : o.world_seeds) {
-      auto add = [&](AgentKind kind, Setup task, int n) {
+      auto add = [&](AgentKind kind, Setup task, int n, DemoStyle style = DemoStyle::kWatchful) {
+        // Close demonstrations get their own key (and so their own seeds);
+        // every other episode keeps the key it always had.
+        const std::string kind_key =
+            lift::world::AgentKindName(kind) + (style == DemoStyle::kClose ? std::string("-close") : std::string());
         for (int i = 0; i < n; ++i) {
           Hasher h;
           const std::string key = std::to_string(o.seed) + "/" + lift::world::SetupName(setup) + "/" +
-                                  std::to_string(ws) + "/" + lift::world::AgentKindName(kind) + "/" +
-                                  lift::world::SetupName(task) + "/" + std::to_string(i);
+                                  std::to_string(ws) + "/" + kind_key + "/" + lift::world::SetupName(task) + "/" +
+                                  std::to_string(i);
           h.Update(key);
-          jobs.push_back({setup, task, kind, ws, h.Digest()});
+          jobs.push_back({setup, task, kind, style, ws, h.Digest()});
         }
       };
       add(AgentKind::kDemo, setup, o.demo_episodes);
       add(AgentKind::kNearMiss, setup, o.near_miss_episodes);
       add(AgentKind::kPlay, setup, o.play_episodes);
       add(AgentKind::kDemo, CrossTask(setup), o.cross_task_episodes);
+      add(AgentKind::kDemo, setup, o.close_demo_episodes, DemoStyle::kClose);
     }
   }
   ClipDataset data;
@@ -152,6 +159,7 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
       eo.setup = j.setup;
       eo.task = j.task;
       eo.kind = j.kind;
+      eo.demo_style = j.style;
       eo.world_seed = j.world_seed;
       eo.episode_seed = j.episode_seed;
       eo.agent_seed = j.episode_seed ^ 0x9E3779B97F4A7C15ULL;

@@ -125,6 +125,12 @@ TEST(VlmFingerprint, CoversThePriorOnlyWhenTrainingOnItsRollouts) {
   EXPECT_NE(VlmFingerprint(oversampled), with_prior);
   oversampled.mutable_reward()->mutable_training()->set_prior_positive_fraction(0);
   EXPECT_EQ(VlmFingerprint(oversampled), with_prior);
+  // So do close demonstrations.
+  lift::config::RunConfig close = cfg;
+  close.mutable_reward()->mutable_training()->set_close_demo_episodes(2);
+  EXPECT_NE(VlmFingerprint(close), with_prior);
+  close.mutable_reward()->mutable_training()->set_close_demo_episodes(0);
+  EXPECT_EQ(VlmFingerprint(close), with_prior);
 }
 
 TEST(ClipData, SeedsAvoidTheReportSeeds) {
@@ -155,6 +161,27 @@ TEST(ClipData, WorldEpisodesGiveLabelledClips) {
   if (d.episodes[0].success) {
     EXPECT_GT(d.positives_by_class[kCaptionKillCow].size(), 0u);
   }
+}
+
+// Close demonstrations come on top of the watchful ones, which keep their
+// episodes frame for frame; they are episodes of their own and succeed.
+TEST(ClipData, CloseDemonstrationsAreAddedBesideTheWatchfulOnes) {
+  DataOptions o;
+  o.world_seeds = {TrainingDataSeeds(1, 7, kReportSeedRng)[0]};
+  o.setups = {lift::world::Setup::kKillZombie};
+  o.demo_episodes = 1;
+  o.near_miss_episodes = 0;
+  o.play_episodes = 0;
+  o.cross_task_episodes = 0;
+  const ClipDataset watchful = BuildClipDataset(o);
+  o.close_demo_episodes = 1;
+  const ClipDataset both = BuildClipDataset(o);
+  ASSERT_EQ(watchful.episodes.size(), 1u);
+  ASSERT_EQ(both.episodes.size(), 2u);
+  EXPECT_EQ(both.episodes[0].frames, watchful.episodes[0].frames);
+  EXPECT_NE(both.episodes[1].frames, watchful.episodes[0].frames);
+  EXPECT_TRUE(both.episodes[1].success);
+  EXPECT_GT(both.positives_by_class[kCaptionKillZombie].size(), watchful.positives_by_class[kCaptionKillZombie].size());
 }
 
 TEST(Instructions, CsvParsing) {
