@@ -113,7 +113,7 @@ int CmdDemo(const std::string& task_name, uint32_t seed, uint64_t episode_seed, 
   eo.task = eo.setup;
   const ScriptedPolicy scripted = ParseScriptedPolicy(policy);
   eo.kind = scripted.kind;
-  eo.demo_style = scripted.style;
+  eo.agent_style = scripted.style;
   eo.world_seed = seed;
   eo.episode_seed = episode_seed;
   eo.agent_seed = episode_seed;
@@ -292,7 +292,7 @@ int CmdSuccess(const std::string& policy, int seeds, uint64_t rng_seed) {
       eo.setup = task;
       eo.task = task;
       eo.kind = kind;
-      eo.demo_style = scripted.style;
+      eo.agent_style = scripted.style;
       eo.world_seed = world_seeds[static_cast<size_t>(i)];
       eo.episode_seed = static_cast<uint64_t>(i);
       eo.agent_seed = static_cast<uint64_t>(i);
@@ -357,7 +357,8 @@ int main(int argc, char** argv) {
   render->add_option("--episode-seed", episode_seed, "episode seed (entity placement)")->capture_default_str();
   render->add_option("--size", size, "HxW, e.g. 64x64 or 160x256")->capture_default_str();
   render->add_option("--steps", steps, "run the policy this many steps first")->capture_default_str();
-  render->add_option("--policy", policy, "demo|demo-close|play|near-miss (with --steps)")->capture_default_str();
+  render->add_option("--policy", policy, "demo|demo-close|play|near-miss|near-miss-close (with --steps)")
+      ->capture_default_str();
   render->add_option("--scale", scale, "nearest-neighbour upscale factor for viewing")->capture_default_str();
   render->add_option("--out", out, "output PNG")->required();
 
@@ -366,7 +367,7 @@ int main(int argc, char** argv) {
   sheet->add_option("--episode-seed", episode_seed, "episode seed")->capture_default_str();
   sheet->add_option("--size", size, "HxW")->capture_default_str();
   sheet->add_option("--steps", steps, "run the policy this many steps first")->capture_default_str();
-  sheet->add_option("--policy", policy, "demo|demo-close|play|near-miss")->capture_default_str();
+  sheet->add_option("--policy", policy, "demo|demo-close|play|near-miss|near-miss-close")->capture_default_str();
   sheet->add_option("--scale", scale, "upscale factor")->capture_default_str();
   sheet->add_option("--out", out, "output PNG")->required();
 
@@ -374,7 +375,7 @@ int main(int argc, char** argv) {
   demo->add_option("--task", setup_name, "task (= setup) name")->required();
   demo->add_option("--seed", seed, "world seed")->capture_default_str();
   demo->add_option("--episode-seed", episode_seed, "episode and agent seed")->capture_default_str();
-  demo->add_option("--policy", policy, "demo|demo-close|play|near-miss")->capture_default_str();
+  demo->add_option("--policy", policy, "demo|demo-close|play|near-miss|near-miss-close")->capture_default_str();
   demo->add_option("--size", size, "HxW")->capture_default_str();
   demo->add_option("--delay-cs", delay_cs, "GIF frame delay, 1/100 s")->capture_default_str();
   demo->add_option("--steps-after-success", steps_after, "stop this many steps after success (-1: run to 200)")
@@ -397,7 +398,8 @@ int main(int argc, char** argv) {
   int seeds = 20;
   uint64_t rng_seed = 1234;
   auto* success = app.add_subcommand("success", "per-task success of a scripted policy over evaluation seeds");
-  success->add_option("--policy", policy, "demo | demo-close | near-miss | play")->capture_default_str();
+  success->add_option("--policy", policy, "demo | demo-close | near-miss | near-miss-close | play")
+      ->capture_default_str();
   success->add_option("--seeds", seeds, "evaluation world seeds per task")->capture_default_str();
   success->add_option("--rng-seed", rng_seed, "seed of the evaluation world-seed draw")->capture_default_str();
 

@@ -80,18 +80,20 @@ AgentKind ParseAgentKind(const std::string& name) {
 }
 
 ScriptedPolicy ParseScriptedPolicy(const std::string& name) {
-  if (name == "demo-close") return {AgentKind::kDemo, DemoStyle::kClose};
+  if (name == "demo-close") return {AgentKind::kDemo, AgentStyle::kClose};
+  if (name == "near-miss-close") return {AgentKind::kNearMiss, AgentStyle::kClose};
   try {
-    return {ParseAgentKind(name), DemoStyle::kWatchful};
+    return {ParseAgentKind(name), AgentStyle::kWatchful};
   } catch (const std::invalid_argument&) {
-    throw std::invalid_argument("unknown policy '" + name + "'; valid: demo, demo-close, play, near-miss");
+    throw std::invalid_argument("unknown policy '" + name +
+                                "'; valid: demo, demo-close, play, near-miss, near-miss-close");
   }
 }
 
 struct ScriptedAgent::Impl {
   AgentKind kind;
   Setup task;
-  DemoStyle style;
+  AgentStyle style;
   Rng rng;
   // Demonstrator: how far from an entity target it stops to interact.
   float entity_stop = 2.2f;
@@ -109,10 +111,10 @@ struct ScriptedAgent::Impl {
   uint8_t turn_dir = 0;
   bool interact_attack = true;
 
-  Impl(AgentKind k, Setup t, uint64_t seed, DemoStyle s) : kind(k), task(t), style(s), rng(seed ^ 0xA5A5F00DULL) {
+  Impl(AgentKind k, Setup t, uint64_t seed, AgentStyle s) : kind(k), task(t), style(s), rng(seed ^ 0xA5A5F00DULL) {
     // Drawn after the seeding only for the close style, so watchful
     // demonstrators keep their exact action streams.
-    if (kind == AgentKind::kDemo && style == DemoStyle::kClose) entity_stop = 1.0f + 0.6f * rng.Uniform();
+    if (kind != AgentKind::kPlay && style == AgentStyle::kClose) entity_stop = 1.0f + 0.6f * rng.Uniform();
   }
 
   // --- helpers ---------------------------------------------------------------
@@ -257,7 +259,7 @@ struct ScriptedAgent::Impl {
       // (close style) look around while it runs, as play does.
       const int dying = DyingEntity(w, sp);
       if (dying >= 0) {
-        if (style == DemoStyle::kClose) {
+        if (style == AgentStyle::kClose) {
           LookAround(a);
         } else {
           const EntityState& e = w.entities()[dying];
@@ -275,8 +277,9 @@ struct ScriptedAgent::Impl {
     const Aim aim = AimAt(w, e.x, e.y + e.box_height * 0.5f, e.z);
     Steer(aim, a);
     const bool hostile = IsHostile(sp);
-    float stop = demo ? entity_stop : 2.2f;
-    if (!demo && hostile && hits >= NearMissHits(task)) stop = 3.5f;  // keep away
+    float stop = entity_stop;
+    const bool close = style == AgentStyle::kClose;
+    if (!demo && !close && hostile && hits >= NearMissHits(task)) stop = 3.5f;  // keep away
     Approach(w, aim, stop, a);
     const CrosshairHit hit = w.Crosshair();
     const bool on_target = hit.kind == CrosshairHit::Kind::kEntity && hit.entity == target;
@@ -286,7 +289,7 @@ struct ScriptedAgent::Impl {
     }
     if (!on_target) return;
     // Close style: the blow waits until the target is within point-blank range.
-    if (demo && style == DemoStyle::kClose && aim.dist > entity_stop + 0.3f) return;
+    if (close && aim.dist > entity_stop + 0.3f) return;
     if (demo) {
       switch (task) {
         case Setup::kMilkCow:
@@ -502,7 +505,7 @@ struct ScriptedAgent::Impl {
   }
 };
 
-ScriptedAgent::ScriptedAgent(AgentKind kind, Setup task, uint64_t seed, DemoStyle style)
+ScriptedAgent::ScriptedAgent(AgentKind kind, Setup task, uint64_t seed, AgentStyle style)
     : impl_(std::make_unique<Impl>(kind, task, seed, style)) {
   (void)SetupName(task);  // validates
 }
@@ -514,7 +517,7 @@ uint16_t ScriptedAgent::Act(const World& world) { return impl_->Act(world); }
 
 std::string ScriptedAgent::Name() const {
   if (impl_->kind == AgentKind::kPlay) return "play";
-  const bool close = impl_->kind == AgentKind::kDemo && impl_->style == DemoStyle::kClose;
+  const bool close = impl_->kind != AgentKind::kPlay && impl_->style == AgentStyle::kClose;
   return AgentKindName(impl_->kind) + (close ? "-close:" : ":") + SetupName(impl_->task);
 }
 AgentKind ScriptedAgent::kind() const { return impl_->kind; }
@@ -525,7 +528,7 @@ EpisodeRecord RunEpisode(const EpisodeOptions& options) {
   rec.options = options;
   World world(options.world);
   world.Reset(options.setup, options.world_seed, options.episode_seed);
-  ScriptedAgent agent(options.kind, options.task, options.agent_seed, options.demo_style);
+  ScriptedAgent agent(options.kind, options.task, options.agent_seed, options.agent_style);
   rec.agent_name = agent.Name();
   rec.initial_scene = world.DescribeScene();
   if (options.record_frames) rec.frames.push_back(world.RenderFrame());

@@ -44,6 +44,9 @@ TEST_P(PerTask, DemoSucceedsAndNearMissDoesNot) {
     EXPECT_EQ(miss.first_success_step, -1);
     // Runs to the time limit (or until a hostile kills the agent) without success.
     EXPECT_TRUE(miss.actions.size() == 200u || miss.terminal) << miss.actions.size();
+    EpisodeOptions close = Options(task, AgentKind::kNearMiss, seeds[i], i);
+    close.agent_style = AgentStyle::kClose;
+    EXPECT_FALSE(RunEpisode(close).success) << SetupName(task) << " close near-miss seed " << seeds[i];
   }
   EXPECT_GE(ok, 18) << SetupName(task) << ": " << ok << "/20";
 }
@@ -102,7 +105,7 @@ struct KillStats {
   int steps_carcass_centred = 0;  // |yaw error| to the carcass < 20 degrees
 };
 
-KillStats RunKills(world::Setup task, DemoStyle style, int episodes) {
+KillStats RunKills(world::Setup task, AgentStyle style, int episodes) {
   KillStats out;
   const auto seeds = EvaluationWorldSeeds(episodes, 1234);
   for (int i = 0; i < episodes; ++i) {
@@ -145,8 +148,8 @@ KillStats RunKills(world::Setup task, DemoStyle style, int episodes) {
 // not keep the carcass in the middle of the view; it succeeds as often.
 TEST(ScriptedAgent, CloseDemonstratorKillsAtPointBlankAndLooksAway) {
   for (world::Setup task : {Setup::kKillCow, Setup::kKillSpider, Setup::kKillZombie}) {
-    const KillStats watchful = RunKills(task, DemoStyle::kWatchful, 12);
-    const KillStats close = RunKills(task, DemoStyle::kClose, 12);
+    const KillStats watchful = RunKills(task, AgentStyle::kWatchful, 12);
+    const KillStats close = RunKills(task, AgentStyle::kClose, 12);
     ASSERT_GE(close.distances.size(), 6u) << SetupName(task);
     ASSERT_GE(watchful.distances.size(), 6u) << SetupName(task);
     const float close_median = close.distances[close.distances.size() / 2];
@@ -160,7 +163,8 @@ TEST(ScriptedAgent, CloseDemonstratorKillsAtPointBlankAndLooksAway) {
     EXPECT_GE(watchful.steps_carcass_centred, watchful.steps_after_kill * 8 / 10) << SetupName(task);
     EXPECT_LT(close.steps_carcass_centred, close.steps_after_kill * 8 / 10) << SetupName(task);
   }
-  EXPECT_EQ(ScriptedAgent(AgentKind::kDemo, Setup::kKillZombie, 0, DemoStyle::kClose).Name(), "demo-close:kill_zombie");
+  EXPECT_EQ(ScriptedAgent(AgentKind::kDemo, Setup::kKillZombie, 0, AgentStyle::kClose).Name(),
+            "demo-close:kill_zombie");
 }
 
 TEST(ScriptedAgent, NearMissesComeClose) {
@@ -223,9 +227,11 @@ TEST(ScriptedAgent, Names) {
   EXPECT_EQ(ParseAgentKind("near_miss"), AgentKind::kNearMiss);
   EXPECT_THROW(ParseAgentKind("expert"), std::invalid_argument);
   EXPECT_EQ(ParseScriptedPolicy("demo-close").kind, AgentKind::kDemo);
-  EXPECT_EQ(ParseScriptedPolicy("demo-close").style, DemoStyle::kClose);
-  EXPECT_EQ(ParseScriptedPolicy("demo").style, DemoStyle::kWatchful);
+  EXPECT_EQ(ParseScriptedPolicy("demo-close").style, AgentStyle::kClose);
+  EXPECT_EQ(ParseScriptedPolicy("demo").style, AgentStyle::kWatchful);
   EXPECT_EQ(ParseScriptedPolicy("play").kind, AgentKind::kPlay);
+  EXPECT_EQ(ParseScriptedPolicy("near-miss-close").kind, AgentKind::kNearMiss);
+  EXPECT_EQ(ParseScriptedPolicy("near-miss-close").style, AgentStyle::kClose);
   EXPECT_THROW(ParseScriptedPolicy("expert"), std::invalid_argument);
   EXPECT_EQ(ScriptedAgent(AgentKind::kPlay, Setup::kKillCow, 0).Name(), "play");
   EXPECT_EQ(ScriptedAgent(AgentKind::kNearMiss, Setup::kKillZombie, 0).Name(), "near-miss:kill_zombie");

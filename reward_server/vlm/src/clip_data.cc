@@ -16,7 +16,7 @@
 namespace lift::reward {
 
 using lift::world::AgentKind;
-using lift::world::DemoStyle;
+using lift::world::AgentStyle;
 using lift::world::Setup;
 
 size_t ClipDataset::FrameBytes() const { return static_cast<size_t>(height) * width * 3; }
@@ -117,7 +117,7 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
     Setup setup;
     Setup task;
     AgentKind kind;
-    lift::world::DemoStyle style;
+    lift::world::AgentStyle style;
     uint32_t world_seed;
     uint64_t episode_seed;
   };
@@ -125,11 +125,11 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
   std::vector<Job> jobs;
   for (Setup setup : setups) {
     for (uint32_t ws : o.world_seeds) {
-      auto add = [&](AgentKind kind, Setup task, int n, DemoStyle style = DemoStyle::kWatchful) {
-        // Close demonstrations get their own key (and so their own seeds);
+      auto add = [&](AgentKind kind, Setup task, int n, AgentStyle style = AgentStyle::kWatchful) {
+        // Close-style episodes get their own key (and so their own seeds);
         // every other episode keeps the key it always had.
         const std::string kind_key =
-            lift::world::AgentKindName(kind) + (style == DemoStyle::kClose ? std::string("-close") : std::string());
+            lift::world::AgentKindName(kind) + (style == AgentStyle::kClose ? std::string("-close") : std::string());
         for (int i = 0; i < n; ++i) {
           Hasher h;
           const std::string key = std::to_string(o.seed) + "/" + lift::world::SetupName(setup) + "/" +
@@ -143,7 +143,8 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
       add(AgentKind::kNearMiss, setup, o.near_miss_episodes);
       add(AgentKind::kPlay, setup, o.play_episodes);
       add(AgentKind::kDemo, CrossTask(setup), o.cross_task_episodes);
-      add(AgentKind::kDemo, setup, o.close_demo_episodes, DemoStyle::kClose);
+      add(AgentKind::kDemo, setup, o.close_demo_episodes, AgentStyle::kClose);
+      add(AgentKind::kNearMiss, setup, o.close_near_miss_episodes, AgentStyle::kClose);
     }
   }
   ClipDataset data;
@@ -159,7 +160,7 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
       eo.setup = j.setup;
       eo.task = j.task;
       eo.kind = j.kind;
-      eo.demo_style = j.style;
+      eo.agent_style = j.style;
       eo.world_seed = j.world_seed;
       eo.episode_seed = j.episode_seed;
       eo.agent_seed = j.episode_seed ^ 0x9E3779B97F4A7C15ULL;

@@ -131,6 +131,8 @@ TEST(VlmFingerprint, CoversThePriorOnlyWhenTrainingOnItsRollouts) {
   EXPECT_NE(VlmFingerprint(close), with_prior);
   close.mutable_reward()->mutable_training()->set_close_demo_episodes(0);
   EXPECT_EQ(VlmFingerprint(close), with_prior);
+  close.mutable_reward()->mutable_training()->set_close_near_miss_episodes(1);
+  EXPECT_NE(VlmFingerprint(close), with_prior);
 }
 
 TEST(ClipData, SeedsAvoidTheReportSeeds) {
@@ -141,14 +143,21 @@ TEST(ClipData, SeedsAvoidTheReportSeeds) {
   EXPECT_EQ(train, TrainingDataSeeds(30, 7, kReportSeedRng));  // deterministic
 }
 
-TEST(ClipData, WorldEpisodesGiveLabelledClips) {
+// One training world seed of one setup, `demos` demonstrations and
+// `near_misses` near misses, nothing else.
+DataOptions OneSetup(lift::world::Setup setup, int demos, int near_misses) {
   DataOptions o;
   o.world_seeds = {TrainingDataSeeds(1, 7, kReportSeedRng)[0]};
-  o.setups = {lift::world::Setup::kKillCow};
-  o.demo_episodes = 1;
-  o.near_miss_episodes = 1;
+  o.setups = {setup};
+  o.demo_episodes = demos;
+  o.near_miss_episodes = near_misses;
   o.play_episodes = 0;
   o.cross_task_episodes = 0;
+  return o;
+}
+
+TEST(ClipData, WorldEpisodesGiveLabelledClips) {
+  DataOptions o = OneSetup(lift::world::Setup::kKillCow, 1, 1);
   o.max_steps = 120;
   const ClipDataset d = BuildClipDataset(o);
   ASSERT_EQ(d.episodes.size(), 2u);
@@ -166,13 +175,7 @@ TEST(ClipData, WorldEpisodesGiveLabelledClips) {
 // Close demonstrations come on top of the watchful ones, which keep their
 // episodes frame for frame; they are episodes of their own and succeed.
 TEST(ClipData, CloseDemonstrationsAreAddedBesideTheWatchfulOnes) {
-  DataOptions o;
-  o.world_seeds = {TrainingDataSeeds(1, 7, kReportSeedRng)[0]};
-  o.setups = {lift::world::Setup::kKillZombie};
-  o.demo_episodes = 1;
-  o.near_miss_episodes = 0;
-  o.play_episodes = 0;
-  o.cross_task_episodes = 0;
+  DataOptions o = OneSetup(lift::world::Setup::kKillZombie, 1, 0);
   const ClipDataset watchful = BuildClipDataset(o);
   o.close_demo_episodes = 1;
   const ClipDataset both = BuildClipDataset(o);

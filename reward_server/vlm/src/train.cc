@@ -53,6 +53,7 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   d.play_episodes = static_cast<int>(tc.play_episodes());
   d.cross_task_episodes = static_cast<int>(tc.cross_task_episodes());
   d.close_demo_episodes = static_cast<int>(tc.close_demo_episodes());
+  d.close_near_miss_episodes = static_cast<int>(tc.close_near_miss_episodes());
   d.max_steps = static_cast<int>(tc.max_episode_steps());
   d.threads = static_cast<int>(tc.data_threads());
   d.height = static_cast<int>(arch.frame_height());
@@ -76,8 +77,9 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
     log->info("  + {} rollouts of the prior {} per (setup, world seed), {} steps", d.prior_episodes, d.prior_path,
               d.prior_max_steps);
   }
-  if (d.close_demo_episodes > 0) {
-    log->info("  + {} close-range demonstrations per (setup, world seed)", d.close_demo_episodes);
+  if (d.close_demo_episodes > 0 || d.close_near_miss_episodes > 0) {
+    log->info("  + {} close-range demonstrations and {} close-range near misses per (setup, world seed)",
+              d.close_demo_episodes, d.close_near_miss_episodes);
   }
   log->info("generating training episodes: 8 setups x {} world seeds, {} threads", d.world_seeds.size(), d.threads);
   ClipDataset data = BuildClipDataset(d);
@@ -229,8 +231,9 @@ std::string VlmFingerprint(const config::RunConfig& cfg) {
   if (cfg.reward().training().positive_frames() == kPositiveFrames) later.push_back("training.positive_frames");
   // training.prior_positive_fraction came later still: left out at 0.
   if (cfg.reward().training().prior_positive_fraction() == 0) later.push_back("training.prior_positive_fraction");
-  // training.close_demo_episodes after that: left out at 0.
+  // training.close_* after that: left out at 0.
   if (cfg.reward().training().close_demo_episodes() == 0) later.push_back("training.close_demo_episodes");
+  if (cfg.reward().training().close_near_miss_episodes() == 0) later.push_back("training.close_near_miss_episodes");
   if (cfg.reward().training().prior_episodes() == 0) {
     later.insert(later.end(), {"training.prior_episodes", "training.prior_max_episode_steps"});
     return ConfigFingerprint(defining, later);

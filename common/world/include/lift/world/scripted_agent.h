@@ -13,18 +13,21 @@
 namespace lift::world {
 
 enum class AgentKind { kDemo, kPlay, kNearMiss };
-// How a demonstrator fights. kWatchful stops 2.2 blocks from the target and
-// watches its result (the carcass, the drop). kClose closes in to point-blank
-// range (1.0-1.6 blocks, drawn per episode) and, after the completing blow,
-// looks around instead of watching the carcass: how the behaviour prior and
-// trained policies kill, where the dying body falls out of view. Only the
-// demonstrator reads it; play and near misses ignore it.
-enum class DemoStyle { kWatchful, kClose };
+// How a task agent (demonstrator or near miss) meets its target. kWatchful
+// stops 2.2 blocks from an entity; the demonstrator watches the result (the
+// carcass, the drop) and a hostile's near miss backs off after its hits.
+// kClose closes in to point-blank range (1.0-1.6 blocks, drawn per episode)
+// and strikes only there; the demonstrator then looks around instead of
+// watching the carcass and the near miss stays in the fight: how the
+// behaviour prior and trained policies fight, where a dying body falls out
+// of view. Play ignores it.
+enum class AgentStyle { kWatchful, kClose };
 
-// A scripted policy by name: "demo", "demo-close", "play", "near-miss".
+// A scripted policy by name: "demo", "demo-close", "play", "near-miss",
+// "near-miss-close".
 struct ScriptedPolicy {
   AgentKind kind = AgentKind::kDemo;
-  DemoStyle style = DemoStyle::kWatchful;
+  AgentStyle style = AgentStyle::kWatchful;
 };
 // Throws std::invalid_argument listing the valid names.
 ScriptedPolicy ParseScriptedPolicy(const std::string& name);
@@ -36,13 +39,14 @@ AgentKind ParseAgentKind(const std::string& name);
 class ScriptedAgent {
  public:
   // `task` selects the demonstrator / near-miss behaviour; play ignores it.
-  ScriptedAgent(AgentKind kind, Setup task, uint64_t seed, DemoStyle style = DemoStyle::kWatchful);
+  ScriptedAgent(AgentKind kind, Setup task, uint64_t seed, AgentStyle style = AgentStyle::kWatchful);
   ~ScriptedAgent();
   ScriptedAgent(ScriptedAgent&&) noexcept;
   ScriptedAgent& operator=(ScriptedAgent&&) noexcept;
   // The next flat action for the current world state. Call once per step.
   uint16_t Act(const World& world);
-  // "demo:milk_cow", "demo-close:kill_zombie", "play", "near-miss:kill_zombie".
+  // "demo:milk_cow", "demo-close:kill_zombie", "play", "near-miss:kill_zombie",
+  // "near-miss-close:kill_zombie".
   std::string Name() const;
   AgentKind kind() const;
   Setup task() const;
@@ -56,7 +60,7 @@ struct EpisodeOptions {
   Setup setup = Setup::kMilkCow;  // the world setup
   Setup task = Setup::kMilkCow;   // the scripted agent's task (usually == setup)
   AgentKind kind = AgentKind::kDemo;
-  DemoStyle demo_style = DemoStyle::kWatchful;
+  AgentStyle agent_style = AgentStyle::kWatchful;
   uint32_t world_seed = 0;
   uint64_t episode_seed = 0;  // world randomness
   uint64_t agent_seed = 0;    // scripted agent randomness

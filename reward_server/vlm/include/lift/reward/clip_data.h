@@ -62,9 +62,11 @@ struct DataOptions {
   int near_miss_episodes = 1;
   int play_episodes = 1;
   int cross_task_episodes = 1;
-  // Demonstrations in the close style (lift::world::DemoStyle::kClose) per
-  // (setup, world seed), besides the watchful demo_episodes.
+  // Demonstrations and near misses in the close style
+  // (lift::world::AgentStyle::kClose) per (setup, world seed), besides the
+  // watchful demo_episodes and near_miss_episodes.
   int close_demo_episodes = 0;
+  int close_near_miss_episodes = 0;
   int max_steps = 160;
   int threads = 2;
   int height = 64;
