@@ -278,7 +278,6 @@ double BenchOnce(std::vector<World>& worlds, bool render, double seconds, uint64
 int CmdSuccess(const std::string& policy, int seeds, uint64_t rng_seed) {
   if (seeds < 1 || seeds > 1000) throw std::invalid_argument("--seeds must be in [1, 1000]");
   const ScriptedPolicy scripted = ParseScriptedPolicy(policy);
-  const AgentKind kind = scripted.kind;
   const std::vector<uint32_t> world_seeds = EvaluationWorldSeeds(seeds, rng_seed);
   std::printf("lift-world success: policy %s, %d evaluation world seeds (rng %llu), 200-step episodes\n",
               policy.c_str(), seeds, static_cast<unsigned long long>(rng_seed));
@@ -291,13 +290,13 @@ int CmdSuccess(const std::string& policy, int seeds, uint64_t rng_seed) {
       EpisodeOptions eo;
       eo.setup = task;
       eo.task = task;
-      eo.kind = kind;
+      eo.kind = scripted.kind;
       eo.agent_style = scripted.style;
       eo.world_seed = world_seeds[static_cast<size_t>(i)];
       eo.episode_seed = static_cast<uint64_t>(i);
       eo.agent_seed = static_cast<uint64_t>(i);
       eo.record_frames = false;
-      eo.steps_after_success = kind == AgentKind::kDemo ? 0 : -1;
+      eo.steps_after_success = scripted.kind == AgentKind::kDemo ? 0 : -1;
       const EpisodeRecord r = RunEpisode(eo);
       ok += r.success;
       if (r.success) first.push_back(r.first_success_step);

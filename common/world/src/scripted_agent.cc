@@ -79,9 +79,15 @@ AgentKind ParseAgentKind(const std::string& name) {
   throw std::invalid_argument("unknown policy '" + name + "'; valid: demo, play, near-miss");
 }
 
+std::string ScriptedPolicyName(AgentKind kind, AgentStyle style) {
+  const bool close = kind != AgentKind::kPlay && style == AgentStyle::kClose;
+  return AgentKindName(kind) + (close ? "-close" : "");
+}
+
 ScriptedPolicy ParseScriptedPolicy(const std::string& name) {
-  if (name == "demo-close") return {AgentKind::kDemo, AgentStyle::kClose};
-  if (name == "near-miss-close") return {AgentKind::kNearMiss, AgentStyle::kClose};
+  for (AgentKind kind : {AgentKind::kDemo, AgentKind::kNearMiss}) {
+    if (name == ScriptedPolicyName(kind, AgentStyle::kClose)) return {kind, AgentStyle::kClose};
+  }
   try {
     return {ParseAgentKind(name), AgentStyle::kWatchful};
   } catch (const std::invalid_argument&) {
@@ -95,7 +101,7 @@ struct ScriptedAgent::Impl {
   Setup task;
   AgentStyle style;
   Rng rng;
-  // Demonstrator: how far from an entity target it stops to interact.
+  // Demonstrator and near miss: how far from an entity target they stop.
   float entity_stop = 2.2f;
   // Progress tracking.
   float last_x = 0, last_z = 0;
@@ -517,8 +523,7 @@ uint16_t ScriptedAgent::Act(const World& world) { return impl_->Act(world); }
 
 std::string ScriptedAgent::Name() const {
   if (impl_->kind == AgentKind::kPlay) return "play";
-  const bool close = impl_->kind != AgentKind::kPlay && impl_->style == AgentStyle::kClose;
-  return AgentKindName(impl_->kind) + (close ? "-close:" : ":") + SetupName(impl_->task);
+  return ScriptedPolicyName(impl_->kind, impl_->style) + ":" + SetupName(impl_->task);
 }
 AgentKind ScriptedAgent::kind() const { return impl_->kind; }
 Setup ScriptedAgent::task() const { return impl_->task; }

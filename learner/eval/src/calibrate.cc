@@ -307,14 +307,20 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
   std::ostringstream csv;
   csv << "task,source,success,max_trailing_mean,stabilized_return,first_success_step,max_step,hits,hurts,"
          "events\n";
+  // Per episode at the picked values, for the CSV and the disagreements.
+  std::vector<bool> earned(run.episodes.size());
+  std::vector<int> peak_step(run.episodes.size());
   for (size_t i = 0; i < run.episodes.size(); ++i) {
     const ScoredEpisode& e = run.episodes[i];
     const EpisodeNotes& n = notes[i];
     const lift::reward::TrailingMeanPeak peak = lift::reward::PeakTrailingMean(e.raw, r.options.window);
+    const std::vector<float> stabilized = lift::reward::StabilizeEpisode(e.raw, r.options);
+    earned[i] = lift::reward::EarnsReward(stabilized);
+    peak_step[i] = peak.index + 1;
     double ret = 0;
-    for (float x : lift::reward::StabilizeEpisode(e.raw, r.options)) ret += x;
+    for (float x : stabilized) ret += x;
     csv << w::SetupNames()[size_t(e.task)] << "," << e.source << "," << (e.success ? 1 : 0) << "," << peak.value << ","
-        << ret << "," << n.first_success_step << "," << peak.index + 1 << "," << n.hits << "," << n.hurts << ","
+        << ret << "," << n.first_success_step << "," << peak_step[i] << "," << n.hits << "," << n.hurts << ","
         << n.outcomes << "\n";
   }
   lift::MakeDirs(o.out_dir);
@@ -327,10 +333,8 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
       for (size_t i = 0; i < run.episodes.size(); ++i) {
         const ScoredEpisode& e = run.episodes[i];
         if (e.source != "prior" || written[size_t(e.task)] >= o.disagreements_per_task) continue;
-        const bool earned = lift::reward::EarnsReward(lift::reward::StabilizeEpisode(e.raw, r.options));
-        if (earned == e.success || e.success != (pass == 0)) continue;
-        const int key =
-            e.success ? notes[i].first_success_step : lift::reward::PeakTrailingMean(e.raw, r.options.window).index + 1;
+        if (earned[i] == e.success || e.success != (pass == 0)) continue;
+        const int key = e.success ? notes[i].first_success_step : peak_step[i];
         const std::string stem = fmt::format("{}/{}_{}_{}_step{}", dir, w::SetupNames()[size_t(e.task)], i,
                                              e.success ? "missed_success" : "rewarded_failure", key);
         const RecordedEpisode& rec = recorded[i];

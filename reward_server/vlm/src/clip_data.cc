@@ -117,7 +117,7 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
     Setup setup;
     Setup task;
     AgentKind kind;
-    lift::world::AgentStyle style;
+    AgentStyle style;
     uint32_t world_seed;
     uint64_t episode_seed;
   };
@@ -127,9 +127,8 @@ ClipDataset BuildClipDataset(const DataOptions& o) {
     for (uint32_t ws : o.world_seeds) {
       auto add = [&](AgentKind kind, Setup task, int n, AgentStyle style = AgentStyle::kWatchful) {
         // Close-style episodes get their own key (and so their own seeds);
-        // every other episode keeps the key it always had.
-        const std::string kind_key =
-            lift::world::AgentKindName(kind) + (style == AgentStyle::kClose ? std::string("-close") : std::string());
+        // every other episode keeps the key it always had (its kind's name).
+        const std::string kind_key = lift::world::ScriptedPolicyName(kind, style);
         for (int i = 0; i < n; ++i) {
           Hasher h;
           const std::string key = std::to_string(o.seed) + "/" + lift::world::SetupName(setup) + "/" +

@@ -31,6 +31,9 @@ struct ScriptedPolicy {
 };
 // Throws std::invalid_argument listing the valid names.
 ScriptedPolicy ParseScriptedPolicy(const std::string& name);
+// The inverse: AgentKindName, with "-close" for the close style of a task
+// agent ("play" has no style).
+std::string ScriptedPolicyName(AgentKind kind, AgentStyle style);
 // "demo", "play", "near-miss" (also accepted by ParseAgentKind: "near_miss").
 std::string AgentKindName(AgentKind kind);
 // Throws std::invalid_argument listing the valid names.
