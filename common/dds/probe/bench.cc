@@ -88,7 +88,8 @@ int MaxSamplesFor(size_t size) {
   return static_cast<int>(std::clamp<size_t>((256u << 20) / std::max<size_t>(size, 1), 4, 64));
 }
 
-int g_reader_max_samples = 0;  // --reader-max-samples override (experiments)
+int g_reader_max_samples = 0;    // --reader-max-samples override (experiments)
+double g_latency_budget_us = 0;  // --latency-budget-us: our writer's budget (0 = synchronous write)
 
 ReaderOptions BenchReaderOptions(size_t size) {
   ReaderOptions o;
@@ -288,6 +289,7 @@ Result<json> RunOurs(const std::string& topic, uint32_t domain, const std::strin
   ParticipantPtr pp = MakeParticipant({domain, g_cyclone_config});
   WriterOptions wo;
   wo.max_blocking = std::chrono::seconds(1);
+  wo.latency_budget = std::chrono::nanoseconds(static_cast<int64_t>(g_latency_budget_us * 1e3));
   Writer<T> writer(pp, PartitionFor(static_cast<T*>(nullptr), run), wo);
   if (Status s = writer.WaitForReaders(1, std::chrono::seconds(15)); !s.ok()) return s;
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
@@ -526,6 +528,8 @@ int BenchMain(int argc, char** argv) {
                    "reader resource limit (default: 64, at most ~256 MB held)");
     app.add_option("--latency-rate", latency_rate,
                    "paced latency rate in Hz (default: ~20 MB/s, 2..50 Hz; more samples make a steadier p99)");
+    app.add_option("--latency-budget-us", g_latency_budget_us,
+                   "our writer's latency budget in us: > 0 is Cyclone's asynchronous write (default 0: synchronous)");
     app.add_flag("--per-sample", per_sample, "report every sample's latency (internal)");
     app.add_flag("--json", json_lines, "also print one JSON line per size");
     app.add_option("--log-level", log_level, "log level");

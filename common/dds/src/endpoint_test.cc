@@ -43,6 +43,54 @@ TEST(Endpoint, WriteAndTakeInOneProcess) {
   EXPECT_EQ(got, sent);
 }
 
+// A writer with a latency budget writes asynchronously (Cyclone's sendq
+// thread sends). The budget is request-offered, so this checks that lift's
+// readers still match such a writer and get every sample, in order; and that
+// a reader requesting less (an outside tool's default of 0) does not match.
+TEST(Endpoint, AsynchronousWriterMatchesLiftReadersOnly) {
+  const std::string run = UniqueRun("async");
+  WriterOptions async;
+  async.latency_budget = std::chrono::milliseconds(1);
+  Writer<lift_msgs_Reward> writer(TestParticipant(), RunPartition(run), async);
+  Reader<lift_msgs_Reward> reader(TestParticipant(), RunPartition(run));
+  ASSERT_TRUE(writer.WaitForReaders(1, std::chrono::seconds(5)).ok());
+  probe::SampleStorage st;
+  lift_msgs_Reward r;
+  std::vector<nlohmann::json> sent;
+  for (uint64_t i = 0; i < 20; ++i) {
+    probe::SampleSpec spec;
+    spec.run_id = run;
+    spec.index = i;
+    spec.keys = 1;  // one instance: its samples arrive in write order
+    spec.size = 4096;
+    probe::Fill(spec, &st, &r);
+    ASSERT_TRUE(writer.Write(r).ok());
+    sent.push_back(probe::Describe(r));
+  }
+  std::vector<nlohmann::json> got;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (got.size() < sent.size() && std::chrono::steady_clock::now() < deadline) {
+    Result<int> n =
+        reader.Take([&](const lift_msgs_Reward& s, const dds_sample_info_t&) { got.push_back(probe::Describe(s)); },
+                    std::chrono::milliseconds(100));
+    ASSERT_TRUE(n.ok());
+  }
+  EXPECT_EQ(got, sent);
+
+  // A reader with Cyclone's default QoS (latency budget 0, as outside tools
+  // create) matches a synchronous writer of the same partition, not this one.
+  Writer<lift_msgs_Reward> synchronous(TestParticipant(), RunPartition(run));
+  Entity topic = CreateTopic(*TestParticipant(), &lift_msgs_Reward_desc, "lift_reward");
+  Qos sub_qos;
+  const char* partitions[] = {writer.partition().c_str()};
+  dds_qset_partition(sub_qos.get(), 1, partitions);
+  Entity subscriber(CheckRc(dds_create_subscriber(TestParticipant()->handle(), sub_qos.get(), nullptr), "sub"));
+  Entity plain(CheckRc(dds_create_reader(subscriber.get(), topic.get(), nullptr, nullptr), "plain reader"));
+  ASSERT_TRUE(synchronous.WaitForReaders(2, std::chrono::seconds(5)).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_EQ(writer.MatchedReaders(), 1);
+}
+
 // Cyclone 0.10 keeps the reader loan at the largest max ever taken; takes
 // with a smaller max afterwards must neither overflow nor lose samples.
 TEST(Endpoint, TakesWithShrinkingMaxDeliverEverySample) {

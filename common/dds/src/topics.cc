@@ -60,6 +60,7 @@ void ApplyWriterQos(TopicKind kind, const WriterOptions& options, dds_qos_t* qos
   if (options.history_depth > 0 && IsState(kind)) {
     dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, options.history_depth);
   }
+  if (options.latency_budget.count() > 0) dds_qset_latency_budget(qos, ToDdsDuration(options.latency_budget));
   // Keep the writer (and its transient-local history) up when the
   // application deletes the last instance reference.
   dds_qset_writer_data_lifecycle(qos, false);
@@ -67,6 +68,9 @@ void ApplyWriterQos(TopicKind kind, const WriterOptions& options, dds_qos_t* qos
 
 void ApplyReaderQos(TopicKind kind, const ReaderOptions& options, dds_qos_t* qos) {
   ApplyCommon(kind, qos);
+  // Request-offered: an infinite request matches writers of any budget
+  // (asynchronous ones included, WriterOptions::latency_budget).
+  dds_qset_latency_budget(qos, DDS_INFINITY);
   if (kind == TopicKind::kStatus && options.history_depth > 0) {
     dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, options.history_depth);
   }

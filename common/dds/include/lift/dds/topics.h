@@ -58,6 +58,11 @@ struct WriterOptions {
   Duration max_blocking = std::chrono::milliseconds(200);
   // Override the profile's history depth (keep-last kinds only); 0 = profile.
   int history_depth = 0;
+  // > 0: Cyclone's asynchronous write. dds_write serializes the sample into
+  // the writer's history and queues its packets; the domain's "sendq" thread
+  // sends them. The latency budget is request-offered: a reader matches only
+  // if it requests at least this much (lift readers accept any budget).
+  Duration latency_budget = Duration(0);
 };
 
 struct ReaderOptions {
