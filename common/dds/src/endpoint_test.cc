@@ -14,33 +14,43 @@ namespace {
 using testing::TestParticipant;
 using testing::UniqueRun;
 
+// Writes `count` probe Rewards over `keys` instances and takes them back
+// (5 s at most); returns what was sent and what arrived, in order.
+struct RoundTrip {
+  std::vector<nlohmann::json> sent, got;
+};
+RoundTrip WriteAndTake(Writer<lift_msgs_Reward>& writer, Reader<lift_msgs_Reward>& reader, const std::string& run,
+                       uint64_t count, uint32_t keys, uint32_t size) {
+  RoundTrip out;
+  probe::SampleStorage st;
+  lift_msgs_Reward r;
+  for (uint64_t i = 0; i < count; ++i) {
+    probe::SampleSpec spec;
+    spec.run_id = run;
+    spec.index = i;
+    spec.keys = keys;
+    spec.size = size;
+    probe::Fill(spec, &st, &r);
+    EXPECT_TRUE(writer.Write(r).ok());
+    out.sent.push_back(probe::Describe(r));
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (out.got.size() < count && std::chrono::steady_clock::now() < deadline) {
+    Result<int> n =
+        reader.Take([&](const lift_msgs_Reward& s, const dds_sample_info_t&) { out.got.push_back(probe::Describe(s)); },
+                    std::chrono::milliseconds(100));
+    EXPECT_TRUE(n.ok());
+  }
+  return out;
+}
+
 TEST(Endpoint, WriteAndTakeInOneProcess) {
   const std::string run = UniqueRun("rt");
   Writer<lift_msgs_Reward> writer(TestParticipant(), RunPartition(run));
   Reader<lift_msgs_Reward> reader(TestParticipant(), RunPartition(run));
   ASSERT_TRUE(writer.WaitForReaders(1, std::chrono::seconds(5)).ok());
-  probe::SampleStorage st;
-  lift_msgs_Reward r;
-  std::vector<nlohmann::json> sent;
-  for (uint64_t i = 0; i < 5; ++i) {
-    probe::SampleSpec spec;
-    spec.run_id = run;
-    spec.index = i;
-    spec.keys = 5;
-    spec.size = 256;
-    probe::Fill(spec, &st, &r);
-    ASSERT_TRUE(writer.Write(r).ok());
-    sent.push_back(probe::Describe(r));
-  }
-  std::vector<nlohmann::json> got;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (got.size() < 5 && std::chrono::steady_clock::now() < deadline) {
-    Result<int> n =
-        reader.Take([&](const lift_msgs_Reward& s, const dds_sample_info_t&) { got.push_back(probe::Describe(s)); },
-                    std::chrono::milliseconds(100));
-    ASSERT_TRUE(n.ok());
-  }
-  EXPECT_EQ(got, sent);
+  const RoundTrip trip = WriteAndTake(writer, reader, run, 5, 5, 256);
+  EXPECT_EQ(trip.got, trip.sent);
 }
 
 // A writer with a latency budget writes asynchronously (Cyclone's sendq
@@ -54,28 +64,9 @@ TEST(Endpoint, AsynchronousWriterMatchesLiftReadersOnly) {
   Writer<lift_msgs_Reward> writer(TestParticipant(), RunPartition(run), async);
   Reader<lift_msgs_Reward> reader(TestParticipant(), RunPartition(run));
   ASSERT_TRUE(writer.WaitForReaders(1, std::chrono::seconds(5)).ok());
-  probe::SampleStorage st;
-  lift_msgs_Reward r;
-  std::vector<nlohmann::json> sent;
-  for (uint64_t i = 0; i < 20; ++i) {
-    probe::SampleSpec spec;
-    spec.run_id = run;
-    spec.index = i;
-    spec.keys = 1;  // one instance: its samples arrive in write order
-    spec.size = 4096;
-    probe::Fill(spec, &st, &r);
-    ASSERT_TRUE(writer.Write(r).ok());
-    sent.push_back(probe::Describe(r));
-  }
-  std::vector<nlohmann::json> got;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (got.size() < sent.size() && std::chrono::steady_clock::now() < deadline) {
-    Result<int> n =
-        reader.Take([&](const lift_msgs_Reward& s, const dds_sample_info_t&) { got.push_back(probe::Describe(s)); },
-                    std::chrono::milliseconds(100));
-    ASSERT_TRUE(n.ok());
-  }
-  EXPECT_EQ(got, sent);
+  // One instance: its samples arrive in write order.
+  const RoundTrip trip = WriteAndTake(writer, reader, run, 20, 1, 4096);
+  EXPECT_EQ(trip.got, trip.sent);
 
   // A reader with Cyclone's default QoS (latency budget 0, as outside tools
   // create) matches a synchronous writer of the same partition, not this one.
