@@ -4,7 +4,7 @@
 # See docs/evaluation.md.
 lift_add_library(NAME lift_eval TORCH
   SOURCES src/tasks.cc src/evaluator.cc src/report.cc src/config.cc src/net_policy.cc src/calibrate.cc
-  DEPS lift::common lift::proto lift::world lift::image lift::policy lift::vlm lift::common_torch
+  DEPS lift::common lift::proto lift::world lift::image lift::policy lift::vlm lift::vlm_train lift::common_torch
        lift::checkpoint_manifest
        lift::reward_stabilization lift::apt)
 

@@ -10,6 +10,7 @@
 #include "lift/common/logging.h"
 #include "lift/learner/checkpoint_manifest.h"
 #include "lift/reward/video_text_model.h"
+#include "lift/reward/vlm_tools.h"
 #include "run_config.pb.h"
 
 namespace lift::eval {
@@ -96,7 +97,12 @@ LoadedPolicy LoadPolicyCheckpoint(const std::string& path_in) {
 
 std::string RewardModelPath(const lift::config::RunConfig& cfg) {
   if (!cfg.reward().model_path().empty()) return cfg.reward().model_path();
-  return (fs::path(cfg.run_dir()) / ".." / "models" / "vlm.pt").lexically_normal().string();
+  // Where `./deploy/lift run` keeps the model this config defines (trained,
+  // or copied from deploy/models/), so a run's config evaluates as it ran.
+  const fs::path models = (fs::path(cfg.run_dir()) / ".." / "models").lexically_normal();
+  const fs::path cached = models / ("vlm-" + lift::reward::VlmFingerprint(cfg) + ".pt");
+  if (fs::exists(cached)) return cached.string();
+  return (models / "vlm.pt").string();
 }
 
 InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg, const std::vector<TaskSpec>& tasks) {

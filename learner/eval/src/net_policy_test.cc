@@ -9,6 +9,8 @@
 #include "checkpoint.pb.h"
 #include "lift/common/files.h"
 #include "lift/common/hash.h"
+#include "lift/reward/vlm_tools.h"
+#include "run_config.pb.h"
 
 namespace lift::eval {
 namespace {
@@ -52,6 +54,23 @@ class NetPolicyTest : public ::testing::Test {
   fs::path dir_;
   std::string blob_;
 };
+
+// A run's config finds the reward model the run cached by its fingerprint;
+// an explicit reward.model_path wins; without either, models/vlm.pt.
+TEST_F(NetPolicyTest, RewardModelPathFindsTheRunsCachedModel) {
+  lift::config::RunConfig cfg;
+  cfg.set_run_dir((dir_ / "runs" / "r1").string());
+  const fs::path models = dir_ / "runs" / "models";
+  EXPECT_EQ(RewardModelPath(cfg), (models / "vlm.pt").string());
+  fs::create_directories(models);
+  const fs::path cached = models / ("vlm-" + lift::reward::VlmFingerprint(cfg) + ".pt");
+  lift::WriteFileAtomic(cached.string(), "model");
+  EXPECT_EQ(RewardModelPath(cfg), cached.string());
+  cfg.mutable_reward()->mutable_training()->set_world_seeds(cfg.reward().training().world_seeds() + 1);
+  EXPECT_EQ(RewardModelPath(cfg), (models / "vlm.pt").string()) << "another recipe, another key";
+  cfg.mutable_reward()->set_model_path("elsewhere.pt");
+  EXPECT_EQ(RewardModelPath(cfg), "elsewhere.pt");
+}
 
 TEST_F(NetPolicyTest, LoadsBlobCheckpointDirAndLatest) {
   auto bytes = lift::ReadFile(blob_);

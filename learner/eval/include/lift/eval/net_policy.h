@@ -38,13 +38,16 @@ LoadedPolicy LoadPolicyCheckpoint(const std::string& path);
 using InstructionEmbeddings = std::map<std::string, std::vector<float>>;
 
 // Embeds every task's instruction with the reward model's text encoder
-// (reward.model_path, default <run_dir>/../models/vlm.pt). Throws
+// (the file RewardModelPath names). Throws
 // std::runtime_error when the model cannot be loaded.
 InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg, const std::vector<TaskSpec>& tasks);
 // Zero vectors of size dim: only for the bare prior (its adapters are 0, so
 // the instruction cannot change its output).
 InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim);
-// The reward model path of a config (reward.model_path or the default).
+// The reward model path of a config: reward.model_path when set, else the
+// model `./deploy/lift run` caches for this config,
+// <run_dir>/../models/vlm-<lift::reward::VlmFingerprint>.pt, when it exists,
+// else <run_dir>/../models/vlm.pt.
 std::string RewardModelPath(const lift::config::RunConfig& cfg);
 
 // Each evaluation thread gets its own copy of the network (loaded from
