@@ -99,9 +99,12 @@ std::string RewardModelPath(const lift::config::RunConfig& cfg) {
   if (!cfg.reward().model_path().empty()) return cfg.reward().model_path();
   // Where `./deploy/lift run` keeps the model this config defines (trained,
   // or copied from deploy/models/), so a run's config evaluates as it ran.
+  // (Only TinyClip is cached by fingerprint; MineCLIP needs model_path.)
   const fs::path models = (fs::path(cfg.run_dir()) / ".." / "models").lexically_normal();
-  const fs::path cached = models / ("vlm-" + lift::reward::VlmFingerprint(cfg) + ".pt");
-  if (fs::exists(cached)) return cached.string();
+  if (cfg.reward().model() == lift::config::TINY_CLIP) {
+    const fs::path cached = models / ("vlm-" + lift::reward::VlmFingerprint(cfg) + ".pt");
+    if (fs::exists(cached)) return cached.string();
+  }
   return (models / "vlm.pt").string();
 }
 

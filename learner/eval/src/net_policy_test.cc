@@ -66,6 +66,9 @@ TEST_F(NetPolicyTest, RewardModelPathFindsTheRunsCachedModel) {
   const fs::path cached = models / ("vlm-" + lift::reward::VlmFingerprint(cfg) + ".pt");
   lift::WriteFileAtomic(cached.string(), "model");
   EXPECT_EQ(RewardModelPath(cfg), cached.string());
+  cfg.mutable_reward()->set_model(lift::config::MINECLIP);
+  EXPECT_EQ(RewardModelPath(cfg), (models / "vlm.pt").string()) << "MineCLIP is never a cached TinyClip";
+  cfg.mutable_reward()->set_model(lift::config::TINY_CLIP);
   cfg.mutable_reward()->mutable_training()->set_world_seeds(cfg.reward().training().world_seeds() + 1);
   EXPECT_EQ(RewardModelPath(cfg), (models / "vlm.pt").string()) << "another recipe, another key";
   cfg.mutable_reward()->set_model_path("elsewhere.pt");
