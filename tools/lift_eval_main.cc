@@ -110,6 +110,9 @@ int main(int argc, char** argv) {
                      "per task, write GIFs and frame sheets of up to N prior rollouts where reward and "
                      "success disagree (<out>/disagreements/)")
         ->capture_default_str();
+    calibrate->add_flag("--write-scores", cal.write_scores,
+                        "also write <out>/scores.csv: every step's logit score against every setup's "
+                        "instruction");
     calibrate->add_option("--calibration-seed", cal.seed, "seed of the episodes")->capture_default_str();
     calibrate->add_option("--out", cal.out_dir, "output directory (default <run_dir>/calibration)");
     std::string cmp_baseline, cmp_candidate, cmp_baseline_name = "prior", cmp_candidate_name = "trained";

@@ -103,9 +103,12 @@ std::vector<RecordedEpisode> RecordScripted(const std::vector<Job>& jobs, w::Age
 }
 
 // Raw score of every step (window ending at s_{t+1}), as the reward server.
+// `logits_of_every_setup` non-null: also the logit score of each step against
+// every setup's instruction (rows of `text`, setup order), row-major [T x S].
 std::vector<float> ScoreEpisode(lift::reward::VideoTextModel& model, const RecordedEpisode& e,
                                 const w::WorldOptions& world, const torch::Tensor& candidates,
-                                lift::config::RewardScore kind) {
+                                lift::config::RewardScore kind, const torch::Tensor& text,
+                                std::vector<float>* logits_of_every_setup) {
   const int h = model.window();
   const size_t bytes = size_t(world.height) * world.width * 3;
   std::vector<uint8_t> padded;
@@ -120,6 +123,11 @@ std::vector<float> ScoreEpisode(lift::reward::VideoTextModel& model, const Recor
   const torch::Tensor s = scores.to(torch::kFloat32).contiguous();
   std::vector<float> raw(size_t(e.num_frames - 1));
   for (int t = 0; t + 1 < e.num_frames; ++t) raw[size_t(t)] = s[t + 1].item<float>();
+  if (logits_of_every_setup != nullptr) {
+    const torch::Tensor all =
+        video.matmul(text.t()).mul(model.LogitScale()).to(torch::kFloat32).slice(0, 1).contiguous();
+    logits_of_every_setup->assign(all.data_ptr<float>(), all.data_ptr<float>() + all.numel());
+  }
   return raw;
 }
 
@@ -229,6 +237,12 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
 
   CalibrationRun run;
   std::vector<EpisodeNotes> notes;
+  std::ostringstream scores_csv;
+  if (o.write_scores) {
+    scores_csv << "episode,task,source,success,step";
+    for (const std::string& name : w::SetupNames()) scores_csv << ",logit_" << name;
+    scores_csv << "\n";
+  }
   for (const RecordedEpisode& e : recorded) {
     notes.push_back(SummarizeEvents(e));
     // Row 0 the setup's instruction, then the other setups' (softmax negatives).
@@ -241,7 +255,17 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
     s.task = int(e.setup);
     s.success = e.success;
     s.source = e.source;
-    s.raw = ScoreEpisode(*model, e, world, candidates, kind);
+    std::vector<float> logits;
+    s.raw = ScoreEpisode(*model, e, world, candidates, kind, text, o.write_scores ? &logits : nullptr);
+    if (o.write_scores) {
+      const size_t steps = s.raw.size();
+      for (size_t t = 0; t < steps; ++t) {
+        scores_csv << run.episodes.size() << "," << w::SetupNames()[size_t(e.setup)] << "," << e.source << ","
+                   << (e.success ? 1 : 0) << "," << t;
+        for (int c = 0; c < w::kNumSetups; ++c) scores_csv << "," << logits[t * w::kNumSetups + size_t(c)];
+        scores_csv << "\n";
+      }
+    }
     run.episodes.push_back(std::move(s));
   }
   // Frames are kept only where a disagreement may be written (the prior's).
@@ -352,6 +376,7 @@ CalibrationRun RunCalibration(const lift::config::RunConfig& cfg, const Calibrat
   run.snippet_path = o.out_dir + "/calibration.textproto";
   lift::WriteFileAtomic(run.report_path, md.str());
   lift::WriteFileAtomic(o.out_dir + "/episodes.csv", csv.str());
+  if (o.write_scores) lift::WriteFileAtomic(o.out_dir + "/scores.csv", scores_csv.str());
   lift::WriteFileAtomic(run.snippet_path,
                         fmt::format("# lift-eval calibrate ({}), {} episodes\nreward {{ stabilization {{ "
                                     "window: {} b: {:.6g} a: {:.6g} }} }}\n",

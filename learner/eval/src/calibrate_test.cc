@@ -1,6 +1,7 @@
 #include "lift/eval/calibrate.h"
 
 #include <unistd.h>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "lift/common/image_io.h"
 #include "lift/policy/policy.h"
 #include "lift/reward/video_text_model.h"
+#include "lift/world/setup.h"
 #include "run_config.pb.h"
 
 namespace lift::eval {
@@ -152,6 +154,39 @@ TEST_F(CalibrateTest, WritesAGifAndAFrameSheetPerDisagreement) {
   }
   EXPECT_EQ(gifs, want);
   EXPECT_EQ(pngs, want);
+}
+
+TEST_F(CalibrateTest, ScoresCsvHoldsEveryStepAgainstEveryInstruction) {
+  options_.write_scores = true;
+  const CalibrationRun run = RunCalibration(cfg_, options_);
+  std::ifstream in(options_.out_dir + "/scores.csv");
+  std::string header;
+  ASSERT_TRUE(std::getline(in, header));
+  const auto columns = Split(header, ',');
+  ASSERT_EQ(columns.size(), 5u + 8u) << header;
+  EXPECT_EQ(columns[0], "episode");
+  EXPECT_EQ(columns[5], "logit_" + lift::world::SetupNames()[0]);
+  size_t rows = 0, expected_rows = 0;
+  for (const auto& e : run.episodes) expected_rows += e.raw.size();
+  for (std::string line; std::getline(in, line); ++rows) {
+    const auto cells = Split(line, ',');
+    ASSERT_EQ(cells.size(), columns.size()) << line;
+    const auto& e = run.episodes.at(std::stoul(cells[0]));
+    EXPECT_EQ(cells[1], lift::world::SetupNames()[size_t(e.task)]);
+    EXPECT_EQ(cells[2], e.source);
+    EXPECT_EQ(cells[3], e.success ? "1" : "0");
+    // With the logit score, the own instruction's column is the raw score.
+    const size_t step = std::stoul(cells[4]);
+    ASSERT_LT(step, e.raw.size());
+    EXPECT_NEAR(std::stod(cells[5 + size_t(e.task)]), e.raw[step], 1e-4 * (1 + std::abs(e.raw[step]))) << line;
+  }
+  EXPECT_EQ(rows, expected_rows);
+}
+
+TEST_F(CalibrateTest, NoScoresCsvUnlessAskedFor) {
+  RunCalibration(cfg_, options_);
+  EXPECT_TRUE(fs::exists(options_.out_dir + "/episodes.csv"));
+  EXPECT_FALSE(fs::exists(options_.out_dir + "/scores.csv"));
 }
 
 }  // namespace

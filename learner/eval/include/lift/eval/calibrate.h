@@ -41,6 +41,9 @@ struct CalibrationRunOptions {
   // step (the first success, or the peak of the trailing mean). 0: none
   // (keeping the frames costs ~2.4 MB per prior rollout).
   int disagreements_per_task = 0;
+  // Writes <out_dir>/scores.csv: every step of every episode scored (logit)
+  // against every setup's instruction, for offline study of the scores.
+  bool write_scores = false;
 };
 
 struct CalibrationRun {
