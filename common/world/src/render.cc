@@ -79,7 +79,6 @@ struct SpriteInst {
 // mask in one word with no loops over words).
 template <int W>
 struct ColumnMask {
-  static constexpr int kWords = W;
   uint64_t bits[W];
   int h;
   int max_free;  // largest free row, -1 when full

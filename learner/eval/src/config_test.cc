@@ -1,15 +1,19 @@
 #include "lift/eval/config.h"
 
 #include <unistd.h>
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
+#include <string>
 
 #include <gtest/gtest.h>
 
 #include "lift/apt/intrinsic_reward.h"
 #include "lift/common/files.h"
 #include "lift/eval/tasks.h"
+#include "lift/reward/captions.h"
 #include "run_config.pb.h"
 
 namespace lift::eval {
@@ -125,6 +129,36 @@ TEST(MethodPresetsTest, OracleTasksAreTheHumanInstructions) {
   auto map = ParseInstructionsCsv(*text, "oracle_tasks.csv");
   ASSERT_EQ(map.size(), 8u);
   for (const auto& t : DefaultTasks()) EXPECT_EQ(map[t.name], t.instruction) << t.name;
+}
+
+// The shipped rewordings (lift-eval --instructions) give every task other
+// words than the paper's. The second set also repeats none of the video-text
+// model's paraphrases, training or held-out, so nothing was fitted to it.
+TEST(MethodPresetsTest, RewordedInstructionSetsGiveEveryTaskOtherWords) {
+  auto lower = [](std::string s) {
+    for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+  };
+  std::set<std::string> paraphrases;
+  for (int cls = 0; cls < lift::reward::kNumCaptionClasses; ++cls) {
+    for (const auto& p : lift::reward::TrainParaphrases(cls)) paraphrases.insert(lower(p));
+  }
+  for (int cls = 0; cls < lift::world::kNumSetups; ++cls) {
+    for (const auto& p : lift::reward::HeldOutParaphrases(cls)) paraphrases.insert(lower(p));
+  }
+  for (const std::string file : {"reworded_instructions.csv", "reworded_instructions_2.csv"}) {
+    auto text = lift::ReadFile((SourceDir() / "deploy/configs" / file).string());
+    ASSERT_TRUE(text.ok()) << file;
+    const auto map = ParseInstructionsCsv(*text, file);
+    ASSERT_EQ(map.size(), 8u) << file;
+    for (const auto& t : DefaultTasks()) {
+      ASSERT_EQ(map.count(t.name), 1u) << file << ": " << t.name;
+      EXPECT_NE(lower(map.at(t.name)), lower(t.instruction)) << file << ": " << t.name;
+      if (file == "reworded_instructions_2.csv") {
+        EXPECT_EQ(paraphrases.count(lower(map.at(t.name))), 0u) << file << ": " << map.at(t.name);
+      }
+    }
+  }
 }
 
 }  // namespace
