@@ -116,7 +116,7 @@ int main(int argc, char** argv) {
     calibrate->add_option("--calibration-seed", cal.seed, "seed of the episodes")->capture_default_str();
     calibrate->add_option("--out", cal.out_dir, "output directory (default <run_dir>/calibration)");
     std::string cmp_baseline, cmp_candidate, cmp_baseline_name = "prior", cmp_candidate_name = "trained";
-    double cmp_min_rate = 0.35, cmp_min_ratio = 2.0;
+    double cmp_min_rate = 0.35, cmp_min_ratio = 2.0, cmp_within = 0;
     auto* compare =
         app.add_subcommand("compare", "did the candidate beat the baseline? (two lift-eval output directories)");
     compare->add_option("--baseline", cmp_baseline, "lift-eval --out directory of the baseline")->required();
@@ -125,12 +125,17 @@ int main(int argc, char** argv) {
     compare->add_option("--candidate-name", cmp_candidate_name)->capture_default_str();
     compare->add_option("--min-rate", cmp_min_rate, "success the candidate must reach")->capture_default_str();
     compare->add_option("--min-ratio", cmp_min_ratio, "multiple of the baseline it must reach")->capture_default_str();
+    compare
+        ->add_option("--within", cmp_within,
+                     "also say whether the success differs by at most this much (e.g. 0.05 for a rewording)")
+        ->check(CLI::NonNegativeNumber);
     LIFT_PARSE_CLI(app, argc, argv);
     lift::InitLogging({"eval", flags.id, flags.log_level, ""});
     if (compose->parsed()) return Compose(c_base, c_method, c_sets, c_out);
     if (compare->parsed()) {
       const auto c = lift::eval::CompareEvaluations(cmp_baseline, cmp_candidate);
-      std::cout << lift::eval::FormatComparison(c, cmp_baseline_name, cmp_candidate_name, cmp_min_rate, cmp_min_ratio);
+      std::cout << lift::eval::FormatComparison(c, cmp_baseline_name, cmp_candidate_name, cmp_min_rate, cmp_min_ratio,
+                                                /*sigmas=*/3.0, cmp_within);
       return lift::kExitOk;
     }
     if (flags.help_config) {
@@ -202,7 +207,10 @@ int main(int argc, char** argv) {
             auto probe = lift::eval::LoadPolicyCheckpoint(paths[c]);
             emb = lift::eval::ZeroEmbeddings(tasks, probe.net->instruction_dim());
           }
-          factory = lift::eval::NetPolicyFactory(paths[c], emb, sample, opt.seed + g * 7919 + c,
+          // One sampling seed for every checkpoint: each episode meets the same
+          // random numbers under every checkpoint (and every wording), so
+          // their differences are paired comparisons.
+          factory = lift::eval::NetPolicyFactory(paths[c], emb, sample, opt.seed,
                                                  /*reset_adapters=*/policy_kind == "prior");
         }
         lift::eval::EvalOptions o = opt;

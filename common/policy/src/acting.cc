@@ -14,14 +14,19 @@ uint64_t SplitMix64(uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// Uniform in [0,1) from (seed, env, head): sampling is a pure function of
-// its inputs, so a rerun with the same seeds reproduces every action.
-double Uniform(uint64_t seed, int64_t env, int head) {
-  const uint64_t h = SplitMix64(SplitMix64(seed) ^ SplitMix64(uint64_t(env) * 64 + head + 1));
+// Uniform in [0,1) from (seed, stream, head).
+double Uniform(uint64_t seed, int64_t stream, int head) {
+  const uint64_t h = SplitMix64(SplitMix64(seed) ^ SplitMix64(uint64_t(stream) * 64 + head + 1));
   return double(h >> 11) * (1.0 / 9007199254740992.0);
 }
 
 }  // namespace
+
+double SampleSeeds::Uniform(int64_t env, int head) const {
+  if (per_env_.empty()) return policy::Uniform(shared_, env, head);
+  LIFT_CHECK_MSG(env >= 0 && env < int64_t(per_env_.size()), "env " << env << " of " << per_env_.size() << " seeds");
+  return policy::Uniform(per_env_[size_t(env)], 0, head);
+}
 
 ActingPolicy::ActingPolicy(PolicyNet net, int num_envs) : net_(std::move(net)), num_envs_(num_envs) {
   LIFT_CHECK_MSG(num_envs >= 1, "num_envs=" << num_envs);
@@ -93,7 +98,7 @@ PolicyOutput ActingPolicy::StepForward(const torch::Tensor& features, const torc
 }
 
 ActingPolicy::Step ActingPolicy::ActFeatures(const torch::Tensor& features, const torch::Tensor& instructions,
-                                             const std::vector<bool>& active, bool sample, uint64_t seed,
+                                             const std::vector<bool>& active, bool sample, const SampleSeeds& seeds,
                                              PolicyOutput* raw) {
   torch::NoGradGuard no_grad;
   LIFT_CHECK(int(active.size()) == num_envs_);
@@ -126,7 +131,7 @@ ActingPolicy::Step ActingPolicy::ActFeatures(const torch::Tensor& features, cons
       const float* row = logp[h].data_ptr<float>() + i * n;
       int64_t choice = 0;
       if (sample) {
-        const double u = Uniform(seed, env, h);
+        const double u = seeds.Uniform(env, h);
         double cum = 0;
         choice = n - 1;  // rounding: u beyond the summed mass picks the last
         for (int64_t a = 0; a < n; ++a) {
@@ -153,7 +158,7 @@ ActingPolicy::Step ActingPolicy::ActFeatures(const torch::Tensor& features, cons
 }
 
 ActingPolicy::Step ActingPolicy::Act(const std::vector<const uint8_t*>& frames, const torch::Tensor& instructions,
-                                     const std::vector<bool>& active, bool sample, uint64_t seed) {
+                                     const std::vector<bool>& active, bool sample, const SampleSeeds& seeds) {
   torch::NoGradGuard no_grad;
   LIFT_CHECK(int(frames.size()) == num_envs_ && int(active.size()) == num_envs_);
   std::vector<int64_t> envs;
@@ -161,7 +166,7 @@ ActingPolicy::Step ActingPolicy::Act(const std::vector<const uint8_t*>& frames, 
     if (active[k]) envs.push_back(k);
   }
   torch::Tensor features = envs.empty() ? torch::Tensor() : Encode(frames, envs);
-  return ActFeatures(features, instructions, active, sample, seed);
+  return ActFeatures(features, instructions, active, sample, seeds);
 }
 
 std::vector<float> ActingPolicy::Values(const std::vector<const uint8_t*>& frames, const torch::Tensor& instructions,

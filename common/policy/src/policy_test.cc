@@ -266,6 +266,31 @@ TEST(ActingPolicy, SamplingIsDeterministicAndArgmaxIsGreedy) {
   EXPECT_GT(seen.size(), 3u);
 }
 
+// Per-env seeds: an env's draw depends on its own seed, not on its slot or
+// on which other envs share the call; a shared seed gives each slot its own
+// stream (the same features in two slots draw differently).
+TEST(ActingPolicy, PerEnvSeedsMakeAnEnvsDrawIndependentOfItsSlot) {
+  PolicyNet net(TinyConfig());
+  PerturbAdapters(net, 0.5, 17);
+  auto tau = Instructions(1, 8, 18).repeat({4, 1});
+  auto one = torch::randn({1, 32});
+  auto f = one.repeat({4, 1});
+  int differing_slots = 0, differing_seeds = 0;
+  for (uint64_t s = 0; s < 40; ++s) {
+    ActingPolicy alone(net, 4), crowd(net, 4), shared(net, 4);
+    const auto a = alone.ActFeatures(one, tau, {false, false, true, false}, true, SampleSeeds::PerEnv({0, 0, s, 0}));
+    const auto b = crowd.ActFeatures(f, tau, {true, true, true, true}, true, SampleSeeds::PerEnv({s + 1, s + 2, s, s}));
+    EXPECT_EQ(a.actions[2], b.actions[2]) << "seed " << s;
+    EXPECT_EQ(a.actions[2], b.actions[3]) << "seed " << s;
+    EXPECT_FLOAT_EQ(a.log_probs[2], b.log_probs[3]);
+    differing_seeds += b.actions[0] != b.actions[2] ? 1 : 0;
+    const auto c = shared.ActFeatures(f, tau, {true, true, true, true}, true, s);
+    differing_slots += c.actions[0] != c.actions[1] ? 1 : 0;
+  }
+  EXPECT_GT(differing_seeds, 10);
+  EXPECT_GT(differing_slots, 10);
+}
+
 TEST(Distributions, LogProbEntropyKl) {
   PolicyOutput uniform;
   for (int n : lift::world::ActionHeadSizes()) uniform.logits.push_back(torch::zeros({1, 1, n}));

@@ -90,13 +90,13 @@ void BatchedRollout::Begin(int env, lift::world::Setup setup, uint32_t world_see
 
 void BatchedRollout::End(int env) { active_[Index(env)] = false; }
 
-const std::vector<EnvStep>& BatchedRollout::Step(uint64_t seed) {
-  LIFT_CHECK_MSG(acting_ != nullptr, "BatchedRollout::Step(seed) without a net");
+const std::vector<EnvStep>& BatchedRollout::Step(const SampleSeeds& seeds) {
+  LIFT_CHECK_MSG(acting_ != nullptr, "BatchedRollout::Step(seeds) without a net");
   std::vector<const uint8_t*> frames(active_.size(), nullptr);
   for (size_t k = 0; k < active_.size(); ++k) {
     if (active_[k]) frames[k] = environments_->frame(static_cast<int>(k));
   }
-  const ActingPolicy::Step step = acting_->Act(frames, instructions_, active_, options_.sample, seed);
+  const ActingPolicy::Step step = acting_->Act(frames, instructions_, active_, options_.sample, seeds);
   return StepWorlds(step.actions, &step.log_probs, &step.values);
 }
 

@@ -26,9 +26,12 @@ class NetPolicy : public EvalPolicy {
   lift::policy::BatchedRollout MakeEnvs(const lift::policy::RolloutOptions& options) override {
     lift::policy::RolloutOptions o = options;
     o.sample = sample_;
+    episode_seeds_.assign(static_cast<size_t>(o.num_envs), 0);
+    episode_steps_.assign(static_cast<size_t>(o.num_envs), 0);
+    step_seeds_.assign(static_cast<size_t>(o.num_envs), 0);
     return lift::policy::BatchedRollout(net_, o);
   }
-  std::vector<float> Begin(int, const TaskSpec& task, uint64_t) override {
+  std::vector<float> Begin(int env, const TaskSpec& task, uint64_t episode_seed) override {
     auto it = embeddings_.find(task.name);
     if (it == embeddings_.end()) throw std::runtime_error("eval: no instruction embedding for " + task.name);
     if (static_cast<int>(it->second.size()) != net_->instruction_dim()) {
@@ -36,10 +39,22 @@ class NetPolicy : public EvalPolicy {
                                std::to_string(it->second.size()) + " values, the policy expects " +
                                std::to_string(net_->instruction_dim()));
     }
+    episode_seeds_.at(static_cast<size_t>(env)) = episode_seed;
+    episode_steps_.at(static_cast<size_t>(env)) = 0;
     return it->second;
   }
+  // Each episode's sampling is keyed by (seed, episode seed, step), not by
+  // its slot or by how many envs share the Step: an episode ends the same
+  // way whatever the batching, the thread count or the episode count, and
+  // two checkpoints or wordings meet the same random numbers in the same
+  // episode (a paired comparison).
   const std::vector<lift::policy::EnvStep>& Step(lift::policy::BatchedRollout& envs) override {
-    return envs.Step(lift::Hash64(std::to_string(seed_) + "/" + std::to_string(calls_++)));
+    for (size_t k = 0; k < step_seeds_.size(); ++k) {
+      if (!envs.active(static_cast<int>(k))) continue;
+      const uint64_t key[3] = {seed_, episode_seeds_[k], episode_steps_[k]++};
+      step_seeds_[k] = lift::Hash64(key, sizeof(key));
+    }
+    return envs.Step(lift::policy::SampleSeeds::PerEnv(step_seeds_));
   }
 
  private:
@@ -47,7 +62,9 @@ class NetPolicy : public EvalPolicy {
   InstructionEmbeddings embeddings_;
   bool sample_;
   uint64_t seed_;
-  uint64_t calls_ = 0;
+  std::vector<uint64_t> episode_seeds_;  // per slot: its episode's seed
+  std::vector<uint64_t> episode_steps_;  // per slot: steps taken in its episode
+  std::vector<uint64_t> step_seeds_;     // per slot: this Step's sampling seed
 };
 
 }  // namespace
@@ -138,12 +155,11 @@ InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim
 
 PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings, bool sample, uint64_t seed,
                                bool reset_adapters) {
-  return [=](int /*num_envs*/, int thread) -> std::unique_ptr<EvalPolicy> {
+  return [=](int /*num_envs*/, int /*thread*/) -> std::unique_ptr<EvalPolicy> {
     LoadedPolicy loaded = LoadPolicyCheckpoint(path);
     loaded.net->eval();
     if (reset_adapters) loaded.net->ResetAdapters();
-    return std::make_unique<NetPolicy>(loaded.net, embeddings, sample,
-                                       seed * 1000003ULL + static_cast<uint64_t>(thread));
+    return std::make_unique<NetPolicy>(loaded.net, embeddings, sample, seed);
   };
 }
 

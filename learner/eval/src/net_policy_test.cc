@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 #include <filesystem>
+#include <map>
 
 #include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
@@ -109,6 +110,43 @@ TEST_F(NetPolicyTest, EvaluatesANetworkInTheWorld) {
   // A wrong embedding size is refused, not silently used.
   EXPECT_THROW(Evaluate(NetPolicyFactory(blob_, ZeroEmbeddings(tasks, 5), true, 1, false), tasks, o),
                std::runtime_error);
+}
+
+// An episode's sampled actions are keyed by the episode, not by the slot,
+// batch, thread or episode count: its GIF (every frame, so every camera
+// move) is byte for byte the same whatever the evaluation's layout, and
+// another sampling seed changes them.
+TEST_F(NetPolicyTest, AnEpisodePlaysTheSameWhateverTheBatching) {
+  auto tasks = DefaultTasks({"milk_cow", "kill_zombie"});
+  auto gifs = [&](int episodes, int envs, int threads, uint64_t seed, const std::string& name) {
+    EvalOptions o;
+    o.episodes = episodes;
+    o.parallel_envs = envs;
+    o.threads = threads;
+    o.max_steps = 12;
+    o.world.height = 32;
+    o.world.width = 32;
+    o.progress = false;
+    o.record = 2;
+    o.gif_dir = (dir_ / name).string();
+    auto r = Evaluate(NetPolicyFactory(blob_, ZeroEmbeddings(tasks, 8), true, seed, true), tasks, o);
+    std::map<std::string, std::string> out;  // "task/episode" -> GIF bytes
+    for (const auto& e : r.episodes) {
+      if (e.gif.empty()) continue;
+      auto bytes = lift::ReadFile(e.gif);
+      EXPECT_TRUE(bytes.ok()) << e.gif;
+      out[std::to_string(e.task) + "/" + std::to_string(e.episode)] = bytes.ok() ? *bytes : "";
+    }
+    return out;
+  };
+  const auto one_by_one = gifs(2, 1, 1, 5, "a");
+  const auto batched = gifs(3, 3, 2, 5, "b");
+  const auto reseeded = gifs(2, 1, 1, 6, "c");
+  ASSERT_EQ(one_by_one.size(), 4u);
+  EXPECT_EQ(one_by_one, batched);
+  int differ = 0;
+  for (const auto& [key, bytes] : one_by_one) differ += reseeded.at(key) != bytes ? 1 : 0;
+  EXPECT_GT(differ, 0);
 }
 
 }  // namespace

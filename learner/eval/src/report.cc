@@ -150,6 +150,10 @@ struct EpisodeCounts {
   std::vector<std::string> tasks;                       // first-seen order
   std::map<std::string, std::pair<int, int>> per_task;  // successes, episodes
   int successes = 0, episodes = 0;
+  // "task/episode/world_seed/n" -> success, n counting earlier rows with the
+  // same episode (several checkpoints in one directory): the key pairs an
+  // episode with the same episode of another evaluation.
+  std::map<std::string, bool> outcome;
 };
 
 EpisodeCounts ReadEpisodeCounts(const std::string& dir) {
@@ -183,6 +187,13 @@ EpisodeCounts ReadEpisodeCounts(const std::string& dir) {
       throw std::runtime_error("compare: " + path + ":" + std::to_string(n) + ": malformed episode row");
     }
     const std::string& task = fields[3];
+    const std::string episode_key = task + "/" + fields[4] + "/" + fields[5];
+    for (int occurrence = 0;; ++occurrence) {
+      const std::string key = episode_key + "/" + std::to_string(occurrence);
+      if (c.outcome.count(key)) continue;
+      c.outcome[key] = fields[6] == "1";
+      break;
+    }
     if (!c.per_task.count(task)) c.tasks.push_back(task);
     auto& t = c.per_task[task];
     const int success = fields[6] == "1";
@@ -222,11 +233,31 @@ Comparison CompareEvaluations(const std::string& baseline_dir, const std::string
   out.baseline_se = BinomialSe(out.baseline, b.episodes);
   out.candidate_se = BinomialSe(out.candidate, c.episodes);
   out.difference_se = std::sqrt(out.baseline_se * out.baseline_se + out.candidate_se * out.candidate_se);
+  // Episode by episode where both hold the same episode: d = candidate -
+  // baseline in {-1, 0, 1}, its mean and standard error.
+  double sum = 0, sum_sq = 0;
+  for (const auto& [key, base_success] : b.outcome) {
+    auto it = c.outcome.find(key);
+    if (it == c.outcome.end()) continue;
+    const int d = int(it->second) - int(base_success);
+    ++out.paired_episodes;
+    out.candidate_only += d > 0 ? 1 : 0;
+    out.baseline_only += d < 0 ? 1 : 0;
+    sum += d;
+    sum_sq += d * d;
+  }
+  if (out.paired_episodes > 0) {
+    const double n = out.paired_episodes;
+    out.paired_difference = sum / n;
+    out.paired_se =
+        n > 1 ? std::sqrt(std::max(0.0, (sum_sq - n * out.paired_difference * out.paired_difference) / (n * (n - 1))))
+              : 0.0;
+  }
   return out;
 }
 
 std::string FormatComparison(const Comparison& c, const std::string& baseline_name, const std::string& candidate_name,
-                             double min_rate, double min_ratio, double sigmas) {
+                             double min_rate, double min_ratio, double sigmas, double within) {
   std::ostringstream o;
   o << "| task | " << baseline_name << " | " << candidate_name << " |\n|---|---|---|\n";
   for (size_t i = 0; i < c.tasks.size(); ++i) {
@@ -243,6 +274,21 @@ std::string FormatComparison(const Comparison& c, const std::string& baseline_na
     << (std::isinf(c.ratio()) ? std::string("inf") : Fmt(c.ratio(), 2)) << "): " << yes(c.ratio() >= min_ratio) << "\n"
     << "- difference " << Fmt(c.difference(), 3) << " = " << Fmt(z, 1) << " standard errors (SE "
     << Fmt(c.difference_se, 3) << "), more than " << Fmt(sigmas, 0) << ": " << yes(z > sigmas) << "\n";
+  const bool paired =
+      c.paired_episodes > 0 && c.paired_episodes == c.baseline_episodes && c.paired_episodes == c.candidate_episodes;
+  if (paired) {
+    o << "- paired over the same " << c.paired_episodes << " episodes (task, episode, world seed): difference "
+      << Fmt(c.paired_difference, 3) << ", SE " << Fmt(c.paired_se, 3) << "; " << c.candidate_only
+      << " succeed for the " << candidate_name << " only, " << c.baseline_only << " for the " << baseline_name
+      << " only\n";
+  }
+  if (within > 0) {
+    const double se = paired ? c.paired_se : c.difference_se;
+    o << "- within " << Fmt(within, 2) << " of the " << baseline_name << ": "
+      << yes(std::fabs(c.difference()) <= within) << " (difference " << Fmt(c.difference(), 3) << ", 95 % interval "
+      << Fmt(c.difference() - 1.96 * se, 3) << " to " << Fmt(c.difference() + 1.96 * se, 3)
+      << (paired ? ", paired" : ", independent") << ")\n";
+  }
   return o.str();
 }
 

@@ -74,14 +74,15 @@ TEST(ReportTest, WritesCsvAndMarkdown) {
   std::filesystem::remove_all(dir);
 }
 
-// Writes an evaluation with `successes[t]` of `episodes` successes per task.
-std::string WriteEvaluation(const std::string& name, std::vector<int> successes, int episodes) {
+// Writes an evaluation with `successes[t]` of `episodes` successes per task:
+// episodes first..first+successes[t]-1 succeed.
+std::string WriteEvaluation(const std::string& name, std::vector<int> successes, int episodes, int first = 0) {
   const auto dir =
       std::filesystem::temp_directory_path() / ("lift_eval_compare_" + name + "_" + std::to_string(::getpid()));
   RunResult run = MakeRun("ck,1", successes, episodes);
   for (size_t t = 0; t < successes.size(); ++t) {
     for (int e = 0; e < episodes; ++e) {
-      run.episodes.push_back({int(t), e, 100u + uint32_t(e), 7, e < successes[t], false, 50, ""});
+      run.episodes.push_back({int(t), e, 100u + uint32_t(e), 7, e >= first && e < first + successes[t], false, 50, ""});
     }
   }
   std::vector<SeedRuns> seeds{{"seed1", {run}}};
@@ -114,6 +115,38 @@ TEST(ReportTest, ComparisonGivesRatesBinomialErrorsAndAPlainVerdict) {
   EXPECT_THROW(CompareEvaluations(prior, prior + "_missing"), std::runtime_error);
   std::filesystem::remove_all(prior);
   std::filesystem::remove_all(trained);
+}
+
+// The same episodes on both sides are compared in pairs: 14 of 40 succeed
+// for the trained policy only, none for the prior only, so d has mean 0.35
+// and SE sqrt((14 - 40 * 0.35^2) / (40 * 39)).
+TEST(ReportTest, PairedEpisodesGiveThePairedDifferenceAndAWordingVerdict) {
+  const std::string prior = WriteEvaluation("paired_prior", {2, 2}, 20);
+  const std::string trained = WriteEvaluation("paired_trained", {14, 4}, 20);
+  const Comparison c = CompareEvaluations(prior, trained);
+  EXPECT_EQ(c.paired_episodes, 40);
+  EXPECT_EQ(c.candidate_only, 14);
+  EXPECT_EQ(c.baseline_only, 0);
+  EXPECT_DOUBLE_EQ(c.paired_difference, 0.35);
+  EXPECT_NEAR(c.paired_se, std::sqrt((14 - 40 * 0.35 * 0.35) / (40.0 * 39)), 1e-12);
+  EXPECT_NE(FormatComparison(c, "prior", "trained").find("paired over the same 40 episodes"), std::string::npos);
+  // A rewording that succeeds in other episodes, as often overall (7 and 3
+  // of 20, shifted by 5): the rates agree, the pairs do not.
+  const std::string paper = WriteEvaluation("paired_paper", {7, 3}, 20);
+  const std::string reworded = WriteEvaluation("paired_reworded", {7, 3}, 20, /*first=*/5);
+  const Comparison w = CompareEvaluations(paper, reworded);
+  EXPECT_EQ(w.candidate_only, 5 + 3);
+  EXPECT_EQ(w.baseline_only, 5 + 3);
+  EXPECT_DOUBLE_EQ(w.paired_difference, 0.0);
+  const std::string text = FormatComparison(w, "paper", "reworded", 0.35, 2.0, 3.0, /*within=*/0.05);
+  EXPECT_NE(text.find("within 0.05 of the paper: yes (difference 0.000"), std::string::npos) << text;
+  EXPECT_NE(text.find(", paired)"), std::string::npos) << text;
+  const std::string worse = WriteEvaluation("paired_worse", {3, 3}, 20);
+  const std::string far = FormatComparison(CompareEvaluations(paper, worse), "paper", "reworded", 0.35, 2.0, 3.0, 0.05);
+  EXPECT_NE(far.find("within 0.05 of the paper: NO (difference -0.100"), std::string::npos) << far;
+  // Without --within there is no wording line.
+  EXPECT_EQ(FormatComparison(w, "paper", "reworded").find("within"), std::string::npos);
+  for (const auto& d : {prior, trained, paper, reworded, worse}) std::filesystem::remove_all(d);
 }
 
 TEST(TasksTest, DefaultTasksUseThePapersInstructions) {

@@ -137,6 +137,28 @@ torch::Tensor KlDivergence(const PolicyOutput& p, const PolicyOutput& q);
 // Flat actions [...] (int64) -> per head component [...] (int64), and back.
 std::vector<torch::Tensor> SplitActions(const torch::Tensor& flat_actions);
 
+// Where a Step's sampling randomness comes from. Sampling is a pure function
+// of these seeds, so the same seeds reproduce every action.
+//  Shared(seed): env k draws from (seed, k): one number per call, for callers
+//   that own their batching (the actors, the prior's recordings).
+//  PerEnv(seeds): env k draws from seeds[k] alone, so its actions do not
+//   depend on the slot or the batch it is stepped in (the evaluators key the
+//   seed by episode and step).
+class SampleSeeds {
+ public:
+  static SampleSeeds Shared(uint64_t seed) { return SampleSeeds(seed, {}); }
+  // seeds[k] for env k (entries of inactive envs are unused).
+  static SampleSeeds PerEnv(std::vector<uint64_t> seeds) { return SampleSeeds(0, std::move(seeds)); }
+  // Uniform in [0, 1) for one head of one env. REQUIRES (PerEnv): env <
+  // the number of seeds.
+  double Uniform(int64_t env, int head) const;
+
+ private:
+  SampleSeeds(uint64_t shared, std::vector<uint64_t> per_env) : shared_(shared), per_env_(std::move(per_env)) {}
+  uint64_t shared_;
+  std::vector<uint64_t> per_env_;  // empty: Shared
+};
+
 // Incremental acting for K environments at once (actors, evaluation).
 class ActingPolicy {
  public:
@@ -155,17 +177,25 @@ class ActingPolicy {
   // frames: one height*width*3 uint8 pointer per env (the current
   // observation; may be null for inactive envs); instructions [K,D]
   // (L2-normalized); active[k]=false skips env k (its memory is unchanged).
-  // sample=true samples from the policy (deterministic given seed and env),
+  // sample=true samples from the policy (deterministic given the seeds),
   // false takes the per-head argmax. Advances each active env's memory.
   Step Act(const std::vector<const uint8_t*>& frames, const torch::Tensor& instructions,
-           const std::vector<bool>& active, bool sample, uint64_t seed);
+           const std::vector<bool>& active, bool sample, uint64_t seed) {
+    return Act(frames, instructions, active, sample, SampleSeeds::Shared(seed));
+  }
+  Step Act(const std::vector<const uint8_t*>& frames, const torch::Tensor& instructions,
+           const std::vector<bool>& active, bool sample, const SampleSeeds& seeds);
   // Value of the current observation without advancing the memory (the
   // bootstrap value V(s_L) of a truncated episode). 0 for inactive envs.
   std::vector<float> Values(const std::vector<const uint8_t*>& frames, const torch::Tensor& instructions,
                             const std::vector<bool>& active);
   // Same as Act/Values but from precomputed features [K,hidden] (tests).
   Step ActFeatures(const torch::Tensor& features, const torch::Tensor& instructions, const std::vector<bool>& active,
-                   bool sample, uint64_t seed, PolicyOutput* raw = nullptr);
+                   bool sample, uint64_t seed, PolicyOutput* raw = nullptr) {
+    return ActFeatures(features, instructions, active, sample, SampleSeeds::Shared(seed), raw);
+  }
+  Step ActFeatures(const torch::Tensor& features, const torch::Tensor& instructions, const std::vector<bool>& active,
+                   bool sample, const SampleSeeds& seeds, PolicyOutput* raw = nullptr);
 
  private:
   PolicyOutput StepForward(const torch::Tensor& features, const torch::Tensor& instructions,

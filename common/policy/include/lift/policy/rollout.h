@@ -21,7 +21,7 @@
 // Thread-safety: none; one thread drives a rollout (a thread per rollout).
 //
 // Determinism: a Step's actions depend only on the active envs' frames,
-// memories and instructions and on its seed (ActingPolicy::Act), so the same
+// memories and instructions and on its seeds (ActingPolicy::Act), so the same
 // seeds give the same actions, log-probs and frames.
 #pragma once
 
@@ -101,7 +101,10 @@ class BatchedRollout {
   // observation. Returns one record per env (stepped=false for idle ones),
   // valid until the next Step. Throws std::runtime_error when a world
   // rejects a step or the environments are beyond recovery.
-  const std::vector<EnvStep>& Step(uint64_t seed);
+  const std::vector<EnvStep>& Step(uint64_t seed) { return Step(SampleSeeds::Shared(seed)); }
+  // The same with the sampling seeds given per env (SampleSeeds::PerEnv:
+  // an env's actions then do not depend on which envs share its Step).
+  const std::vector<EnvStep>& Step(const SampleSeeds& seeds);
   // The same with the caller's actions (scripted agents): actions[env] for
   // every active env; log_prob and value are 0.
   const std::vector<EnvStep>& Step(const std::vector<uint16_t>& actions);

@@ -52,7 +52,10 @@ std::string RewardModelPath(const lift::config::RunConfig& cfg);
 
 // Each evaluation thread gets its own copy of the network (loaded from
 // `path`) acting in that thread's BatchedRollout. sample: the paper's
-// stochastic evaluation; seed makes the sampling reproducible.
+// stochastic evaluation. Its random numbers are a function of (seed, the
+// episode's seed, the step) alone: an episode plays the same whatever the
+// slot, batch, thread or episode count it runs with, and two networks
+// evaluated with the same seed meet the same random numbers in each episode.
 // reset_adapters: the `prior` method (g = 0 in every adapter).
 PolicyFactory NetPolicyFactory(const std::string& path, InstructionEmbeddings embeddings, bool sample, uint64_t seed,
                                bool reset_adapters);

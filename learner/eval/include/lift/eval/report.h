@@ -61,13 +61,20 @@ void WriteReport(const std::string& dir, const std::vector<SeedRuns>& seeds, con
 // WriteReport) compared episode by episode. Rates are over all episodes of
 // a directory (tasks x episodes x checkpoints); the standard errors are
 // binomial, sqrt(p (1 - p) / n), and the difference's is the two combined
-// (independent episodes).
+// (independent episodes). Episodes both directories hold (same task,
+// episode index and world seed) are also compared in pairs: lift-eval
+// keys each episode's sampling by the episode, so two policies or wordings
+// meet the same world and random numbers there, and the paired standard
+// error is the one that says whether they differ.
 struct Comparison {
   std::vector<std::string> tasks;
   std::vector<double> baseline_task, candidate_task;  // per task
   double baseline = 0, candidate = 0;                 // over all episodes
   int baseline_episodes = 0, candidate_episodes = 0;
   double baseline_se = 0, candidate_se = 0, difference_se = 0;
+  int paired_episodes = 0;                      // episodes present in both
+  int candidate_only = 0, baseline_only = 0;    // of those: succeeded for one side only
+  double paired_difference = 0, paired_se = 0;  // mean and SE of candidate - baseline over them
   double difference() const { return candidate - baseline; }
   double ratio() const;  // candidate / baseline (inf when 0)
 };
@@ -75,8 +82,10 @@ struct Comparison {
 Comparison CompareEvaluations(const std::string& baseline_dir, const std::string& candidate_dir);
 // Markdown table per task plus verdict lines: candidate >= min_rate, >=
 // min_ratio x baseline, difference > sigmas standard errors (each "yes" or
-// "NO").
+// "NO"); the paired difference when every episode is paired; with within >
+// 0, whether |difference| <= within (a wording check), with the 95 %
+// interval of the difference (paired when it can be).
 std::string FormatComparison(const Comparison& c, const std::string& baseline_name, const std::string& candidate_name,
-                             double min_rate = 0.35, double min_ratio = 2.0, double sigmas = 3.0);
+                             double min_rate = 0.35, double min_ratio = 2.0, double sigmas = 3.0, double within = 0);
 
 }  // namespace lift::eval
