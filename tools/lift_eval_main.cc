@@ -189,7 +189,25 @@ int main(int argc, char** argv) {
     if (policy_kind == "scripted" || policy_kind == "noop") checkpoint_groups = {policy_kind};
 
     lift::eval::InstructionEmbeddings embeddings;
-    if (policy_kind == "checkpoint") embeddings = lift::eval::EmbedWithRewardModel(cfg, tasks);
+    if (policy_kind == "checkpoint") {
+      embeddings = lift::eval::EmbedWithRewardModel(cfg, tasks);
+      if (!instructions.empty()) {
+        // Before the episodes: does the reward model read each rewording
+        // as its own task? (The policy sees only this embedding.)
+        const auto paper = lift::eval::EmbedWithRewardModel(cfg, lift::eval::DefaultTasks(task_names));
+        for (const auto& m : lift::eval::MatchWordings(embeddings, paper)) {
+          if (m.nearest_is_own()) {
+            lift::Log()->info("wording {}: cosine {:.3f} to the paper's instruction, nearest to it", m.task,
+                              m.own_cosine);
+          } else {
+            lift::Log()->warn(
+                "wording {}: cosine {:.3f} to the paper's instruction but {:.3f} to {}'s: the policy "
+                "will likely do that task",
+                m.task, m.own_cosine, m.nearest_cosine, m.nearest_task);
+          }
+        }
+      }
+    }
     std::vector<lift::eval::SeedRuns> seeds;
     for (size_t g = 0; g < checkpoint_groups.size(); ++g) {
       lift::eval::SeedRuns seed{"seed" + std::to_string(g + 1), {}};

@@ -147,6 +147,37 @@ InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg, c
   return out;
 }
 
+std::vector<WordingMatch> MatchWordings(const InstructionEmbeddings& reworded, const InstructionEmbeddings& reference) {
+  auto cosine = [](const std::vector<float>& a, const std::vector<float>& b) {
+    if (a.size() != b.size()) throw std::invalid_argument("eval: instruction embeddings of different sizes");
+    double dot = 0, na = 0, nb = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      dot += double(a[i]) * b[i];
+      na += double(a[i]) * a[i];
+      nb += double(b[i]) * b[i];
+    }
+    return na > 0 && nb > 0 ? dot / std::sqrt(na * nb) : 0.0;
+  };
+  std::vector<WordingMatch> out;
+  for (const auto& [task, emb] : reworded) {
+    auto own = reference.find(task);
+    if (own == reference.end()) continue;
+    WordingMatch m;
+    m.task = task;
+    m.own_cosine = cosine(emb, own->second);
+    m.nearest_cosine = -2;
+    for (const auto& [other, ref] : reference) {
+      const double c = cosine(emb, ref);
+      if (c > m.nearest_cosine) {
+        m.nearest_cosine = c;
+        m.nearest_task = other;
+      }
+    }
+    out.push_back(m);
+  }
+  return out;
+}
+
 InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim) {
   InstructionEmbeddings out;
   for (const auto& t : tasks) out[t.name] = std::vector<float>(dim, 0.0f);

@@ -1,6 +1,7 @@
 #include "lift/eval/net_policy.h"
 
 #include <unistd.h>
+#include <cmath>
 #include <filesystem>
 #include <map>
 
@@ -110,6 +111,25 @@ TEST_F(NetPolicyTest, EvaluatesANetworkInTheWorld) {
   // A wrong embedding size is refused, not silently used.
   EXPECT_THROW(Evaluate(NetPolicyFactory(blob_, ZeroEmbeddings(tasks, 5), true, 1, false), tasks, o),
                std::runtime_error);
+}
+
+// A rewording nearest its own task's reference instruction is matched; one
+// nearer another task's is named with that task.
+TEST(MatchWordingsTest, NamesTheNearestReferenceInstruction) {
+  const InstructionEmbeddings reference{{"milk_cow", {1, 0, 0}}, {"kill_cow", {0, 1, 0}}, {"kill_zombie", {0, 0, 1}}};
+  const InstructionEmbeddings reworded{
+      {"milk_cow", {0.9f, 0.1f, 0}}, {"kill_zombie", {0, 0.8f, 0.6f}}, {"collect_logs", {1, 1, 1}}};
+  const auto m = MatchWordings(reworded, reference);
+  ASSERT_EQ(m.size(), 2u);  // collect_logs has no reference
+  EXPECT_EQ(m[0].task, "kill_zombie");
+  EXPECT_FALSE(m[0].nearest_is_own());
+  EXPECT_EQ(m[0].nearest_task, "kill_cow");
+  EXPECT_NEAR(m[0].own_cosine, 0.6, 1e-6);
+  EXPECT_NEAR(m[0].nearest_cosine, 0.8, 1e-6);
+  EXPECT_EQ(m[1].task, "milk_cow");
+  EXPECT_TRUE(m[1].nearest_is_own());
+  EXPECT_NEAR(m[1].own_cosine, 0.9 / std::sqrt(0.82), 1e-6);
+  EXPECT_THROW(MatchWordings({{"milk_cow", {1, 0}}}, reference), std::invalid_argument);
 }
 
 // An episode's sampled actions are keyed by the episode, not by the slot,

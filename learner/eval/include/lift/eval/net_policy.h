@@ -41,6 +41,21 @@ using InstructionEmbeddings = std::map<std::string, std::vector<float>>;
 // (the file RewardModelPath names). Throws
 // std::runtime_error when the model cannot be loaded.
 InstructionEmbeddings EmbedWithRewardModel(const lift::config::RunConfig& cfg, const std::vector<TaskSpec>& tasks);
+// How the reward model reads a rewording: for each task of `reworded`, the
+// cosine of its embedding to the embedding of every task's instruction in
+// `reference` (the paper's wording). A rewording nearer another task's
+// instruction than its own is one the policy will likely take for that task.
+struct WordingMatch {
+  std::string task;
+  double own_cosine = 0;      // to the same task's reference instruction
+  std::string nearest_task;   // the reference instruction it is nearest to
+  double nearest_cosine = 0;  // ... and its cosine
+  bool nearest_is_own() const { return nearest_task == task; }
+};
+// One entry per task of `reworded` that `reference` also holds, by task
+// name. Throws std::invalid_argument on embeddings of different
+// sizes.
+std::vector<WordingMatch> MatchWordings(const InstructionEmbeddings& reworded, const InstructionEmbeddings& reference);
 // Zero vectors of size dim: only for the bare prior (its adapters are 0, so
 // the instruction cannot change its output).
 InstructionEmbeddings ZeroEmbeddings(const std::vector<TaskSpec>& tasks, int dim);
