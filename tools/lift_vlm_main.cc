@@ -78,7 +78,7 @@ int Bench(lift::reward::VideoTextModel& model, int segments, int steps, int batc
 
 int main(int argc, char** argv) {
   return lift::RunMain("vlm", [&]() -> int {
-    CLI::App app{"lift-vlm: the video-text reward model (train, report, init, bench)"};
+    CLI::App app{"lift-vlm: the video-text reward model (train, tune-text, report, init, bench)"};
     // At most one subcommand; none is fine for --help-config. Options of
     // the parent (--config, --set, ...) are accepted after the subcommand.
     app.require_subcommand(0, 1);
@@ -101,6 +101,15 @@ int main(int argc, char** argv) {
     bool half = false;
     train->add_flag("--half", half,
                     "store the weights in float16 (half the file; loaded back as float32: the shipped models)");
+
+    auto* tune = app.add_subcommand(
+        "tune-text",
+        "tune a trained model's text tower so rewordings read as their task (reward.training.text_tuning_*)");
+    std::string tune_model, tune_out;
+    tune->add_option("--model", tune_model, "the trained checkpoint")->required();
+    tune->add_option("--out", tune_out, "the tuned checkpoint")->required();
+    bool tune_half = false;
+    tune->add_flag("--half", tune_half, "store the weights in float16 (as `train --half`)");
 
     auto* report = app.add_subcommand("report", "reward quality on held-out world seeds: ROC-AUC, R@1, plots");
     std::string model_path;
@@ -145,7 +154,8 @@ int main(int argc, char** argv) {
       return lift::kExitOk;
     }
     if (app.get_subcommands().empty()) {
-      std::fprintf(stderr, "%s\nlift-vlm: a subcommand is required (train, report, init, bench, fingerprint)\n",
+      std::fprintf(stderr,
+                   "%s\nlift-vlm: a subcommand is required (train, tune-text, report, init, bench, fingerprint)\n",
                    app.help().c_str());
       return lift::kExitUsage;
     }
@@ -173,6 +183,24 @@ int main(int argc, char** argv) {
       std::printf("trained %s: %d steps in %.0f s (+%.0f s data), %.0f clips/s, %.3f CPU s/step, loss %.3f, hash %s\n",
                   out.c_str(), r.steps, r.seconds, r.data_seconds, r.clips_per_s, r.cpu_seconds / std::max(1, r.steps),
                   r.final_loss, lift::HashHex(r.content_hash).c_str());
+      return lift::kExitOk;
+    }
+    if (*tune) {
+      const auto& tc = cfg.reward().training();
+      if (tc.text_tuning_steps() == 0) throw std::invalid_argument("tune-text: reward.training.text_tuning_steps is 0");
+      lift::reward::ExpectedModel expected{cfg.reward().architecture(), static_cast<int>(cfg.reward().window())};
+      auto model = lift::reward::LoadTinyClip(tune_model, &expected);
+      const auto r = lift::reward::TuneTextTower(*model, static_cast<int>(tc.text_tuning_steps()),
+                                                 tc.text_tuning_learning_rate(), tc.seed());
+      lift::reward::SaveTinyClip(*model, tune_out,
+                                 fmt::format("lift-vlm tune-text: {} steps from {}", r.steps, tune_model),
+                                 tune_half ? lift::reward::Storage::kHalf : lift::reward::Storage::kFloat32);
+      std::printf(
+          "tuned %s -> %s: composed rewordings R@1 %.3f -> %.3f, held-out paraphrases %.3f -> %.3f, training "
+          "paraphrases keep cosine >= %.4f, the 8 instructions >= %.4f, hash %s\n",
+          tune_model.c_str(), tune_out.c_str(), r.composed_r1_before, r.composed_r1_after, r.held_out_r1_before,
+          r.held_out_r1_after, r.min_anchor_cosine, r.min_instruction_cosine,
+          lift::HashHex(lift::reward::LoadTinyClip(tune_out)->content_hash()).c_str());
       return lift::kExitOk;
     }
     if (*report) {

@@ -305,7 +305,8 @@ std::string PriorFingerprint(const lift::config::RunConfig& cfg) {
                  "reward.training.prior_max_episode_steps", "learner.prepare_ahead", "learner.sync_rounds_ahead",
                  "actor.niceness", "reward.server.niceness", "learner.ppo.behaviour_weight_clip",
                  "reward.training.positive_frames", "reward.training.prior_positive_fraction",
-                 "reward.training.close_demo_episodes", "reward.training.close_near_miss_episodes"});
+                 "reward.training.close_demo_episodes", "reward.training.close_near_miss_episodes",
+                 "reward.training.text_tuning_steps", "reward.training.text_tuning_learning_rate"});
 }
 
 }  // namespace lift::policy

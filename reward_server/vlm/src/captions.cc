@@ -1,5 +1,7 @@
 #include "lift/reward/captions.h"
 
+#include <cctype>
+#include <set>
 #include <stdexcept>
 
 namespace lift::reward {
@@ -212,6 +214,109 @@ const std::vector<std::string>& HeldOutParaphrases(int cls) {
   };
   if (cls < 0 || cls >= lift::world::kNumSetups) throw std::out_of_range("held-out paraphrases: task class");
   return p[cls];
+}
+
+namespace {
+
+// What a composed sentence can name and do to a class's target.
+struct ClassParts {
+  std::vector<std::string> targets;     // nouns ("spider"; "tree" for logs)
+  std::vector<std::string> it_phrases;  // verb phrases about "it"
+};
+
+const ClassParts& Parts(int cls) {
+  static const std::vector<std::string> kill_it = {"kill it",      "slay it",  "attack it",  "defeat it",
+                                                   "take it down", "fight it", "destroy it", "hit it",
+                                                   "strike it",    "punch it", "beat it",    "hit it till it is dead"};
+  static const std::vector<ClassParts> parts = {
+      {{"cow"},
+       {"milk it", "get milk from it", "fill your bucket with its milk", "use the bucket on it", "collect its milk"}},
+      {{"sheep"}, {"shear it", "get its wool", "use the shears on it", "collect its wool", "cut off its wool"}},
+      {{"chicken"}, {"kill it", "hunt it", "get its meat", "slay it", "attack it", "take its meat"}},
+      {{"tree"}, {"chop it", "cut it down", "get a log from it", "chop it down", "collect its wood"}},
+      {{"cow"}, kill_it},
+      {{"sheep"}, kill_it},
+      {{"spider"}, kill_it},
+      {{"zombie"}, kill_it},
+      {{"pond", "lake"}, {"fill your bucket from it", "scoop water from it", "get water from it"}},
+      {{"pig"}, kill_it},
+      {{"horse"}, kill_it},
+  };
+  if (cls < 0 || cls >= kNumCaptionClasses) throw std::out_of_range("caption class");
+  return parts[cls];
+}
+
+std::string Lower(std::string s) {
+  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+}  // namespace
+
+const std::vector<std::string>& ComposedParaphrases(int cls) {
+  static const std::vector<std::vector<std::string>> all = [] {
+    // {} is a training paraphrase.
+    static const std::vector<std::string> frames = {"try to {}",
+                                                    "you should {}",
+                                                    "can you {}?",
+                                                    "now {}",
+                                                    "{} now",
+                                                    "{}, quickly",
+                                                    "let's {}",
+                                                    "we need you to {}",
+                                                    "it is time to {}",
+                                                    "your job: {}",
+                                                    "first, {}",
+                                                    "{} in this world",
+                                                    "objective: {}",
+                                                    "{}!",
+                                                    "could you {}",
+                                                    "{} for me",
+                                                    "the task is to {}",
+                                                    "make sure to {}",
+                                                    "mission: {}",
+                                                    "next, {}"};
+    // {t} a target, {v} a verb phrase about it.
+    static const std::vector<std::string> sentences = {
+        "spot a {t} and {v}",       "locate the {t}, then {v}",      "when you see a {t}, {v}",
+        "search for a {t} and {v}", "look around for a {t} and {v}", "approach the {t} and {v}",
+        "{t} ahead: {v}",           "head over to a {t} and {v}",    "track down a {t} and {v}",
+        "see that {t}? {v}"};
+    auto fill = [](std::string text, const std::string& key, const std::string& value) {
+      for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + value.size())) {
+        text.replace(at, key.size(), value);
+      }
+      return text;
+    };
+    std::vector<std::vector<std::string>> out(kNumCaptionClasses);
+    for (int cls = 0; cls < kNumCaptionClasses; ++cls) {
+      std::set<std::string> held_out;
+      if (cls < lift::world::kNumSetups) {
+        for (const auto& h : HeldOutParaphrases(cls)) held_out.insert(Lower(h));
+      }
+      std::set<std::string> seen;
+      auto add = [&](const std::string& text) {
+        const std::string t = Lower(text);
+        if (held_out.count(t) || !seen.insert(t).second) return;
+        out[cls].push_back(t);
+      };
+      for (const auto& p : TrainParaphrases(cls)) {
+        std::string core = Lower(p);
+        if (core.rfind("task: ", 0) == 0) core = core.substr(6);
+        while (!core.empty() && core.back() == '.') core.pop_back();
+        for (const auto& f : frames) add(fill(f, "{}", core));
+      }
+      const ClassParts& parts = Parts(cls);
+      for (const auto& sentence : sentences) {
+        for (const auto& t : parts.targets) {
+          for (const auto& v : parts.it_phrases) add(fill(fill(sentence, "{t}", t), "{v}", v));
+        }
+      }
+    }
+    return out;
+  }();
+  if (cls < 0 || cls >= kNumCaptionClasses) throw std::out_of_range("caption class");
+  return all[cls];
 }
 
 }  // namespace lift::reward

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -34,6 +35,27 @@ TEST(Captions, EventsToClasses) {
       }
     }
   }
+}
+
+// Composed rewordings: many per class, no duplicates, never a held-out
+// paraphrase (the report's held-out R@1 stays held out), and they include
+// both shapes (a frame around a training paraphrase, the target named
+// first).
+TEST(Captions, ComposedParaphrasesAreManyDistinctAndNeverHeldOut) {
+  for (int c = 0; c < kNumCaptionClasses; ++c) {
+    const auto& composed = ComposedParaphrases(c);
+    EXPECT_GE(composed.size(), 200u) << c;
+    EXPECT_EQ(std::set<std::string>(composed.begin(), composed.end()).size(), composed.size()) << c;
+    if (c < lift::world::kNumSetups) {
+      for (const auto& h : HeldOutParaphrases(c)) {
+        EXPECT_EQ(std::count(composed.begin(), composed.end(), h), 0) << h;
+      }
+    }
+  }
+  const auto& spider = ComposedParaphrases(kCaptionKillSpider);
+  EXPECT_NE(std::find(spider.begin(), spider.end(), "try to kill a spider"), spider.end());
+  EXPECT_NE(std::find(spider.begin(), spider.end(), "spot a spider and slay it"), spider.end());
+  EXPECT_THROW(ComposedParaphrases(kNumCaptionClasses), std::out_of_range);
 }
 
 TEST(ClipData, LabelsFollowTheEventLog) {

@@ -3,6 +3,7 @@
 #include <ctime>
 #include <limits>
 #include <random>
+#include <sstream>
 
 #include "lift/common/config.h"
 #include "lift/common/hash.h"
@@ -13,6 +14,7 @@
 #include "lift/reward/captions.h"
 #include "lift/reward/clip_data.h"
 #include "lift/reward/vlm_tools.h"
+#include "lift/world/setup.h"
 #include "run_config.pb.h"
 
 namespace lift::reward {
@@ -32,7 +34,131 @@ torch::Tensor MultiPositiveNce(const torch::Tensor& logits, const torch::Tensor&
   return (den - num).masked_select(has).mean();
 }
 
+// `text` with 1 or 2 made-up lower-case words (3-8 letters) inserted at
+// random word positions.
+std::string WithUnknownWords(const std::string& text, std::mt19937_64& rng) {
+  std::vector<std::string> words;
+  std::istringstream in(text);
+  for (std::string w; in >> w;) words.push_back(w);
+  const int n = std::uniform_int_distribution<int>(1, 2)(rng);
+  for (int i = 0; i < n; ++i) {
+    std::string word(std::uniform_int_distribution<size_t>(3, 8)(rng), 'a');
+    for (auto& c : word) c = static_cast<char>('a' + std::uniform_int_distribution<int>(0, 25)(rng));
+    words.insert(words.begin() + std::uniform_int_distribution<size_t>(0, words.size())(rng), word);
+  }
+  std::string out;
+  for (const auto& w : words) out += (out.empty() ? "" : " ") + w;
+  return out;
+}
+
+// Rounds every parameter to float16 and back (what a half file stores).
+void RoundToHalf(torch::nn::Module& m) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : m.parameters()) p.copy_(p.to(torch::kHalf).to(torch::kFloat32));
+}
+
 }  // namespace
+
+TextTuningResult TuneTextTower(TinyClip& model, int steps, double learning_rate, uint64_t seed) {
+  const auto t0 = Clock::now();
+  auto log = Log("vlm");
+  // The phrases: every training paraphrase (anchors), the composed
+  // rewordings (pulled to their class), the held-out ones (measured only).
+  std::vector<std::string> anchors, composed, held_out, instructions;
+  std::vector<int64_t> anchor_cls, composed_cls, held_out_cls;
+  for (int c = 0; c < kNumCaptionClasses; ++c) {
+    for (const auto& p : TrainParaphrases(c)) anchors.push_back(p), anchor_cls.push_back(c);
+    for (const auto& p : ComposedParaphrases(c)) composed.push_back(p), composed_cls.push_back(c);
+  }
+  for (int c = 0; c < lift::world::kNumSetups; ++c) {
+    for (const auto& p : HeldOutParaphrases(c)) held_out.push_back(p), held_out_cls.push_back(c);
+    instructions.push_back(lift::world::HumanInstruction(static_cast<lift::world::Setup>(c)));
+  }
+  torch::Tensor anchor_before, instruction_before, prototypes;
+  {
+    torch::NoGradGuard no_grad;
+    model.Train(false);
+    anchor_before = model.EncodeText(anchors);
+    instruction_before = model.EncodeText(instructions);
+    prototypes = torch::zeros({kNumCaptionClasses, anchor_before.size(1)});
+    prototypes.index_add_(0, torch::tensor(anchor_cls, torch::kInt64), anchor_before);
+    prototypes = torch::nn::functional::normalize(prototypes, torch::nn::functional::NormalizeFuncOptions().dim(1));
+  }
+  // Share of phrases (of the 8 tasks) nearest to their own human instruction.
+  auto r1 = [&](const std::vector<std::string>& texts, const std::vector<int64_t>& cls) {
+    torch::NoGradGuard no_grad;
+    const torch::Tensor inst = model.EncodeText(instructions);
+    std::vector<std::string> mine;
+    std::vector<int64_t> mine_cls;
+    for (size_t i = 0; i < texts.size(); ++i) {
+      if (cls[i] < lift::world::kNumSetups) mine.push_back(texts[i]), mine_cls.push_back(cls[i]);
+    }
+    const torch::Tensor nearest = model.EncodeText(mine).matmul(inst.t()).argmax(1);
+    return nearest.eq(torch::tensor(mine_cls, torch::kInt64)).to(torch::kFloat64).mean().item<double>();
+  };
+  TextTuningResult result;
+  result.steps = steps;
+  result.composed_r1_before = r1(composed, composed_cls);
+  result.held_out_r1_before = r1(held_out, held_out_cls);
+
+  std::vector<torch::Tensor> params;
+  for (auto& item : model.module().named_parameters(/*recurse=*/true)) {
+    if (item.key().rfind("text_", 0) == 0) params.push_back(item.value());
+  }
+  if (params.empty()) throw std::logic_error("TuneTextTower: the model has no text_* parameters");
+  torch::optim::Adam opt(params, torch::optim::AdamOptions(learning_rate));
+  std::mt19937_64 rng(seed ^ 0x7e47ULL);
+  constexpr int kComposedPerStep = 64, kAnchorsPerStep = 64;
+  constexpr double kTemperature = 0.05;  // softmax over class prototypes
+  constexpr double kAnchorWeight = 30.0;
+  model.Train(true);
+  Progress progress("tune text", steps, "step");
+  for (int step = 0; step < steps; ++step) {
+    std::vector<std::string> batch;
+    std::vector<int64_t> batch_cls, anchor_ids;
+    for (int i = 0; i < kComposedPerStep; ++i) {
+      const size_t k = std::uniform_int_distribution<size_t>(0, composed.size() - 1)(rng);
+      // Half of them with 1-2 made-up words inserted anywhere: a word the
+      // model never saw (hashed to features it never trained) must not
+      // turn a sentence into another task.
+      batch.push_back(i % 2 ? WithUnknownWords(composed[k], rng) : composed[k]);
+      batch_cls.push_back(composed_cls[k]);
+    }
+    for (int i = 0; i < kAnchorsPerStep; ++i) {
+      const size_t k = std::uniform_int_distribution<size_t>(0, anchors.size() - 1)(rng);
+      batch.push_back(anchors[k]);
+      anchor_ids.push_back(static_cast<int64_t>(k));
+    }
+    const torch::Tensor e = model.EncodeText(batch);
+    const torch::Tensor logits = e.slice(0, 0, kComposedPerStep).matmul(prototypes.t()) / kTemperature;
+    const torch::Tensor pull = torch::nn::functional::cross_entropy(logits, torch::tensor(batch_cls, torch::kInt64));
+    const torch::Tensor before = anchor_before.index_select(0, torch::tensor(anchor_ids, torch::kInt64));
+    const torch::Tensor keep = (1 - (e.slice(0, kComposedPerStep) * before).sum(1)).mean();
+    const torch::Tensor loss = pull + kAnchorWeight * keep;
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+    if ((step + 1) % 50 == 0 || step + 1 == steps) {
+      progress.Update(step + 1, fmt::format("pull={:.3f} keep={:.4f}", pull.item<double>(), keep.item<double>()));
+    }
+  }
+  model.Train(false);
+  {
+    torch::NoGradGuard no_grad;
+    result.min_anchor_cosine = (model.EncodeText(anchors) * anchor_before).sum(1).min().item<double>();
+    result.min_instruction_cosine = (model.EncodeText(instructions) * instruction_before).sum(1).min().item<double>();
+  }
+  result.composed_r1_after = r1(composed, composed_cls);
+  result.held_out_r1_after = r1(held_out, held_out_cls);
+  model.RehashWeights();
+  result.seconds = Seconds(t0, Clock::now());
+  log->info(
+      "text tuning: {} steps in {:.0f} s; composed rewordings R@1 {:.3f} -> {:.3f}, held-out paraphrases {:.3f} -> "
+      "{:.3f}; training paraphrases keep cosine >= {:.4f}, the 8 instructions >= {:.4f}",
+      steps, result.seconds, result.composed_r1_before, result.composed_r1_after, result.held_out_r1_before,
+      result.held_out_r1_after, result.min_anchor_cosine, result.min_instruction_cosine);
+  return result;
+}
 
 TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& options) {
   const auto& tc = cfg.training();
@@ -203,6 +329,12 @@ TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& option
   result.clips_per_s = steps * static_cast<double>(batch) / std::max(result.seconds, 1e-9);
   result.final_loss = loss_ema;
   model.Train(false);
+  if (tc.text_tuning_steps() > 0) {
+    // Tuned from the weights the untuned file would hold, so `lift-vlm
+    // tune-text` on that file gives this one.
+    if (options.half) RoundToHalf(model.module());
+    TuneTextTower(model, static_cast<int>(tc.text_tuning_steps()), tc.text_tuning_learning_rate(), tc.seed());
+  }
   SaveTinyClip(model, options.out_path,
                fmt::format("lift-vlm train: {} steps, batch {}, seed {}, {} episodes, {} clips", steps, batch,
                            tc.seed(), result.episodes, result.clips),
@@ -234,6 +366,10 @@ std::string VlmFingerprint(const config::RunConfig& cfg) {
   // training.close_* after that: left out at 0.
   if (cfg.reward().training().close_demo_episodes() == 0) later.push_back("training.close_demo_episodes");
   if (cfg.reward().training().close_near_miss_episodes() == 0) later.push_back("training.close_near_miss_episodes");
+  // training.text_tuning_* after that: left out without tuning.
+  if (cfg.reward().training().text_tuning_steps() == 0) {
+    later.insert(later.end(), {"training.text_tuning_steps", "training.text_tuning_learning_rate"});
+  }
   if (cfg.reward().training().prior_episodes() == 0) {
     later.insert(later.end(), {"training.prior_episodes", "training.prior_max_episode_steps"});
     return ConfigFingerprint(defining, later);

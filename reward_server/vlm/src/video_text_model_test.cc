@@ -4,12 +4,14 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
 
 #include "lift/common/files.h"
 #include "lift/reward/scoring.h"
+#include "lift/reward/vlm_tools.h"
 
 namespace lift::reward {
 namespace {
@@ -154,6 +156,65 @@ TEST(TinyClip, MismatchOnLoadNamesTheField) {
   EXPECT_THROW(LoadTinyClip(path), std::runtime_error);
   std::remove(path.c_str());
   EXPECT_THROW(LoadTinyClip(path), std::runtime_error);
+}
+
+// Text tuning moves the text tower only, deterministically: composed
+// rewordings read as their task afterwards, the 8 human instructions keep
+// their embeddings, and the video tower stays bit for bit.
+TEST(TinyClip, TextTuningMovesOnlyTheTextTowerAndReadsRewordingsAsTheirTask) {
+  config::VlmArchitecture arch = SmallArch();
+  arch.set_embed_dim(32);
+  arch.set_text_dim(32);
+  TinyClip a(arch, 16, 3), b(arch, 16, 3);
+  std::map<std::string, torch::Tensor> video_before;
+  for (const auto& item : a.module().named_parameters(true)) {
+    if (item.key().rfind("text_", 0) != 0) video_before[item.key()] = item.value().clone();
+  }
+  ASSERT_FALSE(video_before.empty());
+  const TextTuningResult r = TuneTextTower(a, 150, 3e-3, 11);
+  EXPECT_EQ(r.steps, 150);
+  // A random-init tower's prototypes are poor (0.44 of chance 0.125 here);
+  // tuning must still add much.
+  EXPECT_GT(r.composed_r1_after, r.composed_r1_before + 0.15);
+  EXPECT_GE(r.min_instruction_cosine, 0.95);
+  for (const auto& item : a.module().named_parameters(true)) {
+    if (item.key().rfind("text_", 0) == 0) continue;
+    EXPECT_TRUE(torch::equal(item.value(), video_before.at(item.key()))) << item.key();
+  }
+  TuneTextTower(b, 150, 3e-3, 11);
+  EXPECT_EQ(a.content_hash(), b.content_hash());
+}
+
+// `lift-vlm train` with text tuning writes the file `tune-text` makes of the
+// untuned half file: the shipped recipe and the two-step one agree.
+TEST(TinyClip, TrainingWithTextTuningEqualsTuningTheSavedModel) {
+  config::RewardConfig cfg;
+  cfg.set_window(16);
+  *cfg.mutable_architecture() = SmallArch();
+  auto* t = cfg.mutable_training();
+  t->set_steps(3);
+  t->set_batch_size(8);
+  t->set_world_seeds(1);
+  t->set_demo_episodes(1);
+  t->set_near_miss_episodes(0);
+  t->set_play_episodes(0);
+  t->set_cross_task_episodes(0);
+  t->set_max_episode_steps(60);
+  t->set_data_threads(1);
+  t->set_texts_per_batch(8);
+  t->set_text_tuning_steps(20);
+  TrainOptions o;
+  o.half = true;
+  o.out_path = TempPath("tuned_in_training.pt");
+  const auto tuned = TrainVlm(cfg, o);
+  t->set_text_tuning_steps(0);
+  o.out_path = TempPath("untuned.pt");
+  TrainVlm(cfg, o);
+  auto model = LoadTinyClip(o.out_path);
+  TuneTextTower(*model, 20, t->text_tuning_learning_rate(), t->seed());
+  SaveTinyClip(*model, TempPath("tuned_after.pt"), "", Storage::kHalf);
+  EXPECT_EQ(LoadTinyClip(TempPath("tuned_after.pt"))->content_hash(), tuned.content_hash);
+  for (const char* f : {"tuned_in_training.pt", "untuned.pt", "tuned_after.pt"}) std::filesystem::remove(TempPath(f));
 }
 
 TEST(Scoring, FrameOnceEqualsNaiveAndAnyBatchComposition) {

@@ -38,5 +38,12 @@ int EventCaption(const lift::world::Event& event);
 const std::vector<std::string>& TrainParaphrases(int cls);
 // Held-out paraphrases of the 8 tasks, never used in training.
 const std::vector<std::string>& HeldOutParaphrases(int cls);
+// Rewordings of a class composed from parts, for the text tower's tuning
+// (TuneTextTower): frames around its training paraphrases ("try to slay a
+// spider", "can you milk the cow?") and sentences that name the target
+// first and refer back to it ("spot a spider and slay it", "when you see a
+// tree, chop it down"). Deterministic, no duplicates, lower case; none is a
+// held-out paraphrase (tested).
+const std::vector<std::string>& ComposedParaphrases(int cls);
 
 }  // namespace lift::reward

@@ -41,7 +41,29 @@ struct TrainResult {
 };
 
 // Builds the data set, trains, saves the checkpoint. Throws on failure.
+// With training.text_tuning_steps > 0 the text tower is then tuned
+// (TuneTextTower; after rounding the weights to float16 when saving them
+// so), so the file equals `tune-text` applied to the untuned file.
 TrainResult TrainVlm(const config::RewardConfig& cfg, const TrainOptions& options);
+
+// Tunes the text tower so rewordings read as their task: the video tower is
+// not touched. Each class's ComposedParaphrases are pulled towards the
+// class's prototype (the normalized mean embedding of its training
+// paraphrases before tuning; a softmax over the prototypes of every class)
+// while every training paraphrase keeps the embedding it had (cosine loss),
+// so the instructions a run proposes score as before. Deterministic given
+// the seed. R@1 figures: the share of phrases whose embedding is nearest to
+// their own task's human instruction (lift::world::HumanInstruction) among
+// the 8, both embedded by the model at that point.
+struct TextTuningResult {
+  int steps = 0;
+  double composed_r1_before = 0, composed_r1_after = 0;  // ComposedParaphrases of the 8 tasks
+  double held_out_r1_before = 0, held_out_r1_after = 0;  // HeldOutParaphrases (never tuned on)
+  double min_anchor_cosine = 0;                          // training paraphrases: after vs before
+  double min_instruction_cosine = 0;                     // the 8 human instructions: after vs before
+  double seconds = 0;
+};
+TextTuningResult TuneTextTower(TinyClip& model, int steps, double learning_rate, uint64_t seed);
 
 // The cache key of the reward model a config defines (16 hex digits; the
 // shipped file's name): exactly what TrainVlm reads (reward.window,
