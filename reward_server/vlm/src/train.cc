@@ -66,12 +66,17 @@ TextTuningResult TuneTextTower(TinyClip& model, int steps, double learning_rate,
   // rewordings (pulled to their class), the held-out ones (measured only).
   std::vector<std::string> anchors, composed, held_out, instructions;
   std::vector<int64_t> anchor_cls, composed_cls, held_out_cls;
+  auto add_class = [](const std::vector<std::string>& texts, int cls, std::vector<std::string>* to,
+                      std::vector<int64_t>* to_cls) {
+    to->insert(to->end(), texts.begin(), texts.end());
+    to_cls->insert(to_cls->end(), texts.size(), cls);
+  };
   for (int c = 0; c < kNumCaptionClasses; ++c) {
-    for (const auto& p : TrainParaphrases(c)) anchors.push_back(p), anchor_cls.push_back(c);
-    for (const auto& p : ComposedParaphrases(c)) composed.push_back(p), composed_cls.push_back(c);
+    add_class(TrainParaphrases(c), c, &anchors, &anchor_cls);
+    add_class(ComposedParaphrases(c), c, &composed, &composed_cls);
   }
   for (int c = 0; c < lift::world::kNumSetups; ++c) {
-    for (const auto& p : HeldOutParaphrases(c)) held_out.push_back(p), held_out_cls.push_back(c);
+    add_class(HeldOutParaphrases(c), c, &held_out, &held_out_cls);
     instructions.push_back(lift::world::HumanInstruction(static_cast<lift::world::Setup>(c)));
   }
   torch::Tensor anchor_before, instruction_before, prototypes;
@@ -91,7 +96,9 @@ TextTuningResult TuneTextTower(TinyClip& model, int steps, double learning_rate,
     std::vector<std::string> mine;
     std::vector<int64_t> mine_cls;
     for (size_t i = 0; i < texts.size(); ++i) {
-      if (cls[i] < lift::world::kNumSetups) mine.push_back(texts[i]), mine_cls.push_back(cls[i]);
+      if (cls[i] >= lift::world::kNumSetups) continue;
+      mine.push_back(texts[i]);
+      mine_cls.push_back(cls[i]);
     }
     const torch::Tensor nearest = model.EncodeText(mine).matmul(inst.t()).argmax(1);
     return nearest.eq(torch::tensor(mine_cls, torch::kInt64)).to(torch::kFloat64).mean().item<double>();
